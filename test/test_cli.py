@@ -1,0 +1,88 @@
+"""``wave-mpc`` command line: results, outputs, and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import need_shared
+
+from wave_mpc_ros.cli import main
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_simulate_prints_both_metrics_and_writes_outputs(tmp_path, capsys):
+    out = tmp_path / "run.csv"
+    rc = main(["simulate", "--controller", "drift", "pd", "--duration", "10", "--quiet",
+               "--plots", str(tmp_path / "plots"), "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "RMS 2-D" in text and "paper metric" in text and "not a true RMS" in text
+    assert (tmp_path / "run_drift.csv").exists() and (tmp_path / "run_pd.csv").exists()
+    data = np.genfromtxt(tmp_path / "run_pd.csv", delimiter=",", names=True)
+    assert data.shape == (51,) and data["z_m"][0] == -15.0
+    pngs = sorted(p.name for p in (tmp_path / "plots").glob("*.png"))
+    assert pngs == ["fig3_wave_profile.png", "fig4_errors.png", "fig5_rms.png",
+                    "fig6_thrust_pd.png"]
+
+
+def test_simulate_npz_output(tmp_path):
+    out = tmp_path / "pd.npz"
+    assert main(["simulate", "--controller", "pd", "--duration", "4", "--quiet",
+                 "--out", str(out)]) == 0
+    data = np.load(out)
+    assert data["state"].shape == (21, 4) and data["command"].shape == (20, 6)
+
+
+def test_paper_mode_table_shows_the_paper_numbers(capsys):
+    assert main(["simulate", "--controller", "pd", "--paper-mode", "--quiet",
+                 "--duration", "240.8"]) == 0
+    text = capsys.readouterr().out
+    assert "paper-faithful" in text and "3.096" in text
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["simulate", "--horizon", "0.7"], "--horizon: 0.7 s is not a whole multiple"),
+    (["simulate", "--duration", "10.1"], "--duration: 10.1 s is not a whole multiple"),
+    (["simulate", "--sea", "/no/such/sea.yaml"], "/no/such/sea.yaml: no such file"),
+    (["simulate", "--out", "run.txt"], "--out: output file must end in .npz or .csv"),
+    (["simulate", "--paper-mode", "--dt", "0.1"], "--dt: the paper mode runs"),
+    (["simulate", "--horizon", "-1"], "must be a finite number > 0"),
+    (["simulate", "--controller", "lqr"], "invalid choice"),
+    (["simulate", "--kp", "1", "nan"], "must be finite"),
+])
+def test_user_mistakes_give_one_line_and_exit_2(args, message):
+    proc = run_cli(*args)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert message in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].startswith(("wave-mpc: error:", "usage:",
+                                                            "wave-mpc simulate: error:"))
+
+
+def test_malformed_sea_file_names_the_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("depth_m: 20\ncomponents:\n  - {period_s: -4, height_m: 1}\n")
+    proc = run_cli("simulate", "--sea", str(bad), "--quiet")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == (f"wave-mpc: error: {bad}:3: period_s: period must be > 0 s, "
+                                   "got -4.0")
+
+
+def test_reproduce_fast_path(capsys):
+    data = need_shared("wavesmpc-results")
+    assert main(["reproduce", "--data", str(data), "--skip-mpc", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "drift" in text and "pd" in text and "48.434" in text
+
+
+def test_reproduce_with_a_bad_data_folder(tmp_path):
+    proc = run_cli("reproduce", "--data", str(tmp_path), "--skip-mpc", "--quiet")
+    assert proc.returncode == 2 and "no such file" in proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -1,0 +1,14 @@
+"""Physical constants and scenario defaults shared by every module (SI units)."""
+
+from __future__ import annotations
+
+#: Gravitational acceleration [m/s^2]; 9.81 as in the paper's original code.
+G = 9.81
+#: Density of seawater [kg/m^3] (Table I).
+RHO_SEA = 1030.0
+#: Station-keeping target (x, z) [m], REP-103 world frame, z up (Section VII).
+TARGET_XZ = (0.0, -15.0)
+#: Control / discretisation step [s] (Section VI).
+CONTROL_DT_S = 0.2
+#: Default simulated duration [s] (Section VI).
+DURATION_S = 240.0
