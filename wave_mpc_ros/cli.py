@@ -1,0 +1,263 @@
+"""``wave-mpc``: simulate controllers on a sea, reproduce the paper, compare modes.
+
+Every user mistake (missing or malformed file, bad number, horizon not a
+multiple of the step) ends with one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .core.errors import InputError
+from .core.metrics import Metrics, format_table
+from .core.paper import PAPER_TABLE_IV, load_reference_run
+from .core.paths import config_path
+from .core.scenario import CONTROLLERS, Run, run_controller
+from .core.seastate_io import load_sea_yaml, write_text_atomic
+from .core.simulation import SimResult
+from .core.waves import SeaState
+from .progress import ProgressBar
+
+DEFAULT_DATA_DIR = Path("../shared/data/wavesmpc-results")
+
+
+def _positive(value: str) -> float:
+    try:
+        out = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {value!r}") from None
+    if not (math.isfinite(out) and out > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {value!r}")
+    return out
+
+
+def _finite(value: str) -> float:
+    try:
+        out = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {value!r}") from None
+    if not math.isfinite(out):
+        raise argparse.ArgumentTypeError(f"must be finite, got {value!r}")
+    return out
+
+
+def _check_multiple(value: float, step: float, flag: str) -> None:
+    ratio = value / step
+    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+        raise InputError(f"{value:g} s is not a whole multiple of the {step:g} s control step",
+                         field=flag)
+
+
+def _load_sea(arg: str | None) -> SeaState:
+    if arg is None:
+        try:
+            return load_sea_yaml(config_path("waves/table2.yaml"))
+        except FileNotFoundError as exc:
+            raise InputError(str(exc), field="--sea") from None
+    return load_sea_yaml(arg)
+
+
+def _run_all(names: Sequence[str], sea: SeaState, *, paper_mode: bool, horizon_s: float,
+             duration_s: float, dt_s: float, quiet: bool, options: dict[str, dict]) -> list[Run]:
+    runs = []
+    mode = "paper mode" if paper_mode else "default"
+    for name in names:
+        bar = ProgressBar(f"{name} ({mode})", enabled=not quiet)
+        runs.append(run_controller(name, sea, paper_mode=paper_mode, horizon_s=horizon_s,
+                                   duration_s=duration_s, dt_s=dt_s, progress=bar,
+                                   **options.get(name, {})))
+    return runs
+
+
+def _table(runs: Sequence[Run], title: str, paper: dict[str, float] | None) -> str:
+    return format_table([(r.name, r.metrics) for r in runs], paper=paper, title=title)
+
+
+def _write_run(path: Path, result: SimResult) -> None:
+    arrays = result.to_arrays()
+    if path.suffix == ".npz":
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".npz", dir=path.parent)
+        os.close(fd)
+        try:
+            np.savez_compressed(tmp, **arrays)
+            os.replace(tmp, path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+        return
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    header = ["t_s", "x_m", "z_m", "vx_m_s", "vz_m_s", "effort_x", "effort_z",
+              *[f"u{i}" for i in range(1, 7)], "particle_vx_m_s", "particle_vz_m_s",
+              "particle_ax_m_s2", "particle_az_m_s2", "eta_m", "solve_time_s", "cost",
+              "iterations"]
+    writer.writerow(header)
+    k = result.n_steps
+    for i in range(k + 1):
+        row = [result.t_s[i], *result.state[i]]
+        if i < k:
+            row += [*result.efforts[i], *result.command[i], *result.kinematics[i]]
+        else:
+            row += [""] * 12
+        row.append(result.eta_m[i])
+        row += ([result.solve_time_s[i], result.cost[i], int(result.iterations[i])] if i < k
+                else ["", "", ""])
+        writer.writerow([f"{v:.9g}" if isinstance(v, float | np.floating) else v for v in row])
+    write_text_atomic(path, buf.getvalue())
+
+
+def _out_path(out: Path, name: str, many: bool) -> Path:
+    return out.with_name(f"{out.stem}_{name}{out.suffix}") if many else out
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    _check_multiple(args.horizon, args.dt, "--horizon")
+    _check_multiple(args.duration, args.dt, "--duration")
+    if args.paper_mode and not math.isclose(args.dt, 0.2):
+        raise InputError("the paper mode runs the original 0.2 s step only", field="--dt")
+    if args.out is not None and args.out.suffix not in (".npz", ".csv"):
+        raise InputError("output file must end in .npz or .csv", field="--out")
+    sea = _load_sea(args.sea)
+    options: dict[str, dict] = {}
+    if args.kp is not None or args.kd is not None:
+        options["pd"] = {k: tuple(v) for k, v in (("kp", args.kp), ("kd", args.kd)) if v}
+    runs = _run_all(args.controller, sea, paper_mode=args.paper_mode, horizon_s=args.horizon,
+                    duration_s=args.duration, dt_s=args.dt, quiet=args.quiet, options=options)
+    mode = "paper-faithful mode (original code's model)" if args.paper_mode else \
+        "default mode (corrected physics)"
+    print(_table(runs, f"Sea: {sea.name or args.sea}, {mode}, MPC horizon {args.horizon:g} s",
+                 PAPER_TABLE_IV if args.paper_mode else None))
+    if args.plots is not None:
+        from .plots import write_run_plots
+
+        paths = write_run_plots([(r.name, r.result, r.metrics) for r in runs], args.plots,
+                                label="paper mode" if args.paper_mode else "")
+        print(f"plots: {', '.join(str(p) for p in paths)}")
+    if args.out is not None:
+        for r in runs:
+            path = _out_path(args.out, r.name, len(runs) > 1)
+            _write_run(path, r.result)
+            print(f"time series: {path}")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """The Table II comparison in both modes (the project's main job for now)."""
+    _check_multiple(args.horizon, 0.2, "--horizon")
+    sea = _load_sea(args.sea)
+    all_rows: list[tuple[str, Metrics]] = []
+    for paper_mode in (False, True):
+        runs = _run_all(CONTROLLERS, sea, paper_mode=paper_mode, horizon_s=args.horizon,
+                        duration_s=240.0, dt_s=0.2, quiet=args.quiet, options={})
+        title = ("Paper-faithful mode (original code's model, t = 0.2..241 s)" if paper_mode
+                 else "Default mode (corrected physics, Table I, 240 s)")
+        print(_table(runs, f"{title}; sea {sea.name}; MPC horizon {args.horizon:g} s",
+                     PAPER_TABLE_IV if paper_mode else None))
+        print()
+        all_rows += [(f"{r.name} [{'paper' if paper_mode else 'default'}]", r.metrics)
+                     for r in runs]
+        if args.plots is not None:
+            from .plots import write_run_plots
+
+            prefix = "paper_" if paper_mode else "default_"
+            paths = write_run_plots([(r.name, r.result, r.metrics) for r in runs], args.plots,
+                                    prefix=prefix, label="paper mode" if paper_mode else "")
+            print(f"plots: {', '.join(str(p) for p in paths)}\n")
+    print("Paper MPC vs PD (the paper reports 74% lower, in its metric):")
+    for mode in ("default", "paper"):
+        pd = next(m for n, m in all_rows if n == f"pd [{mode}]")
+        mpc = next(m for n, m in all_rows if n == f"mpc-paper [{mode}]")
+        cut = 100 * (1 - mpc.rms_m / pd.rms_m)
+        print(f"  {mode + ' mode:':<13} standard RMS {cut:3.0f}% lower "
+              f"({mpc.rms_m:.4f} vs {pd.rms_m:.4f} m), paper metric "
+              f"{100 * (1 - mpc.paper_metric_m / pd.paper_metric_m):3.0f}% lower "
+              f"({mpc.paper_metric_m:.3f} vs {pd.paper_metric_m:.3f} m)")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Paper mode against the original simulator's saved runs."""
+    files = {"drift": "drift.mat", "pd": "PDX.mat", "mpc-paper": "MPC.mat"}
+    names = [n for n in files if not (args.skip_mpc and n == "mpc-paper")]
+    header = (f"{'run':<10} {'max |Δpos| [cm]':>16} {'mean [cm]':>10} {'paper metric':>13} "
+              f"{'saved':>8} {'Δ':>7} {'RMS 2-D':>8} {'saved':>7}")
+    lines = ["Paper-faithful mode vs the original simulator's saved runs", header,
+             "-" * len(header)]
+    for name in names:
+        path = args.data / files[name]
+        ref = load_reference_run(path)
+        run = run_controller(name, ref.sea, paper_mode=True,
+                             progress=ProgressBar(f"{name} vs {path.name}", enabled=not args.quiet))
+        k = run.result.n_steps
+        dev = np.hypot(run.result.state[:, 0] - ref.x[: k + 1],
+                       run.result.state[:, 1] - ref.z[: k + 1])
+        m = run.metrics
+        lines.append(
+            f"{name:<10} {100 * dev.max():>16.2f} {100 * dev.mean():>10.2f} "
+            f"{m.paper_metric_m:>13.3f} {ref.paper_metric:>8.3f} "
+            f"{100 * (m.paper_metric_m / ref.paper_metric - 1):>6.1f}% {m.rms_m:>8.4f} "
+            f"{ref.standard_rms:>7.4f}")
+    print("\n".join(lines))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="wave-mpc", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="run controllers on a sea and print the results table")
+    sim.add_argument("--sea", help="sea-state YAML (default: the shipped Table II)")
+    sim.add_argument("--controller", nargs="+", choices=CONTROLLERS, default=list(CONTROLLERS))
+    sim.add_argument("--horizon", type=_positive, default=0.8, help="MPC horizon [s]")
+    sim.add_argument("--duration", type=_positive, default=240.0, help="simulated time [s]")
+    sim.add_argument("--dt", type=_positive, default=0.2, help="control step [s]")
+    sim.add_argument("--paper-mode", action="store_true",
+                     help="the paper's original model and time vector instead of corrected physics")
+    sim.add_argument("--kp", type=_finite, nargs=2, metavar=("X", "Z"), help="PD gains Kp")
+    sim.add_argument("--kd", type=_finite, nargs=2, metavar=("X", "Z"), help="PD gains Kd")
+    sim.add_argument("--plots", type=Path, metavar="DIR", help="write Fig. 3-6 style PNGs here")
+    sim.add_argument("--out", type=Path, metavar="FILE", help="time series to .npz or .csv")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sim.set_defaults(func=cmd_simulate)
+
+    cmp_ = sub.add_parser("compare", help="drift, PD and paper MPC in both modes (Table II)")
+    cmp_.add_argument("--sea", help="sea-state YAML (default: the shipped Table II)")
+    cmp_.add_argument("--horizon", type=_positive, default=0.8)
+    cmp_.add_argument("--plots", type=Path, metavar="DIR")
+    cmp_.add_argument("--quiet", action="store_true")
+    cmp_.set_defaults(func=cmd_compare)
+
+    rep = sub.add_parser("reproduce", help="paper mode against the saved MATLAB runs")
+    rep.add_argument("--data", type=Path, default=DEFAULT_DATA_DIR,
+                     help="folder with MPC.mat, PDX.mat, drift.mat")
+    rep.add_argument("--skip-mpc", action="store_true", help="only drift and PD (fast)")
+    rep.add_argument("--quiet", action="store_true")
+    rep.set_defaults(func=cmd_reproduce)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except InputError as exc:
+        print(f"wave-mpc: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("wave-mpc: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
