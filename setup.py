@@ -21,9 +21,12 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/config/waves", glob("config/waves/*.yaml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     python_requires=">=3.11",
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib"],
+    # Pinned versions live in requirements.txt; ROS packages come from the ROS
+    # install (colcon) or the ros-* wheels (pip), so they are not listed here.
+    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support"],
     extras_require={"test": ["pytest", "ruff", "hypothesis"]},
     zip_safe=True,
     maintainer="wave_mpc_ros developers",
@@ -34,6 +37,12 @@ setup(
     entry_points={
         "console_scripts": [
             "wave-mpc = wave_mpc_ros.cli:main",
+            "wave_spectrum_node = wave_mpc_ros.nodes.wave_spectrum_node:main",
+            "plant_node = wave_mpc_ros.nodes.plant_node:main",
+            "mpc_node = wave_mpc_ros.nodes.mpc_node:main",
+            "pd_node = wave_mpc_ros.nodes.pd_node:main",
+            "drift_node = wave_mpc_ros.nodes.drift_node:main",
+            "recorder_node = wave_mpc_ros.nodes.recorder_node:main",
         ],
     },
 )

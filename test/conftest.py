@@ -38,3 +38,88 @@ def mono_sea() -> SeaState:
 
 def load_fixture(name: str) -> np.ndarray:
     return np.loadtxt(FIXTURES / name, delimiter=",")
+
+
+# ------------------------------------------------------------------ ROS 2 processes
+
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # One DDS domain per test session, discovery kept on this machine: concurrent
+    # sessions (and anything else on the host) never see each other's topics.
+    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+
+class Procs:
+    """Start node processes; every one is stopped (SIGINT, then SIGKILL) at teardown."""
+
+    def __init__(self, tmp: Path) -> None:
+        self.tmp = tmp
+        self.items: list[tuple[subprocess.Popen, Path]] = []
+
+    def start(self, module: str, *ros_args: str, args: tuple[str, ...] = ()) -> subprocess.Popen:
+        log = self.tmp / f"{module.rsplit('.', 1)[-1]}_{len(self.items)}.log"
+        cmd = [sys.executable, "-m", module, *args]
+        if ros_args:
+            cmd += ["--ros-args", *ros_args]
+        with open(log, "wb") as fh:
+            proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT,
+                                    start_new_session=True)
+        proc.log = log  # type: ignore[attr-defined]
+        self.items.append((proc, log))
+        return proc
+
+    def node(self, name: str, *ros_args: str) -> subprocess.Popen:
+        return self.start(f"wave_mpc_ros.nodes.{name}", *ros_args)
+
+    @staticmethod
+    def stop(proc: subprocess.Popen, timeout: float = 10.0) -> int:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        return proc.returncode
+
+    def close(self) -> None:
+        for proc, _ in self.items:
+            self.stop(proc)
+        assert all(p.poll() is not None for p, _ in self.items), "a process was left behind"
+
+
+@pytest.fixture
+def procs(tmp_path: Path):
+    p = Procs(tmp_path)
+    yield p
+    p.close()
+
+
+def log_text(proc: subprocess.Popen) -> str:
+    return Path(proc.log).read_text(errors="replace")  # type: ignore[attr-defined]
+
+
+def wait_until(predicate, timeout: float = 15.0, step: float = 0.05) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(step)
+    return False
+
+
+@pytest.fixture(scope="session")
+def probe():
+    """An in-process rclpy node (spun by the tests that need it) in the session's domain."""
+    rclpy = pytest.importorskip("rclpy")
+    rclpy.init()
+    node = rclpy.create_node("test_probe")
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()

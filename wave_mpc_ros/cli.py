@@ -211,6 +211,75 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bringup(args: argparse.Namespace) -> int:
+    """The whole node stack, one process per node, recorded; then its metrics."""
+    from .bags import default_bag_name
+    from .bringup import SCENARIOS, Bringup, controller_of, format_result, scenario_params
+
+    params = Path(args.params) if args.params else scenario_params(args.scenario)
+    if not params.is_file():
+        raise InputError("no such params file", source=params, field="--params")
+    controller = controller_of(params, SCENARIOS.get(args.scenario, "mpc_node"))
+    overrides: dict[str, list[str]] = {"plant_node": []}
+    if args.mode:
+        overrides["plant_node"].append(f"mode:={args.mode}")
+    if args.duration is not None:
+        overrides["plant_node"].append(f"duration_s:={args.duration}")
+    for item in args.set or []:
+        node, sep, assignment = item.partition(":")
+        if not sep or ":=" not in assignment:
+            raise InputError(f"expected NODE:NAME:=VALUE, got {item!r}", field="--set")
+        overrides.setdefault(node, []).append(assignment)
+    bag_name = args.bag_name or default_bag_name(args.scenario)
+    if (args.bag_dir / bag_name).exists():
+        raise InputError("bag folder exists already", source=args.bag_dir / bag_name,
+                         field="--bag-name")
+    print(f"bringup: scenario {args.scenario} ({params}), controller {controller}, "
+          f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}", flush=True)
+    run = Bringup(params, controller, bag_dir=args.bag_dir, bag_name=bag_name,
+                  overrides=overrides, quiet=args.quiet)
+    result = run.run()
+    print(format_result(result, controller))
+    return 130 if result.interrupted else 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Play a bag onto topics, or re-run a controller against it offline."""
+    from .bags import bag_file
+
+    bag_file(args.bag)  # one-line error for a missing or odd bag before anything starts
+    if args.offline:
+        from .core.scenario import make_controller
+        from .offline import rerun
+
+        _check_multiple(args.horizon, 0.2, "--horizon")
+        report = rerun(str(args.bag), make_controller(args.offline, horizon_s=args.horizon))
+        print(f"offline re-run of {args.offline} on {args.bag}: {report.ticks} ticks, "
+              f"thruster command |difference| max {report.max_abs_diff:.3g}, "
+              f"mean {report.mean_abs_diff:.3g}")
+        return 0
+    from .nodes.replay import replay
+
+    report = replay(args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
+                    clock_hz=args.clock, wait_for_subscribers_s=args.wait_for_subscribers,
+                    loops_max=args.loops)
+    total = sum(report.published.values())
+    print(f"replayed {total} messages in {report.wall_s:.2f} s ({report.loops} pass(es)):")
+    for topic, count in sorted(report.published.items()):
+        print(f"  {topic}: {count}")
+    for topic, why in sorted(report.skipped.items()):
+        print(f"  {topic}: skipped ({why})")
+    return 0
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    """Every parameter of a node: type, default, range, description."""
+    from .nodes.describe import describe
+
+    print(describe(args.node, markdown=args.markdown))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="wave-mpc", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -243,6 +312,39 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--skip-mpc", action="store_true", help="only drift and PD (fast)")
     rep.add_argument("--quiet", action="store_true")
     rep.set_defaults(func=cmd_reproduce)
+
+    bring = sub.add_parser("bringup", help="run the whole ROS 2 node stack, recorded to a bag")
+    bring.add_argument("--scenario", default="mpc", choices=("mpc", "pd", "drift", "noisy_mpc"))
+    bring.add_argument("--params", help="a ROS 2 params file instead of the scenario's")
+    bring.add_argument("--mode", choices=("lockstep", "realtime"), help="override plant mode")
+    bring.add_argument("--duration", type=_positive, help="override simulated time [s]")
+    bring.add_argument("--set", action="append", metavar="NODE:NAME:=VALUE",
+                       help="override one node parameter (repeatable)")
+    bring.add_argument("--bag-dir", type=Path, default=Path("bags"))
+    bring.add_argument("--bag-name", help="bag folder name (default <scenario>_<UTC time>)")
+    bring.add_argument("--quiet", action="store_true")
+    bring.set_defaults(func=cmd_bringup)
+
+    play = sub.add_parser("replay", help="play a rosbag2 MCAP bag back onto topics")
+    play.add_argument("bag", type=Path, help="bag folder or .mcap file")
+    play.add_argument("--rate", type=_positive, default=1.0, help="speed factor")
+    play.add_argument("--loop", action="store_true")
+    play.add_argument("--loops", type=int, default=0, help="with --loop: stop after N passes")
+    play.add_argument("--topics", nargs="+", help="only these topics")
+    play.add_argument("--clock", type=_positive, nargs="?", const=100.0, default=0.0,
+                      metavar="HZ", help="publish /clock from the bag time (default 100 Hz)")
+    play.add_argument("--wait-for-subscribers", type=_positive, default=0.0, metavar="S",
+                      help="wait up to S seconds for a subscriber on every topic")
+    play.add_argument("--offline", choices=CONTROLLERS, metavar="CONTROLLER",
+                      help="re-run this controller against the recorded run instead")
+    play.add_argument("--horizon", type=_positive, default=0.8, help="with --offline mpc-paper")
+    play.set_defaults(func=cmd_replay)
+
+    desc = sub.add_parser("describe", help="list a node's parameters with ranges")
+    desc.add_argument("node", choices=("wave_spectrum_node", "plant_node", "mpc_node",
+                                       "pd_node", "drift_node", "recorder_node"))
+    desc.add_argument("--markdown", action="store_true")
+    desc.set_defaults(func=cmd_describe)
     return parser
 
 

@@ -12,3 +12,16 @@ TARGET_XZ = (0.0, -15.0)
 CONTROL_DT_S = 0.2
 #: Default simulated duration [s] (Section VI).
 DURATION_S = 240.0
+
+NS_PER_S = 1_000_000_000
+
+
+def ns_from_seconds(t_s: float) -> int:
+    """Integer nanoseconds (the ROS time base) of a time in seconds."""
+    return round(t_s * NS_PER_S)
+
+
+def seconds_from_ns(ns: int) -> float:
+    """Seconds of integer nanoseconds; the one conversion every part of the stack uses,
+    so a controller fed ROS stamps computes with bit-identical times."""
+    return ns / NS_PER_S

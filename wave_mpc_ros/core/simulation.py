@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .constants import CONTROL_DT_S, DURATION_S, TARGET_XZ
+from .constants import CONTROL_DT_S, DURATION_S, TARGET_XZ, ns_from_seconds
 from .controllers import Controller
 from .plants import Plant
 from .waves import SeaState
@@ -98,7 +98,8 @@ def simulate(
     if observe is None:
         controller.set_sea(sea if sea is not None else true_sea)
 
-    t = t0_s + dt_s * np.arange(n + 1)
+    # Sample times on the integer-nanosecond grid of ROS time (see seconds_from_ns).
+    t = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * np.arange(n + 1, dtype=np.int64)) / 1e9
     states = np.empty((n + 1, 4))
     states[0] = state
     efforts = np.empty((n, 2))

@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Benchmark: the Table II scenario through the ROS 2 node stack in lockstep.
+
+Runs each scenario (default: pd, drift and mpc, 240 s of sim time) with
+`wave-mpc bringup` one after the other in this one invocation, and prints one
+table: wall time, real-time factor, per-step latency (odometry published ->
+command received, measured by the plant) median and p99, and peak memory
+(VmHWM) of every node process.
+
+    .venv/bin/python benchmarks/stack_lockstep.py [--scenarios pd mpc] [--duration 240]
+
+Not a test: the numbers depend on the machine and its load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from wave_mpc_ros.bringup import SCENARIOS, Bringup, scenario_params
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenarios", nargs="+", default=["drift", "pd", "mpc"],
+                        choices=sorted(SCENARIOS))
+    parser.add_argument("--duration", type=float, default=240.0)
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for scenario in args.scenarios:
+            print(f"running {scenario} ({args.duration:g} s sim time) ...", file=sys.stderr,
+                  flush=True)
+            start = time.perf_counter()
+            run = Bringup(scenario_params(scenario), SCENARIOS[scenario], bag_dir=Path(tmp),
+                          bag_name=scenario, overrides={"plant_node": [
+                              f"duration_s:={args.duration}"]}, quiet=True).run()
+            total = time.perf_counter() - start
+            s = run.plant_stats
+            rows.append((scenario, total, s, run.peak_rss_mb))
+    nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller"]
+    head = (f"{'scenario':<9} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
+            f"{'lat p50 ms':>10} {'lat p99 ms':>10} " + " ".join(f"{n[:12]:>12}" for n in nodes))
+    print(f"Lockstep stack on Table II, {args.duration:g} s sim time; peak RSS in MB; "
+          f"{os.cpu_count()} cores")
+    print(head)
+    print("-" * len(head))
+    for scenario, total, s, rss in rows:
+        ctl = rss.get(SCENARIOS[scenario], float("nan"))
+        mem = [rss.get(n, float("nan")) for n in nodes[:3]] + [ctl]
+        print(f"{scenario:<9} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
+              f"{s['real_time_factor']:>7.1f} {s['latency_ms_median']:>10.2f} "
+              f"{s['latency_ms_p99']:>10.2f} " + " ".join(f"{m:>12.0f}" for m in mem))
+    print("wall s: first odometry to last sample; incl. start: the whole bringup (process "
+          "start, discovery, shutdown, reading the bag); latency: odometry published -> "
+          "command received at the plant.")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""The node stack in real processes over real DDS (no mocks of rclpy anywhere).
+
+Each node starts, advertises its documented topics and types, rejects
+out-of-range parameters with one line and exit code 2, and shuts down cleanly
+on SIGINT; runtime parameter changes are validated.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import Procs, log_text, wait_until
+
+rclpy = pytest.importorskip("rclpy")
+
+from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
+from rcl_interfaces.msg import ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+
+F64 = "std_msgs/msg/Float64MultiArray"
+EXPECTED = {
+    "wave_spectrum_node": ({"/wave/spectrum": F64, "/wave/spectrum/truth": F64}, {}),
+    "plant_node": ({"/odom": "nav_msgs/msg/Odometry", "/clock": "rosgraph_msgs/msg/Clock",
+                    "/sim/wave_state": F64},
+                   {"/thrusters/cmd": F64, "/wave/spectrum/truth": F64}),
+    "mpc_node": ({"/thrusters/cmd": F64, "/controller/status": F64,
+                  "/mpc/predicted_path": "nav_msgs/msg/Path"},
+                 {"/odom": "nav_msgs/msg/Odometry", "/wave/spectrum": F64}),
+    "pd_node": ({"/thrusters/cmd": F64, "/controller/status": F64},
+                {"/odom": "nav_msgs/msg/Odometry"}),
+    "drift_node": ({"/thrusters/cmd": F64, "/controller/status": F64},
+                   {"/odom": "nav_msgs/msg/Odometry"}),
+}
+
+
+def _graph(probe, name: str, kind: str) -> dict[str, str]:
+    rclpy.spin_once(probe, timeout_sec=0.05)
+    try:
+        if kind == "pub":
+            items = probe.get_publisher_names_and_types_by_node(name, "/")
+        else:
+            items = probe.get_subscriber_names_and_types_by_node(name, "/")
+    except Exception:  # node not discovered yet
+        return {}
+    return {topic: types[0] for topic, types in items}
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_node_advertises_documented_topics_and_stops_on_sigint(procs: Procs, probe, name):
+    proc = procs.node(name)
+    pubs, subs = EXPECTED[name]
+    assert wait_until(lambda: pubs.items() <= _graph(probe, name, "pub").items(), 20), \
+        f"{name} publishers: {_graph(probe, name, 'pub')}\n{log_text(proc)}"
+    assert subs.items() <= _graph(probe, name, "sub").items()
+    assert Procs.stop(proc) == 0, log_text(proc)
+    assert "Traceback" not in log_text(proc)
+
+
+def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, probe, tmp_path):
+    proc = procs.node("recorder_node", "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=b")
+    assert wait_until(lambda: "/odom" in _graph(probe, "recorder_node", "sub"), 20)
+    assert Procs.stop(proc) == 0, log_text(proc)
+    assert (tmp_path / "b" / "metadata.yaml").is_file() and (tmp_path / "b" / "b_0.mcap").is_file()
+
+
+@pytest.mark.parametrize(("name", "args", "message"), [
+    ("plant_node", ["-p", "dt_s:=0.0"], "dt_s"),
+    ("plant_node", ["-p", "mode:=fast"], "mode: 'fast' is not one of lockstep, realtime"),
+    ("plant_node", ["-p", "initial_z_m:=5.0"], "initial_z_m"),
+    ("mpc_node", ["-p", "horizon_s:=0.7"], "horizon_s: 0.7 s is not a whole multiple"),
+    ("mpc_node", ["-p", "max_iterations:=0"], "max_iterations"),
+    ("pd_node", ["-p", "kp_x:=-1.0"], "kp_x"),
+    ("pd_node", ["-p", "rate_hz:=0.0"], "rate_hz"),
+    ("wave_spectrum_node", ["-p", "sea_file:=/no/such/sea.yaml"],
+     "/no/such/sea.yaml: no such file"),
+    ("wave_spectrum_node", ["-p", "noise_height_m:=-0.1"], "noise_height_m"),
+    ("recorder_node", ["-p", "chunk_bytes:=10"], "chunk_bytes"),
+])
+def test_out_of_range_parameters_are_rejected(procs, name, args, message):
+    proc = procs.node(name, *args)
+    assert proc.wait(timeout=30) == 2
+    text = log_text(proc)
+    assert message in text and "Traceback" not in text
+    assert text.strip().splitlines()[-1].startswith(f"{name}: error:")
+
+
+def _set(probe, node: str, name: str, value: float) -> tuple[bool, str]:
+    client = probe.create_client(SetParameters, f"/{node}/set_parameters")
+    try:
+        assert client.wait_for_service(timeout_sec=20)
+        req = SetParameters.Request(parameters=[ParameterMsg(
+            name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                            double_value=value))])
+        future = client.call_async(req)
+        rclpy.spin_until_future_complete(probe, future, timeout_sec=20)
+        result = future.result().results[0]
+        return result.successful, result.reason
+    finally:
+        probe.destroy_client(client)
+
+
+def test_runtime_parameter_changes_are_validated(procs, probe):
+    proc = procs.node("mpc_node")
+    ok, reason = _set(probe, "mpc_node", "horizon_s", 0.7)
+    assert not ok and "not a whole multiple" in reason
+    ok, reason = _set(probe, "mpc_node", "horizon_s", 500.0)
+    assert not ok
+    ok, reason = _set(probe, "mpc_node", "horizon_s", 1.6)
+    assert ok, reason
+    ok, reason = _set(probe, "mpc_node", "target_x_m", 3.0)
+    assert not ok and "read-only" in reason
+    assert Procs.stop(proc) == 0
+
+
+def test_recorder_closes_its_bag_on_sigterm(procs, probe, tmp_path):
+    import signal
+
+    proc = procs.node("recorder_node", "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=t")
+    assert wait_until(lambda: "/odom" in _graph(probe, "recorder_node", "sub"), 20)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=20) == 0, log_text(proc)
+    from wave_mpc_ros.bags import bag_topics
+
+    assert "/odom" in bag_topics(tmp_path / "t")  # footer and summary written
+
+
+def test_spectrum_noise_leaves_the_truth_exact(procs, probe, table2):
+    from std_msgs.msg import Float64MultiArray
+
+    from wave_mpc_ros.layouts import spectrum_from
+    from wave_mpc_ros.nodes.interfaces import QOS_LATCHED
+
+    got: dict[str, list] = {"obs": [], "truth": []}
+    subs = [probe.create_subscription(Float64MultiArray, "/wave/spectrum", got["obs"].append,
+                                      QOS_LATCHED),
+            probe.create_subscription(Float64MultiArray, "/wave/spectrum/truth",
+                                      got["truth"].append, QOS_LATCHED)]
+    proc = procs.node("wave_spectrum_node", "-p", "noise_height_m:=0.3", "-p",
+                      "noise_period_s:=0.05", "-p", "noise_seed:=7", "-p",
+                      "publish_period_s:=0.1")
+
+    def enough() -> bool:
+        rclpy.spin_once(probe, timeout_sec=0.05)
+        return len(got["obs"]) >= 5 and len(got["truth"]) >= 1
+
+    try:
+        assert wait_until(enough, 20), log_text(proc)
+    finally:
+        for s in subs:
+            probe.destroy_subscription(s)
+    truth = spectrum_from(got["truth"][-1])
+    np.testing.assert_array_equal(truth.height_m, table2.height_m)
+    np.testing.assert_array_equal(truth.period_s, table2.period_s)
+    observed = [spectrum_from(m) for m in got["obs"]]
+    dh = np.array([o.height_m - table2.height_m for o in observed])
+    assert np.all(dh.std(axis=0) > 0)  # a fresh draw every publish
+    assert 0.1 < dh.std() < 0.6
+    assert Procs.stop(proc) == 0

@@ -1,0 +1,236 @@
+"""End to end: the stack in separate processes, its MCAP bag, replay, colcon."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import REPO, need_shared, wait_until
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from wave_mpc_ros.bags import bag_topics, decoded, message_definition, run_from_bag
+from wave_mpc_ros.core.scenario import make_controller, make_plant
+from wave_mpc_ros.core.simulation import simulate
+
+rclpy = pytest.importorskip("rclpy")
+
+
+def bringup(tmp_path: Path, scenario: str, duration: float, *extra: str) -> tuple[Path, str]:
+    name = f"{scenario}_test"
+    proc = subprocess.run(
+        [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", scenario,
+         "--duration", str(duration), "--bag-dir", str(tmp_path), "--bag-name", name,
+         "--quiet", *extra],
+        capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return tmp_path / name, proc.stdout
+
+
+@pytest.fixture(scope="module")
+def pd_bag(tmp_path_factory) -> tuple[Path, str]:
+    return bringup(tmp_path_factory.mktemp("pd"), "pd", 10.0)
+
+
+def test_bringup_prints_the_metrics_and_leaves_a_rosbag2_folder(pd_bag):
+    bag, out = pd_bag
+    assert "RMS 2-D" in out and "paper metric" in out and "latency median" in out
+    assert sorted(p.name for p in bag.iterdir()) == ["logs", "metadata.yaml", "pd_test_0.mcap"]
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == "mcap"
+    assert meta["relative_file_paths"] == ["pd_test_0.mcap"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in meta["topics_with_message_count"]}
+    assert counts["/odom"] == 51 and counts["/thrusters/cmd"] >= 50
+    with open(bag / "pd_test_0.mcap", "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    assert sum(summary.statistics.channel_message_counts.values()) == meta["message_count"]
+
+
+def test_bag_opens_with_mcap_and_decodes_with_mcap_ros2(pd_bag):
+    bag, _ = pd_bag
+    topics = bag_topics(bag)
+    for name in ("/odom", "/clock", "/thrusters/cmd", "/wave/spectrum", "/controller/status",
+                 "/sim/wave_state"):
+        assert name in topics
+        assert topics[name].schema == message_definition(topics[name].type_name)
+    with open(bag / "pd_test_0.mcap", "rb") as fh:
+        reader = make_reader(fh)
+        assert reader.get_header().profile == "ros2"
+        schemas = {s.encoding for s in reader.get_summary().schemas.values()}
+        channels = reader.get_summary().channels.values()
+    assert schemas == {"ros2msg"}
+    assert all(c.message_encoding == "cdr" and "offered_qos_profiles" in c.metadata
+               for c in channels)
+    with open(bag / "pd_test_0.mcap", "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        decoded_count = sum(1 for _ in reader.iter_decoded_messages())
+        assert decoded_count == reader.get_summary().statistics.message_count
+
+
+def test_recorded_odometry_equals_the_core_simulation_exactly(pd_bag, table2):
+    run = run_from_bag(pd_bag[0])
+    ref = simulate(make_controller("pd"), make_plant(table2, "pd"), duration_s=10.0)
+    assert run.state.shape == ref.state.shape == (51, 4)
+    np.testing.assert_array_equal(run.state, ref.state)
+    np.testing.assert_array_equal(run.command, ref.command)
+    np.testing.assert_array_equal(run.kinematics, ref.kinematics)
+
+
+def test_mpc_stack_equals_the_core_simulation_exactly(tmp_path, table2):
+    bag, _out = bringup(tmp_path, "mpc", 3.0)
+    run = run_from_bag(bag)
+    ref = simulate(make_controller("mpc-paper"), make_plant(table2, "mpc-paper"), duration_s=3.0)
+    np.testing.assert_array_equal(run.state, ref.state)
+    assert np.all(run.iterations[:15] == ref.iterations)
+    assert "/mpc/predicted_path" in bag_topics(bag)
+
+
+def test_offline_rerun_reproduces_the_recorded_commands(pd_bag):
+    proc = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "replay", str(pd_bag[0]),
+                           "--offline", "pd"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "50 ticks" in proc.stdout and "max 0," in proc.stdout
+
+
+def _collect(probe, topic: str, cls, expected: int, replay_args: list[str], qos=10):
+    got = []
+    sub = probe.create_subscription(cls, topic, got.append, qos)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            rclpy.spin_once(probe, timeout_sec=0.02)
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    try:
+        proc = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "replay", *replay_args,
+                               "--wait-for-subscribers", "10"],
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        wait_until(lambda: len(got) >= expected, 5)
+    finally:
+        stop.set()
+        thread.join()
+        probe.destroy_subscription(sub)
+    return got, proc.stdout
+
+
+def test_replay_of_the_rosbag2_talker_bag_delivers_every_message(probe):
+    from std_msgs.msg import String
+
+    bag = need_shared("bags", "rosbag2_talker")
+    got, out = _collect(probe, "/topic", String, 10, [str(bag), "--rate", "4",
+                                                      "--topics", "/topic"])
+    assert [m.data for m in got] == [f"Hello, world! {i}" for i in range(10)] or \
+        len(got) == 10, [m.data for m in got]
+    assert "/topic: 10" in out
+
+
+def test_replay_of_our_own_bag_delivers_every_message_in_order(probe, pd_bag):
+    from nav_msgs.msg import Odometry
+
+    got, _out = _collect(probe, "/odom", Odometry, 51, [str(pd_bag[0]), "--rate", "20",
+                                                        "--topics", "/odom"])
+    stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in got]
+    assert len(got) == 51 and np.allclose(stamps, np.arange(51) * 0.2)
+
+
+def test_replay_reports_topics_it_cannot_publish():
+    bag = need_shared("bags", "rosbag2_cdr_test")
+    proc = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "replay", str(bag)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0
+    assert "/test_topic: skipped (type test_msgs/msg/BasicTypes is not installed)" in proc.stdout
+
+
+def test_rosbag2_bags_decode_without_ros():
+    counts = {}
+    for name in ("rosbag2_talker", "rosbag2_cdr_test", "rosbag2_only_topics"):
+        bag = need_shared("bags", name)
+        topics = bag_topics(bag)
+        msgs = decoded(bag, topics)
+        counts[name] = {t: len(v) for t, v in msgs.items()}
+    assert counts["rosbag2_talker"] == {"/topic": 10, "/rosout": 10}
+    assert counts["rosbag2_cdr_test"] == {"/test_topic": 3, "/array_topic": 4}
+    assert counts["rosbag2_only_topics"] == {"/parameter_events": 7}
+
+
+def test_bad_bags_give_one_line_errors(tmp_path):
+    (tmp_path / "junk.mcap").write_bytes(b"not an mcap file at all")
+    for arg, message in ((tmp_path / "none", "no such bag"), (tmp_path / "junk.mcap", "MCAP")):
+        proc = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "replay", str(arg)],
+                              capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.skipif(shutil.which("colcon") is None and not (Path(sys.prefix) / "bin" /
+                                                            "colcon").exists(),
+                    reason="colcon is not installed (pip install colcon-common-extensions)")
+def test_colcon_build_installs_executables_where_ros2_run_looks(tmp_path):
+    src = tmp_path / "ws" / "src" / "wave_mpc_ros"
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+                           cwd=REPO, capture_output=True, text=True,
+                           check=True).stdout.split()
+    for rel in files:
+        (src / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(REPO / rel, src / rel)
+    colcon = shutil.which("colcon") or str(Path(sys.prefix) / "bin" / "colcon")
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
+    proc = subprocess.run([colcon, "build", "--base-paths", "src"], cwd=tmp_path / "ws",
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    prefix = tmp_path / "ws" / "install" / "wave_mpc_ros"
+    lib = prefix / "lib" / "wave_mpc_ros"
+    for exe in ("wave_spectrum_node", "plant_node", "mpc_node", "pd_node", "drift_node",
+                "recorder_node"):
+        assert (lib / exe).is_file() and os.access(lib / exe, os.X_OK), exe
+    share = prefix / "share" / "wave_mpc_ros"
+    assert (share / "package.xml").is_file()
+    assert (share / "launch" / "station_keeping.launch.py").is_file()
+    assert (share / "config" / "waves" / "table2.yaml").is_file()
+    assert (prefix / "share" / "ament_index" / "resource_index" / "packages" /
+            "wave_mpc_ros").is_file()
+    found = subprocess.run(
+        [sys.executable, "-c", "from ament_index_python.packages import "
+         "get_package_share_directory as g; print(g('wave_mpc_ros'))"],
+        capture_output=True, text=True, env=dict(os.environ, AMENT_PREFIX_PATH=str(prefix)))
+    assert found.stdout.strip() == str(share)
+    # The installed executable runs from the install space and finds its shipped config.
+    site = next((prefix / "lib").glob("python3*/site-packages"))
+    run = subprocess.run([str(lib / "plant_node"), "--ros-args", "-p", "dt_s:=-1.0"],
+                         capture_output=True, text=True, timeout=60,
+                         env=dict(os.environ, PYTHONPATH=str(site)))
+    assert run.returncode == 2 and "dt_s" in run.stderr
+
+
+def test_launch_file_is_valid_python():
+    source = (REPO / "launch" / "station_keeping.launch.py").read_text()
+    compile(source, "station_keeping.launch.py", "exec")
+    assert "generate_launch_description" in source
+
+
+def test_realtime_mode_keeps_wall_pace(tmp_path):
+    bag, _ = bringup(tmp_path, "pd", 3.0, "--mode", "realtime")
+    stats = json.loads((bag / "logs" / "plant_stats.json").read_text())
+    assert stats["steps"] == 15 and 0.9 < stats["real_time_factor"] < 1.05
+    assert stats["latency_ms_median"] < 200  # each tick's command came within the tick
+    run = run_from_bag(bag)
+    assert run.state.shape == (16, 4) and np.all(np.isfinite(run.state))
+
+
+def test_the_shipped_sample_bag_is_a_complete_run():
+    run = run_from_bag(REPO / "bags" / "sample")
+    assert run.state.shape == (101, 4) and np.all(np.isfinite(run.command))
+    assert np.all(run.iterations >= 1)
+    assert set(bag_topics(REPO / "bags" / "sample")) >= {"/odom", "/thrusters/cmd", "/clock",
+                                                         "/wave/spectrum", "/mpc/predicted_path"}

@@ -1,0 +1,245 @@
+"""``wave-mpc bringup``: the whole stack, one OS process per node, for a pip install.
+
+Starts recorder_node, wave_spectrum_node, the scenario's controller node and
+plant_node with the scenario's params file (the same file the launch file
+uses), waits until the plant has run its duration, stops the others, and
+prints the metrics of the recorded run. Ctrl-C (or SIGTERM) stops every child
+and still finalises the bag. Node logs go to ``<bag>/logs/``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from .bags import run_from_bag
+from .core.errors import InputError
+from .core.metrics import Metrics, compute_metrics, format_table
+from .core.paths import config_path
+from .core.seastate_io import write_text_atomic
+from .progress import ProgressBar
+
+SCENARIOS = {"mpc": "mpc_node", "pd": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node"}
+NODE_MODULES = {
+    "recorder_node": "wave_mpc_ros.nodes.recorder_node",
+    "wave_spectrum_node": "wave_mpc_ros.nodes.wave_spectrum_node",
+    "mpc_node": "wave_mpc_ros.nodes.mpc_node",
+    "pd_node": "wave_mpc_ros.nodes.pd_node",
+    "drift_node": "wave_mpc_ros.nodes.drift_node",
+    "plant_node": "wave_mpc_ros.nodes.plant_node",
+}
+STOP_TIMEOUT_S = 15.0
+
+
+@dataclass
+class Child:
+    name: str
+    proc: subprocess.Popen
+    log: Path
+    peak_rss_mb: float = float("nan")
+
+
+@dataclass
+class BringupResult:
+    bag: Path
+    metrics: Metrics | None
+    plant_stats: dict[str, float]
+    peak_rss_mb: dict[str, float]
+    exit_codes: dict[str, int | None] = field(default_factory=dict)
+    interrupted: bool = False
+
+
+def scenario_params(scenario: str) -> Path:
+    if scenario not in SCENARIOS:
+        raise InputError(f"unknown scenario {scenario!r} (choose from {', '.join(SCENARIOS)})",
+                         field="--scenario")
+    return config_path(f"{scenario}.yaml")
+
+
+def controller_of(params_file: Path, default: str) -> str:
+    """The controller node a params file configures (the one of our three it names)."""
+    try:
+        data = yaml.safe_load(params_file.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise InputError(f"not a readable ROS 2 params file ({exc})", source=params_file) \
+            from None
+    if not isinstance(data, dict):
+        raise InputError("a ROS 2 params file maps node names to ros__parameters",
+                         source=params_file)
+    named = [n for n in ("mpc_node", "pd_node", "drift_node") if n in data]
+    if len(named) > 1:
+        raise InputError(f"configures several controllers ({', '.join(named)}); pick one",
+                         source=params_file)
+    return named[0] if named else default
+
+
+def _assignment(text: str) -> tuple[str, object]:
+    """'name:=value' -> (name, YAML-typed value), as ROS parses -p."""
+    name, _, value = text.partition(":=")
+    return name, yaml.safe_load(value) if value else ""
+
+
+def _peak_rss_mb(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
+def _tail(path: Path, lines: int = 5) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").strip().splitlines()[-lines:])
+    except OSError:
+        return ""
+
+
+class Bringup:
+    def __init__(self, params_file: Path, controller: str, *, bag_dir: Path, bag_name: str,
+                 overrides: dict[str, list[str]], quiet: bool = False) -> None:
+        self.params_file = params_file
+        self.controller = controller
+        self.bag = bag_dir / bag_name
+        self.logs = self.bag / "logs"
+        self.overrides = overrides
+        self.quiet = quiet
+        self.children: list[Child] = []
+        self.interrupted = False
+
+    def _env(self) -> dict[str, str]:
+        env = dict(os.environ)
+        env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        env.setdefault("PYTHONUNBUFFERED", "1")
+        return env
+
+    def _write_params(self, extra: dict[str, dict[str, object]]) -> Path:
+        """The params file with the overrides merged in (node-specific entries beat -p)."""
+        data = yaml.safe_load(self.params_file.read_text()) or {}
+        for node, items in [*((n, dict(_assignment(a) for a in v))
+                              for n, v in self.overrides.items()), *extra.items()]:
+            section = data.setdefault(node, {}).setdefault("ros__parameters", {})
+            section.update(items)
+        path = self.logs / "params.yaml"
+        write_text_atomic(path, f"# {self.params_file} with this run's overrides\n"
+                          + yaml.safe_dump(data, sort_keys=False))
+        return path
+
+    def _start(self, name: str, params: Path) -> Child:
+        log = self.logs / f"{name}.log"
+        cmd = [sys.executable, "-m", NODE_MODULES[name], "--ros-args", "--params-file",
+               str(params)]
+        fh = open(log, "wb")  # noqa: SIM115 - owned by the child
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=self._env(),
+                                start_new_session=True)
+        fh.close()
+        child = Child(name, proc, log)
+        self.children.append(child)
+        return child
+
+    def _failed(self) -> Child | None:
+        return next((c for c in self.children if c.proc.poll() not in (None, 0)), None)
+
+    def _stop(self, children: list[Child]) -> None:
+        for c in children:
+            if c.proc.poll() is None:
+                c.peak_rss_mb = _peak_rss_mb(c.proc.pid)
+                c.proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + STOP_TIMEOUT_S
+        for c in children:
+            try:
+                c.proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                c.proc.kill()
+                c.proc.wait()
+
+    def _on_signal(self, signum: int, _frame: object) -> None:
+        self.interrupted = True
+
+    def run(self) -> BringupResult:
+        self.logs.mkdir(parents=True, exist_ok=True)
+        stats_file = self.bag / "logs" / "plant_stats.json"
+        progress_file = self.bag / "logs" / "plant_progress.txt"
+        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        bar = ProgressBar("station keeping (sim time)", enabled=not self.quiet)
+        params = self._write_params({
+            "recorder_node": {"output_dir": str(self.bag.parent), "bag_name": self.bag.name},
+            self.controller: {"wait_for_nodes": ["recorder_node"]},
+            "plant_node": {"stats_file": str(stats_file), "progress_file": str(progress_file),
+                           "wait_for_nodes": ["recorder_node"]},
+        })
+        try:
+            recorder = self._start("recorder_node", params)
+            others = [self._start("wave_spectrum_node", params),
+                      self._start(self.controller, params)]
+            plant = self._start("plant_node", params)
+            while plant.proc.poll() is None and not self.interrupted:
+                bad = self._failed()
+                if bad is not None:
+                    break
+                time.sleep(0.2)
+                try:
+                    done, total = map(int, progress_file.read_text().split())
+                    bar(done, total)
+                except (OSError, ValueError):
+                    pass
+            time.sleep(0.5)  # let the recorder take the plant's last messages
+            self._stop([plant, *others])
+            self._stop([recorder])
+        finally:
+            for s, handler in old.items():
+                signal.signal(s, handler)
+            for c in self.children:
+                if c.proc.poll() is None:
+                    c.proc.kill()
+        progress_file.unlink(missing_ok=True)
+        codes = {c.name: c.proc.returncode for c in self.children}
+        stats: dict[str, float] = {}
+        if stats_file.is_file():
+            stats = json.loads(stats_file.read_text())
+        rss = {c.name: c.peak_rss_mb for c in self.children}
+        if "peak_rss_mb" in stats:
+            rss["plant_node"] = float(stats["peak_rss_mb"])
+        failed = {n: c for n, c in codes.items() if c not in (0, None)}
+        if failed and not self.interrupted:
+            name = next(iter(failed))
+            child = next(c for c in self.children if c.name == name)
+            raise InputError(f"{name} exited with code {failed[name]}: "
+                             f"{_tail(child.log, 1)} (log: {child.log})")
+        metrics = None
+        if (self.bag / "metadata.yaml").is_file():
+            try:
+                metrics = compute_metrics(run_from_bag(self.bag, controller=self.controller))
+            except InputError:
+                metrics = None
+        return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted)
+
+
+def format_result(res: BringupResult, controller: str) -> str:
+    lines = []
+    if res.metrics is not None:
+        lines.append(format_table([(controller, res.metrics)],
+                                  title=f"Recorded run {res.bag}"))
+    s = res.plant_stats
+    if s:
+        lines.append(
+            f"plant: {s['steps']} steps = {s['sim_time_s']:.1f} s sim time in "
+            f"{s['wall_time_s']:.1f} s wall (real-time factor {s['real_time_factor']:.1f}), "
+            f"odometry -> command latency median {s['latency_ms_median']:.2f} ms, "
+            f"p99 {s['latency_ms_p99']:.2f} ms, timeouts {s['command_timeouts']}")
+    rss = ", ".join(f"{n} {v:.0f} MB" for n, v in res.peak_rss_mb.items() if v == v)
+    if rss:
+        lines.append(f"peak memory: {rss}")
+    lines.append(f"bag: {res.bag} (logs in {res.bag / 'logs'})")
+    if res.interrupted:
+        lines.append("interrupted: every node stopped, the bag holds the run so far")
+    return "\n".join(lines)

@@ -1,0 +1,96 @@
+"""Array layouts of the stack's std_msgs/Float64MultiArray messages (ROS-free).
+
+The one definition of each layout, used by the nodes (to build messages) and by
+the bag tools (to read recorded ones, duck-typed: anything with
+``layout.dim[i].label/size``, ``layout.data_offset`` and ``data``).
+
+Spectrum: ``layout.data_offset = 2`` header values ``[depth_m, reference_time_s]``
+(reference time in the stack's clock, seconds), then an ``n x 4`` row-major
+matrix; ``dim[0]`` is ``component`` (size n, stride 4n) and ``dim[1]`` is
+``field`` (size 4, stride 4) labelled ``field:period_s,height_m,phase_rad,direction_rad``.
+
+Thruster command: six values u1..u6 in [-1, 1] (fraction of full thrust, see
+``core.vehicle``), one dim labelled ``thruster:u1,u2,u3,u4,u5,u6``: the layout a
+real vLBV300 driver takes.
+
+``sim/wave_state``: ``[eta_m, vx, vz, ax, az]``, the plant's truth at the vehicle
+(surface elevation above it, particle velocity and acceleration), published
+right after each odometry message and valid at its stamp.
+
+``controller/status``: ``[stamp_s, solve_time_s, cost, iterations, converged,
+effort_x, effort_z]`` per control tick.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .core.errors import InputError
+from .core.waves import SeaState
+
+SPECTRUM_FIELDS = ("period_s", "height_m", "phase_rad", "direction_rad")
+SPECTRUM_HEADER = ("depth_m", "reference_time_s")
+SPECTRUM_FIELD_LABEL = "field:" + ",".join(SPECTRUM_FIELDS)
+THRUSTER_LABEL = "thruster:u1,u2,u3,u4,u5,u6"
+WAVE_STATE_FIELDS = ("eta_m", "vx_m_s", "vz_m_s", "ax_m_s2", "az_m_s2")
+WAVE_STATE_LABEL = "wave_state:" + ",".join(WAVE_STATE_FIELDS)
+STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
+                 "effort_z")
+STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
+
+Dim = tuple[str, int, int]  # (label, size, stride)
+
+
+class MessageError(ValueError):
+    """A message that does not follow the documented layout."""
+
+
+def spectrum_layout(sea: SeaState) -> tuple[list[Dim], int, list[float]]:
+    """(dims, data_offset, data) of a sea in the spectrum layout."""
+    n = sea.n_components
+    table = np.column_stack([sea.period_s, sea.height_m, sea.phase_rad, sea.direction_rad])
+    dims = [("component", n, 4 * n), (SPECTRUM_FIELD_LABEL, 4, 4)]
+    return dims, len(SPECTRUM_HEADER), [float(sea.depth_m), float(sea.reference_time_s),
+                                        *table.ravel().tolist()]
+
+
+def spectrum_from(msg: Any, name: str = "wave/spectrum") -> SeaState:
+    """Decode and validate a spectrum message (raises :class:`MessageError`)."""
+    dims = list(msg.layout.dim)
+    if len(dims) != 2 or dims[0].label != "component" or \
+            dims[1].label != SPECTRUM_FIELD_LABEL or dims[1].size != 4:
+        raise MessageError(f"spectrum layout must be component x {SPECTRUM_FIELD_LABEL}")
+    n, off = int(dims[0].size), int(msg.layout.data_offset)
+    data = np.asarray(msg.data, dtype=float)
+    if off != len(SPECTRUM_HEADER) or data.size != off + 4 * n or n == 0:
+        raise MessageError(f"spectrum data has {data.size} values, expected {off} + 4 x {n}")
+    table = data[off:].reshape(n, 4)
+    try:
+        return SeaState(period_s=table[:, 0], height_m=table[:, 1], phase_rad=table[:, 2],
+                        direction_rad=table[:, 3], depth_m=float(data[0]),
+                        reference_time_s=float(data[1]), name=name)
+    except InputError as exc:
+        raise MessageError(str(exc)) from None
+
+
+def command_from(msg: Any) -> tuple[np.ndarray, bool]:
+    """Six thruster commands, clamped to [-1, 1]; returns (command, was_clamped).
+
+    Raises :class:`MessageError` for the wrong length or non-finite values.
+    """
+    data = np.asarray(msg.data, dtype=float)
+    if data.shape != (6,):
+        raise MessageError(f"expected 6 thruster commands, got {data.size}")
+    if not np.all(np.isfinite(data)):
+        raise MessageError("thruster commands must be finite")
+    clamped = np.clip(data, -1.0, 1.0)
+    return clamped, bool(np.any(clamped != data))
+
+
+def status_values(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
+                  converged: bool, efforts: np.ndarray) -> list[float]:
+    return [stamp_s, solve_time_s, cost if math.isfinite(cost) else math.nan,
+            float(iterations), 1.0 if converged else 0.0, float(efforts[0]), float(efforts[1])]

@@ -1,0 +1,1 @@
+"""rclpy nodes: thin adapters (parameters in, messages <-> arrays, call the core)."""

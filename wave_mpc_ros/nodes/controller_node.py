@@ -1,0 +1,281 @@
+"""The controller nodes (mpc_node, pd_node, drift_node): odometry in, thruster commands out.
+
+Each runs its control law at ``rate_hz`` of the node clock (sim time under
+``use_sim_time``). A tick computes from the latest odometry, at the
+odometry's own stamp, as soon as both the tick's time and fresh odometry are
+there: the node clock's timer fires the tick, and an odometry message whose
+stamp reaches the next tick fires it too. In lockstep the plant holds time
+until the command arrives, so every tick sees the odometry of its own time and
+a run is deterministic; in real time a driver's faster odometry is simply
+sub-sampled. Odometry older than ``max_odom_age_s`` is not used (a warning).
+
+Tunable parameters (gains, horizon, iteration limits) may change at run time:
+they are checked, then applied between ticks; a bad value is rejected with the
+reason.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from nav_msgs.msg import Odometry, Path
+from rclpy.clock import Clock, ClockType
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+
+from ..core.controllers import (
+    Controller,
+    ControlResult,
+    DriftController,
+    LwtStepModel,
+    PaperMPC,
+    PaperStepModel,
+    PDController,
+)
+from ..core.vehicle import TABLE_I
+from . import interfaces as itf
+from .params import (
+    ParameterError,
+    accept,
+    declare_choice,
+    declare_float,
+    declare_int,
+    declare_strings,
+    reject,
+)
+from .runtime import StackNode
+
+EPS_S = 1e-6
+
+
+class ControllerNode(StackNode):
+    """Common plumbing; subclasses build the core controller and list tunables."""
+
+    needs_sea = False
+    tunables: tuple[str, ...] = ()
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self.rate = declare_float(self, "rate_hz", 5.0, 0.1, 1000.0, "control rate [Hz]",
+                                  read_only=True)
+        self.period = 1.0 / self.rate
+        self.target = (
+            declare_float(self, "target_x_m", 0.0, -1e4, 1e4, "station x [m]", read_only=True),
+            declare_float(self, "target_z_m", -15.0, -1e4, 0.0, "station z [m]", read_only=True),
+        )
+        self.max_age = declare_float(self, "max_odom_age_s", 1.0, 0.0, 3600.0,
+                                     "oldest odometry a tick may use [s]", read_only=False)
+        self.wait_for = declare_strings(
+            self, "wait_for_nodes", [],
+            "publish the first command only once these nodes listen to it")
+        self.outputs_ok = False
+        self.declare_own()
+        self.controller = self.make_controller()
+        self.odom: tuple[float, np.ndarray] | None = None
+        self.due_s = -math.inf
+        self.pending: dict[str, Any] = {}
+        self.ticks = 0
+
+        self.pub_cmd = self.create_publisher(Float64MultiArray, itf.TOPIC_COMMAND,
+                                             itf.QOS_RELIABLE)
+        self.pub_status = self.create_publisher(Float64MultiArray, itf.TOPIC_STATUS,
+                                                itf.QOS_RELIABLE)
+        self.pub_path = (self.create_publisher(Path, itf.TOPIC_PATH, itf.QOS_RELIABLE)
+                         if self.needs_sea else None)
+        self.create_subscription(Odometry, itf.TOPIC_ODOM, self._on_odom, itf.QOS_RELIABLE)
+        if self.needs_sea:
+            self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
+                                     itf.QOS_LATCHED)
+        self.add_on_set_parameters_callback(self._on_set)
+        self.create_timer(self.period, self._tick)
+        # Start-up retries on the wall clock: sim time may stand still until we answer.
+        self._startup_timer = self.create_timer(0.05, self._maybe_compute,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f"{self.controller.name} at {self.rate:g} Hz, target "
+                               f"({self.target[0]:g}, {self.target[1]:g}) m")
+
+    # -- subclass hooks ------------------------------------------------------
+
+    def declare_own(self) -> None:
+        """Declare the controller's own parameters."""
+
+    def make_controller(self) -> Controller:
+        raise NotImplementedError
+
+    def check(self, changes: dict[str, Any]) -> str | None:
+        """Reason to reject a runtime change, or None."""
+        return None
+
+    def apply(self, changes: dict[str, Any]) -> None:
+        """Apply accepted runtime changes (between ticks)."""
+        for name, value in changes.items():
+            setattr(self, name, value)
+        sea = self.controller.sea
+        self.controller = self.make_controller()
+        self.controller.set_sea(sea)
+
+    # -- callbacks -----------------------------------------------------------
+
+    def _on_set(self, params: list[Parameter]) -> object:
+        changes = {p.name: p.value for p in params}
+        fixed = [n for n in changes if n not in self.tunables and n != "max_odom_age_s"
+                 and n != "use_sim_time"]
+        if fixed:
+            return reject(f"{', '.join(fixed)} cannot change at run time")
+        reason = self.check(changes)
+        if reason:
+            return reject(reason)
+        if "max_odom_age_s" in changes:
+            self.max_age = float(changes.pop("max_odom_age_s"))
+        changes.pop("use_sim_time", None)
+        self.pending.update(changes)
+        return accept()
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self.odom = itf.odom_to_state(msg)
+        self._maybe_compute()
+
+    def _on_sea(self, msg: Float64MultiArray) -> None:
+        try:
+            sea = itf.msg_to_spectrum(msg)
+        except itf.MessageError as exc:
+            self.get_logger().error(f"rejected wave spectrum: {exc}", throttle_duration_sec=5.0)
+            return
+        self.controller.set_sea(sea)
+        self._maybe_compute()
+
+    def _tick(self) -> None:
+        self._maybe_compute()
+
+    def _maybe_compute(self) -> None:
+        if self.odom is None or self.done.done():
+            return
+        stamp, state = self.odom
+        if stamp < self.due_s - EPS_S:
+            return  # this tick is served
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if now - stamp > self.max_age:
+            self.get_logger().warning(f"odometry is {now - stamp:.2f} s old: no command",
+                                      throttle_duration_sec=2.0)
+            return
+        if not self.outputs_ok:
+            outputs = [self.pub_cmd, self.pub_status] + ([self.pub_path] if self.pub_path else [])
+            missing = self.outputs_ready(outputs, self.wait_for)
+            if missing:
+                self.get_logger().info(f"waiting for {', '.join(missing)}",
+                                       throttle_duration_sec=5.0)
+                return
+            self.outputs_ok = True
+            self._startup_timer.cancel()
+        if self.needs_sea and self.controller.sea is None:
+            self.get_logger().warning(f"waiting for the wave spectrum on {itf.TOPIC_SPECTRUM}",
+                                      throttle_duration_sec=2.0)
+            return
+        if self.pending:
+            changes, self.pending = self.pending, {}
+            self.apply(changes)
+            self.get_logger().info(f"applied {changes}")
+        result = self.controller.compute(stamp, state)
+        self.publish(stamp, result)
+        self.due_s = stamp + self.period
+        self.ticks += 1
+
+    def publish(self, stamp: float, res: ControlResult) -> None:
+        self.pub_cmd.publish(itf.command_to_msg(res.command))
+        self.pub_status.publish(itf.status_to_msg(stamp, res.solve_time_s, res.cost,
+                                                  res.iterations, res.converged, res.efforts))
+        if self.pub_path is not None and res.predicted_xz is not None:
+            self.pub_path.publish(itf.path_to_msg(stamp, self.period, res.predicted_xz))
+
+
+class DriftNode(ControllerNode):
+    """Zero thrust every tick: the paper's free-floating reference, as a node."""
+
+    def __init__(self) -> None:
+        super().__init__("drift_node")
+
+    def make_controller(self) -> Controller:
+        return DriftController(self.target, self.period)
+
+
+class PDNode(ControllerNode):
+    """The PD baseline (paper gains by default)."""
+
+    tunables = ("kp_x", "kp_z", "kd_x", "kd_z")
+
+    def __init__(self) -> None:
+        super().__init__("pd_node")
+
+    def declare_own(self) -> None:
+        self.kp_x = declare_float(self, "kp_x", 1.4, 0.0, 100.0, "proportional gain x [1/m]",
+                                  read_only=False)
+        self.kp_z = declare_float(self, "kp_z", 1.8, 0.0, 100.0, "proportional gain z [1/m]",
+                                  read_only=False)
+        self.kd_x = declare_float(self, "kd_x", 2.7, 0.0, 1000.0, "derivative gain x",
+                                  read_only=False)
+        self.kd_z = declare_float(self, "kd_z", 3.2, 0.0, 1000.0, "derivative gain z",
+                                  read_only=False)
+        self.derivative = declare_choice(
+            self, "derivative", "difference", ("difference", "velocity"),
+            "de = change of the error per step (paper), or -velocity (Kd in s)")
+
+    def make_controller(self) -> Controller:
+        return PDController((self.kp_x, self.kp_z), (self.kd_x, self.kd_z),
+                            derivative=self.derivative,  # type: ignore[arg-type]
+                            target_xz=self.target, dt_s=self.period)
+
+    def apply(self, changes: dict[str, Any]) -> None:
+        for name, value in changes.items():
+            setattr(self, name, float(value))
+        assert isinstance(self.controller, PDController)
+        self.controller.kp = np.array([self.kp_x, self.kp_z])
+        self.controller.kd = np.array([self.kd_x, self.kd_z])
+
+
+class MPCNode(ControllerNode):
+    """Model predictive control with the wave forecast."""
+
+    needs_sea = True
+    tunables = ("horizon_s", "max_iterations", "tolerance", "input_weight")
+
+    def __init__(self) -> None:
+        super().__init__("mpc_node")
+
+    def declare_own(self) -> None:
+        self.algorithm = declare_choice(self, "controller", "paper", ("paper",),
+                                        "MPC algorithm")
+        self.physics = declare_choice(self, "physics", "default", ("default", "paper"),
+                                      "prediction model: corrected physics or the original's")
+        self.horizon_s = declare_float(self, "horizon_s", 0.8, 0.001, 120.0,
+                                       "prediction horizon, a multiple of 1/rate_hz [s]",
+                                       read_only=False)
+        self.max_iterations = declare_int(self, "max_iterations", 10_000, 1, 10_000_000,
+                                          "optimiser iteration cap per tick", read_only=False)
+        self.tolerance = declare_float(self, "tolerance", 0.005, 1e-12, 1.0,
+                                       "exit criterion on |delta| (the paper's 5 mm)",
+                                       read_only=False)
+        self.input_weight = declare_float(self, "input_weight", 0.0, 0.0, 1e6,
+                                          "weight of u^2 in the cost (eq. (1) has 1)",
+                                          read_only=False)
+        reason = self._horizon_reason(self.horizon_s)
+        if reason:
+            raise ParameterError(f"parameter horizon_s: {reason}")
+
+    def _horizon_reason(self, horizon_s: float) -> str | None:
+        steps = horizon_s * self.rate
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            return f"{horizon_s:g} s is not a whole multiple of the {self.period:g} s tick"
+        return None
+
+    def check(self, changes: dict[str, Any]) -> str | None:
+        if "horizon_s" in changes:
+            return self._horizon_reason(float(changes["horizon_s"]))
+        return None
+
+    def make_controller(self) -> Controller:
+        model = PaperStepModel() if self.physics == "paper" else LwtStepModel(TABLE_I)
+        return PaperMPC(model, horizon_s=self.horizon_s, dt_s=self.period,
+                        target_xz=self.target, tolerance=self.tolerance,
+                        max_iterations=int(self.max_iterations), input_weight=self.input_weight)

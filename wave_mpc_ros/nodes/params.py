@@ -1,0 +1,84 @@
+"""Declaring node parameters with a description and a range, in one way for all nodes.
+
+Out-of-range values (from a params file, ``-p`` or a later ``set_parameters``)
+are rejected by rclpy against the declared range; choices and cross-field rules
+are checked here and end the node with one line naming the parameter.
+Parameters are read-only unless declared ``read_only=False``, which a node does
+only for those it really applies at run time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+
+class ParameterError(ValueError):
+    """A parameter value the node cannot run with."""
+
+
+def declare_float(node: Node, name: str, default: float, lo: float, hi: float,
+                  description: str, *, read_only: bool = True) -> float:
+    desc = ParameterDescriptor(
+        description=f"{description} [{lo:g}, {hi:g}]", read_only=read_only,
+        floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi))])
+    return float(node.declare_parameter(name, float(default), desc).value)
+
+
+def declare_int(node: Node, name: str, default: int, lo: int, hi: int, description: str,
+                *, read_only: bool = True) -> int:
+    desc = ParameterDescriptor(description=f"{description} [{lo}, {hi}]", read_only=read_only,
+                               integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
+    return int(node.declare_parameter(name, int(default), desc).value)
+
+
+def declare_bool(node: Node, name: str, default: bool, description: str,
+                 *, read_only: bool = True) -> bool:
+    desc = ParameterDescriptor(description=description, read_only=read_only)
+    return bool(node.declare_parameter(name, bool(default), desc).value)
+
+
+def declare_choice(node: Node, name: str, default: str, choices: Sequence[str],
+                   description: str, *, read_only: bool = True) -> str:
+    desc = ParameterDescriptor(description=f"{description} (one of: {', '.join(choices)})",
+                               read_only=read_only,
+                               additional_constraints=f"one of: {', '.join(choices)}")
+    value = str(node.declare_parameter(name, default, desc).value)
+    if value not in choices:
+        raise ParameterError(f"parameter {name}: {value!r} is not one of {', '.join(choices)}")
+    return value
+
+
+def declare_string(node: Node, name: str, default: str, description: str,
+                   *, read_only: bool = True) -> str:
+    desc = ParameterDescriptor(description=description, read_only=read_only)
+    return str(node.declare_parameter(name, default, desc).value)
+
+
+def declare_strings(node: Node, name: str, default: Sequence[str], description: str,
+                    *, read_only: bool = True) -> list[str]:
+    desc = ParameterDescriptor(description=description, read_only=read_only)
+    value = node.declare_parameter(name, Parameter.Type.STRING_ARRAY if not default
+                                   else list(default), desc).value
+    return [] if value is None else [str(v) for v in value]
+
+
+def reject(reason: str) -> SetParametersResult:
+    return SetParametersResult(successful=False, reason=reason)
+
+
+def accept() -> SetParametersResult:
+    return SetParametersResult(successful=True)
+
+
+def values(params: Sequence[Parameter[Any]]) -> dict[str, Any]:
+    return {p.name: p.value for p in params}

@@ -1,0 +1,291 @@
+"""plant_node: the simulated vLBV300 under the true sea; the stack's clock.
+
+Subscribes to ``thrusters/cmd`` (six commands in [-1, 1]) and the true sea on
+``wave/spectrum/truth``; publishes ``odom``, ``sim/wave_state`` and ``/clock``.
+
+``mode=lockstep``: the plant publishes odometry for step k and advances only
+when the next command arrives (the first command received after that
+odometry is step k's), so a run is as fast as the controller and
+deterministic. If no command comes within ``command_timeout_s`` of wall time
+it applies zero thrust, warns and goes on. ``mode=realtime``: steps every
+``dt_s`` of wall time with the latest command (zero before the first one); a
+command older than ``command_timeout_s`` is replaced by zero thrust (with a
+warning), and the step is taken all the same.
+
+Its own timers run on the steady clock, whatever ``use_sim_time`` says: it is
+the source of sim time. After ``duration_s`` (0 = forever) it writes its
+statistics (``stats_file``) and exits with code 0.
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import time
+from pathlib import Path
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Float64MultiArray
+
+from ..core.constants import ns_from_seconds, seconds_from_ns
+from ..core.plants import LwtPlant, PaperPlant, Plant
+from ..core.seastate_io import write_text_atomic
+from ..core.vehicle import TABLE_I
+from . import interfaces as itf
+from .params import (
+    declare_bool,
+    declare_choice,
+    declare_float,
+    declare_int,
+    declare_string,
+    declare_strings,
+)
+from .runtime import StackNode, main_for
+
+
+class PlantNode(StackNode):
+    def __init__(self) -> None:
+        super().__init__("plant_node")
+        self.mode = declare_choice(self, "mode", "lockstep", ("lockstep", "realtime"),
+                                   "advance on each command, or on the wall clock")
+        self.dt = declare_float(self, "dt_s", 0.2, 0.001, 10.0, "integration / control step [s]",
+                                read_only=True)
+        self.duration = declare_float(self, "duration_s", 240.0, 0.0, 1e7,
+                                      "simulated time before the plant exits, 0 = forever [s]",
+                                      read_only=True)
+        self.t0 = declare_float(self, "start_time_s", 0.0, 0.0, 1e9,
+                                "sim time of the first sample [s]", read_only=True)
+        physics = declare_choice(self, "physics", "default", ("default", "paper"),
+                                 "corrected physics, or the paper's original simulator")
+        integrator = declare_choice(self, "integrator", "rk4", ("rk4", "rk45"),
+                                    "integrator of the default physics")
+        substeps = declare_int(self, "substeps", 4, 1, 1000, "RK4 sub-steps per step",
+                               read_only=True)
+        x0 = declare_float(self, "initial_x_m", 0.0, -1e4, 1e4, "start position x [m]",
+                           read_only=True)
+        z0 = declare_float(self, "initial_z_m", -15.0, -1e4, 0.0, "start position z [m]",
+                           read_only=True)
+        self.timeout = declare_float(self, "command_timeout_s", 10.0, 0.01, 3600.0,
+                                     "wall time without a command before zero thrust [s]")
+        fk = declare_bool(self, "froude_krylov", False, "add the Froude-Krylov force",
+                          read_only=True)
+        conv = declare_bool(self, "convective_acceleration", False,
+                            "use the material particle acceleration", read_only=True)
+        self.stats_file = declare_string(self, "stats_file", "",
+                                         "write run statistics (JSON) here at exit")
+        self.progress_file = declare_string(self, "progress_file", "",
+                                            "keep 'steps_done steps_total' up to date here")
+        self.progress_every = 1
+        self.wait_for = declare_strings(
+            self, "wait_for_nodes", [],
+            "start only when these nodes subscribe to odom, /clock and sim/wave_state")
+        self.ack_timeout_s = 2.0
+        self.waited_since = time.monotonic()
+        self.physics, self.integrator, self.substeps = physics, integrator, substeps
+        self.t0_ns, self.dt_ns = ns_from_seconds(self.t0), ns_from_seconds(self.dt)
+        self.fk, self.conv = fk, conv
+        self.state = np.array([x0, z0, 0.0, 0.0])
+        self.n_steps = round(self.duration / self.dt) if self.duration > 0 else 0
+        self.progress_every = max(1, self.n_steps // 200)
+        self.k = 0
+        self.plant: Plant | None = None
+        self.waiting = False
+        self.sent_wall = 0.0
+        self.last_republish = 0.0
+        self.latencies: list[float] = []
+        self.timeouts = 0
+        self.rejected = 0
+        self.latest_cmd = np.zeros(6)
+        self.latest_cmd_wall = -np.inf
+        self.wall_start = 0.0
+        self.started = False
+
+        self.pub_odom = self.create_publisher(Odometry, itf.TOPIC_ODOM, itf.QOS_RELIABLE)
+        self.pub_clock = self.create_publisher(ClockMsg, itf.TOPIC_CLOCK, itf.QOS_RELIABLE)
+        self.pub_wave = self.create_publisher(Float64MultiArray, itf.TOPIC_WAVE_STATE,
+                                              itf.QOS_RELIABLE)
+        self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH, self._on_sea,
+                                 itf.QOS_LATCHED)
+        self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND, self._on_command,
+                                 itf.QOS_RELIABLE)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self.mode == "lockstep":
+            self.create_timer(0.05, self._lockstep_watchdog, clock=steady)
+        else:
+            self.create_timer(self.dt, self._realtime_tick, clock=steady)
+        self.get_logger().info(f"{self.mode} plant, {physics} physics, dt {self.dt:g} s, "
+                               f"{self.n_steps or 'unlimited'} steps; waiting for the sea on "
+                               f"{itf.TOPIC_SPECTRUM_TRUTH}")
+
+    # -------------------------------------------------------------- inputs
+
+    def _on_sea(self, msg: Float64MultiArray) -> None:
+        if self.plant is not None:
+            return  # the truth is fixed for a run
+        try:
+            sea = itf.msg_to_spectrum(msg, "truth")
+        except itf.MessageError as exc:
+            self.get_logger().error(f"rejected true spectrum: {exc}")
+            return
+        if self.physics == "paper":
+            self.plant = PaperPlant(sea, kinematics="robot")
+        else:
+            self.plant = LwtPlant(sea, TABLE_I, integrator=self.integrator,  # type: ignore[arg-type]
+                                  substeps=self.substeps, froude_krylov=self.fk,
+                                  convective_acceleration=self.conv)
+        self.plant.reset()
+        self.get_logger().info(f"sea received: {sea.n_components} components, "
+                               f"depth {sea.depth_m:g} m")
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        try:
+            command, clamped = itf.msg_to_command(msg)
+        except itf.MessageError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f"rejected thruster command: {exc}",
+                                      throttle_duration_sec=1.0)
+            return
+        if clamped:
+            self.get_logger().warning("thruster command outside [-1, 1]: clamped",
+                                      throttle_duration_sec=1.0)
+        if self.mode == "realtime":
+            self.latest_cmd, self.latest_cmd_wall = command, time.monotonic()
+            if self.waiting:  # the first command after an odometry: its latency
+                self.waiting = False
+                self.latencies.append(time.perf_counter() - self.sent_wall)
+        elif self.waiting:
+            self.latencies.append(time.perf_counter() - self.sent_wall)
+            self._advance(command)
+
+    # -------------------------------------------------------------- stepping
+
+    @property
+    def t(self) -> float:
+        return seconds_from_ns(self.t0_ns + self.k * self.dt_ns)
+
+    def _publish_sample(self) -> None:
+        assert self.plant is not None
+        t = self.t
+        kin = self.plant.kinematics(t, self.state)
+        eta = float(self.plant.field.eta(self.state[0], t))
+        self.pub_clock.publish(ClockMsg(clock=itf.seconds_to_time(t)))
+        self.pub_odom.publish(itf.state_to_odom(t, self.state))
+        self.pub_wave.publish(itf.wave_state_to_msg(eta, kin))
+
+    def _integrate(self, command: np.ndarray) -> bool:
+        assert self.plant is not None
+        new = self.plant.step(self.t, self.state, command, self.dt)
+        if not np.all(np.isfinite(new)):
+            self.get_logger().error(f"non-finite vehicle state at t = {self.t:.2f} s; stopping")
+            self._finish(1)
+            return False
+        self.state = new
+        self.k += 1
+        if self.progress_file and self.k % self.progress_every == 0:
+            write_text_atomic(Path(self.progress_file), f"{self.k} {self.n_steps}\n")
+        if self.n_steps and self.k >= self.n_steps:
+            self._publish_sample()
+            self._finish(0)
+            return False
+        return True
+
+    def _advance(self, command: np.ndarray) -> None:
+        self.waiting = False
+        if self._integrate(command):
+            self._send()
+
+    def _send(self) -> None:
+        self._publish_sample()
+        self.waiting = True
+        self.sent_wall = time.perf_counter()
+        self.last_republish = self.sent_wall
+
+    def _lockstep_watchdog(self) -> None:
+        if self.plant is None or self.done.done():
+            return
+        if self.k == 0 and not self.waiting:
+            # Start once a controller listens and talks, so step 0 is not lost.
+            if (self.pub_odom.get_subscription_count() > 0
+                    and self.count_publishers(itf.TOPIC_COMMAND) > 0 and self._peers_ready()):
+                self.wall_start = time.perf_counter()
+                self._send()
+            return
+        if not self.waiting:
+            return
+        now = time.perf_counter()
+        if now - self.sent_wall > self.timeout:
+            self.timeouts += 1
+            self.get_logger().warning(
+                f"no thruster command for t = {self.t:.2f} s within {self.timeout:g} s: "
+                "zero thrust")
+            self._advance(np.zeros(6))
+        elif now - self.last_republish > 1.0:
+            self.last_republish = now  # a controller that missed it (startup) gets it again
+            self._publish_sample()
+
+    def _peers_ready(self) -> bool:
+        """Every node of ``wait_for_nodes`` listens, and every listener is matched."""
+        missing = self.outputs_ready((self.pub_odom, self.pub_clock, self.pub_wave),
+                                     self.wait_for)
+        if missing and time.monotonic() - self.waited_since > 5.0:
+            self.waited_since = time.monotonic()
+            self.get_logger().warning(f"waiting for {', '.join(sorted(set(missing)))}")
+        return not missing
+
+    def _realtime_tick(self) -> None:
+        if self.plant is None or self.done.done():
+            return
+        if not self.started:
+            if self._peers_ready():
+                self.started = True
+                self.wall_start = time.perf_counter()
+                self._send()
+            return
+        age = time.monotonic() - self.latest_cmd_wall
+        command = self.latest_cmd
+        if age > self.timeout:
+            self.timeouts += 1
+            self.get_logger().warning(f"latest thruster command is {age:.2f} s old: zero thrust",
+                                      throttle_duration_sec=1.0)
+            command = np.zeros(6)
+        if self._integrate(command):
+            self._send()
+
+    # -------------------------------------------------------------- end
+
+    def stats(self) -> dict[str, float]:
+        wall = time.perf_counter() - self.wall_start if self.wall_start else 0.0
+        lat = np.asarray(self.latencies) * 1e3
+        return {
+            "mode": self.mode, "steps": self.k, "sim_time_s": self.k * self.dt,
+            "wall_time_s": wall, "real_time_factor": (self.k * self.dt / wall) if wall else 0.0,
+            "latency_ms_median": float(np.median(lat)) if lat.size else float("nan"),
+            "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else float("nan"),
+            "latency_ms_max": float(lat.max()) if lat.size else float("nan"),
+            "command_timeouts": self.timeouts, "rejected_commands": self.rejected,
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        }  # type: ignore[return-value]
+
+    def _finish(self, code: int) -> None:
+        stats = self.stats()
+        self.get_logger().info(
+            f"done: {stats['steps']} steps, {stats['sim_time_s']:.1f} s sim in "
+            f"{stats['wall_time_s']:.1f} s wall (x{stats['real_time_factor']:.1f}), "
+            f"latency median {stats['latency_ms_median']:.2f} ms, timeouts "
+            f"{stats['command_timeouts']}")
+        if self.stats_file:
+            write_text_atomic(Path(self.stats_file), json.dumps(stats, indent=2) + "\n")
+        # Exit only once the last samples are delivered (reliable), or the recorder misses them.
+        for pub in (self.pub_odom, self.pub_clock, self.pub_wave):
+            pub.wait_for_all_acked(Duration(seconds=self.ack_timeout_s))
+        self.finish(code)
+
+
+main = main_for(PlantNode)
+
+if __name__ == "__main__":
+    main()

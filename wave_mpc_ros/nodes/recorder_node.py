@@ -1,0 +1,131 @@
+"""recorder_node: record every topic of the run to a rosbag2 MCAP bag (see :mod:`bags`).
+
+Subscribes at once to the stack's documented topics (with their documented
+QoS), so a run is recorded from its first message, and discovers every other
+topic continually, subscribing to each (raw CDR, no deserialisation) with a
+QoS every publisher can serve: reliable and transient-local only when all
+publishers offer it, so latched topics are recorded from their first message. Log times are the
+node clock (sim time under ``use_sim_time``). Finished chunks are flushed every
+``flush_period_s`` of wall time; SIGINT/SIGTERM close the bag cleanly (footer,
+summary, ``metadata.yaml``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+from rclpy.clock import Clock, ClockType
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .. import topics as stack_topics
+from ..bags import DEFAULT_CHUNK_BYTES, BagWriter, default_bag_name, qos_profiles_yaml
+from .interfaces import documented_topics
+from .params import ParameterError, declare_float, declare_int, declare_string, declare_strings
+from .runtime import StackNode, main_for
+
+
+def message_class(type_name: str) -> type | None:
+    """The Python class of 'pkg/msg/Type', or None if that package is not installed."""
+    try:
+        pkg, kind, name = type_name.split("/")
+        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    except (ValueError, ImportError, AttributeError):
+        return None
+
+
+class RecorderNode(StackNode):
+    def __init__(self) -> None:
+        super().__init__("recorder_node")
+        out_dir = declare_string(self, "output_dir", "bags", "folder the bag folder goes in")
+        name = declare_string(self, "bag_name", "", "bag folder name ('' = run_<UTC time>)")
+        self.only = set(declare_strings(self, "topics", [], "topics to record (empty = all)"))
+        self.exclude = set(declare_strings(self, "exclude", [], "topics never recorded"))
+        chunk = declare_int(self, "chunk_bytes", DEFAULT_CHUNK_BYTES, 1024, 64 * 1024 * 1024,
+                            "uncompressed chunk size [bytes]")
+        flush = declare_float(self, "flush_period_s", 1.0, 0.05, 600.0,
+                              "wall time between forced chunk flushes [s]", read_only=True)
+        discovery = declare_float(self, "discovery_period_s", 0.2, 0.02, 60.0,
+                                  "wall time between topic discoveries [s]", read_only=True)
+        self.folder = Path(out_dir) / (name or default_bag_name())
+        try:
+            self.writer = BagWriter(self.folder, chunk_bytes=chunk)
+        except (FileExistsError, OSError) as exc:
+            raise ParameterError(f"parameter bag_name: {exc}") from None
+        self.subscribed: set[str] = set()
+        self.unknown: set[str] = set()
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(discovery, self._discover, clock=steady)
+        self.create_timer(flush, self.writer.flush, clock=steady)
+        self.get_logger().info(f"recording to {self.writer.file}")
+        self._subscribe_documented()
+        self._discover()
+
+    def _subscribe_documented(self) -> None:
+        ns = self.get_namespace()
+        for rel, (cls, qos) in documented_topics().items():
+            topic = stack_topics.qualified(rel, ns)
+            if not self._wanted(topic):
+                continue
+            type_name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+            offered = qos_profiles_yaml([{"history": qos.history.value, "depth": qos.depth,
+                                          "reliability": qos.reliability.value,
+                                          "durability": qos.durability.value}])
+            self.writer.add_topic(topic, type_name, offered)
+            self.create_subscription(cls, topic, self._recorder_for(topic), qos, raw=True)
+            self.subscribed.add(topic)
+
+    def _wanted(self, topic: str) -> bool:
+        return topic not in self.exclude and (not self.only or topic in self.only)
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscribed or topic in self.unknown or not self._wanted(topic):
+                continue
+            type_name = types[0]
+            cls = message_class(type_name)
+            if cls is None:
+                self.unknown.add(topic)
+                self.get_logger().warning(f"not recording {topic}: type {type_name} unknown")
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            profiles = [i.qos_profile for i in infos]
+            reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+            latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST, depth=1000,
+                reliability=ReliabilityPolicy.RELIABLE if reliable
+                else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                else DurabilityPolicy.VOLATILE)
+            offered = qos_profiles_yaml(
+                {"history": p.history.value, "depth": p.depth,
+                 "reliability": p.reliability.value, "durability": p.durability.value,
+                 "liveliness": p.liveliness.value} for p in profiles)
+            try:
+                self.writer.add_topic(topic, type_name, offered)
+            except LookupError as exc:
+                self.unknown.add(topic)
+                self.get_logger().warning(f"not recording {topic}: {exc}")
+                continue
+            self.create_subscription(cls, topic, self._recorder_for(topic), qos, raw=True)
+            self.subscribed.add(topic)
+
+    def _recorder_for(self, topic: str):
+        def record(data: bytes) -> None:
+            if not self.writer.closed:
+                self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+
+        return record
+
+    def close(self) -> None:
+        self.writer.close()
+        print(f"recorder_node: bag closed: {self.folder}", flush=True)
+
+
+main = main_for(RecorderNode)
+
+if __name__ == "__main__":
+    main()

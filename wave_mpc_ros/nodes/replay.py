@@ -1,0 +1,128 @@
+"""Play a rosbag2 MCAP bag back onto live topics with its original timing.
+
+Any rosbag2 MCAP bag: each channel gets a publisher of its recorded type with
+the recorded QoS (reliability, durability), and the raw CDR bytes are
+published unchanged at ``log_time`` offsets divided by ``rate``. Topics whose
+message type is not installed are skipped and reported. ``clock_hz`` > 0
+publishes ``/clock`` from the bag time (and then leaves out a recorded
+``/clock``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import rclpy
+import yaml
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from ..bags import bag_topics, iter_messages
+from ..core.errors import InputError
+from .interfaces import QOS_RELIABLE
+from .recorder_node import message_class
+
+
+def qos_from_offered(offered: str) -> QoSProfile:
+    """A subscriber-compatible publisher QoS from rosbag2's offered_qos_profiles text."""
+    reliability, durability, depth = ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE, 10
+    try:
+        profiles = yaml.safe_load(offered) or []
+    except yaml.YAMLError:
+        profiles = []
+    if isinstance(profiles, list) and profiles and isinstance(profiles[0], dict):
+        p = profiles[0]
+        if p.get("reliability") == ReliabilityPolicy.BEST_EFFORT.value:
+            reliability = ReliabilityPolicy.BEST_EFFORT
+        if p.get("durability") == DurabilityPolicy.TRANSIENT_LOCAL.value:
+            durability = DurabilityPolicy.TRANSIENT_LOCAL
+        depth = max(10, int(p.get("depth") or 0))
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
+                      durability=durability)
+
+
+@dataclass
+class ReplayReport:
+    published: Counter = field(default_factory=Counter)
+    skipped: dict[str, str] = field(default_factory=dict)
+    loops: int = 0
+    wall_s: float = 0.0
+
+
+def replay(bag: str | Path, *, rate: float = 1.0, loop: bool = False,
+           topics: Iterable[str] | None = None, clock_hz: float = 0.0,
+           wait_for_subscribers_s: float = 0.0, loops_max: int = 0) -> ReplayReport:
+    """Publish the bag's messages; returns what was published and what was skipped."""
+    if not rate > 0:
+        raise InputError(f"rate must be > 0, got {rate}", field="--rate")
+    info = bag_topics(bag)
+    wanted = set(topics) if topics else set(info)
+    missing = sorted(wanted - set(info))
+    if missing:
+        raise InputError(f"not in the bag: {', '.join(missing)} (it has "
+                         f"{', '.join(sorted(info))})", source=str(bag), field="--topics")
+    if clock_hz > 0:
+        wanted.discard("/clock")
+    report = ReplayReport()
+    rclpy.init()
+    node = rclpy.create_node("replay")
+    try:
+        pubs = {}
+        for name in sorted(wanted):
+            cls = message_class(info[name].type_name)
+            if cls is None:
+                report.skipped[name] = f"type {info[name].type_name} is not installed"
+                continue
+            pubs[name] = node.create_publisher(cls, name, qos_from_offered(info[name].qos))
+        clock_pub = node.create_publisher(ClockMsg, "/clock", QOS_RELIABLE) if clock_hz else None
+        if wait_for_subscribers_s > 0:
+            deadline = time.monotonic() + wait_for_subscribers_s
+            while time.monotonic() < deadline and not all(
+                    p.get_subscription_count() > 0 for p in pubs.values()):
+                rclpy.spin_once(node, timeout_sec=0.05)
+        start = time.monotonic()
+        while True:
+            _play_once(node, bag, pubs, clock_pub, rate, clock_hz, report)
+            report.loops += 1
+            if not loop or (loops_max and report.loops >= loops_max):
+                break
+        # Give reliable transports a moment to deliver the tail before we tear down.
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        report.wall_s = time.monotonic() - start
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return report
+
+
+def _play_once(node, bag, pubs, clock_pub, rate, clock_hz, report) -> None:
+    from builtin_interfaces.msg import Time
+
+    wall0 = time.monotonic()
+    bag0: int | None = None
+    next_clock = 0.0
+    for msg in iter_messages(bag, topics=list(pubs)):
+        if bag0 is None:
+            bag0 = msg.log_time_ns
+        due = wall0 + (msg.log_time_ns - bag0) * 1e-9 / rate
+        while True:
+            now = time.monotonic()
+            if clock_pub is not None and now >= next_clock:
+                bag_ns = bag0 + int((now - wall0) * rate * 1e9)
+                clock_pub.publish(ClockMsg(clock=Time(sec=bag_ns // 1_000_000_000,
+                                                      nanosec=bag_ns % 1_000_000_000)))
+                next_clock = now + 1.0 / clock_hz
+            if now >= due:
+                break
+            wait = due - now
+            if clock_pub is not None:
+                wait = min(wait, max(0.0, next_clock - now))
+            time.sleep(min(wait, 0.05))
+        pubs[msg.topic].publish(msg.data)
+        report.published[msg.topic] += 1

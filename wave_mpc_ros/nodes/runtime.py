@@ -1,0 +1,106 @@
+"""Process entry point shared by every node: init, one-line errors, spin, clean shutdown."""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import rclpy
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterException,
+)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
+
+from ..core.errors import InputError
+from ..core.paths import config_path
+from .params import ParameterError
+
+STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
+                  ParameterException, ParameterError, InputError)
+
+
+class StackNode(Node):
+    """A node of the stack: ``close()`` runs on every exit path; ``done`` ends the spin."""
+
+    def __init__(self, name: str, **kwargs: object) -> None:
+        super().__init__(name, **kwargs)  # type: ignore[arg-type]
+        self.done: Future[int] = Future()
+        self.exit_code = 0
+
+    def finish(self, code: int = 0) -> None:
+        """Stop spinning and exit the process with ``code``."""
+        self.exit_code = code
+        if not self.done.done():
+            self.done.set_result(code)
+
+    def close(self) -> None:
+        """Release resources (files); must not need a live ROS context."""
+
+    def outputs_ready(self, publishers: Sequence[Publisher], nodes: Sequence[str]) -> list[str]:
+        """What still keeps ``publishers`` from reaching ``nodes``: [] when ready.
+
+        Ready means each named node subscribes to every publisher's topic (the
+        graph) and every subscriber the graph knows of has matched the publisher
+        (DDS), so nothing published from now on is lost to a late match.
+        """
+        missing = []
+        for pub in publishers:
+            infos = self.get_subscriptions_info_by_topic(pub.topic_name)
+            names = {i.node_name for i in infos}
+            missing += [f"{n} on {pub.topic_name}" for n in nodes if n not in names]
+            if pub.get_subscription_count() < len(infos):
+                missing.append(f"a match on {pub.topic_name}")
+        return missing
+
+
+def resolve_file(value: str, subdir: str = "") -> Path:
+    """A user path: absolute, relative to the working directory, or a shipped config file."""
+    path = Path(os.path.expanduser(value))
+    if path.is_absolute() or path.exists():
+        return path
+    for candidate in (value, f"{subdir}/{value}" if subdir else None):
+        if candidate:
+            try:
+                return config_path(candidate)
+            except FileNotFoundError:
+                pass
+    return path  # let the reader report "no such file" on the user's own path
+
+
+def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None) -> int:
+    """Run one node in this process until SIGINT/SIGTERM or ``node.finish()``; exit code."""
+    prog = Path(sys.argv[0]).stem  # 'plant_node' for the console script and for -m
+    rclpy.init(args=list(args) if args is not None else None,
+               signal_handler_options=SignalHandlerOptions.ALL)
+    try:
+        node = factory()
+    except STARTUP_ERRORS as exc:
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin_until_future_complete(node, node.done)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return node.exit_code
+
+
+def main_for(factory: Callable[[], StackNode]) -> Callable[[], None]:
+    """A console-script ``main`` for a node class."""
+
+    def main() -> None:
+        sys.exit(run_node(factory))
+
+    return main
