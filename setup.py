@@ -26,8 +26,10 @@ setup(
     python_requires=">=3.11",
     # Pinned versions live in requirements.txt; ROS packages come from the ROS
     # install (colcon) or the ros-* wheels (pip), so they are not listed here.
-    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support"],
-    extras_require={"test": ["pytest", "ruff", "hypothesis"]},
+    install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
+                      "numba"],
+    extras_require={"test": ["pytest", "ruff", "hypothesis", "colcon-common-extensions"],
+                    "bench": ["casadi"]},
     zip_safe=True,
     maintainer="wave_mpc_ros developers",
     maintainer_email="maintainers@users.noreply.wavempcros.example",

@@ -1,4 +1,4 @@
-# Scenario 'mpc': the paper's MPC (0.8 s horizon) on Table II, corrected physics.
+# Scenario 'mpc': our fast MPC (6 s horizon) on Table II, corrected physics.
 # ROS 2 params-file format: used by launch/station_keeping.launch.py and by
 # 'wave-mpc bringup --scenario mpc'. Every parameter with its description
 # and range: 'wave-mpc describe NODE' (or 'ros2 param describe' in a full ROS install).
@@ -29,12 +29,13 @@ mpc_node:
     rate_hz: 5.0
     target_x_m: 0.0
     target_z_m: -15.0
-    controller: paper
-    physics: default
-    horizon_s: 0.8
-    tolerance: 0.005
-    max_iterations: 10000
-    input_weight: 0.0
+    controller: fast
+    horizon_s: 6.0
+    input_weight: 0.0001
+    max_iterations: 10
+    time_budget_s: 0.1
+    rti: false
+    substeps: 4
 
 recorder_node:
   ros__parameters:

@@ -1,4 +1,4 @@
-# Scenario 'noisy_mpc': the paper's MPC seeing a noisy wave field (fresh noise every 0.2 s), plant on the truth.
+# Scenario 'noisy_mpc': our fast MPC seeing a noisy wave field (fresh noise every 0.2 s), plant on the truth.
 # ROS 2 params-file format: used by launch/station_keeping.launch.py and by
 # 'wave-mpc bringup --scenario noisy_mpc'. Every parameter with its description
 # and range: 'wave-mpc describe NODE' (or 'ros2 param describe' in a full ROS install).
@@ -35,12 +35,13 @@ mpc_node:
     rate_hz: 5.0
     target_x_m: 0.0
     target_z_m: -15.0
-    controller: paper
-    physics: default
-    horizon_s: 0.8
-    tolerance: 0.005
-    max_iterations: 10000
-    input_weight: 0.0
+    controller: fast
+    horizon_s: 6.0
+    input_weight: 0.0001
+    max_iterations: 10
+    time_budget_s: 0.1
+    rti: false
+    substeps: 4
 
 recorder_node:
   ros__parameters:

@@ -4,7 +4,8 @@
     ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=pd params_file:=/my/params.yaml
 
 Starts wave_spectrum_node, plant_node, the scenario's controller node
-(mpc_node for mpc and noisy_mpc, pd_node, drift_node) and recorder_node with
+(mpc_node for mpc, mpc_paper and noisy_mpc, pd_node for pd and pd_tuned,
+drift_node) and recorder_node with
 the scenario's params file from share/wave_mpc_ros/config/, and shuts
 everything down when the plant has run its duration (the recorder then closes
 the bag). ``record:=false`` leaves the recorder out. The pip-install
@@ -23,8 +24,8 @@ from launch_ros.actions import Node
 
 from launch import LaunchDescription
 
-CONTROLLERS = {"mpc": "mpc_node", "noisy_mpc": "mpc_node", "pd": "pd_node",
-               "drift": "drift_node"}
+CONTROLLERS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "noisy_mpc": "mpc_node",
+               "pd": "pd_node", "pd_tuned": "pd_node", "drift": "drift_node"}
 
 
 def _nodes(context, *args, **kwargs):
@@ -52,7 +53,7 @@ def _nodes(context, *args, **kwargs):
 def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value="mpc",
-                              description="mpc, noisy_mpc, pd or drift"),
+                              description="mpc, mpc_paper, noisy_mpc, pd, pd_tuned or drift"),
         DeclareLaunchArgument("params_file", default_value="",
                               description="ROS 2 params file (default: the scenario's)"),
         DeclareLaunchArgument("record", default_value="true",

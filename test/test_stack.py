@@ -85,10 +85,12 @@ def test_recorded_odometry_equals_the_core_simulation_exactly(pd_bag, table2):
     np.testing.assert_array_equal(run.kinematics, ref.kinematics)
 
 
-def test_mpc_stack_equals_the_core_simulation_exactly(tmp_path, table2):
-    bag, _out = bringup(tmp_path, "mpc", 3.0)
+@pytest.mark.parametrize(("scenario", "controller"), [("mpc", "mpc"), ("mpc_paper", "mpc-paper")])
+def test_mpc_stack_equals_the_core_simulation_exactly(tmp_path, table2, scenario, controller):
+    # No wall-time budget: with one, a solve cut short under load would differ from the core.
+    bag, _out = bringup(tmp_path, scenario, 3.0, "--set", "mpc_node:time_budget_s:=0.0")
     run = run_from_bag(bag)
-    ref = simulate(make_controller("mpc-paper"), make_plant(table2, "mpc-paper"), duration_s=3.0)
+    ref = simulate(make_controller(controller), make_plant(table2, controller), duration_s=3.0)
     np.testing.assert_array_equal(run.state, ref.state)
     assert np.all(run.iterations[:15] == ref.iterations)
     assert "/mpc/predicted_path" in bag_topics(bag)

@@ -27,7 +27,8 @@ from .core.paths import config_path
 from .core.seastate_io import write_text_atomic
 from .progress import ProgressBar
 
-SCENARIOS = {"mpc": "mpc_node", "pd": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node"}
+SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
+             "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node"}
 NODE_MODULES = {
     "recorder_node": "wave_mpc_ros.nodes.recorder_node",
     "wave_spectrum_node": "wave_mpc_ros.nodes.wave_spectrum_node",

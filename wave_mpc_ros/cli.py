@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from .core.errors import InputError
-from .core.metrics import Metrics, format_table
+from .core.metrics import format_table
 from .core.paper import PAPER_TABLE_IV, load_reference_run
 from .core.paths import config_path
-from .core.scenario import CONTROLLERS, Run, run_controller
+from .core.scenario import CONTROLLERS, DEFAULT_HORIZON_S, Run, run_controller
 from .core.seastate_io import load_sea_yaml, write_text_atomic
 from .core.simulation import SimResult
 from .core.waves import SeaState
@@ -67,7 +67,7 @@ def _load_sea(arg: str | None) -> SeaState:
     return load_sea_yaml(arg)
 
 
-def _run_all(names: Sequence[str], sea: SeaState, *, paper_mode: bool, horizon_s: float,
+def _run_all(names: Sequence[str], sea: SeaState, *, paper_mode: bool, horizon_s: float | None,
              duration_s: float, dt_s: float, quiet: bool, options: dict[str, dict]) -> list[Run]:
     runs = []
     mode = "paper mode" if paper_mode else "default"
@@ -121,7 +121,13 @@ def _out_path(out: Path, name: str, many: bool) -> Path:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    _check_multiple(args.horizon, args.dt, "--horizon")
+    if args.horizon is not None:
+        _check_multiple(args.horizon, args.dt, "--horizon")
+    if args.controller is None:
+        args.controller = ["drift", "pd", "mpc-paper"] if args.paper_mode else list(CONTROLLERS)
+    if args.paper_mode and "mpc" in args.controller:
+        raise InputError("the fast MPC has no paper mode (it models the corrected physics)",
+                         field="--controller")
     _check_multiple(args.duration, args.dt, "--duration")
     if args.paper_mode and not math.isclose(args.dt, 0.2):
         raise InputError("the paper mode runs the original 0.2 s step only", field="--dt")
@@ -135,7 +141,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                     duration_s=args.duration, dt_s=args.dt, quiet=args.quiet, options=options)
     mode = "paper-faithful mode (original code's model)" if args.paper_mode else \
         "default mode (corrected physics)"
-    print(_table(runs, f"Sea: {sea.name or args.sea}, {mode}, MPC horizon {args.horizon:g} s",
+    horizons = ", ".join(f"{n} {args.horizon or DEFAULT_HORIZON_S[n]:g} s"
+                         for n in args.controller if n in DEFAULT_HORIZON_S)
+    print(_table(runs, f"Sea: {sea.name or args.sea}, {mode}"
+                 + (f", horizon {horizons}" if horizons else ""),
                  PAPER_TABLE_IV if args.paper_mode else None))
     if args.plots is not None:
         from .plots import write_run_plots
@@ -151,37 +160,125 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_compare(args: argparse.Namespace) -> int:
-    """The Table II comparison in both modes (the project's main job for now)."""
-    _check_multiple(args.horizon, 0.2, "--horizon")
-    sea = _load_sea(args.sea)
-    all_rows: list[tuple[str, Metrics]] = []
-    for paper_mode in (False, True):
-        runs = _run_all(CONTROLLERS, sea, paper_mode=paper_mode, horizon_s=args.horizon,
-                        duration_s=240.0, dt_s=0.2, quiet=args.quiet, options={})
-        title = ("Paper-faithful mode (original code's model, t = 0.2..241 s)" if paper_mode
-                 else "Default mode (corrected physics, Table I, 240 s)")
-        print(_table(runs, f"{title}; sea {sea.name}; MPC horizon {args.horizon:g} s",
-                     PAPER_TABLE_IV if paper_mode else None))
-        print()
-        all_rows += [(f"{r.name} [{'paper' if paper_mode else 'default'}]", r.metrics)
-                     for r in runs]
-        if args.plots is not None:
-            from .plots import write_run_plots
+def _bound_run(sea: SeaState, quiet: bool, window_s: float = 40.0,
+               commit_s: float = 20.0) -> Run:
+    from .core.bound import clairvoyant_bound
+    from .core.metrics import compute_metrics
 
-            prefix = "paper_" if paper_mode else "default_"
+    bound = clairvoyant_bound(sea, window_s=window_s, commit_s=commit_s,
+                              progress=ProgressBar("bound (clairvoyant)", enabled=not quiet))
+    result = bound.as_result(sea)
+    return Run("bound", result, compute_metrics(result))
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Table II: every controller and the bound (default mode), and the paper mode."""
+    sea = _load_sea(args.sea)
+    default = _run_all(CONTROLLERS, sea, paper_mode=False, horizon_s=None, duration_s=240.0,
+                       dt_s=0.2, quiet=args.quiet, options={})
+    bound = _bound_run(sea, args.quiet)
+    rows = [*default, bound]
+    print(format_table([(r.name, r.metrics) for r in rows], bound=bound.metrics,
+                       title=f"Default mode (corrected physics, Table I, 240 s), sea {sea.name}; "
+                             f"horizons: mpc-paper 0.8 s, mpc 6 s"))
+    print()
+    paper = _run_all(("drift", "pd", "mpc-paper"), sea, paper_mode=True, horizon_s=0.8,
+                     duration_s=240.0, dt_s=0.2, quiet=args.quiet, options={})
+    print(_table(paper, f"Paper-faithful mode (original code's model, t = 0.2..241 s), sea "
+                 f"{sea.name}; MPC horizon 0.8 s", PAPER_TABLE_IV))
+    print()
+    if args.plots is not None:
+        from .plots import write_run_plots
+
+        for prefix, runs, label in (("default_", rows, ""), ("paper_", paper, "paper mode")):
             paths = write_run_plots([(r.name, r.result, r.metrics) for r in runs], args.plots,
-                                    prefix=prefix, label="paper mode" if paper_mode else "")
+                                    prefix=prefix, label=label)
             print(f"plots: {', '.join(str(p) for p in paths)}\n")
-    print("Paper MPC vs PD (the paper reports 74% lower, in its metric):")
-    for mode in ("default", "paper"):
-        pd = next(m for n, m in all_rows if n == f"pd [{mode}]")
-        mpc = next(m for n, m in all_rows if n == f"mpc-paper [{mode}]")
-        cut = 100 * (1 - mpc.rms_m / pd.rms_m)
-        print(f"  {mode + ' mode:':<13} standard RMS {cut:3.0f}% lower "
-              f"({mpc.rms_m:.4f} vs {pd.rms_m:.4f} m), paper metric "
-              f"{100 * (1 - mpc.paper_metric_m / pd.paper_metric_m):3.0f}% lower "
-              f"({mpc.paper_metric_m:.3f} vs {pd.paper_metric_m:.3f} m)")
+    by = {r.name: r.metrics for r in default}
+    by_paper = {r.name: r.metrics for r in paper}
+    b = bound.metrics
+    print("MPC vs PD, standard RMS (and the paper's metric):")
+    for label, mpc, pd in (("paper MPC vs PD, paper mode", by_paper["mpc-paper"], by_paper["pd"]),
+                           ("paper MPC vs PD, default", by["mpc-paper"], by["pd"]),
+                           ("fast MPC vs PD (paper gains)", by["mpc"], by["pd"]),
+                           ("fast MPC vs PD (tuned)", by["mpc"], by["pd-tuned"])):
+        print(f"  {label:<30} {100 * (1 - mpc.rms_m / pd.rms_m):4.0f}% lower "
+              f"({100 * (1 - mpc.paper_metric_m / pd.paper_metric_m):.0f}% in the paper metric)")
+    print(f"  fast MPC vs the clairvoyant bound: standard RMS {by['mpc'].rms_m:.4f} vs "
+          f"{b.rms_m:.4f} m ({100 * (by['mpc'].rms_m / b.rms_m - 1):+.1f}%)")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Table III regenerated: the paper's MPC and ours over the same horizons."""
+    from .experiments import format_sweep, horizon_sweep, plot_sweep
+
+    for h in args.horizons:
+        _check_multiple(h, 0.2, "--horizons")
+    bar = ProgressBar("horizon sweep (runs)", enabled=not args.quiet)
+
+    def done(row, i: int, n: int) -> None:
+        bar(i, n)
+        if not args.quiet:
+            note = f" (capped at {row.steps_done}/{row.steps_total} steps)" if row.capped else ""
+            m = row.metrics
+            print(f"  {row.controller} {row.horizon_s:g} s: RMS {m.rms_m:.4f} m, "
+                  f"{m.solve_ms_mean:.1f} ms/step{note}", file=sys.stderr, flush=True)
+
+    rows = horizon_sweep(args.horizons, paper_mode=args.paper_mode, workers=args.workers,
+                         budget_s=args.budget, on_done=done)
+    print(format_sweep(rows, args.horizons))
+    if args.plots is not None:
+        print(f"plot: {plot_sweep(rows, args.horizons, args.plots / 'table3_sweep.png')}")
+    return 0
+
+
+def cmd_bound(args: argparse.Namespace) -> int:
+    """The clairvoyant optimum of a run, and what the windowing costs."""
+    from .core.bound import window_error
+
+    sea = _load_sea(args.sea)
+    if args.commit > args.window:
+        raise InputError("the commit length cannot exceed the window", field="--commit")
+    run = _bound_run(sea, args.quiet, args.window, args.commit)
+    print(format_table([("bound", run.metrics)], title=f"Clairvoyant bound, sea {sea.name}, "
+                       f"240 s, windows {args.window:g} s committing {args.commit:g} s"))
+    if args.check_windows:
+        rows = window_error(sea, [(args.window / 2, args.commit / 2), (args.window, args.commit),
+                                  (2 * args.window, 2 * args.commit)])
+        print("window [s]  commit [s]  cost J")
+        for w, c, j in rows:
+            print(f"{w:>10g}  {c:>10g}  {j:.6f}")
+    return 0
+
+
+def cmd_tune_pd(args: argparse.Namespace) -> int:
+    """Search PD gains on a JONSWAP sea (not the test sea) and write them as a params file."""
+    from .core.spectra import jonswap_sea
+    from .core.tuning import TUNING_SEA, tune_pd
+
+    spec = dict(TUNING_SEA, seed=args.seed)
+    sea = jonswap_sea(**spec)  # type: ignore[arg-type]
+    tuned = tune_pd(sea, max_evaluations=args.evaluations,
+                    progress=ProgressBar("tuning PD", enabled=not args.quiet))
+    # A whole scenario (the pd scenario with these gains), so bringup/launch run it too.
+    import yaml
+
+    scenario = yaml.safe_load(config_path("pd.yaml").read_text())
+    scenario["pd_node"]["ros__parameters"].update(
+        {"kp_x": round(tuned.kp[0], 6), "kp_z": round(tuned.kp[1], 6),
+         "kd_x": round(tuned.kd[0], 6), "kd_z": round(tuned.kd[1], 6),
+         "derivative": "difference"})
+    text = (f"# Scenario 'pd_tuned': the PD baseline with the best-tuned gains, found by\n"
+            f"# `wave-mpc tune-pd --seed {args.seed}` ({tuned.evaluations} closed-loop runs of\n"
+            f"# 240 s, Nelder-Mead on log-gains, paper form: de = change of error per step)\n"
+            f"# on a sea that is NOT the test sea: {sea.name},\n"
+            f"# {sea.n_components} components, depth {sea.depth_m:g} m; standard RMS there\n"
+            f"# {tuned.rms_m:.4f} m. ROS 2 params file, like config/pd.yaml.\n"
+            + yaml.safe_dump(scenario, sort_keys=False))
+    write_text_atomic(args.out, text)
+    print(text.rstrip())
+    print(f"written: {args.out}")
     return 0
 
 
@@ -252,7 +349,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         from .core.scenario import make_controller
         from .offline import rerun
 
-        _check_multiple(args.horizon, 0.2, "--horizon")
+        if args.horizon is not None:
+            _check_multiple(args.horizon, 0.2, "--horizon")
         report = rerun(str(args.bag), make_controller(args.offline, horizon_s=args.horizon))
         print(f"offline re-run of {args.offline} on {args.bag}: {report.ticks} ticks, "
               f"thruster command |difference| max {report.max_abs_diff:.3g}, "
@@ -286,8 +384,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run controllers on a sea and print the results table")
     sim.add_argument("--sea", help="sea-state YAML (default: the shipped Table II)")
-    sim.add_argument("--controller", nargs="+", choices=CONTROLLERS, default=list(CONTROLLERS))
-    sim.add_argument("--horizon", type=_positive, default=0.8, help="MPC horizon [s]")
+    sim.add_argument("--controller", nargs="+", choices=CONTROLLERS,
+                     help="default: all (paper mode: drift pd mpc-paper)")
+    sim.add_argument("--horizon", type=_positive,
+                     help="MPC horizon [s] (default: 0.8 for mpc-paper, 6 for mpc)")
     sim.add_argument("--duration", type=_positive, default=240.0, help="simulated time [s]")
     sim.add_argument("--dt", type=_positive, default=0.2, help="control step [s]")
     sim.add_argument("--paper-mode", action="store_true",
@@ -299,9 +399,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     sim.set_defaults(func=cmd_simulate)
 
-    cmp_ = sub.add_parser("compare", help="drift, PD and paper MPC in both modes (Table II)")
+    cmp_ = sub.add_parser("compare", help="every controller and the bound on one sea")
     cmp_.add_argument("--sea", help="sea-state YAML (default: the shipped Table II)")
-    cmp_.add_argument("--horizon", type=_positive, default=0.8)
     cmp_.add_argument("--plots", type=Path, metavar="DIR")
     cmp_.add_argument("--quiet", action="store_true")
     cmp_.set_defaults(func=cmd_compare)
@@ -313,8 +412,37 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quiet", action="store_true")
     rep.set_defaults(func=cmd_reproduce)
 
+    bnd = sub.add_parser("bound", help="the clairvoyant optimum of a 240 s run")
+    bnd.add_argument("--sea", help="sea-state YAML (default: the shipped Table II)")
+    bnd.add_argument("--window", type=_positive, default=40.0, help="window length [s]")
+    bnd.add_argument("--commit", type=_positive, default=20.0, help="committed part [s]")
+    bnd.add_argument("--check-windows", action="store_true",
+                     help="also solve with half and double windows (the windowing error)")
+    bnd.add_argument("--quiet", action="store_true")
+    bnd.set_defaults(func=cmd_bound)
+
+    swp = sub.add_parser("sweep", help="Table III: the paper's MPC and ours over horizons")
+    swp.add_argument("--horizons", type=_positive, nargs="+",
+                     default=[0.2, 0.4, 0.8, 1.0, 1.6, 2.0, 3.0, 5.0, 10.0])
+    swp.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    swp.add_argument("--budget", type=_positive, default=600.0,
+                     help="wall-time budget per run [s]; capped runs are marked")
+    swp.add_argument("--paper-mode", action="store_true",
+                     help="the paper's MPC on the original code's model (ours stays corrected)")
+    swp.add_argument("--plots", type=Path, metavar="DIR")
+    swp.add_argument("--quiet", action="store_true")
+    swp.set_defaults(func=cmd_sweep)
+
+    tune = sub.add_parser("tune-pd", help="search PD gains on a JONSWAP sea")
+    tune.add_argument("--seed", type=int, default=2026, help="seed of the JONSWAP phases")
+    tune.add_argument("--evaluations", type=int, default=200)
+    tune.add_argument("--out", type=Path, default=Path("config/pd_tuned.yaml"))
+    tune.add_argument("--quiet", action="store_true")
+    tune.set_defaults(func=cmd_tune_pd)
+
     bring = sub.add_parser("bringup", help="run the whole ROS 2 node stack, recorded to a bag")
-    bring.add_argument("--scenario", default="mpc", choices=("mpc", "pd", "drift", "noisy_mpc"))
+    bring.add_argument("--scenario", default="mpc",
+                       choices=("mpc", "mpc_paper", "pd", "pd_tuned", "drift", "noisy_mpc"))
     bring.add_argument("--params", help="a ROS 2 params file instead of the scenario's")
     bring.add_argument("--mode", choices=("lockstep", "realtime"), help="override plant mode")
     bring.add_argument("--duration", type=_positive, help="override simulated time [s]")
@@ -337,7 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="wait up to S seconds for a subscriber on every topic")
     play.add_argument("--offline", choices=CONTROLLERS, metavar="CONTROLLER",
                       help="re-run this controller against the recorded run instead")
-    play.add_argument("--horizon", type=_positive, default=0.8, help="with --offline mpc-paper")
+    play.add_argument("--horizon", type=_positive, help="with --offline mpc / mpc-paper")
     play.set_defaults(func=cmd_replay)
 
     desc = sub.add_parser("describe", help="list a node's parameters with ranges")

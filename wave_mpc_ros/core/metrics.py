@@ -78,12 +78,15 @@ def compute_metrics(result: SimResult, paper_n_norm: int | None = None) -> Metri
 
 
 def format_table(rows: list[tuple[str, Metrics]], paper: dict[str, float] | None = None,
-                 title: str = "") -> str:
-    """A plain-text results table; ``paper`` maps row names to the paper's published metric."""
+                 title: str = "", bound: Metrics | None = None) -> str:
+    """A plain-text results table; ``paper`` maps row names to the paper's published metric;
+    with ``bound``, each row's standard RMS above the clairvoyant bound's, in percent."""
     head = (f"{'controller':<22} {'RMS 2-D [m]':>11} {'RMS x':>7} {'RMS z':>7} {'max [m]':>8} "
             f"{'paper metric':>12}")
     if paper:
         head += f" {'(paper)':>8}"
+    if bound:
+        head += f" {'vs bound':>8}"
     head += f" {'thrust':>7} {'ms/step':>8} {'iters':>7}"
     lines = [title] if title else []
     lines += [head, "-" * len(head)]
@@ -93,6 +96,8 @@ def format_table(rows: list[tuple[str, Metrics]], paper: dict[str, float] | None
         if paper:
             ref = paper.get(name)
             line += f" {ref:>8.3f}" if ref is not None else f" {'':>8}"
+        if bound:
+            line += f" {100 * (m.rms_m / bound.rms_m - 1):>+7.1f}%"
         line += f" {100 * m.thrust_usage:>6.1f}% {m.solve_ms_mean:>8.2f} {m.iterations_mean:>7.1f}"
         lines.append(line)
     lines.append("RMS 2-D = sqrt(mean(ex^2+ez^2)) (standard); paper metric = "

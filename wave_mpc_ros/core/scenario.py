@@ -14,6 +14,9 @@ normalised by the original's 1205 samples.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
 
 from .constants import CONTROL_DT_S, DURATION_S
 from .controllers import (
@@ -24,23 +27,57 @@ from .controllers import (
     PaperStepModel,
     PDController,
 )
+from .errors import InputError
+from .fast_mpc import FastMPC
 from .metrics import Metrics, compute_metrics
 from .paper import PAPER_SAMPLES, PAPER_T0_S
+from .paths import config_path
 from .plants import LwtPlant, PaperPlant, Plant
 from .simulation import Progress, SimResult, simulate
 from .vehicle import TABLE_I
 from .waves import SeaState
 
-CONTROLLERS = ("drift", "pd", "mpc-paper")
+CONTROLLERS = ("drift", "pd", "pd-tuned", "mpc-paper", "mpc")
+#: Default MPC horizons [s]: the paper's choice for its MPC; for ours the shortest
+#: horizon whose closed loop on Table II is at the clairvoyant bound (README).
+DEFAULT_HORIZON_S = {"mpc-paper": 0.8, "mpc": 6.0}
 
 
-def make_controller(name: str, *, paper_mode: bool = False, horizon_s: float = 0.8,
+def tuned_pd_gains() -> tuple[tuple[float, float], tuple[float, float]]:
+    """(kp, kd) of the best-tuned PD, from the shipped ``config/pd_tuned.yaml``."""
+    p = load_ros_params(config_path("pd_tuned.yaml"), "pd_node")
+    return (float(p["kp_x"]), float(p["kp_z"])), (float(p["kd_x"]), float(p["kd_z"]))
+
+
+def load_ros_params(path: Path, node: str) -> dict[str, object]:
+    """The ``ros__parameters`` of one node in a ROS 2 params file."""
+    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        return dict(data[node]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise InputError(f"no ros__parameters for {node}", source=path) from None
+
+
+def make_controller(name: str, *, paper_mode: bool = False, horizon_s: float | None = None,
                     dt_s: float = CONTROL_DT_S, **options: object) -> Controller:
-    """A controller by name (see :data:`CONTROLLERS`); ``options`` go to its constructor."""
+    """A controller by name (see :data:`CONTROLLERS`); ``options`` go to its constructor.
+
+    ``horizon_s`` defaults per MPC (:data:`DEFAULT_HORIZON_S`).
+    """
+    horizon_s = DEFAULT_HORIZON_S.get(name, 0.0) if horizon_s is None else horizon_s
     if name == "drift":
         return DriftController(dt_s=dt_s)
     if name == "pd":
         return PDController(dt_s=dt_s, **options)  # type: ignore[arg-type]
+    if name == "pd-tuned":
+        kp, kd = tuned_pd_gains()
+        ctl = PDController(kp, kd, dt_s=dt_s)
+        ctl.name = "pd-tuned"
+        return ctl
+    if name == "mpc":
+        if paper_mode:
+            raise ValueError("the fast MPC models the corrected physics; no paper mode")
+        return FastMPC(TABLE_I, horizon_s=horizon_s, dt_s=dt_s, **options)  # type: ignore[arg-type]
     if name == "mpc-paper":
         if paper_mode:
             return PaperMPC(PaperStepModel(), horizon_s=horizon_s, dt_s=dt_s,
@@ -56,6 +93,8 @@ def make_plant(sea: SeaState, controller: str, *, paper_mode: bool = False) -> P
         return LwtPlant(sea, TABLE_I)
     if controller == "mpc-paper":
         return PaperPlant(sea, kinematics="fixed")
+    if controller == "mpc":
+        raise ValueError("the fast MPC models the corrected physics; no paper mode")
     # The drift run's stored start kinematics were computed without the deep-water
     # components (an older version of the original code); the PD run's with them.
     return PaperPlant(sea, kinematics="robot", drop_deep_at_start=(controller == "drift"))
@@ -75,7 +114,7 @@ def run_controller(
     sea: SeaState,
     *,
     paper_mode: bool = False,
-    horizon_s: float = 0.8,
+    horizon_s: float | None = None,
     duration_s: float = DURATION_S,
     dt_s: float = CONTROL_DT_S,
     progress: Progress | None = None,

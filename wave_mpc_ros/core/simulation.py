@@ -77,12 +77,15 @@ def simulate(
     initial_state: FloatArray | None = None,
     observe: SeaObserver | None = None,
     progress: Progress | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> SimResult:
     """Run ``controller`` on ``plant`` for ``round(duration_s/dt_s)`` steps from ``t0_s``.
 
     The controller sees ``sea`` (default: the plant's true sea) once, or, with
     ``observe(k, t)``, a freshly observed sea before every step (noise studies).
     The vehicle starts at rest at the target unless ``initial_state`` is given.
+    ``stop()``, checked after every step, ends the run early: the result then
+    holds the steps done and ``meta["stopped_after"]`` says how many.
     """
     n = steps_for(duration_s, dt_s)
     if abs(controller.dt - dt_s) > 1e-12:
@@ -125,12 +128,17 @@ def simulate(
         iters[k] = res.iterations
         if progress is not None:
             progress(k + 1, n)
+        if stop is not None and k + 1 < n and stop():
+            n = k + 1
+            t, states, efforts, commands = t[:n + 1], states[:n + 1], efforts[:n], commands[:n]
+            kin, solve, cost, iters = kin[:n], solve[:n], cost[:n], iters[:n]
+            break
     eta = plant.field.eta(states[:, 0], t)
     return SimResult(
         controller=controller.name, t_s=t, state=states, efforts=efforts, command=commands,
         kinematics=kin, eta_m=np.asarray(eta), solve_time_s=solve, cost=cost,
         iterations=iters, target_xz=(target[0], target[1]), dt_s=dt_s,
-        meta={"sea": true_sea.name, "plant": type(plant).__name__},
+        meta={"sea": true_sea.name, "plant": type(plant).__name__, "stopped_after": n},
     )
 
 

@@ -34,11 +34,13 @@ from ..core.controllers import (
     PaperStepModel,
     PDController,
 )
+from ..core.fast_mpc import FastMPC
 from ..core.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
     ParameterError,
     accept,
+    declare_bool,
     declare_choice,
     declare_float,
     declare_int,
@@ -235,30 +237,39 @@ class PDNode(ControllerNode):
 
 
 class MPCNode(ControllerNode):
-    """Model predictive control with the wave forecast."""
+    """Model predictive control with the wave forecast: ours (``fast``) or the paper's."""
 
     needs_sea = True
-    tunables = ("horizon_s", "max_iterations", "tolerance", "input_weight")
+    tunables = ("horizon_s", "max_iterations", "tolerance", "input_weight", "time_budget_s")
 
     def __init__(self) -> None:
         super().__init__("mpc_node")
 
     def declare_own(self) -> None:
-        self.algorithm = declare_choice(self, "controller", "paper", ("paper",),
-                                        "MPC algorithm")
+        self.algorithm = declare_choice(
+            self, "controller", "fast", ("fast", "paper"),
+            "fast: Gauss-Newton with exact sensitivities; paper: the paper's descent")
         self.physics = declare_choice(self, "physics", "default", ("default", "paper"),
-                                      "prediction model: corrected physics or the original's")
-        self.horizon_s = declare_float(self, "horizon_s", 0.8, 0.001, 120.0,
+                                      "paper MPC's prediction model: corrected or the original's")
+        self.horizon_s = declare_float(self, "horizon_s", 6.0, 0.001, 120.0,
                                        "prediction horizon, a multiple of 1/rate_hz [s]",
                                        read_only=False)
-        self.max_iterations = declare_int(self, "max_iterations", 10_000, 1, 10_000_000,
-                                          "optimiser iteration cap per tick", read_only=False)
-        self.tolerance = declare_float(self, "tolerance", 0.005, 1e-12, 1.0,
-                                       "exit criterion on |delta| (the paper's 5 mm)",
-                                       read_only=False)
-        self.input_weight = declare_float(self, "input_weight", 0.0, 0.0, 1e6,
-                                          "weight of u^2 in the cost (eq. (1) has 1)",
+        self.max_iterations = declare_int(self, "max_iterations", 10, 1, 10_000_000,
+                                          "optimiser iteration cap per tick (paper: 10000)",
                                           read_only=False)
+        self.tolerance = declare_float(self, "tolerance", 0.005, 1e-12, 1.0,
+                                       "paper MPC's exit criterion on |delta| (its 5 mm)",
+                                       read_only=False)
+        self.input_weight = declare_float(self, "input_weight", 1e-4, 0.0, 1e6,
+                                          "weight R of u^2 in the cost (paper's code: 0)",
+                                          read_only=False)
+        self.time_budget_s = declare_float(self, "time_budget_s", 0.1, 0.0, 60.0,
+                                           "fast MPC's wall-time budget per tick [s], 0 = none",
+                                           read_only=False)
+        self.rti = declare_bool(self, "rti", False,
+                                "fast MPC: one Gauss-Newton step per tick (real-time iteration)")
+        self.substeps = declare_int(self, "substeps", 4, 1, 100,
+                                    "fast MPC's RK4 sub-steps per step (the plant's)")
         reason = self._horizon_reason(self.horizon_s)
         if reason:
             raise ParameterError(f"parameter horizon_s: {reason}")
@@ -275,6 +286,12 @@ class MPCNode(ControllerNode):
         return None
 
     def make_controller(self) -> Controller:
+        if self.algorithm == "fast":
+            return FastMPC(TABLE_I, horizon_s=self.horizon_s, dt_s=self.period,
+                           target_xz=self.target, substeps=int(self.substeps),
+                           input_weight=self.input_weight,
+                           max_iterations=int(self.max_iterations),
+                           time_budget_s=self.time_budget_s or None, rti=self.rti)
         model = PaperStepModel() if self.physics == "paper" else LwtStepModel(TABLE_I)
         return PaperMPC(model, horizon_s=self.horizon_s, dt_s=self.period,
                         target_xz=self.target, tolerance=self.tolerance,

@@ -1,0 +1,54 @@
+"""The horizon sweep, PD tuning and the parametric seas they use."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wave_mpc_ros.core.spectra import jonswap, jonswap_sea, pierson_moskowitz
+from wave_mpc_ros.core.tuning import pd_rms, tune_pd
+from wave_mpc_ros.experiments import format_sweep, horizon_sweep, run_one
+
+
+def test_jonswap_has_the_requested_hs_and_peak():
+    f = np.linspace(0.01, 2.0, 20_000)
+    for gamma in (1.0, 3.3, 7.0):
+        s = jonswap(f, 3.0, 9.0, gamma)
+        assert 4 * np.sqrt(np.trapezoid(s, f)) == pytest.approx(3.0, rel=1e-3)
+        assert 1 / f[np.argmax(s)] == pytest.approx(9.0, rel=0.01)
+    np.testing.assert_allclose(jonswap(f, 2.0, 8.0, 1.0), pierson_moskowitz(f, 2.0, 8.0),
+                               rtol=1e-3)
+
+
+def test_jonswap_sea_realisation_energy_and_seed():
+    a = jonswap_sea(4.5, 10.0, depth_m=50.0, n_components=200, f_min_hz=0.03,
+                    f_max_hz=1.0, seed=1)
+    b = jonswap_sea(4.5, 10.0, depth_m=50.0, n_components=200, f_min_hz=0.03,
+                    f_max_hz=1.0, seed=2)
+    assert a.significant_height_m == pytest.approx(4.5, rel=0.02)
+    np.testing.assert_array_equal(a.height_m, b.height_m)
+    assert not np.allclose(a.phase_rad, b.phase_rad)
+
+
+def test_tuning_improves_on_the_paper_gains_on_the_tuning_sea():
+    sea = jonswap_sea(3.0, 9.0, depth_m=40.0, n_components=16, seed=5)
+    tuned = tune_pd(sea, duration_s=20.0, max_evaluations=40)
+    assert tuned.rms_m < pd_rms(sea, (1.4, 1.8), (2.7, 3.2), duration_s=20.0)
+    assert tuned.rms_m == pytest.approx(pd_rms(sea, tuned.kp, tuned.kd, duration_s=20.0))
+
+
+def test_a_capped_run_is_marked_and_keeps_its_partial_metrics():
+    row = run_one("mpc-paper", 1.0, None, False, budget_s=0.5)
+    assert row.capped and 0 < row.steps_done < row.steps_total == 1200
+    assert row.metrics is not None and row.metrics.n_samples == row.steps_done + 1
+
+
+def test_sweep_table_has_both_controllers_and_the_paper_numbers():
+    rows = horizon_sweep([0.4, 0.8], workers=2, budget_s=2.0)
+    assert [(r.controller, r.horizon_s) for r in rows] == [
+        ("mpc-paper", 0.4), ("mpc", 0.4), ("mpc-paper", 0.8), ("mpc", 0.8)]
+    text = format_sweep(rows, [0.4, 0.8])
+    assert "2.11" in text and "0.79" in text  # the paper's Table III beside ours
+    assert "our MPC: RMS 2-D, m" in text and "paper's MPC: compute ms/step" in text
+    fast = [r for r in rows if r.controller == "mpc"]
+    assert all(not r.capped for r in fast)

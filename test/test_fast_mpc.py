@@ -1,0 +1,161 @@
+"""The fast MPC: exact derivatives, optimality with active bounds, warm start, budgets,
+closed loop, and the clairvoyant bound."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from wave_mpc_ros.core.bound import clairvoyant_bound
+from wave_mpc_ros.core.controllers import PDController
+from wave_mpc_ros.core.fast_mpc import OCP, FastMPC, box_qp, cost_of, pack_field, pack_vehicle
+from wave_mpc_ros.core.plants import LwtPlant
+from wave_mpc_ros.core.simulation import simulate
+from wave_mpc_ros.core.vehicle import TABLE_I, axis_efforts_to_thrusters
+from wave_mpc_ros.core.waves import WaveField
+
+TARGET = np.array([0.0, -15.0])
+
+
+@pytest.fixture(scope="module")
+def ocp(table2) -> OCP:
+    return OCP(pack_field(WaveField(table2)), pack_vehicle(TABLE_I), dt_s=0.2, substeps=4,
+               target=TARGET, input_weight=1e-4)
+
+
+def test_prediction_is_the_plant(ocp, table2):
+    rng = np.random.default_rng(0)
+    U = rng.uniform(-1, 1, (20, 2))
+    s0 = np.array([0.1, -15.2, 0.05, -0.1])
+    S = ocp.rollout(7.0, s0, U)[0]
+    plant, state = LwtPlant(table2), s0.copy()
+    for k in range(20):
+        state = plant.step(7.0 + 0.2 * k, state, axis_efforts_to_thrusters(U[k]), 0.2)
+        np.testing.assert_allclose(S[k + 1], state, atol=1e-13)
+
+
+def test_exact_gradient_matches_finite_differences(ocp):
+    rng = np.random.default_rng(1)
+    U = rng.uniform(-0.8, 0.8, (12, 2))
+    s0 = np.array([-0.2, -14.7, 0.1, 0.2])
+    g = ocp.gradient(3.0, s0, U)
+    h = 1e-6
+    fd = np.zeros_like(U)
+    for j in range(12):
+        for b in range(2):
+            up, um = U.copy(), U.copy()
+            up[j, b] += h
+            um[j, b] -= h
+            fd[j, b] = (ocp.cost(3.0, s0, up) - ocp.cost(3.0, s0, um)) / (2 * h)
+    np.testing.assert_allclose(g, fd, rtol=1e-6, atol=1e-10 * np.abs(fd).max())
+
+
+def test_position_sensitivities_match_finite_differences(ocp):
+    U = np.full((6, 2), 0.3)
+    s0 = np.array([0.0, -15.0, 0.0, 0.0])
+    S, dP = ocp.rollout(1.0, s0, U, jac=True)
+    h = 1e-7
+    for j, b in ((0, 0), (2, 1), (5, 0)):
+        up = U.copy()
+        up[j, b] += h
+        fd = (ocp.rollout(1.0, s0, up)[0][1:, :2] - S[1:, :2]) / h
+        np.testing.assert_allclose(dP[:, :, j, b], fd, atol=1e-6)
+    assert np.all(dP[:, :, 5, :][:5] == 0)  # causality: p_k does not depend on later inputs
+
+
+def test_box_qp_solves_a_bounded_quadratic_exactly():
+    rng = np.random.default_rng(2)
+    M = rng.normal(size=(8, 8))
+    H = M @ M.T + 0.1 * np.eye(8)
+    g = rng.normal(size=8) * 5
+    lo, hi = -np.ones(8) * 0.3, np.ones(8) * 0.3
+    x, _ = box_qp(H, g, lo, hi, 100, 1e-12)
+    ref = minimize(lambda v: 0.5 * v @ H @ v + g @ v, np.zeros(8), jac=lambda v: H @ v + g,
+                   bounds=list(zip(lo, hi, strict=True)), method="L-BFGS-B",
+                   options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 10_000})
+    assert 0.5 * x @ H @ x + g @ x <= ref.fun + 1e-10
+    assert np.any(np.isclose(np.abs(x), 0.3))  # bounds are active
+
+
+def test_solver_reaches_the_reference_optimum_with_active_bounds(ocp):
+    """A far-off start saturates the thrusters; compare with L-BFGS-B from many starts."""
+    s0 = np.array([1.5, -16.5, 0.4, -0.3])
+    n = 4
+    U, info = ocp.solve(5.0, s0, np.zeros((n, 2)), max_iterations=100, rtol=1e-14)
+    assert np.sum(np.isclose(np.abs(U), 1.0)) >= 2  # active bounds at the optimum
+    best = np.inf
+    rng = np.random.default_rng(3)
+    for x0 in [np.zeros(2 * n), *rng.uniform(-1, 1, (12, 2 * n))]:
+        res = minimize(lambda v: ocp.cost(5.0, s0, v.reshape(n, 2)), x0,
+                       jac=lambda v: ocp.gradient(5.0, s0, v.reshape(n, 2)).ravel(),
+                       bounds=[(-1, 1)] * (2 * n), method="L-BFGS-B",
+                       options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 5000})
+        best = min(best, res.fun)
+    assert info.cost <= best * (1 + 1e-6)
+
+
+def test_warm_start_shifts_the_previous_plan(table2):
+    mpc = FastMPC(horizon_s=2.0)
+    mpc.set_sea(table2)
+    assert np.all(mpc.warm_start() == 0)
+    r = mpc.compute(0.0, np.array([0.0, -15.0, 0.0, 0.0]))
+    shifted = mpc.warm_start()
+    np.testing.assert_array_equal(shifted[:-1], r.planned_efforts[1:])
+    np.testing.assert_array_equal(shifted[-1], r.planned_efforts[-1])
+    # The warm-started solve of the next step needs no more iterations than a cold one.
+    state = np.array([0.01, -15.01, 0.02, -0.03])
+    warm = mpc.compute(0.2, state)
+    cold = FastMPC(horizon_s=2.0)
+    cold.set_sea(table2)
+    assert warm.iterations <= cold.compute(0.2, state).iterations
+
+
+def test_budgets_return_the_best_feasible_iterate(table2, ocp):
+    state = np.array([0.8, -16.0, 0.0, 0.0])
+    rti = FastMPC(horizon_s=3.0, rti=True)
+    rti.set_sea(table2)
+    r = rti.compute(0.0, state)
+    assert r.iterations == 1 and np.all(np.abs(r.planned_efforts) <= 1)
+    zero_cost = ocp.cost(0.0, state, np.zeros((15, 2)))
+    assert r.cost < zero_cost
+    budget = FastMPC(horizon_s=3.0, time_budget_s=0.0, max_iterations=50)
+    budget.set_sea(table2)
+    rb = budget.compute(0.0, state)
+    assert rb.iterations == 1 and rb.cost == pytest.approx(r.cost)
+    full = FastMPC(horizon_s=3.0, max_iterations=50)
+    full.set_sea(table2)
+    assert full.compute(0.0, state).cost <= rb.cost
+
+
+def test_bad_configurations_are_rejected():
+    with pytest.raises(ValueError, match="multiple"):
+        FastMPC(horizon_s=0.3)
+    with pytest.raises(ValueError):
+        FastMPC(max_iterations=0)
+    with pytest.raises(RuntimeError, match="set_sea"):
+        FastMPC().compute(0.0, np.zeros(4))
+
+
+def test_closed_loop_fast_mpc_beats_pd_and_the_bound_beats_both(table2):
+    duration = 30.0
+    mpc = FastMPC(horizon_s=3.0)
+    runs = {name: simulate(ctl, LwtPlant(table2), duration_s=duration)
+            for name, ctl in (("mpc", mpc), ("pd", PDController()))}
+    rms = {n: np.sqrt(np.mean(np.sum(r.error_xz**2, axis=1))) for n, r in runs.items()}
+    assert rms["mpc"] < 0.5 * rms["pd"]
+    bound = clairvoyant_bound(table2, duration_s=duration, window_s=20.0, commit_s=10.0)
+    costs = {n: cost_of(r.state, r.efforts, TARGET, 1e-4) for n, r in runs.items()}
+    assert bound.cost <= costs["mpc"] <= costs["pd"]
+    # The bound's states are what its inputs do to the plant.
+    replay = simulate_open_loop(table2, bound.efforts)
+    np.testing.assert_allclose(replay, bound.states, atol=1e-12)
+
+
+def simulate_open_loop(sea, efforts):
+    plant, state = LwtPlant(sea), np.array([0.0, -15.0, 0.0, 0.0])
+    out = [state]
+    for k, u in enumerate(efforts):
+        state = plant.step(0.2 * k, state, axis_efforts_to_thrusters(u), 0.2)
+        out.append(state)
+    return np.array(out)

@@ -1,0 +1,117 @@
+"""The clairvoyant bound: one optimal-control problem over the whole run.
+
+Perfect knowledge of the future sea, the plant's exact discretisation, the same
+0.2 s zero-order-hold inputs and the same limits as the controllers, and the
+same cost as :class:`fast_mpc.FastMPC`; no causal controller can have a lower
+cost on that run.
+
+Method: the run's problem (1200 steps, 2400 inputs for 240 s) is solved in
+overlapping windows: solve ``window_s``, keep the first ``commit_s`` of inputs,
+continue from the state they reach with the rest of that solution as the warm
+start. A window ends ``window_s - commit_s`` beyond what it commits, so its
+committed inputs see as far into the future as that margin (a few wave periods
+by default); :func:`window_error` measures what the windowing costs by
+comparing against longer windows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .constants import CONTROL_DT_S, DURATION_S, TARGET_XZ, ns_from_seconds
+from .fast_mpc import OCP, cost_of, pack_field, pack_vehicle
+from .simulation import Progress, SimResult
+from .vehicle import TABLE_I, VehicleParams, axis_efforts_to_thrusters
+from .waves import SeaState, WaveField
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Bound:
+    """The clairvoyant optimum of a run: inputs (K, 2), states (K+1, 4), cost J."""
+
+    efforts: FloatArray
+    states: FloatArray
+    cost: float
+    window_s: float
+    commit_s: float
+    iterations: int
+
+    def as_result(self, sea: SeaState, t0_s: float = 0.0, dt_s: float = CONTROL_DT_S,
+                  target_xz: tuple[float, float] = TARGET_XZ) -> SimResult:
+        n = self.efforts.shape[0]
+        t = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * np.arange(n + 1)) / 1e9
+        field = WaveField(sea)
+        kin = np.array([field.kinematics_at(s[0], s[1], tt) for s, tt in
+                        zip(self.states[:-1], t[:-1], strict=True)])
+        return SimResult(
+            controller="bound", t_s=t, state=self.states, efforts=self.efforts,
+            command=axis_efforts_to_thrusters(self.efforts), kinematics=kin,
+            eta_m=np.asarray(field.eta(self.states[:, 0], t)),
+            solve_time_s=np.zeros(n), cost=np.full(n, np.nan), iterations=np.zeros(n),
+            target_xz=target_xz, dt_s=dt_s, meta={"sea": sea.name, "plant": "bound"})
+
+
+def clairvoyant_bound(
+    sea: SeaState,
+    *,
+    duration_s: float = DURATION_S,
+    dt_s: float = CONTROL_DT_S,
+    t0_s: float = 0.0,
+    vehicle: VehicleParams = TABLE_I,
+    substeps: int = 4,
+    input_weight: float = 1e-4,
+    target_xz: tuple[float, float] = TARGET_XZ,
+    initial_state: FloatArray | None = None,
+    window_s: float = 40.0,
+    commit_s: float = 20.0,
+    max_iterations: int = 60,
+    progress: Progress | None = None,
+) -> Bound:
+    """Solve the whole-run problem by overlapping windows (see the module docstring)."""
+    n_total = round(duration_s / dt_s)
+    w, c = round(window_s / dt_s), round(commit_s / dt_s)
+    if not (1 <= c <= w):
+        raise ValueError("need 0 < commit_s <= window_s")
+    target = np.asarray(target_xz, dtype=float)
+    ocp = OCP(pack_field(WaveField(sea)), pack_vehicle(vehicle), dt_s=dt_s, substeps=substeps,
+              target=target, input_weight=input_weight)
+    state = (np.array([target[0], target[1], 0.0, 0.0]) if initial_state is None
+             else np.asarray(initial_state, dtype=float))
+    efforts = np.zeros((n_total, 2))
+    guess = np.zeros((min(w, n_total), 2))
+    k = 0
+    iterations = 0
+    while k < n_total:
+        n = min(w, n_total - k)
+        U0 = np.zeros((n, 2))
+        m = min(n, guess.shape[0])
+        U0[:m] = guess[:m]
+        t0 = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * k) / 1e9
+        U, info = ocp.solve(t0, state, U0, max_iterations=max_iterations, rtol=1e-12)
+        iterations += info.iterations
+        keep = n if k + n >= n_total else c
+        efforts[k:k + keep] = U[:keep]
+        state = info.states[keep]
+        guess = U[keep:]
+        k += keep
+        if progress is not None:
+            progress(k, n_total)
+    states = ocp.rollout(t0_s, initial_state if initial_state is not None else
+                         np.array([target[0], target[1], 0.0, 0.0]), efforts)[0]
+    cost = cost_of(states, efforts, target, input_weight)
+    return Bound(efforts, states, cost, window_s, commit_s, iterations)
+
+
+def window_error(sea: SeaState, windows: list[tuple[float, float]], **kwargs: object
+                 ) -> list[tuple[float, float, float]]:
+    """(window_s, commit_s, cost) for several windowings of the same run."""
+    out = []
+    for window_s, commit_s in windows:
+        b = clairvoyant_bound(sea, window_s=window_s, commit_s=commit_s, **kwargs)  # type: ignore[arg-type]
+        out.append((window_s, commit_s, b.cost))
+    return out

@@ -1,0 +1,442 @@
+"""Fast long-horizon MPC: Gauss-Newton with exact sensitivities and a box-constrained QP.
+
+The problem is the paper's (eq. (1)-(2)) on the plant's own discretisation::
+
+    min_U  sum_{k=1..N} |p_k - p_target|^2 + R * sum_{k=0..N-1} |u_k|^2
+    s.t.   s_{k+1} = RK4^m(s_k, u_k) over dt,  u_k in [-1, 1]^2 (surge, heave effort)
+
+where ``RK4^m`` is ``m`` classical RK4 sub-steps of :func:`vehicle.dynamics` with
+the wave kinematics evaluated at every stage's position and time (along the
+predicted trajectory, exactly as :class:`plants.LwtPlant` integrates), so with
+perfect wave knowledge the prediction is the plant.
+
+Method (single shooting):
+
+* a rollout propagates the state and its exact forward sensitivities
+  ``d s_k / d u_j`` through every RK4 stage (the kinematics' gradients are
+  analytic), O(N^2) for the dense Jacobian;
+* Gauss-Newton: ``H = Jp^T Jp + R I``, ``g = Jp^T e + R u``, and the step solves
+  the box-constrained QP ``min 1/2 d^T H d + g^T d, -1 <= u + d <= 1`` by
+  projected Newton (Bertsekas 1982: Newton on the free variables, projected
+  Armijo search), so the bounds are handled by the method itself;
+* a projected line search on the true cost; every iterate is feasible and the
+  best one is returned when the iteration cap or the time budget ends it;
+* warm start from the previous solution shifted by one step; ``rti=True`` does
+  one Gauss-Newton step per control step (real-time iteration).
+
+Structure used: the inputs enter linearly (``df/du`` is constant) and x and z
+couple only through the wave field. The kernels are compiled with numba
+(``benchmarks/mpc_solvers.py`` measures what that buys).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from .constants import CONTROL_DT_S, TARGET_XZ
+from .controllers import Controller, ControlResult, _result
+from .vehicle import TABLE_I, VehicleParams
+from .waves import SeaState, WaveField
+
+FloatArray = NDArray[np.float64]
+
+# Rows of the packed wave-parameter array W (one column per component).
+_KX, _K, _OMEGA, _PHASE, _CU, _CW, _CAU, _CAW, _E2D, _DEN = range(10)
+
+
+def pack_field(field: WaveField) -> FloatArray:
+    """The wave field as the (10, n) array the kernels read."""
+    return np.ascontiguousarray(np.vstack([
+        field.kx, field.k, field.omega, field.phase, field._cu, field._cw, field._cau,
+        field._caw, field._e2d, field._den]))
+
+
+def pack_vehicle(vehicle: VehicleParams, froude_krylov: bool = False) -> FloatArray:
+    """[m_x, m_z, inertia_x, inertia_z, drag_x, drag_z, fmax_x, fmax_z] for the kernels."""
+    inertia = vehicle.added_mass_kg + (vehicle.mass_dry_kg if froude_krylov else 0.0)
+    return np.concatenate([vehicle.mass_total_kg, inertia, vehicle.drag_factor,
+                           vehicle.max_axis_force_n]).astype(float)
+
+
+@njit(cache=True)
+def _kinematics(x, z, t, W, out):
+    """out[0:4] = vx, vz, ax, az; out[4:12] = their x and z derivatives."""
+    for i in range(12):
+        out[i] = 0.0
+    for i in range(W.shape[1]):
+        th = W[_KX, i] * x - W[_OMEGA, i] * t + W[_PHASE, i]
+        c = math.cos(th)
+        s = math.sin(th)
+        k = W[_K, i]
+        kx = W[_KX, i]
+        e1 = math.exp(k * z)
+        e2 = W[_E2D, i] / e1
+        ch = (e1 + e2) / W[_DEN, i]
+        sh = (e1 - e2) / W[_DEN, i]
+        cu, cw, cau, caw = W[_CU, i], W[_CW, i], W[_CAU, i], W[_CAW, i]
+        out[0] += cu * ch * c
+        out[1] += cw * sh * s
+        out[2] += cau * ch * s
+        out[3] -= caw * sh * c
+        out[4] -= cu * ch * kx * s        # dvx/dx
+        out[5] += cu * k * sh * c         # dvx/dz
+        out[6] += cw * sh * kx * c        # dvz/dx
+        out[7] += cw * k * ch * s         # dvz/dz
+        out[8] += cau * ch * kx * c       # dax/dx
+        out[9] += cau * k * sh * s        # dax/dz
+        out[10] += caw * sh * kx * s      # daz/dx
+        out[11] -= caw * k * ch * c       # daz/dz
+
+
+@njit(cache=True)
+def _rhs(t, y, u, W, V, kin, f, Fy):
+    """f = dy/dt and Fy = df/dy (4x4) for state y = [x, z, vx, vz], efforts u (2)."""
+    _kinematics(y[0], y[1], t, W, kin)
+    f[0] = y[2]
+    f[1] = y[3]
+    for j in range(2):
+        m, inertia, c, fmax = V[j], V[2 + j], V[4 + j], V[6 + j]
+        r = y[2 + j] - kin[j]
+        f[2 + j] = (fmax * u[j] + inertia * kin[2 + j] - c * abs(r) * r) / m
+        dvp_dx, dvp_dz = kin[4 + 2 * j], kin[5 + 2 * j]
+        dap_dx, dap_dz = kin[8 + 2 * j], kin[9 + 2 * j]
+        two_c_r = 2.0 * c * abs(r)
+        Fy[2 + j, 0] = (inertia * dap_dx + two_c_r * dvp_dx) / m
+        Fy[2 + j, 1] = (inertia * dap_dz + two_c_r * dvp_dz) / m
+        Fy[2 + j, 2] = 0.0
+        Fy[2 + j, 3] = 0.0
+        Fy[2 + j, 2 + j] = -two_c_r / m
+    Fy[0, 0] = 0.0
+    Fy[0, 1] = 0.0
+    Fy[0, 2] = 1.0
+    Fy[0, 3] = 0.0
+    Fy[1, 0] = 0.0
+    Fy[1, 1] = 0.0
+    Fy[1, 2] = 0.0
+    Fy[1, 3] = 1.0
+
+
+@njit(cache=True)
+def _rk4_step(t, y, u, h, W, V, jac, y_out, A, B):
+    """One RK4 step; with ``jac`` also A = dy_out/dy (4x4) and B = dy_out/du (4x2)."""
+    kin = np.empty(12)
+    k1 = np.empty(4)
+    k2 = np.empty(4)
+    k3 = np.empty(4)
+    k4 = np.empty(4)
+    F1 = np.zeros((4, 4))
+    F2 = np.zeros((4, 4))
+    F3 = np.zeros((4, 4))
+    F4 = np.zeros((4, 4))
+    tmp = np.empty(4)
+    _rhs(t, y, u, W, V, kin, k1, F1)
+    for i in range(4):
+        tmp[i] = y[i] + 0.5 * h * k1[i]
+    _rhs(t + 0.5 * h, tmp, u, W, V, kin, k2, F2)
+    for i in range(4):
+        tmp[i] = y[i] + 0.5 * h * k2[i]
+    _rhs(t + 0.5 * h, tmp, u, W, V, kin, k3, F3)
+    for i in range(4):
+        tmp[i] = y[i] + h * k3[i]
+    _rhs(t + h, tmp, u, W, V, kin, k4, F4)
+    for i in range(4):
+        y_out[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    if not jac:
+        return
+    # Stage derivatives: K1 = F1, K2 = F2 (I + h/2 K1), K3 = F3 (I + h/2 K2), K4 = F4 (I + h K3);
+    # for the inputs D = Fu + F D_prev*scale with Fu = diag(fmax/m) on the velocity rows.
+    Fu = np.zeros((4, 2))
+    Fu[2, 0] = V[6] / V[0]
+    Fu[3, 1] = V[7] / V[1]
+    eye = np.eye(4)
+    K1 = F1.copy()
+    K2 = F2 @ (eye + 0.5 * h * K1)
+    K3 = F3 @ (eye + 0.5 * h * K2)
+    K4 = F4 @ (eye + h * K3)
+    D1 = Fu.copy()
+    D2 = Fu + F2 @ (0.5 * h * D1)
+    D3 = Fu + F3 @ (0.5 * h * D2)
+    D4 = Fu + F4 @ (h * D3)
+    for i in range(4):
+        for j in range(4):
+            A[i, j] = eye[i, j] + (h / 6.0) * (K1[i, j] + 2.0 * K2[i, j] + 2.0 * K3[i, j]
+                                               + K4[i, j])
+        for j in range(2):
+            B[i, j] = (h / 6.0) * (D1[i, j] + 2.0 * D2[i, j] + 2.0 * D3[i, j] + D4[i, j])
+
+
+@njit(cache=True)
+def rollout(t0, s0, U, dt, substeps, W, V, jac):
+    """States S (N+1, 4) under efforts U (N, 2); with ``jac`` also the position
+    sensitivities dP (N, 2, N, 2): dP[k, a, j, b] = d p_{k+1}[a] / d U[j, b]."""
+    n = U.shape[0]
+    S = np.empty((n + 1, 4))
+    S[0] = s0
+    dP = np.zeros((n, 2, n, 2)) if jac else np.zeros((1, 2, 1, 2))
+    sens = np.zeros((n, 4, 2))  # sens[j] = d s_k / d U[j], running over k
+    h = dt / substeps
+    y = s0.copy()
+    y_new = np.empty(4)
+    A = np.zeros((4, 4))
+    B = np.zeros((4, 2))
+    A_step = np.empty((4, 4))
+    B_step = np.empty((4, 2))
+    u = np.empty(2)
+    for k in range(n):
+        u[0] = min(1.0, max(-1.0, U[k, 0]))
+        u[1] = min(1.0, max(-1.0, U[k, 1]))
+        if jac:
+            A_step[:] = np.eye(4)
+            B_step[:] = 0.0
+        tk = t0 + k * dt
+        for m in range(substeps):
+            _rk4_step(tk + m * h, y, u, h, W, V, jac, y_new, A, B)
+            y[:] = y_new
+            if jac:
+                A_step[:] = A @ A_step
+                B_step[:] = A @ B_step + B
+        S[k + 1] = y
+        if jac:
+            for j in range(k):
+                sens[j] = A_step @ sens[j]
+            sens[k] = B_step
+            for j in range(k + 1):
+                for a in range(2):
+                    dP[k, a, j, 0] = sens[j, a, 0]
+                    dP[k, a, j, 1] = sens[j, a, 1]
+    return S, dP
+
+
+@njit(cache=True)
+def box_qp(H, g, lo, hi, max_iter, tol):
+    """min 1/2 x^T H x + g^T x, lo <= x <= hi (H SPD), from x = P(0); (x, iterations).
+
+    Primal active set: the working set starts as the bounds at which x = P(0)
+    sits with the gradient pushing outwards; each iteration minimises over the
+    free variables (a Newton step on their block of H), walks towards that
+    minimiser up to the first bound it hits (which joins the working set), and
+    when the free minimiser is reached, releases the bound whose multiplier has
+    the wrong sign, or stops. Finite for a convex QP; the iterations track the
+    number of bound changes, so a saturated horizon costs a few solves.
+    """
+    n = g.size
+    x = np.minimum(np.maximum(np.zeros(n), lo), hi)
+    grad = H @ x + g
+    fixed = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        if (x[i] <= lo[i] and grad[i] > 0) or (x[i] >= hi[i] and grad[i] < 0):
+            fixed[i] = True
+    it = 0
+    for it in range(1, max_iter + 1):  # noqa: B007 - returned
+        free = np.nonzero(~fixed)[0]
+        bound = np.nonzero(fixed)[0]
+        step = np.zeros(n)
+        if free.size:
+            Hf = np.empty((free.size, free.size))
+            rhs = np.empty(free.size)
+            for a in range(free.size):
+                acc = g[free[a]]
+                for b in range(bound.size):
+                    acc += H[free[a], bound[b]] * x[bound[b]]
+                rhs[a] = -acc
+                for b in range(free.size):
+                    Hf[a, b] = H[free[a], free[b]]
+            y = np.linalg.solve(Hf, rhs)
+            for a in range(free.size):
+                step[free[a]] = y[a] - x[free[a]]
+        if np.abs(step).max() <= 1e-13 * (1.0 + np.abs(x).max()):
+            grad = H @ x + g
+            worst, which = tol, -1
+            for b in range(bound.size):
+                i = bound[b]
+                # > 0: the bound holds x back against its multiplier's sign
+                wrong = -grad[i] if x[i] <= lo[i] else grad[i]
+                if wrong > worst:
+                    worst, which = wrong, i
+            if which < 0:
+                break
+            fixed[which] = False
+            continue
+        t, block = 1.0, -1
+        for a in range(free.size):
+            i = free[a]
+            if step[i] < 0:
+                ti = (lo[i] - x[i]) / step[i]
+            elif step[i] > 0:
+                ti = (hi[i] - x[i]) / step[i]
+            else:
+                continue
+            if ti < t:
+                t, block = ti, i
+        x = x + t * step
+        if block >= 0:
+            x[block] = lo[block] if step[block] < 0 else hi[block]
+            fixed[block] = True
+        x = np.minimum(np.maximum(x, lo), hi)
+    return x, it
+
+
+def cost_of(S: FloatArray, U: FloatArray, target: FloatArray, R: float) -> float:
+    """J = sum |p_k - target|^2 (k = 1..N) + R sum |u_k|^2."""
+    e = S[1:, :2] - target
+    return float(np.sum(e * e) + R * np.sum(U * U))
+
+
+@dataclass
+class SolveInfo:
+    cost: float
+    iterations: int
+    qp_iterations: int
+    converged: bool
+    states: FloatArray
+
+
+class OCP:
+    """One horizon's optimal-control problem on a wave field (used by :class:`FastMPC`
+    and by the clairvoyant bound)."""
+
+    def __init__(self, W: FloatArray, V: FloatArray, *, dt_s: float, substeps: int,
+                 target: FloatArray, input_weight: float) -> None:
+        self.W, self.V = W, V
+        self.dt, self.substeps = dt_s, substeps
+        self.target = np.asarray(target, dtype=float)
+        self.R = input_weight
+
+    def rollout(self, t0: float, s0: FloatArray, U: FloatArray,
+                jac: bool = False) -> tuple[FloatArray, FloatArray]:
+        return rollout(t0, s0, U, self.dt, self.substeps, self.W, self.V, jac)
+
+    def cost(self, t0: float, s0: FloatArray, U: FloatArray) -> float:
+        return cost_of(self.rollout(t0, s0, U)[0], U, self.target, self.R)
+
+    def gradient(self, t0: float, s0: FloatArray, U: FloatArray) -> FloatArray:
+        """dJ/dU (N, 2), exact (for checks)."""
+        S, dP = self.rollout(t0, s0, U, jac=True)
+        n = U.shape[0]
+        e = (S[1:, :2] - self.target).reshape(2 * n)
+        J = dP.reshape(2 * n, 2 * n)
+        return (2.0 * (J.T @ e) + 2.0 * self.R * U.reshape(-1)).reshape(n, 2)
+
+    def solve(self, t0: float, s0: FloatArray, U0: FloatArray, *, max_iterations: int = 20,
+              deadline: float = math.inf, rtol: float = 1e-9) -> tuple[FloatArray, SolveInfo]:
+        """Gauss-Newton from U0 (clipped); stops at ``max_iterations``, at the wall-clock
+        ``deadline`` (time.perf_counter), or when the cost stalls; best iterate returned."""
+        n = U0.shape[0]
+        U = np.clip(np.asarray(U0, dtype=float), -1.0, 1.0)
+        S, dP = self.rollout(t0, s0, U, jac=True)
+        cost = cost_of(S, U, self.target, self.R)
+        eye = np.eye(2 * n)
+        qp_total = 0
+        converged = False
+        it = 0
+        for it in range(1, max_iterations + 1):
+            e = (S[1:, :2] - self.target).reshape(2 * n)
+            J = dP.reshape(2 * n, 2 * n)
+            u = U.reshape(2 * n)
+            H = J.T @ J + self.R * eye
+            g = J.T @ e + self.R * u
+            d, qp_it = box_qp(H, g, -1.0 - u, 1.0 - u, 50, 1e-12 + 1e-9 * np.abs(g).max())
+            qp_total += qp_it
+            slope = float(g @ d)  # 1/2 of the directional derivative of the cost
+            if slope > -1e-16 * max(cost, 1e-30):
+                converged = True
+                break
+            alpha = 1.0
+            for _ in range(12):
+                U_try = np.clip(U + alpha * d.reshape(n, 2), -1.0, 1.0)
+                S_try = self.rollout(t0, s0, U_try)[0]
+                cost_try = cost_of(S_try, U_try, self.target, self.R)
+                if cost_try <= cost + 1e-4 * alpha * 2.0 * slope:
+                    break
+                alpha *= 0.5
+            else:
+                converged = True  # no descent left at this resolution
+                break
+            improvement = cost - cost_try
+            U, S, cost = U_try, S_try, cost_try
+            if improvement <= rtol * max(cost, 1e-12):
+                converged = True
+                break
+            if it == max_iterations or time.perf_counter() >= deadline:
+                break
+            S, dP = self.rollout(t0, s0, U, jac=True)
+        return U, SolveInfo(cost, it, qp_total, converged, S)
+
+
+class FastMPC(Controller):
+    """Long-horizon MPC with the exact discretised plant model (see module docstring).
+
+    ``input_weight`` R weights the squared efforts against squared position errors
+    in m^2 (default 1e-4: a 1 % effort costs as much as a 0.1 mm error).
+    ``time_budget_s`` caps the solve's wall time (best iterate returned);
+    ``rti=True`` is one Gauss-Newton step per call.
+    """
+
+    name = "mpc"
+
+    def __init__(
+        self,
+        vehicle: VehicleParams = TABLE_I,
+        *,
+        horizon_s: float = 3.0,
+        dt_s: float = CONTROL_DT_S,
+        target_xz: tuple[float, float] = TARGET_XZ,
+        substeps: int = 4,
+        input_weight: float = 1e-4,
+        max_iterations: int = 10,
+        time_budget_s: float | None = None,
+        rti: bool = False,
+        froude_krylov: bool = False,
+    ) -> None:
+        super().__init__(target_xz, dt_s)
+        steps = horizon_s / dt_s
+        if horizon_s <= 0 or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise ValueError(
+                f"horizon {horizon_s} s is not a positive multiple of the step {dt_s} s")
+        if max_iterations < 1 or substeps < 1 or input_weight < 0:
+            raise ValueError("max_iterations and substeps must be >= 1, input_weight >= 0")
+        self.horizon_steps = round(steps)
+        self.horizon_s = horizon_s
+        self.vehicle = vehicle
+        self.V = pack_vehicle(vehicle, froude_krylov)
+        self.substeps = substeps
+        self.input_weight = input_weight
+        self.max_iterations = 1 if rti else max_iterations
+        self.time_budget_s = time_budget_s
+        self.ocp: OCP | None = None
+        self._warm: FloatArray | None = None
+
+    def reset(self) -> None:
+        self._warm = None
+
+    def set_sea(self, sea: SeaState | None) -> None:
+        super().set_sea(sea)
+        if sea is not None:
+            self.ocp = OCP(pack_field(WaveField(sea)), self.V, dt_s=self.dt,
+                           substeps=self.substeps, target=self.target,
+                           input_weight=self.input_weight)
+
+    def warm_start(self) -> FloatArray:
+        n = self.horizon_steps
+        if self._warm is None:
+            return np.zeros((n, 2))
+        return np.vstack([self._warm[1:], self._warm[-1:]])
+
+    def compute(self, t: float, state: FloatArray) -> ControlResult:
+        if self.ocp is None:
+            raise RuntimeError("FastMPC needs a sea: call set_sea() first")
+        start = time.perf_counter()
+        deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
+        U, info = self.ocp.solve(t, np.asarray(state, dtype=float), self.warm_start(),
+                                 max_iterations=self.max_iterations, deadline=deadline)
+        self._warm = U
+        return _result(U[0], predicted_xz=info.states[:, :2], planned_efforts=U,
+                       cost=info.cost, iterations=info.iterations,
+                       solve_time_s=time.perf_counter() - start, converged=info.converged,
+                       info={"qp_iterations": float(info.qp_iterations)})

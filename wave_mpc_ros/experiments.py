@@ -1,0 +1,164 @@
+"""Experiments that regenerate the paper's tables: the horizon sweep (Table III).
+
+Each (controller, horizon) run is one job in a process pool. A run that
+exceeds the wall-time budget stops there and is reported as capped, with its
+metrics over the part it completed (marked, never mixed up with full runs).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .core.metrics import Metrics, compute_metrics
+from .core.paper import PAPER_SAMPLES, PAPER_T0_S, PAPER_TABLE_III, table2_sea
+from .core.scenario import make_controller, make_plant
+from .core.simulation import simulate
+from .core.waves import SeaState
+
+
+@dataclass
+class SweepRow:
+    controller: str
+    horizon_s: float
+    metrics: Metrics | None
+    steps_done: int
+    steps_total: int
+    wall_s: float
+    paper_mode: bool
+
+    @property
+    def capped(self) -> bool:
+        return self.steps_done < self.steps_total
+
+
+def run_one(controller: str, horizon_s: float, sea: SeaState | None, paper_mode: bool,
+            budget_s: float, duration_s: float = 240.0) -> SweepRow:
+    """One closed-loop run, stopped when ``budget_s`` of wall time is used up."""
+    sea = sea if sea is not None else table2_sea()
+    ctl = make_controller(controller, paper_mode=paper_mode, horizon_s=horizon_s)
+    plant = make_plant(sea, controller, paper_mode=paper_mode)
+    if paper_mode:
+        steps = PAPER_SAMPLES - 1 - getattr(ctl, "horizon_steps", 0)
+        t0, norm = PAPER_T0_S, PAPER_SAMPLES
+    else:
+        steps, t0, norm = round(duration_s / 0.2), 0.0, None
+    if controller == "mpc":
+        ctl.set_sea(sea)
+        ctl.compute(t0, np.array([0.0, -15.0, 0.0, 0.0]))  # compile outside the timing
+    start = time.perf_counter()
+    result = simulate(ctl, plant, duration_s=steps * 0.2, t0_s=t0,
+                      stop=lambda: time.perf_counter() - start > budget_s)
+    wall = time.perf_counter() - start
+    return SweepRow(controller, horizon_s, compute_metrics(result, paper_n_norm=norm),
+                    result.n_steps, steps, wall, paper_mode)
+
+
+def horizon_sweep(horizons: Sequence[float], *, controllers: Sequence[str] = ("mpc-paper", "mpc"),
+                  paper_mode: bool = False, workers: int = 2, budget_s: float = 600.0,
+                  on_done: Callable[[SweepRow, int, int], None] | None = None) -> list[SweepRow]:
+    """All (controller, horizon) runs in a process pool; rows in input order."""
+    jobs = [(c, h) for h in horizons for c in controllers]
+    rows: dict[tuple[str, float], SweepRow] = {}
+    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = {pool.submit(run_one, c, h, None, paper_mode and c == "mpc-paper",
+                               budget_s): (c, h) for c, h in jobs}
+        for i, fut in enumerate(as_completed(futures), start=1):
+            row = fut.result()
+            rows[futures[fut]] = row
+            if on_done is not None:
+                on_done(row, i, len(jobs))
+    return [rows[j] for j in jobs]
+
+
+def format_sweep(rows: Sequence[SweepRow], horizons: Sequence[float]) -> str:
+    """The paper's Table III layout: per horizon, error and compute, ours beside the paper's."""
+    def cell(row: SweepRow | None, what: str) -> str:
+        if row is None or row.metrics is None:
+            return "—"
+        m = row.metrics
+        if what != "ms" and row.steps_done < row.steps_total / 2:
+            return "capped"  # the error of a run's first minutes says little about the run
+        value = {"rms": m.rms_m, "paper": m.paper_metric_m, "ms": m.solve_ms_mean}[what]
+        return f"{value:.3g}" + ("*" if row.capped else "")
+
+    by = {(r.controller, r.horizon_s): r for r in rows}
+    cols = [f"{h:g}" for h in horizons]
+    lines = ["Table III regenerated (Table II sea, 240 s). * = capped by the time budget: "
+             "metrics over the completed part; 'capped' = under half the run done"]
+    width = 40
+    lines.append(f"{'Horizon, s':<{width}}" + "".join(f"{c:>10}" for c in cols))
+    lines.append("-" * (width + 10 * len(cols)))
+    lines.append(f"{'paper: eps_RMS (its metric)':<{width}}" + "".join(
+        f"{PAPER_TABLE_III[h][0]:>10.3g}" if h in PAPER_TABLE_III else f"{'':>10}"
+        for h in horizons))
+    lines.append(f"{'paper: t_calc/step, s':<{width}}" + "".join(
+        f"{PAPER_TABLE_III[h][1]:>10.3g}" if h in PAPER_TABLE_III else f"{'':>10}"
+        for h in horizons))
+    for ctl, label in (("mpc-paper", "paper's MPC"), ("mpc", "our MPC")):
+        if not any(r.controller == ctl for r in rows):
+            continue
+        mode = next((r.paper_mode for r in rows if r.controller == ctl), False)
+        tag = " (paper mode)" if mode else ""
+        for what, name in (("paper", "paper metric, m"), ("rms", "RMS 2-D, m"),
+                           ("ms", "compute ms/step")):
+            lines.append(f"{label + tag + ': ' + name:<{width}}" + "".join(
+                f"{cell(by.get((ctl, h)), what):>10}" for h in horizons))
+    capped = [r for r in rows if r.capped]
+    for r in capped:
+        lines.append(f"* {r.controller} at {r.horizon_s:g} s: budget reached after "
+                     f"{r.steps_done}/{r.steps_total} steps ({r.wall_s:.0f} s wall)")
+    lines.append("RMS 2-D = sqrt(mean(ex^2+ez^2)); paper metric = sqrt(((sum|ex|)^2+"
+                 "(sum|ez|)^2)/N); the paper's times are MATLAB's on its machine, ours this "
+                 f"machine's ({os.cpu_count()} cores).")
+    return "\n".join(lines)
+
+
+def plot_sweep(rows: Sequence[SweepRow], horizons: Sequence[float], path: Path) -> Path:
+    """Error (both metrics) and compute per step vs horizon, ours and the paper's."""
+    from .plots import _save, plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    paper_h = [h for h in horizons if h in PAPER_TABLE_III]
+    for ctl, style in (("mpc-paper", "o-"), ("mpc", "s-")):
+        sel = [r for r in rows if r.controller == ctl and r.metrics is not None]
+        if not sel:
+            continue
+        h = [r.horizon_s for r in sel]
+        label = "paper's MPC" if ctl == "mpc-paper" else "our MPC"
+        whole = [r for r in sel if r.steps_done >= r.steps_total / 2]  # errors: runs mostly done
+        axes[0].plot([r.horizon_s for r in whole], [r.metrics.paper_metric_m for r in whole],
+                     style, label=label)
+        axes[1].plot([r.horizon_s for r in whole], [r.metrics.rms_m for r in whole], style,
+                     label=label)
+        axes[2].plot(h, [r.metrics.solve_ms_mean for r in sel], style, label=label)
+        for r in sel:
+            if r.capped:
+                axes[2].annotate("capped", (r.horizon_s, r.metrics.solve_ms_mean), fontsize=7)
+    if paper_h:
+        axes[0].plot(paper_h, [max(PAPER_TABLE_III[h][0], 1e-6) for h in paper_h], "k^--",
+                     label="paper (its model)")
+        axes[2].plot(paper_h, [1e3 * PAPER_TABLE_III[h][1] for h in paper_h], "k^--",
+                     label="paper (MATLAB)")
+    for ax, title in zip(axes, ("paper metric [m]", "standard 2-D RMS [m]",
+                                "mean compute per step [ms]"), strict=True):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xticks(list(horizons), [f"{h:g}" for h in horizons])
+        ax.minorticks_off()
+        ax.set_xlabel("horizon [s]")
+        ax.set_title(title)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    ax = axes[2]
+    ax.axhline(200.0, color="r", lw=0.8, ls=":")
+    ax.annotate("5 Hz budget", (horizons[0], 200.0), fontsize=7, color="r")
+    fig.suptitle("Horizon sweep (Table III) on Table II, 240 s; runs capped by the time "
+                 "budget before half-way show compute only")
+    return _save(fig, path)
