@@ -8,7 +8,7 @@
 
 wave_spectrum_node:
   ros__parameters:
-    source: yaml
+    format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
 

@@ -9,7 +9,7 @@
     use_sim_time: true
 wave_spectrum_node:
   ros__parameters:
-    source: yaml
+    format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
 plant_node:

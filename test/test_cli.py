@@ -86,3 +86,46 @@ def test_reproduce_with_a_bad_data_folder(tmp_path):
     proc = run_cli("reproduce", "--data", str(tmp_path), "--skip-mpc", "--quiet")
     assert proc.returncode == 2 and "no such file" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_sea_command_describes_a_buoy_record(tmp_path, capsys):
+    from conftest import FIXTURES
+
+    out = tmp_path / "sea.yaml"
+    assert main(["sea", "--from", str(FIXTURES / "cdip_small.csv"), "--depth", "30",
+                 "--components", "4", "--window", "300", "--out", str(out),
+                 "--plots", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "T [s]" in text and "Hs: components" in text and "explained variance" in text
+    assert out.is_file() and sorted(p.suffix for p in tmp_path.glob("*.png")) == [".png"] * 2
+    from wave_mpc_ros.core.seastate_io import load_sea_yaml
+
+    assert load_sea_yaml(out).n_components == 4
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["sea", "--from", "nope.data_spec", "--depth", "50"], "nope.data_spec: no such file"),
+    (["sea", "--from", "jonswap:hs=2,tp=8"], "jonswap needs depth="),
+    (["sea", "--from", "test/fixtures/ndbc_small.data_spec"], "water depth"),
+    (["sea", "--from", "test/fixtures/ndbc_small.data_spec", "--depth", "50", "--time",
+      "yesterday"], "--time: not a time"),
+    (["sea", "--from", "test/fixtures/cdip_small.csv", "--depth", "9", "--components", "0"],
+     "--components: must be >= 1"),
+    (["noise-study", "--runs", "0"], "--runs: must be >= 1"),
+])
+def test_sea_mistakes_give_one_line(args, message):
+    proc = run_cli(*args)
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_noise_study_smoke(tmp_path, capsys):
+    out = tmp_path / "runs.json"
+    assert main(["noise-study", "--runs", "2", "--controller", "mpc", "--workers", "2",
+                 "--quiet", "--json", str(out), "--plots", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "Mean MPC with Gaussian noise" in text and "1.737" in text
+    import json
+
+    runs = json.loads(out.read_text())["runs"]
+    assert [r["seed"] for r in runs if r["label"] == "mpc+noise"] == [1000, 1001]
+    assert (tmp_path / "table4_noise_study.png").is_file()

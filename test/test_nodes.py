@@ -156,3 +156,32 @@ def test_spectrum_noise_leaves_the_truth_exact(procs, probe, table2):
     assert np.all(dh.std(axis=0) > 0)  # a fresh draw every publish
     assert 0.1 < dh.std() < 0.6
     assert Procs.stop(proc) == 0
+
+
+@pytest.mark.parametrize(("args", "n"), [
+    (["-p", "sea_file:=jonswap:hs=3,tp=9,depth=40,n=24,seed=1"], 24),
+    (["-p", "sea_file:=test/fixtures/ndbc_small.data_spec", "-p", "depth_m:=50.0"], 4),
+    (["-p", "sea_file:=test/fixtures/cdip_small.csv", "-p", "depth_m:=30.0", "-p",
+      "components:=6"], 6),
+])
+def test_spectrum_node_takes_every_source(procs, probe, args, n):
+    from std_msgs.msg import Float64MultiArray
+
+    from wave_mpc_ros.layouts import spectrum_from
+    from wave_mpc_ros.nodes.interfaces import QOS_LATCHED
+
+    got: list = []
+    sub = probe.create_subscription(Float64MultiArray, "/wave/spectrum/truth", got.append,
+                                    QOS_LATCHED)
+    proc = procs.node("wave_spectrum_node", *args)
+
+    def received() -> bool:
+        rclpy.spin_once(probe, timeout_sec=0.05)
+        return bool(got)
+
+    try:
+        assert wait_until(received, 20), log_text(proc)
+    finally:
+        probe.destroy_subscription(sub)
+    assert spectrum_from(got[-1]).n_components == n
+    assert Procs.stop(proc) == 0

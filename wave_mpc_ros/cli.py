@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.decompose import DEFAULT_COMPONENTS
 from .core.errors import InputError
 from .core.metrics import format_table
 from .core.paper import PAPER_TABLE_IV, load_reference_run
@@ -25,6 +26,7 @@ from .core.paths import config_path
 from .core.scenario import CONTROLLERS, DEFAULT_HORIZON_S, Run, run_controller
 from .core.seastate_io import load_sea_yaml, write_text_atomic
 from .core.simulation import SimResult
+from .core.sources import SeaSource
 from .core.waves import SeaState
 from .progress import ProgressBar
 
@@ -206,6 +208,110 @@ def cmd_compare(args: argparse.Namespace) -> int:
               f"({100 * (1 - mpc.paper_metric_m / pd.paper_metric_m):.0f}% in the paper metric)")
     print(f"  fast MPC vs the clairvoyant bound: standard RMS {by['mpc'].rms_m:.4f} vs "
           f"{b.rms_m:.4f} m ({100 * (by['mpc'].rms_m / b.rms_m - 1):+.1f}%)")
+    return 0
+
+
+def _sea_source(args: argparse.Namespace, spec: str) -> SeaSource:
+    from .core.buoy import parse_time
+
+    components = None if str(args.components).lower() == "all" else int(args.components)
+    if components is not None and components < 1:
+        raise InputError("must be >= 1 or 'all'", field="--components")
+    return SeaSource(spec, format=args.format, time=parse_time(args.time) if args.time else None,
+                     components=components, depth_m=args.depth, seed=args.seed,
+                     window_s=args.window, gap_policy=args.gap_policy, max_gap_s=args.max_gap,
+                     resample=args.resample, preserve_energy=args.preserve_energy)
+
+
+def cmd_sea(args: argparse.Namespace) -> int:
+    """Build a sea from a buoy file or a parametric spectrum and describe it."""
+    from .core.sources import load_sea
+    from .core.waves import WaveField
+
+    sea, report = load_sea(_sea_source(args, args.source))
+    field = WaveField(sea)
+    order = np.argsort(-sea.height_m, kind="stable")
+    shown = order[: args.show]
+    lines = [f"Sea: {sea.name}", f"format: {report.format}; depth {sea.depth_m:g} m", *(
+        f"  {line}" for line in report.lines), "",
+        f"{'#':>4} {'T [s]':>8} {'H [m]':>8} {'phi [rad]':>10} {'dir [deg]':>9} {'L [m]':>8}"]
+    for rank, i in enumerate(shown, start=1):
+        lines.append(f"{rank:>4} {sea.period_s[i]:>8.3f} {sea.height_m[i]:>8.4f} "
+                     f"{sea.phase_rad[i]:>10.4f} {np.degrees(sea.direction_rad[i]):>9.1f} "
+                     f"{field.wavelength_m[i]:>8.1f}")
+    if sea.n_components > len(shown):
+        lines.append(f"  ... {sea.n_components - len(shown)} more (--show N)")
+    lines.append("")
+    hs = sea.significant_height_m
+    if report.hs_source_m:
+        what = "4 std of the window" if report.decomposition else "the source"
+        lines.append(f"Hs: components {hs:.3f} m, {what} {report.hs_source_m:.3f} m "
+                     f"({100 * (hs / report.hs_source_m - 1):+.1f} %)")
+    else:
+        lines.append(f"Hs: components {hs:.3f} m")
+    lines.append(f"Tp (most energetic component): {sea.peak_period_s:.2f} s")
+    d = report.decomposition
+    if d is not None:
+        ex = d.explained()
+        marks = [n for n in (8, 16, 32, 64, 128, 256, 512) if n <= ex.size]
+        lines.append("explained variance: " + ", ".join(
+            f"N={n} {100 * ex[n - 1]:.1f} %" for n in marks))
+    print("\n".join(lines))
+    if args.out is not None:
+        from .core.seastate_io import dump_sea_yaml
+
+        dump_sea_yaml(sea, args.out)
+        print(f"sea written: {args.out}")
+    if args.plots is not None:
+        from .plots import explained_variance, sea_profile
+
+        stem = Path(str(args.source).split(":")[0]).stem or "sea"
+        rec_t = rec_eta = None
+        if d is not None:
+            w = d.window
+            x = np.arange(w.eta_m.size)
+            rec_t = w.t_s - w.t_s[0]
+            rec_eta = w.eta_m - np.polyval(np.polyfit(x, w.eta_m, 1), x)
+        paths = [sea_profile(sea, args.plots / f"{stem}_fig3_profile.png", record_t=rec_t,
+                             record_eta=rec_eta)]
+        if d is not None:
+            paths.append(explained_variance(d.explained(), sea.n_components,
+                                            args.plots / f"{stem}_explained_variance.png",
+                                            title=f"{Path(args.source).name}: window of "
+                                                  f"{d.window.t_s[-1] - d.window.t_s[0]:.0f} s"))
+        print(f"plots: {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def cmd_noise_study(args: argparse.Namespace) -> int:
+    """Table IV: MPC with noisy wave observations over many runs, beside PD and drift."""
+    import json
+
+    from .experiments import format_noise_study, noise_study, plot_noise_study
+
+    if args.runs < 1:
+        raise InputError("must be >= 1", field="--runs")
+    paper_mode = args.controller == "mpc-paper" and not args.default_mode
+    sea = None
+    if args.sea:
+        from .core.sources import load_sea
+
+        sea, _ = load_sea(_sea_source(args, args.sea))
+    bar = ProgressBar("noise study (runs)", enabled=not args.quiet)
+    study = noise_study(args.runs, controller=args.controller, paper_mode=paper_mode,
+                        noise=args.noise, workers=args.workers, seed=args.noise_seed, sea=sea,
+                        quirk=not args.no_quirk, on_done=lambda r, i, n: bar(i, n))
+    print(format_noise_study(study))
+    if args.json:
+        rows = [{"label": r.label, "seed": r.seed, "paper_metric_m": r.metrics.paper_metric_m,
+                 "rms_m": r.metrics.rms_m, "wall_s": r.wall_s} for r in study.runs]
+        write_text_atomic(args.json, json.dumps({"controller": study.controller,
+                                                 "paper_mode": study.paper_mode,
+                                                 "noise": study.noise, "sea": study.sea_name,
+                                                 "runs": rows}, indent=1) + "\n")
+        print(f"per-run results (with seeds): {args.json}")
+    if args.plots is not None:
+        print(f"plot: {plot_noise_study(study, args.plots / 'table4_noise_study.png')}")
     return 0
 
 
@@ -421,6 +527,36 @@ def build_parser() -> argparse.ArgumentParser:
     bnd.add_argument("--quiet", action="store_true")
     bnd.set_defaults(func=cmd_bound)
 
+    sea_p = sub.add_parser("sea", help="a sea from buoy data or a parametric spectrum")
+    sea_p.add_argument("--from", dest="source", required=True, metavar="FILE|jonswap:...",
+                       help="buoy file (CDIP .nc/.csv, Spotter _FLT.csv, CSV, NDBC .data_spec/"
+                            "swden/.txt, sea YAML) or jonswap:hs=..,tp=..,depth=..")
+    _sea_options(sea_p)
+    sea_p.add_argument("--show", type=int, default=20, help="components to list")
+    sea_p.add_argument("--out", type=Path, metavar="SEA.yaml", help="write the sea as YAML")
+    sea_p.add_argument("--plots", type=Path, metavar="DIR")
+    sea_p.set_defaults(func=cmd_sea)
+
+    ns = sub.add_parser("noise-study", help="Table IV: MPC with noisy wave observations")
+    ns.add_argument("--runs", type=int, default=50)
+    ns.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ns.add_argument("--controller", choices=("mpc-paper", "mpc"), default="mpc-paper")
+    ns.add_argument("--noise", choices=("params", "kinematics"), default="params",
+                    help="params: awgn on H, T, phi (the original code); kinematics: on the "
+                         "particle velocity and acceleration (the paper's text)")
+    ns.add_argument("--no-quirk", action="store_true",
+                    help="noise the periods every step (the original did on the first only)")
+    ns.add_argument("--default-mode", action="store_true",
+                    help="mpc-paper on the corrected physics instead of the paper mode")
+    ns.add_argument("--noise-seed", type=int, default=1,
+                    help="noisy run i uses noise_seed*1000 + i")
+    ns.add_argument("--sea", help="another sea (buoy file or jonswap:...), default Table II")
+    _sea_options(ns)
+    ns.add_argument("--json", type=Path, help="write every run's metrics and seed here")
+    ns.add_argument("--plots", type=Path, metavar="DIR")
+    ns.add_argument("--quiet", action="store_true")
+    ns.set_defaults(func=cmd_noise_study)
+
     swp = sub.add_parser("sweep", help="Table III: the paper's MPC and ours over horizons")
     swp.add_argument("--horizons", type=_positive, nargs="+",
                      default=[0.2, 0.4, 0.8, 1.0, 1.6, 2.0, 3.0, 5.0, 10.0])
@@ -474,6 +610,26 @@ def build_parser() -> argparse.ArgumentParser:
     desc.add_argument("--markdown", action="store_true")
     desc.set_defaults(func=cmd_describe)
     return parser
+
+
+def _sea_options(p: argparse.ArgumentParser) -> None:
+    from .core.sources import FORMATS
+
+    p.add_argument("--format", default="auto", choices=FORMATS)
+    p.add_argument("--time", help="UTC time of the record / window start (ISO)")
+    p.add_argument("--components", default=str(DEFAULT_COMPONENTS),
+                   help=f"components kept from a time series (default {DEFAULT_COMPONENTS}; "
+                        "'all')")
+    p.add_argument("--depth", type=_positive, help="water depth [m] (NDBC files lack it)")
+    p.add_argument("--seed", type=int, default=0, help="random phases for spectra")
+    p.add_argument("--window", type=_positive, default=1200.0,
+                   help="analysed window of a time series [s]")
+    p.add_argument("--gap-policy", choices=("interpolate", "longest"), default="interpolate")
+    p.add_argument("--max-gap", type=_positive, default=5.0,
+                   help="longest gap bridged by interpolation [s]")
+    p.add_argument("--resample", action="store_true", help="accept uneven sampling")
+    p.add_argument("--preserve-energy", action="store_true",
+                   help="scale the kept components to the record's variance")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

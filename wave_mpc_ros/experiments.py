@@ -162,3 +162,148 @@ def plot_sweep(rows: Sequence[SweepRow], horizons: Sequence[float], path: Path) 
     fig.suptitle("Horizon sweep (Table III) on Table II, 240 s; runs capped by the time "
                  "budget before half-way show compute only")
     return _save(fig, path)
+
+
+# ------------------------------------------------------------------ noise study (Table IV)
+
+
+@dataclass
+class NoiseRun:
+    label: str  # "mpc", "mpc+noise", "pd", "drift"
+    seed: int | None
+    metrics: Metrics
+    wall_s: float
+
+
+@dataclass
+class NoiseStudy:
+    controller: str
+    paper_mode: bool
+    noise: str
+    sea_name: str
+    runs: list[NoiseRun]
+
+    def of(self, label: str) -> list[NoiseRun]:
+        return [r for r in self.runs if r.label == label]
+
+
+def noise_run(label: str, controller: str, sea: SeaState | None, paper_mode: bool,
+              noise: str, seed: int | None, quirk: bool = True) -> NoiseRun:
+    """One run of the study: the clean or noisy MPC, PD or drift."""
+    from .core.noise import KinematicsNoise, ParamNoise
+
+    sea = sea if sea is not None else table2_sea()
+    name = controller if label.startswith("mpc") else label
+    mode = paper_mode and name in ("mpc-paper", "pd", "drift")
+    ctl = make_controller(name, paper_mode=mode)
+    plant = make_plant(sea, name, paper_mode=mode)
+    if mode:
+        steps = PAPER_SAMPLES - 1 - getattr(ctl, "horizon_steps", 0)
+        t0, norm = PAPER_T0_S, PAPER_SAMPLES
+    else:
+        steps, t0, norm = 1200, 0.0, None
+    observe = None
+    if label == "mpc+noise":
+        rng = np.random.default_rng(seed)
+        if noise == "params":
+            model = ParamNoise(period_first_step_only=quirk)
+            observe = lambda k, t: model.observe(sea, rng, k)  # noqa: E731
+        else:
+            kn = KinematicsNoise()
+            sigmas = kn.sigmas(sea, tuple(ctl.target))
+            n = ctl.horizon_steps  # type: ignore[attr-defined]
+
+            def observe(k: int, t: float) -> SeaState:
+                ctl.kinematics_offsets = kn.offsets(sigmas, n, rng)  # type: ignore[attr-defined]
+                return sea
+    if name == "mpc":
+        ctl.set_sea(sea)
+        ctl.compute(t0, np.array([0.0, -15.0, 0.0, 0.0]))  # compile outside the timing
+    start = time.perf_counter()
+    result = simulate(ctl, plant, duration_s=steps * 0.2, t0_s=t0, observe=observe)
+    return NoiseRun(label, seed, compute_metrics(result, paper_n_norm=norm),
+                    time.perf_counter() - start)
+
+
+def noise_study(runs: int = 50, *, controller: str = "mpc-paper", paper_mode: bool = True,
+                noise: str = "params", workers: int = 2, seed: int = 1,
+                sea: SeaState | None = None, quirk: bool = True,
+                on_done: Callable[[NoiseRun, int, int], None] | None = None) -> NoiseStudy:
+    """Table IV: the clean MPC, ``runs`` noisy ones (seeds ``seed*1000 + i``), PD, drift."""
+    jobs = [("mpc", None), *[("mpc+noise", seed * 1000 + i) for i in range(runs)],
+            ("pd", None), ("drift", None)]
+    out: list[NoiseRun] = []
+    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+        futures = [pool.submit(noise_run, label, controller, sea, paper_mode, noise, s, quirk)
+                   for label, s in jobs]
+        for i, fut in enumerate(as_completed(futures), start=1):
+            run = fut.result()
+            out.append(run)
+            if on_done is not None:
+                on_done(run, i, len(jobs))
+    out.sort(key=lambda r: (["mpc", "mpc+noise", "pd", "drift"].index(r.label), r.seed or 0))
+    name = sea.name if sea is not None else "table2"
+    return NoiseStudy(controller, paper_mode, noise, name, out)
+
+
+def format_noise_study(study: NoiseStudy) -> str:
+    from .core.paper import PAPER_TABLE_IV
+
+    def stats(runs: list[NoiseRun], attr: str) -> str:
+        v = np.array([getattr(r.metrics, attr) for r in runs])
+        return f"{v.mean():.4g}" if v.size == 1 else f"{v.mean():.4g} ± {v.std(ddof=1):.2g}"
+
+    mode = "paper mode" if study.paper_mode else "default mode"
+    noisy = study.of("mpc+noise")
+    title = (f"Table IV regenerated: {study.controller} ({mode}), {len(noisy)} noisy runs, "
+             f"noise model '{study.noise}', sea {study.sea_name}")
+    head = f"{'scenario':<34} {'paper metric [m]':>18} {'(paper)':>14} {'RMS 2-D [m]':>18}"
+    rows = [title, head, "-" * len(head)]
+    paper = {"mpc": f"{PAPER_TABLE_IV['mpc-paper']:.3f}",
+             "mpc+noise": f"{PAPER_TABLE_IV['mpc-noise-mean']:.3f} ± "
+                          f"{PAPER_TABLE_IV['mpc-noise-std']:.3f}",
+             "pd": f"{PAPER_TABLE_IV['pd']:.3f}", "drift": f"{PAPER_TABLE_IV['drift']:.3f}"}
+    labels = {"mpc": "Model Predictive Control", "mpc+noise": "Mean MPC with Gaussian noise",
+              "pd": "Feedback (PD) Control", "drift": "Drifting Robot"}
+    for label in ("mpc", "mpc+noise", "pd", "drift"):
+        runs = study.of(label)
+        if runs:
+            rows.append(f"{labels[label]:<34} {stats(runs, 'paper_metric_m'):>18} "
+                        f"{paper[label]:>14} {stats(runs, 'rms_m'):>18}")
+    if noisy:
+        pd = study.of("pd")[0].metrics
+        mean = np.mean([r.metrics.paper_metric_m for r in noisy])
+        rows.append(f"noisy MPC vs PD: {100 * (1 - mean / pd.paper_metric_m):.1f} % lower in the "
+                    f"paper metric (paper: 43.9 %), "
+                    f"{100 * (1 - np.mean([r.metrics.rms_m for r in noisy]) / pd.rms_m):.1f} % "
+                    "in standard RMS")
+        worst = max(noisy, key=lambda r: r.metrics.rms_m)
+        rows.append(f"seeds {noisy[0].seed}..{noisy[-1].seed} (worst run: seed {worst.seed}); "
+                    "mean ± sample std over the noisy runs")
+    return "\n".join(rows)
+
+
+def plot_noise_study(study: NoiseStudy, path: Path) -> Path:
+    """Violin + box of the noisy runs in both metrics, with the clean MPC, PD and drift."""
+    from .plots import _save, plt
+
+    noisy = study.of("mpc+noise")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, attr, title in ((axes[0], "paper_metric_m", "paper metric [m]"),
+                            (axes[1], "rms_m", "standard 2-D RMS [m]")):
+        values = [getattr(r.metrics, attr) for r in noisy]
+        if values:
+            ax.violinplot(values, positions=[1], showextrema=False)
+            ax.boxplot(values, positions=[1], widths=0.15)
+        for x, label, color in ((0, "mpc", "tab:blue"), (2, "pd", "tab:orange"),
+                                (3, "drift", "tab:gray")):
+            runs = study.of(label)
+            if runs:
+                ax.scatter([x], [getattr(runs[0].metrics, attr)], color=color, s=40, zorder=3)
+        ax.set_xticks([0, 1, 2, 3], ["MPC", f"MPC + noise\n({len(noisy)} runs)", "PD", "drift"])
+        ax.set_yscale("log")
+        ax.set_title(title)
+        ax.grid(alpha=0.3, axis="y", which="both")
+    fig.suptitle(f"Noise study: {study.controller}, noise model '{study.noise}'"
+                 f"{' (paper mode)' if study.paper_mode else ''}")
+    return _save(fig, path)

@@ -119,3 +119,38 @@ def write_run_plots(runs: Sequence[tuple[str, SimResult, Metrics]], out_dir: Pat
             paths.append(thruster_inputs(res, out_dir / f"{prefix}fig6_thrust_{name}.png",
                                          f"Thruster inputs, {name}{suffix}"))
     return paths
+
+
+def sea_profile(sea: object, path: Path, *, record_t: np.ndarray | None = None,
+                record_eta: np.ndarray | None = None, duration_s: float = 240.0) -> Path:
+    """Fig. 3: the sea's surface elevation over a run; with a record, both overlaid."""
+    from .core.waves import WaveField
+
+    field = WaveField(sea)  # type: ignore[arg-type]
+    t = np.arange(0.0, duration_s, 0.2)
+    fig, ax = plt.subplots(figsize=(10, 3))
+    if record_t is not None and record_eta is not None:
+        sel = record_t <= duration_s
+        ax.plot(record_t[sel], record_eta[sel], color="0.5", lw=1.0, label="record (detrended)")
+    ax.plot(t, field.eta(0.0, t), "b", lw=1.2, label=f"{sea.n_components} components")  # type: ignore[attr-defined]
+    ax.set(xlabel="time from the window start [s]", ylabel="η [m]", xlim=(0, duration_s))
+    ax.set_title(str(getattr(sea, "name", "")), fontsize=9)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def explained_variance(frac: np.ndarray, chosen: int, path: Path, title: str = "") -> Path:
+    """Fraction of the record's variance explained by the top-N DFT components."""
+    n = np.arange(1, frac.size + 1)
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.semilogx(n, 100 * frac, "b")
+    c = min(chosen, frac.size)
+    ax.axvline(c, color="r", ls=":")
+    ax.annotate(f"N = {c}: {100 * frac[c - 1]:.1f} %", (c, 100 * frac[c - 1]), fontsize=8,
+                xytext=(5, -15), textcoords="offset points", color="r")
+    ax.set(xlabel="number of components N (most energetic first)",
+           ylabel="variance explained [%]", ylim=(0, 101))
+    ax.set_title(title or "Explained variance of the decomposition", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    return _save(fig, path)

@@ -303,10 +303,17 @@ class PaperMPC(Controller):
         self.first_step_quirk = first_step_quirk
         self._warm: FloatArray | None = None
         self._prev_error: FloatArray | None = None
+        #: Offsets (N, 4) added to the predicted kinematics per horizon step (noise studies).
+        self.kinematics_offsets: FloatArray | None = None
 
     def reset(self) -> None:
         self._warm = None
         self._prev_error = None
+        self.kinematics_offsets = None
+
+    def _offset(self, i: int) -> FloatArray | float:
+        ko = self.kinematics_offsets
+        return ko[i] if ko is not None else 0.0
 
     def set_sea(self, sea: SeaState | None) -> None:
         super().set_sea(sea)
@@ -337,6 +344,7 @@ class PaperMPC(Controller):
                 kin = np.array(self.model.full_field.kinematics_at(p[0], p[1], t))  # type: ignore[attr-defined]
             else:
                 kin = self.model.kinematics(np.array([t + i * self.dt]), p[:1], p[1:])[0]
+            kin = kin + self._offset(i)
             if i >= start_pd:
                 u[i] = pd_law(e, de, self.kp, self.kd)
             self._step(p, v, u[i], kin, (0, 1))
@@ -380,6 +388,8 @@ class PaperMPC(Controller):
             kin = self.model.kinematics(times, s0[:n, 0], s0[:n, 1])
             if kin_first is not None:
                 kin[0] = kin_first
+            if self.kinematics_offsets is not None:
+                kin = kin + self.kinematics_offsets
             p, v = state[:2].copy(), state[2:4].copy()
             s1 = s0.copy()
             axes = tuple(active)

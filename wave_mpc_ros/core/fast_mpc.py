@@ -95,9 +95,12 @@ def _kinematics(x, z, t, W, out):
 
 
 @njit(cache=True)
-def _rhs(t, y, u, W, V, kin, f, Fy):
-    """f = dy/dt and Fy = df/dy (4x4) for state y = [x, z, vx, vz], efforts u (2)."""
+def _rhs(t, y, u, W, V, kin, f, Fy, ko):
+    """f = dy/dt and Fy = df/dy (4x4) for state y = [x, z, vx, vz], efforts u (2);
+    ``ko`` (4) is added to the particle (vx, vz, ax, az) (observation noise, else 0)."""
     _kinematics(y[0], y[1], t, W, kin)
+    for i in range(4):
+        kin[i] += ko[i]
     f[0] = y[2]
     f[1] = y[3]
     for j in range(2):
@@ -123,88 +126,129 @@ def _rhs(t, y, u, W, V, kin, f, Fy):
 
 
 @njit(cache=True)
-def _rk4_step(t, y, u, h, W, V, jac, y_out, A, B):
-    """One RK4 step; with ``jac`` also A = dy_out/dy (4x4) and B = dy_out/du (4x2)."""
-    kin = np.empty(12)
-    k1 = np.empty(4)
-    k2 = np.empty(4)
-    k3 = np.empty(4)
-    k4 = np.empty(4)
-    F1 = np.zeros((4, 4))
-    F2 = np.zeros((4, 4))
-    F3 = np.zeros((4, 4))
-    F4 = np.zeros((4, 4))
-    tmp = np.empty(4)
-    _rhs(t, y, u, W, V, kin, k1, F1)
+def _matmul(A, B, out):
+    """out = A @ B for small matrices (explicit loops: no BLAS call overhead)."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            acc = 0.0
+            for k in range(A.shape[1]):
+                acc += A[i, k] * B[k, j]
+            out[i, j] = acc
+
+
+@njit(cache=True)
+def _rk4_step(t, y, u, h, W, V, jac, y_out, A, B, ws, ko):
+    """One RK4 step; with ``jac`` also A = dy_out/dy (4x4) and B = dy_out/du (4x2).
+
+    ``ws`` is a work array (at least 180 floats) so nothing is allocated per call.
+    """
+    kin = ws[0:12]
+    k1, k2, k3, k4, tmp = ws[12:16], ws[16:20], ws[20:24], ws[24:28], ws[28:32]
+    F1 = ws[32:48].reshape(4, 4)
+    F2 = ws[48:64].reshape(4, 4)
+    F3 = ws[64:80].reshape(4, 4)
+    F4 = ws[80:96].reshape(4, 4)
+    _rhs(t, y, u, W, V, kin, k1, F1, ko)
     for i in range(4):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(t + 0.5 * h, tmp, u, W, V, kin, k2, F2)
+    _rhs(t + 0.5 * h, tmp, u, W, V, kin, k2, F2, ko)
     for i in range(4):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(t + 0.5 * h, tmp, u, W, V, kin, k3, F3)
+    _rhs(t + 0.5 * h, tmp, u, W, V, kin, k3, F3, ko)
     for i in range(4):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(t + h, tmp, u, W, V, kin, k4, F4)
+    _rhs(t + h, tmp, u, W, V, kin, k4, F4, ko)
     for i in range(4):
         y_out[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     if not jac:
         return
     # Stage derivatives: K1 = F1, K2 = F2 (I + h/2 K1), K3 = F3 (I + h/2 K2), K4 = F4 (I + h K3);
-    # for the inputs D = Fu + F D_prev*scale with Fu = diag(fmax/m) on the velocity rows.
-    Fu = np.zeros((4, 2))
-    Fu[2, 0] = V[6] / V[0]
-    Fu[3, 1] = V[7] / V[1]
-    eye = np.eye(4)
-    K1 = F1.copy()
-    K2 = F2 @ (eye + 0.5 * h * K1)
-    K3 = F3 @ (eye + 0.5 * h * K2)
-    K4 = F4 @ (eye + h * K3)
-    D1 = Fu.copy()
-    D2 = Fu + F2 @ (0.5 * h * D1)
-    D3 = Fu + F3 @ (0.5 * h * D2)
-    D4 = Fu + F4 @ (h * D3)
+    # inputs: D1 = Fu, D2 = Fu + F2 (h/2 D1), ... with Fu = diag(fmax/m) on the velocity rows.
+    M = ws[96:112].reshape(4, 4)
+    K = ws[112:128].reshape(4, 4)
+    Ksum = ws[128:144].reshape(4, 4)
+    D = ws[144:152].reshape(4, 2)
+    Dn = ws[152:160].reshape(4, 2)
+    Dsum = ws[160:168].reshape(4, 2)
+    Dt = ws[168:176].reshape(4, 2)
+    fu0, fu1 = V[6] / V[0], V[7] / V[1]
+    K[:] = F1
+    Ksum[:] = F1
+    D[:] = 0.0
+    D[2, 0] = fu0
+    D[3, 1] = fu1
+    Dsum[:] = D
+    for stage in range(3):
+        F = F2 if stage == 0 else (F3 if stage == 1 else F4)
+        scale = h if stage == 2 else 0.5 * h
+        weight = 1.0 if stage == 2 else 2.0
+        for i in range(4):
+            for j in range(4):
+                M[i, j] = (1.0 if i == j else 0.0) + scale * K[i, j]
+            for j in range(2):
+                Dt[i, j] = scale * D[i, j]
+        _matmul(F, M, K)
+        _matmul(F, Dt, Dn)
+        Dn[2, 0] += fu0
+        Dn[3, 1] += fu1
+        D[:] = Dn
+        for i in range(4):
+            for j in range(4):
+                Ksum[i, j] += weight * K[i, j]
+            for j in range(2):
+                Dsum[i, j] += weight * D[i, j]
     for i in range(4):
         for j in range(4):
-            A[i, j] = eye[i, j] + (h / 6.0) * (K1[i, j] + 2.0 * K2[i, j] + 2.0 * K3[i, j]
-                                               + K4[i, j])
+            A[i, j] = (1.0 if i == j else 0.0) + (h / 6.0) * Ksum[i, j]
         for j in range(2):
-            B[i, j] = (h / 6.0) * (D1[i, j] + 2.0 * D2[i, j] + 2.0 * D3[i, j] + D4[i, j])
+            B[i, j] = (h / 6.0) * Dsum[i, j]
 
 
 @njit(cache=True)
-def rollout(t0, s0, U, dt, substeps, W, V, jac):
+def rollout(t0, s0, U, dt, substeps, W, V, jac, KO):
     """States S (N+1, 4) under efforts U (N, 2); with ``jac`` also the position
-    sensitivities dP (N, 2, N, 2): dP[k, a, j, b] = d p_{k+1}[a] / d U[j, b]."""
+    sensitivities dP (N, 2, N, 2): dP[k, a, j, b] = d p_{k+1}[a] / d U[j, b].
+    ``KO`` (N, 4): offsets added to the kinematics during step k (zeros: none)."""
     n = U.shape[0]
     S = np.empty((n + 1, 4))
     S[0] = s0
     dP = np.zeros((n, 2, n, 2)) if jac else np.zeros((1, 2, 1, 2))
     sens = np.zeros((n, 4, 2))  # sens[j] = d s_k / d U[j], running over k
     h = dt / substeps
+    ws = np.empty(180)
     y = s0.copy()
     y_new = np.empty(4)
     A = np.zeros((4, 4))
     B = np.zeros((4, 2))
     A_step = np.empty((4, 4))
     B_step = np.empty((4, 2))
+    T44 = np.empty((4, 4))
+    T42 = np.empty((4, 2))
     u = np.empty(2)
     for k in range(n):
         u[0] = min(1.0, max(-1.0, U[k, 0]))
         u[1] = min(1.0, max(-1.0, U[k, 1]))
         if jac:
-            A_step[:] = np.eye(4)
+            A_step[:] = 0.0
+            for i in range(4):
+                A_step[i, i] = 1.0
             B_step[:] = 0.0
         tk = t0 + k * dt
         for m in range(substeps):
-            _rk4_step(tk + m * h, y, u, h, W, V, jac, y_new, A, B)
+            _rk4_step(tk + m * h, y, u, h, W, V, jac, y_new, A, B, ws, KO[k])
             y[:] = y_new
             if jac:
-                A_step[:] = A @ A_step
-                B_step[:] = A @ B_step + B
+                _matmul(A, A_step, T44)
+                A_step[:] = T44
+                _matmul(A, B_step, T42)
+                for i in range(4):
+                    for j in range(2):
+                        B_step[i, j] = T42[i, j] + B[i, j]
         S[k + 1] = y
         if jac:
             for j in range(k):
-                sens[j] = A_step @ sens[j]
+                _matmul(A_step, sens[j], T42)
+                sens[j] = T42
             sens[k] = B_step
             for j in range(k + 1):
                 for a in range(2):
@@ -307,10 +351,15 @@ class OCP:
         self.dt, self.substeps = dt_s, substeps
         self.target = np.asarray(target, dtype=float)
         self.R = input_weight
+        #: Offsets (N, 4) added to the kinematics per horizon step (noise studies).
+        self.offsets: FloatArray | None = None
 
     def rollout(self, t0: float, s0: FloatArray, U: FloatArray,
                 jac: bool = False) -> tuple[FloatArray, FloatArray]:
-        return rollout(t0, s0, U, self.dt, self.substeps, self.W, self.V, jac)
+        n = U.shape[0]
+        ko = self.offsets if self.offsets is not None and self.offsets.shape[0] == n \
+            else np.zeros((n, 4))
+        return rollout(t0, s0, U, self.dt, self.substeps, self.W, self.V, jac, ko)
 
     def cost(self, t0: float, s0: FloatArray, U: FloatArray) -> float:
         return cost_of(self.rollout(t0, s0, U)[0], U, self.target, self.R)
@@ -350,7 +399,8 @@ class OCP:
             alpha = 1.0
             for _ in range(12):
                 U_try = np.clip(U + alpha * d.reshape(n, 2), -1.0, 1.0)
-                S_try = self.rollout(t0, s0, U_try)[0]
+                # The full step is usually taken: roll it out with its Jacobian at once.
+                S_try, dP_try = self.rollout(t0, s0, U_try, jac=alpha == 1.0)
                 cost_try = cost_of(S_try, U_try, self.target, self.R)
                 if cost_try <= cost + 1e-4 * alpha * 2.0 * slope:
                     break
@@ -365,8 +415,18 @@ class OCP:
                 break
             if it == max_iterations or time.perf_counter() >= deadline:
                 break
-            S, dP = self.rollout(t0, s0, U, jac=True)
+            dP = dP_try if alpha == 1.0 else self.rollout(t0, s0, U, jac=True)[1]
         return U, SolveInfo(cost, it, qp_total, converged, S)
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) every kernel; returns the seconds it took."""
+    start = time.perf_counter()
+    sea = SeaState.from_components([8.0], [1.0], depth_m=30.0)
+    ocp = OCP(pack_field(WaveField(sea)), pack_vehicle(TABLE_I), dt_s=CONTROL_DT_S,
+              substeps=1, target=np.array(TARGET_XZ), input_weight=1e-4)
+    ocp.solve(0.0, np.array([0.5, -16.0, 0.0, 0.0]), np.zeros((3, 2)), max_iterations=2)
+    return time.perf_counter() - start
 
 
 class FastMPC(Controller):
@@ -411,9 +471,11 @@ class FastMPC(Controller):
         self.time_budget_s = time_budget_s
         self.ocp: OCP | None = None
         self._warm: FloatArray | None = None
+        self.kinematics_offsets: FloatArray | None = None
 
     def reset(self) -> None:
         self._warm = None
+        self.kinematics_offsets = None
 
     def set_sea(self, sea: SeaState | None) -> None:
         super().set_sea(sea)
@@ -433,6 +495,7 @@ class FastMPC(Controller):
             raise RuntimeError("FastMPC needs a sea: call set_sea() first")
         start = time.perf_counter()
         deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
+        self.ocp.offsets = self.kinematics_offsets
         U, info = self.ocp.solve(t, np.asarray(state, dtype=float), self.warm_start(),
                                  max_iterations=self.max_iterations, deadline=deadline)
         self._warm = U

@@ -34,7 +34,7 @@ from ..core.controllers import (
     PaperStepModel,
     PDController,
 )
-from ..core.fast_mpc import FastMPC
+from ..core.fast_mpc import FastMPC, warm_up
 from ..core.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
@@ -273,6 +273,9 @@ class MPCNode(ControllerNode):
         reason = self._horizon_reason(self.horizon_s)
         if reason:
             raise ParameterError(f"parameter horizon_s: {reason}")
+        if self.algorithm == "fast":
+            # Compile the solver now, not on the first tick (a real-time loop would miss it).
+            self.get_logger().info(f"solver ready in {warm_up():.1f} s")
 
     def _horizon_reason(self, horizon_s: float) -> str | None:
         steps = horizon_s * self.rate

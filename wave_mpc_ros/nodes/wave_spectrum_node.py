@@ -1,5 +1,10 @@
 """wave_spectrum_node: publish the sea (T, H, phi, direction) the controllers plan with.
 
+The sea comes from any source the core reads (``sea_file``: a sea YAML, a CDIP
+NetCDF/CSV or Spotter record decomposed by DFT, an NDBC spectral or standard
+meteorological file, or a parametric spec such as ``jonswap:hs=4.5,tp=10,depth=50``),
+through :func:`core.sources.load_sea`.
+
 Publishes the observed spectrum on ``wave/spectrum`` and, for simulation, the
 true one on ``wave/spectrum/truth`` (the plant's sea), both latched. With
 observation noise enabled every publish of ``wave/spectrum`` draws fresh
@@ -14,34 +19,36 @@ import numpy as np
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
+from ..core.buoy import parse_time
+from ..core.decompose import DEFAULT_COMPONENTS
 from ..core.errors import InputError
-from ..core.seastate_io import load_sea_yaml
+from ..core.noise import perturb
+from ..core.sources import FORMATS, SeaSource, load_sea
 from ..core.waves import SeaState
 from . import interfaces as itf
 from .params import accept, declare_choice, declare_float, declare_int, declare_string, reject
 from .runtime import StackNode, main_for, resolve_file
 
-SOURCES = ("yaml",)
-
-
-def noisy_observation(sea: SeaState, rng: np.random.Generator, sigma_height_m: float,
-                      sigma_period_s: float, sigma_phase_rad: float) -> SeaState:
-    """The sea with additive Gaussian noise on H, T, phi (H clipped >= 0, T to >= 0.1 s)."""
-    n = sea.n_components
-    height = np.maximum(sea.height_m + sigma_height_m * rng.standard_normal(n), 0.0)
-    period = np.maximum(sea.period_s + sigma_period_s * rng.standard_normal(n), 0.1)
-    phase = sea.phase_rad + sigma_phase_rad * rng.standard_normal(n)
-    return sea.with_(height_m=height, period_s=period, phase_rad=phase)
-
 
 class WaveSpectrumNode(StackNode):
     def __init__(self) -> None:
         super().__init__("wave_spectrum_node")
-        self.source = declare_choice(self, "source", "yaml", SOURCES,
-                                     "where the sea comes from")
+        self.format = declare_choice(self, "format", "auto", FORMATS,
+                                     "format of sea_file (auto: from its name and content)")
         self.sea_file = declare_string(self, "sea_file", "waves/table2.yaml",
-                                       "sea-state YAML (absolute, relative, or shipped config)",
-                                       read_only=False)
+                                       "sea YAML, buoy file or jonswap:... spec (absolute, "
+                                       "relative, or shipped config)", read_only=False)
+        self.record_time = declare_string(self, "record_time", "",
+                                          "UTC time of the record / window start ('' = newest"
+                                          " record, longest clean run)")
+        self.components = declare_int(self, "components", DEFAULT_COMPONENTS, 0, 100_000,
+                                      "DFT components kept from a time series (0 = all)")
+        self.depth_override = declare_float(self, "depth_m", 0.0, 0.0, 12_000.0,
+                                            "water depth [m] where the file lacks it (0 = file)")
+        self.phase_seed = declare_int(self, "phase_seed", 0, 0, 2**31 - 1,
+                                      "random phases of spectral sources (NDBC gives none)")
+        self.window_s = declare_float(self, "window_s", 1200.0, 10.0, 1e6,
+                                      "analysed window of a time series [s]")
         self.period = declare_float(self, "publish_period_s", 1.0, 0.01, 3600.0,
                                     "republish period of the node clock [s]", read_only=True)
         self.sigma_h = declare_float(self, "noise_height_m", 0.0, 0.0, 10.0,
@@ -65,7 +72,18 @@ class WaveSpectrumNode(StackNode):
             f"Hs {self.sea.significant_height_m:.2f} m, depth {self.sea.depth_m:g} m")
 
     def _load(self, value: str) -> SeaState:
-        return load_sea_yaml(resolve_file(value, "waves"))
+        spec = value if value.split(":", 1)[0].lower() in ("jonswap", "pm") \
+            else str(resolve_file(value, "waves"))
+        src = SeaSource(spec, format=self.format,
+                        time=parse_time(self.record_time, "record_time") if self.record_time
+                        else None,
+                        components=self.components or None,
+                        depth_m=self.depth_override or None, seed=self.phase_seed,
+                        window_s=self.window_s)
+        sea, report = load_sea(src)
+        for line in report.lines:
+            self.get_logger().info(line)
+        return sea
 
     @property
     def noisy(self) -> bool:
@@ -73,8 +91,8 @@ class WaveSpectrumNode(StackNode):
 
     def publish_sea(self) -> None:
         self.pub_truth.publish(itf.spectrum_to_msg(self.sea))
-        observed = (noisy_observation(self.sea, self.rng, self.sigma_h, self.sigma_t,
-                                      self.sigma_p) if self.noisy else self.sea)
+        observed = (perturb(self.sea, self.rng, self.sigma_h, self.sigma_t, self.sigma_p)
+                    if self.noisy else self.sea)
         self.pub.publish(itf.spectrum_to_msg(observed))
 
     def _on_set(self, params: list[Parameter]) -> object:

@@ -1,0 +1,478 @@
+"""Readers for real buoy records: surface-elevation time series and NDBC spectra.
+
+Time series (→ :class:`ElevationRecord`, decomposed by :mod:`decompose`):
+
+* CDIP NetCDF4, group ``XYZ`` (``z``, ``FlagPrimary``, ``t`` in ns since an epoch);
+* CDIP's CSV export of that group (``time_utc, t_s, x_m, y_m, z_m, flag_primary``);
+* Sofar Spotter ``*_FLT.csv`` (``millis, GPS_Epoch_Time(s), outx(mm), outy(mm),
+  outz(mm)`` and a flag column; rows flagged ``I``, initialising, are dropped);
+* plain CSV of (time [s], elevation [m]), with or without a header row.
+
+Spectra (→ :class:`SpectralRecord`, made into a sea by :func:`spectral_sea`):
+
+* NDBC realtime2 ``.data_spec`` (``Sep_Freq`` then pairs ``S (f)``, newest first);
+* NDBC historical ``swden`` (header of frequencies; minute column optional;
+  two-digit 19xx years in the oldest files);
+* NDBC directional ``swdir``/``swdir2`` (alpha1/alpha2, degrees true, "from")
+  and ``swr1``/``swr2`` (r1/r2), per band;
+* NDBC standard meteorological ``.txt`` (WVHT, DPD, APD, MWD) → a parametric sea.
+
+Missing values (``MM``, 99, 999, NaN, CDIP flags, blanks) are handled; a
+malformed file raises :class:`InputError` naming file, line and reason.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass, field
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+from typing import TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InputError
+from .spectra import jonswap, random_phase_sea
+from .waves import SeaState
+
+FloatArray = NDArray[np.float64]
+R = TypeVar("R", "SpectralRecord", "StdmetRecord")
+MISSING = {"MM", "99", "99.0", "99.00", "999", "999.0", "999.00", "9999", "9999.0"}
+
+
+@dataclass
+class ElevationRecord:
+    """A surface-elevation record: times [s after ``epoch``], elevation [m], usable mask."""
+
+    t_s: FloatArray
+    eta_m: FloatArray
+    valid: NDArray[np.bool_]
+    epoch: datetime | None
+    source: str
+    kind: str
+    depth_m: float | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return float(1.0 / np.median(np.diff(self.t_s)))
+
+
+def _open_text(path: Path) -> list[str]:
+    if not path.is_file():
+        raise InputError("no such file", source=path)
+    try:
+        return path.read_text(encoding="utf-8", errors="strict").splitlines()
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text ({exc.reason})", source=path) from None
+
+
+def _float(token: str, *, source: Path, line: int, field_name: str) -> float:
+    token = token.strip()
+    if token == "" or token in MISSING:
+        return math.nan
+    try:
+        value = float(token)
+    except ValueError:
+        raise InputError(f"not a number: {token!r}", source=source, line=line,
+                         field=field_name) from None
+    return value
+
+
+# ------------------------------------------------------------------ time series
+
+
+def read_cdip_netcdf(path: str | Path) -> ElevationRecord:
+    """Vertical displacement of a CDIP NetCDF4 file's ``XYZ`` group."""
+    import h5py
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("no such file", source=p)
+    try:
+        with h5py.File(p, "r") as f:
+            xyz = f["XYZ"]
+            z = np.asarray(xyz["z"][...], dtype=float)
+            flags = np.asarray(xyz["FlagPrimary"][...])
+            t_raw = np.asarray(xyz["t"][...], dtype=np.int64)
+            units = xyz["t"].attrs.get("units", b"").decode()
+            depth = None
+            if "Meta" in f and "WaterDepth" in f["Meta"]:
+                depth = float(np.asarray(f["Meta"]["WaterDepth"][...]))
+    except (OSError, KeyError) as exc:
+        raise InputError(f"not a CDIP NetCDF file with an XYZ group ({exc})",
+                         source=p) from None
+    m = re.match(r"(\w+) since (.+)$", units)
+    if not m:
+        raise InputError(f"unexpected time units {units!r}", source=p, field="XYZ/t")
+    scale = {"nanoseconds": 1e-9, "microseconds": 1e-6, "milliseconds": 1e-3,
+             "seconds": 1.0}.get(m.group(1))
+    if scale is None:
+        raise InputError(f"unexpected time units {units!r}", source=p, field="XYZ/t")
+    epoch = _parse_time(m.group(2))
+    # CDIP primary flags: 1 good, 2 not evaluated (usable); 3 questionable, 4 bad, 9 missing.
+    valid = np.isin(flags, (1, 2)) & np.isfinite(z)
+    return ElevationRecord(t_raw * scale, z, valid, epoch, str(p), "cdip-netcdf",
+                           depth_m=depth if depth and math.isfinite(depth) else None)
+
+
+def _parse_time(text: str) -> datetime:
+    text = text.strip().replace("Z", "")
+    for fmt in ("%Y-%m-%d %H:%M:%S.%f", "%Y-%m-%d %H:%M:%S", "%Y-%m-%dT%H:%M:%S.%f",
+                "%Y-%m-%dT%H:%M:%S", "%Y-%m-%d %H:%M", "%Y-%m-%dT%H:%M", "%Y-%m-%d"):
+        try:
+            # Python parses only 6 fractional digits; NetCDF epochs may carry 9.
+            t = re.sub(r"(\.\d{6})\d+", r"\1", text)
+            return datetime.strptime(t, fmt).replace(tzinfo=UTC)
+        except ValueError:
+            continue
+    raise ValueError(f"not a time: {text!r}")
+
+
+def parse_time(text: str, field_name: str = "--time") -> datetime:
+    """A UTC time from ISO-like text (one-line InputError otherwise)."""
+    try:
+        return _parse_time(text)
+    except ValueError as exc:
+        raise InputError(str(exc), field=field_name) from None
+
+
+def _csv_rows(path: Path) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    lines = _open_text(path)
+    rows = [(i + 1, next(csv.reader([line]))) for i, line in enumerate(lines) if line.strip()]
+    if not rows:
+        raise InputError("empty file", source=path)
+    return rows[0][1], rows[1:]
+
+
+def read_cdip_csv(path: str | Path) -> ElevationRecord:
+    """CDIP's CSV export of the XYZ group (blank values and flag 9 are missing)."""
+    p = Path(path)
+    header, rows = _csv_rows(p)
+    names = [h.strip() for h in header]
+    need = ("time_utc", "t_s", "z_m", "flag_primary")
+    for n in need:
+        if n not in names:
+            raise InputError(f"missing column {n!r} (have {', '.join(names)})", source=p,
+                             line=1)
+    it, iz, iflag, itime = (names.index(n) for n in ("t_s", "z_m", "flag_primary",
+                                                     "time_utc"))
+    t, z, ok = [], [], []
+    epoch = None
+    for line, row in rows:
+        if len(row) < len(names):
+            raise InputError(f"expected {len(names)} columns, got {len(row)}", source=p,
+                             line=line)
+        t.append(_float(row[it], source=p, line=line, field_name="t_s"))
+        z.append(_float(row[iz], source=p, line=line, field_name="z_m"))
+        flag = row[iflag].strip()
+        ok.append(flag in ("1", "2") and math.isfinite(z[-1]))
+        if epoch is None and row[itime].strip():
+            try:
+                epoch = _parse_time(row[itime]) - timedelta(seconds=t[-1])
+            except ValueError:
+                raise InputError(f"not a time: {row[itime]!r}", source=p, line=line,
+                                 field="time_utc") from None
+    return ElevationRecord(np.array(t), np.array(z), np.array(ok), epoch, str(p), "cdip-csv")
+
+
+def read_spotter_flt(path: str | Path) -> ElevationRecord:
+    """Sofar Spotter raw displacement (``*_FLT.csv``), initialising rows dropped, mm -> m."""
+    p = Path(path)
+    header, rows = _csv_rows(p)
+    names = [h.strip() for h in header]
+    try:
+        it = names.index("GPS_Epoch_Time(s)")
+        iz = names.index("outz(mm)")
+    except ValueError:
+        raise InputError("not a Spotter FLT file (needs GPS_Epoch_Time(s) and outz(mm))",
+                         source=p, line=1) from None
+    t, z = [], []
+    dropped = 0
+    for line, row in rows:
+        if len(row) <= iz:
+            raise InputError(f"expected at least {iz + 1} columns, got {len(row)}", source=p,
+                             line=line)
+        flag = row[-1].strip() if len(row) > len(names) - 1 else ""
+        if flag == "I":
+            dropped += 1
+            continue
+        t.append(_float(row[it], source=p, line=line, field_name="GPS_Epoch_Time(s)"))
+        z.append(_float(row[iz], source=p, line=line, field_name="outz(mm)") / 1000.0)
+    if not t:
+        raise InputError("no samples after dropping initialising rows", source=p)
+    t_arr = np.array(t)
+    epoch = datetime.fromtimestamp(float(t_arr[0]), tz=UTC)
+    rec = ElevationRecord(t_arr - t_arr[0], np.array(z), np.isfinite(z), epoch, str(p),
+                          "spotter")
+    rec.notes.append(f"dropped {dropped} initialising rows (flag I)")
+    return rec
+
+
+def read_elevation_csv(path: str | Path) -> ElevationRecord:
+    """Plain CSV: time [s] and elevation [m] in the first two columns (header optional)."""
+    p = Path(path)
+    lines = _open_text(p)
+    t, z = [], []
+    for i, line in enumerate(lines, start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        cells = [c.strip() for c in line.replace(";", ",").split(",")]
+        if len(cells) < 2:
+            raise InputError("expected two columns: time [s], elevation [m]", source=p, line=i)
+        if not t and not _looks_numeric(cells[0]):
+            continue  # a header row
+        t.append(_float(cells[0], source=p, line=i, field_name="time"))
+        z.append(_float(cells[1], source=p, line=i, field_name="elevation"))
+    if len(t) < 8:
+        raise InputError(f"too few samples ({len(t)}) for a decomposition", source=p)
+    t_arr = np.array(t)
+    return ElevationRecord(t_arr - t_arr[0], np.array(z), np.isfinite(z), None, str(p), "csv")
+
+
+def _looks_numeric(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+# ------------------------------------------------------------------ NDBC spectra
+
+
+@dataclass
+class SpectralRecord:
+    """One spectrum: time, band centre frequencies [Hz], density [m^2/Hz], and optionally
+    per-band mean direction alpha1 [deg true, from] and spreading [deg]."""
+
+    time: datetime
+    f_hz: FloatArray
+    s_m2_hz: FloatArray
+    source: str
+    line: int
+    direction_deg: FloatArray | None = None
+    spread_deg: FloatArray | None = None
+
+    @property
+    def hs_m(self) -> float:
+        """4 sqrt(m0) over the bands (band widths as in :func:`band_widths`)."""
+        s = np.nan_to_num(self.s_m2_hz)
+        return float(4.0 * math.sqrt(np.sum(s * band_widths(self.f_hz))))
+
+    @property
+    def peak_period_s(self) -> float:
+        return float(1.0 / self.f_hz[int(np.nanargmax(self.s_m2_hz))])
+
+
+def band_widths(f_hz: FloatArray) -> FloatArray:
+    """Widths of bands centred at ``f_hz``: edges halfway between centres (ends mirrored)."""
+    f = np.asarray(f_hz, dtype=float)
+    mid = (f[1:] + f[:-1]) / 2
+    edges = np.concatenate([[f[0] - (mid[0] - f[0])], mid, [f[-1] + (f[-1] - mid[-1])]])
+    return np.diff(edges)
+
+
+_PAIR = re.compile(r"([-+]?\d*\.?\d+(?:[eE][-+]?\d+)?|MM)\s*\(\s*(\d*\.?\d+)\s*\)")
+
+
+def _time_of(tokens: list[str], has_minute: bool, *, source: Path, line: int) -> datetime:
+    try:
+        year = int(tokens[0])
+        year += 1900 if year < 100 else 0  # NDBC's two-digit years are all 19xx
+        month, day, hour = int(tokens[1]), int(tokens[2]), int(tokens[3])
+        minute = int(tokens[4]) if has_minute else 0
+        return datetime(year, month, day, hour, minute, tzinfo=UTC)
+    except (ValueError, IndexError):
+        raise InputError(f"bad date/time {' '.join(tokens[:5])!r}", source=source,
+                         line=line) from None
+
+
+def read_ndbc_pairs(path: str | Path) -> list[SpectralRecord]:
+    """NDBC realtime2 files of ``value (freq)`` pairs (.data_spec, .swdir, .swr1, ...).
+
+    For ``.data_spec`` the value is S(f) [m^2/Hz] after a ``Sep_Freq`` column;
+    for the directional files it is alpha [deg] or r [-]. 999 / MM are NaN.
+    """
+    p = Path(path)
+    lines = _open_text(p)
+    records = []
+    for i, line in enumerate(lines, start=1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        tokens = line.split()
+        time = _time_of(tokens, True, source=p, line=i)
+        body = line.split(None, 5)[5] if len(tokens) > 5 else ""
+        pairs = _PAIR.findall(body)
+        leftover = _PAIR.sub("", body).split()
+        # .data_spec starts with Sep_Freq, the directional files do not; nothing else may remain.
+        if not pairs or len(leftover) > 1 or (leftover and not _looks_numeric(leftover[0])):
+            raise InputError("expected 'value (frequency)' pairs"
+                             + (f", found {' '.join(leftover[:3])!r}" if leftover else ""),
+                             source=p, line=i)
+        values = np.array([math.nan if v == "MM" else float(v) for v, _ in pairs])
+        freqs = np.array([float(f) for _, f in pairs])
+        values[values >= 998.9] = math.nan
+        if np.any(np.diff(freqs) <= 0):
+            raise InputError("frequencies must increase along a line", source=p, line=i)
+        records.append(SpectralRecord(time, freqs, values, str(p), i))
+    if not records:
+        raise InputError("no data lines", source=p)
+    return records
+
+
+def read_ndbc_swden(path: str | Path) -> list[SpectralRecord]:
+    """NDBC historical spectral density (``swden``): header ``YY MM DD hh [mm] f1 f2 ...``."""
+    p = Path(path)
+    lines = [(i, line) for i, line in enumerate(_open_text(p), start=1) if line.strip()]
+    if not lines:
+        raise InputError("empty file", source=p)
+    head_line, head = lines[0]
+    cols = head.lstrip("#").split()
+    has_minute = len(cols) > 4 and cols[4].lower() == "mm"
+    n_time = 5 if has_minute else 4
+    try:
+        freqs = np.array([float(c) for c in cols[n_time:]])
+    except ValueError:
+        raise InputError("header must list the band frequencies after the time columns",
+                         source=p, line=head_line) from None
+    if freqs.size == 0 or np.any(np.diff(freqs) <= 0):
+        raise InputError("header frequencies must increase", source=p, line=head_line)
+    records = []
+    for i, line in lines[1:]:
+        if line.startswith("#"):
+            continue  # the units line of newer files
+        tokens = line.split()
+        if len(tokens) != n_time + freqs.size:
+            raise InputError(f"expected {n_time + freqs.size} values, got {len(tokens)}",
+                             source=p, line=i)
+        time = _time_of(tokens, has_minute, source=p, line=i)
+        values = np.array([_float(tok, source=p, line=i, field_name=f"S({f:g} Hz)")
+                           for tok, f in zip(tokens[n_time:], freqs, strict=True)])
+        values[values >= 998.9] = math.nan
+        records.append(SpectralRecord(time, freqs, values, str(p), i))
+    if not records:
+        raise InputError("no data lines", source=p)
+    return records
+
+
+def read_ndbc_spectrum(path: str | Path) -> list[SpectralRecord]:
+    """Either NDBC spectral layout, recognised by its first line."""
+    p = Path(path)
+    first = next((line for line in _open_text(p) if line.strip()), "")
+    if "(" in first or first.rstrip().endswith(">"):
+        return read_ndbc_pairs(p)
+    return read_ndbc_swden(p)
+
+
+def pick_record(records: list[R], when: datetime | None = None) -> R:
+    """The record (anything with a ``time``) nearest ``when`` (default: the newest)."""
+    if when is None:
+        return max(records, key=lambda r: r.time)
+    return min(records, key=lambda r: abs((r.time - when).total_seconds()))
+
+
+def attach_directions(record: SpectralRecord, swdir: str | Path, swr1: str | Path) -> None:
+    """Per-band mean direction alpha1 and spreading sqrt(2 (1 - r1)) (Kuik 1988), in degrees."""
+    alpha = pick_record(read_ndbc_pairs(swdir), record.time)
+    r1 = pick_record(read_ndbc_pairs(swr1), record.time)
+    for other, name in ((alpha, "swdir"), (r1, "swr1")):
+        if other.f_hz.size != record.f_hz.size or not np.allclose(other.f_hz, record.f_hz):
+            raise InputError(f"{name} bands differ from the spectrum's", source=other.source,
+                             line=other.line)
+    record.direction_deg = alpha.s_m2_hz
+    record.spread_deg = np.degrees(np.sqrt(np.clip(2.0 * (1.0 - r1.s_m2_hz), 0.0, None)))
+
+
+def spectral_sea(record: SpectralRecord, *, depth_m: float, seed: int = 0,
+                 x_heading_deg: float | None = None) -> SeaState:
+    """One component per band, amplitude sqrt(2 S df), seeded random phases (NDBC gives none).
+
+    With directions attached, each component travels towards alpha1 + 180 deg;
+    ``x_heading_deg`` is the compass heading of the model's +x axis (default: the
+    energy-weighted mean travel direction, so the dominant waves run along x).
+    """
+    s = np.nan_to_num(record.s_m2_hz)
+    keep = s > 0
+    if not np.any(keep):
+        raise InputError("the spectrum holds no energy", source=record.source, line=record.line)
+    f = record.f_hz
+    widths = band_widths(f)
+    amp = np.sqrt(2.0 * s * widths)
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(-math.pi, math.pi, f.size)
+    direction = np.zeros(f.size)
+    if record.direction_deg is not None:
+        towards = np.radians(np.nan_to_num(record.direction_deg, nan=0.0) + 180.0)
+        if x_heading_deg is None:
+            w = amp**2
+            x_heading = math.atan2(np.sum(w * np.sin(towards)), np.sum(w * np.cos(towards)))
+        else:
+            x_heading = math.radians(x_heading_deg)
+        direction = towards - x_heading
+    when = record.time.strftime("%Y-%m-%d %H:%M UTC")
+    return SeaState.from_components(
+        1.0 / f[keep], 2.0 * amp[keep], phase[keep], direction[keep], depth_m=depth_m,
+        name=f"{Path(record.source).name} {when} (random phases, seed {seed})",
+        source=record.source)
+
+
+# ------------------------------------------------------------------ stdmet
+
+
+@dataclass
+class StdmetRecord:
+    time: datetime
+    wvht_m: float
+    dpd_s: float
+    apd_s: float
+    mwd_deg: float
+    line: int
+
+
+def read_ndbc_stdmet(path: str | Path) -> list[StdmetRecord]:
+    """NDBC standard meteorological file; rows without WVHT or DPD are skipped."""
+    p = Path(path)
+    lines = _open_text(p)
+    header = next(((i, line) for i, line in enumerate(lines, start=1)
+                   if line.startswith("#")), None)
+    if header is None:
+        raise InputError("no '#YY MM DD ...' header line", source=p)
+    cols = header[1].lstrip("#").split()
+    try:
+        idx = {n: cols.index(n) for n in ("WVHT", "DPD", "APD", "MWD")}
+    except ValueError as exc:
+        raise InputError(f"missing column {exc}", source=p, line=header[0]) from None
+    has_minute = len(cols) > 4 and cols[4].lower() == "mm"
+    out = []
+    for i, line in enumerate(lines, start=1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        tok = line.split()
+        if len(tok) < len(cols):
+            raise InputError(f"expected {len(cols)} columns, got {len(tok)}", source=p, line=i)
+        values = {n: _float(tok[j], source=p, line=i, field_name=n) for n, j in idx.items()}
+        if not (math.isfinite(values["WVHT"]) and math.isfinite(values["DPD"])):
+            continue
+        out.append(StdmetRecord(_time_of(tok, has_minute, source=p, line=i), values["WVHT"],
+                                values["DPD"], values["APD"], values["MWD"], i))
+    if not out:
+        raise InputError("no rows with both WVHT and DPD", source=p)
+    return out
+
+
+def stdmet_sea(record: StdmetRecord, source: str, *, depth_m: float, gamma: float = 3.3,
+               n_components: int = 48, seed: int = 0) -> SeaState:
+    """A JONSWAP sea with Hs = WVHT and Tp = DPD (NDBC's dominant period), random phases."""
+    if not (record.wvht_m > 0 and record.dpd_s > 0):
+        raise InputError("WVHT and DPD must be > 0", source=source, line=record.line)
+    fp = 1.0 / record.dpd_s
+    f = np.linspace(0.5 * fp, 3.0 * fp, n_components)
+    when = record.time.strftime("%Y-%m-%d %H:%M UTC")
+    return random_phase_sea(f, jonswap(f, record.wvht_m, record.dpd_s, gamma),
+                            depth_m=depth_m, seed=seed,
+                            name=f"{Path(source).name} {when}: JONSWAP Hs {record.wvht_m:g} m "
+                                 f"Tp {record.dpd_s:g} s (seed {seed})")

@@ -1,0 +1,218 @@
+"""One entry point for every sea source: a file (any supported format) or a parametric spec.
+
+``load_sea(SeaSource(...))`` returns the :class:`SeaState` and a report (what was
+read, which window or record, Hs / Tp checks, explained variance). Used by the
+``wave-mpc sea`` command, the simulators and the spectrum node alike.
+
+Parametric seas are written ``jonswap:hs=4.5,tp=10,gamma=3.3,depth=50,n=48,seed=1``
+or ``pm:hs=4.5,tp=10,depth=50`` (Pierson-Moskowitz).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from datetime import datetime
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from .buoy import (
+    attach_directions,
+    parse_time,
+    pick_record,
+    read_cdip_csv,
+    read_cdip_netcdf,
+    read_elevation_csv,
+    read_ndbc_spectrum,
+    read_ndbc_stdmet,
+    read_spotter_flt,
+    spectral_sea,
+    stdmet_sea,
+)
+from .decompose import DEFAULT_COMPONENTS, DEFAULT_WINDOW_S, Decomposition, decompose
+from .errors import InputError
+from .seastate_io import load_sea_yaml
+from .spectra import jonswap, pierson_moskowitz, random_phase_sea
+from .waves import SeaState
+
+FORMATS = ("auto", "yaml", "cdip-nc", "cdip-csv", "spotter", "csv", "ndbc-spec", "ndbc-stdmet",
+           "parametric")
+
+
+@dataclass
+class SeaSource:
+    """Where a sea comes from and how to make it.
+
+    ``time``: record to pick (spectra, stdmet) or window start (time series),
+    UTC; default newest record / start of the longest clean run.
+    ``components``: how many DFT components to keep (time series); ``None``
+    keeps all. ``depth_m``: water depth where the file does not give it.
+    ``seed``: random phases for spectra (NDBC gives no phases).
+    """
+
+    spec: str
+    format: str = "auto"
+    time: datetime | None = None
+    components: int | None = DEFAULT_COMPONENTS
+    depth_m: float | None = None
+    seed: int = 0
+    window_s: float | None = DEFAULT_WINDOW_S
+    gap_policy: Literal["longest", "interpolate"] = "interpolate"
+    max_gap_s: float = 5.0
+    resample: bool = False
+    preserve_energy: bool = False
+    x_heading_deg: float | None = None
+
+
+@dataclass
+class SeaReport:
+    """What :func:`load_sea` did, for people: lines of text and the key checks."""
+
+    format: str
+    lines: list[str] = field(default_factory=list)
+    hs_source_m: float | None = None
+    decomposition: Decomposition | None = None
+
+
+def detect_format(path: Path) -> str:
+    name = path.name.lower()
+    if name.endswith((".yaml", ".yml")):
+        return "yaml"
+    if name.endswith((".nc", ".nc4", ".h5")):
+        return "cdip-nc"
+    if name.endswith("_flt.csv"):
+        return "spotter"
+    if name.endswith(".csv"):
+        try:
+            head = path.open(encoding="utf-8", errors="replace").readline()
+        except OSError:
+            raise InputError("cannot read the file", source=path) from None
+        return "cdip-csv" if "time_utc" in head and "z_m" in head else "csv"
+    if name.endswith((".data_spec", ".swden")) or "swden" in name:
+        return "ndbc-spec"
+    if name.endswith(".txt"):
+        try:
+            head = path.open(encoding="utf-8", errors="replace").readline()
+        except OSError:
+            raise InputError("cannot read the file", source=path) from None
+        if "WVHT" in head:
+            return "ndbc-stdmet"
+        if "." in head.split()[5 if len(head.split()) > 5 else -1]:
+            return "ndbc-spec"
+    raise InputError("cannot tell the format from the name; give it explicitly "
+                     f"(one of {', '.join(FORMATS[1:])})", source=path, field="format")
+
+
+def parse_parametric(spec: str) -> SeaState:
+    """``jonswap:hs=..,tp=..[,gamma=3.3,depth=50,n=48,seed=0,fmin=..,fmax=..]`` or ``pm:...``."""
+    kind, _, rest = spec.partition(":")
+    kind = kind.strip().lower()
+    if kind not in ("jonswap", "pm"):
+        raise InputError(f"unknown parametric spectrum {kind!r} (jonswap or pm)", field="sea")
+    values: dict[str, float] = {}
+    allowed = {"hs", "tp", "gamma", "depth", "n", "seed", "fmin", "fmax"}
+    for item in filter(None, (s.strip() for s in rest.split(","))):
+        key, sep, val = item.partition("=")
+        if not sep:
+            raise InputError(f"expected key=value, got {item!r}", field="sea")
+        if key.strip().lower() not in allowed:
+            raise InputError(f"unknown key {key.strip()!r} (one of {', '.join(sorted(allowed))})",
+                             field="sea")
+        try:
+            values[key.strip().lower()] = float(val)
+        except ValueError:
+            raise InputError(f"{key}: not a number: {val!r}", field="sea") from None
+    for key in ("hs", "tp", "depth"):
+        if key not in values:
+            raise InputError(f"{kind} needs {key}=", field="sea")
+        if not (math.isfinite(values[key]) and values[key] > 0):
+            raise InputError(f"{key} must be > 0", field="sea")
+    hs, tp, depth = values["hs"], values["tp"], values["depth"]
+    n = int(values.get("n", 48))
+    if n < 2:
+        raise InputError("n must be >= 2", field="sea")
+    fp = 1.0 / tp
+    f = np.linspace(values.get("fmin", 0.5 * fp), values.get("fmax", 3.0 * fp), n)
+    if kind == "jonswap":
+        gamma = values.get("gamma", 3.3)
+        if gamma < 1:
+            raise InputError("gamma must be >= 1", field="sea")
+        s = jonswap(f, hs, tp, gamma)
+        name = f"JONSWAP Hs {hs:g} m Tp {tp:g} s gamma {gamma:g}"
+    else:
+        s = pierson_moskowitz(f, hs, tp)
+        name = f"Pierson-Moskowitz Hs {hs:g} m Tp {tp:g} s"
+    seed = int(values.get("seed", 0))
+    return random_phase_sea(f, s, depth_m=depth, seed=seed, name=f"{name} (seed {seed})")
+
+
+def load_sea(src: SeaSource) -> tuple[SeaState, SeaReport]:
+    """The sea described by ``src`` and a report of how it was made."""
+    if src.format not in FORMATS:
+        raise InputError(f"unknown format {src.format!r} (one of {', '.join(FORMATS)})",
+                         field="format")
+    if src.format == "parametric" or src.spec.split(":", 1)[0].lower() in ("jonswap", "pm"):
+        sea = parse_parametric(src.spec)
+        report = SeaReport("parametric", [sea.name])
+        return sea, report
+    path = Path(src.spec).expanduser()
+    if not path.exists():
+        raise InputError("no such file", source=path)
+    fmt = detect_format(path) if src.format == "auto" else src.format
+    report = SeaReport(fmt)
+    if fmt == "yaml":
+        sea = load_sea_yaml(path)
+        report.lines.append(f"{sea.n_components} components from {path}")
+        return sea, report
+    if fmt in ("ndbc-spec", "ndbc-stdmet") and src.depth_m is None:
+        raise InputError("NDBC files do not give the water depth: give it (--depth)", source=path,
+                         field="depth_m")
+    if fmt == "ndbc-spec":
+        record = pick_record(read_ndbc_spectrum(path), src.time)
+        swdir, swr1 = path.with_suffix(".swdir"), path.with_suffix(".swr1")
+        if swdir.is_file() and swr1.is_file():
+            attach_directions(record, swdir, swr1)
+            report.lines.append(f"directions from {swdir.name} and {swr1.name}: in-line part "
+                                "of each band used by the 2-D model")
+        sea = spectral_sea(record, depth_m=float(src.depth_m), seed=src.seed,  # type: ignore[arg-type]
+                           x_heading_deg=src.x_heading_deg)
+        report.hs_source_m = record.hs_m
+        report.lines.append(f"record {record.time:%Y-%m-%d %H:%M} UTC (line {record.line}), "
+                            f"{record.f_hz.size} bands, Hs 4 sqrt(m0) = {record.hs_m:.3f} m, "
+                            f"Tp {record.peak_period_s:.1f} s; random phases, seed {src.seed}")
+        return sea, report
+    if fmt == "ndbc-stdmet":
+        record = pick_record(read_ndbc_stdmet(path), src.time)
+        sea = stdmet_sea(record, str(path), depth_m=float(src.depth_m), seed=src.seed)  # type: ignore[arg-type]
+        report.hs_source_m = record.wvht_m
+        report.lines.append(f"record {record.time:%Y-%m-%d %H:%M} UTC (line {record.line}): "
+                            f"WVHT {record.wvht_m:g} m, DPD {record.dpd_s:g} s, "
+                            f"APD {record.apd_s:g} s, MWD {record.mwd_deg:g} deg -> JONSWAP")
+        return sea, report
+    reader = {"cdip-nc": read_cdip_netcdf, "cdip-csv": read_cdip_csv,
+              "spotter": read_spotter_flt, "csv": read_elevation_csv}[fmt]
+    rec = reader(path)
+    start = None
+    if src.time is not None:
+        if rec.epoch is None:
+            raise InputError("the record has no absolute time; cannot pick --time", source=path,
+                             field="time")
+        start = (src.time - rec.epoch).total_seconds()
+    d = decompose(rec, src.components, depth_m=src.depth_m if src.depth_m else rec.depth_m,
+                  window_s=src.window_s, gap_policy=src.gap_policy, max_gap_s=src.max_gap_s,
+                  resample=src.resample, start_s=start)
+    sea = d.sea
+    if src.preserve_energy:
+        scale = math.sqrt(d.variance_m2 / np.sum(d.sea.height_m**2 / 8.0))
+        sea = replace(sea, height_m=sea.height_m * scale,
+                      name=sea.name + f", heights scaled x{scale:.3f} to keep the variance")
+    report.decomposition = d
+    report.hs_source_m = d.hs_record_m
+    report.lines.extend(d.notes)
+    return sea, report
+
+
+__all__ = ["FORMATS", "SeaReport", "SeaSource", "detect_format", "load_sea", "parse_parametric",
+           "parse_time"]
