@@ -49,7 +49,11 @@ def test_bringup_prints_the_metrics_and_leaves_a_rosbag2_folder(pd_bag):
     assert meta["relative_file_paths"] == ["pd_test_0.mcap"]
     counts = {t["topic_metadata"]["name"]: t["message_count"]
               for t in meta["topics_with_message_count"]}
-    assert counts["/odom"] == 51 and counts["/thrusters/cmd"] >= 50
+    # A plant re-sends a sample its controller has not answered within 1 s (start-up):
+    # the bag then holds repeats of a stamp, never a missing one.
+    stamps = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+              for _, m in decoded(bag, ["/odom"])["/odom"]}
+    assert len(stamps) == 51 and counts["/odom"] >= 51 and counts["/thrusters/cmd"] >= 50
     with open(bag / "pd_test_0.mcap", "rb") as fh:
         summary = make_reader(fh).get_summary()
     assert sum(summary.statistics.channel_message_counts.values()) == meta["message_count"]

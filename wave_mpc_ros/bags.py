@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import struct
 import sys
 from collections import defaultdict
 from collections.abc import Iterable, Iterator
@@ -41,6 +42,10 @@ SEPARATOR = "=" * 80
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
               "int32", "uint32", "int64", "uint64", "string", "wstring"}
 DEFAULT_CHUNK_BYTES = 256 * 1024
+#: What the mcap parser raises on damaged or foreign bytes (it is not only McapError).
+PARSE_ERRORS = (McapError, OSError, ValueError, EOFError, struct.error, KeyError, IndexError,
+                UnicodeDecodeError)
+REPAIR_HINT = "; if its recording was cut short, `wave-mpc bag repair` recovers what it holds"
 
 
 # ------------------------------------------------------------------ definitions
@@ -177,14 +182,18 @@ class BagWriter:
     def topics(self) -> dict[str, str]:
         return {name: t.type_name for name, t in self._topics.items()}
 
-    def add_topic(self, topic: str, type_name: str, offered_qos_profiles: str = "") -> None:
-        """Register a topic (idempotent); ``type_name`` like 'std_msgs/msg/String'."""
+    def add_topic(self, topic: str, type_name: str, offered_qos_profiles: str = "",
+                  schema_text: str | None = None) -> None:
+        """Register a topic (idempotent); ``type_name`` like 'std_msgs/msg/String'.
+
+        The schema is the installed type's definition unless ``schema_text`` is given.
+        """
         if topic in self._topics:
             return
         if type_name not in self._schemas:
+            text = schema_text if schema_text is not None else message_definition(type_name)
             self._schemas[type_name] = self._writer.register_schema(
-                name=type_name, encoding="ros2msg",
-                data=message_definition(type_name).encode())
+                name=type_name, encoding="ros2msg", data=text.encode())
         metadata = {"offered_qos_profiles": offered_qos_profiles}
         digest = type_hash(type_name)
         if digest:
@@ -314,10 +323,10 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
     try:
         with open(file, "rb") as fh:
             summary = make_reader(fh).get_summary()
-    except (McapError, OSError, ValueError) as exc:
-        raise InputError(f"not a readable MCAP file ({exc})", source=file) from None
+    except PARSE_ERRORS as exc:
+        raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}", source=file) from None
     if summary is None:
-        raise InputError("MCAP file has no summary (unfinished recording?)", source=file)
+        raise InputError(f"MCAP file has no summary{REPAIR_HINT}", source=file)
     out = {}
     for ch in summary.channels.values():
         schema = summary.schemas.get(ch.schema_id)
@@ -325,6 +334,59 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
                                  ch.metadata.get("offered_qos_profiles", ""),
                                  schema.data.decode(errors="replace") if schema else "")
     return out
+
+
+@dataclass(frozen=True)
+class RepairReport:
+    folder: Path
+    messages: int
+    topics: dict[str, int]
+    truncated: bool
+    detail: str
+
+
+def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> RepairReport:
+    """Rewrite whatever a broken or unfinished MCAP holds into a finalised bag folder.
+
+    Reads records in file order up to the first damaged or missing one (the open
+    chunk of a crashed recorder), keeping schemas, channels (with their QoS
+    metadata) and messages; writes ``out/`` with footer, summary and metadata.yaml.
+    """
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    file = bag_file(path)
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    writer = BagWriter(out)
+    counts: dict[str, int] = defaultdict(int)
+    truncated, detail = False, "complete"
+    try:
+        with open(file, "rb") as fh:
+            try:
+                for record in StreamReader(fh).records:
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        channels[record.id] = record
+                    elif isinstance(record, Message):
+                        ch = channels.get(record.channel_id)
+                        if ch is None:
+                            continue
+                        sc = schemas.get(ch.schema_id)
+                        if ch.topic not in writer.topics:
+                            writer.add_topic(ch.topic, sc.name if sc else "",
+                                             ch.metadata.get("offered_qos_profiles", ""),
+                                             schema_text=sc.data.decode() if sc else "")
+                        writer.write(ch.topic, record.data, record.log_time, record.publish_time)
+                        counts[ch.topic] += 1
+            except PARSE_ERRORS as exc:
+                truncated, detail = True, f"stopped at a damaged or missing record ({exc})"
+    except OSError as exc:
+        raise InputError(f"cannot read ({exc})", source=file) from None
+    finally:
+        writer.close()
+    return RepairReport(writer.folder, sum(counts.values()), dict(counts), truncated, detail)
 
 
 def iter_messages(path: str | os.PathLike[str],
@@ -339,8 +401,8 @@ def iter_messages(path: str | os.PathLike[str],
                     topics=list(wanted) if wanted is not None else None, log_time_order=True):
                 yield BagMessage(channel.topic, schema.name if schema else "", message.log_time,
                                  message.data)
-    except (McapError, OSError, ValueError) as exc:
-        raise InputError(f"not a readable MCAP file ({exc})", source=file) from None
+    except PARSE_ERRORS as exc:
+        raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}", source=file) from None
 
 
 def decoded(path: str | os.PathLike[str],
@@ -356,7 +418,7 @@ def decoded(path: str | os.PathLike[str],
             for _, channel, message, ros_msg in reader.iter_decoded_messages(
                     topics=list(names), log_time_order=True):
                 out[channel.topic].append((message.log_time, ros_msg))
-    except (McapError, OSError, ValueError) as exc:
+    except PARSE_ERRORS as exc:
         raise InputError(f"cannot decode the bag ({exc})", source=file) from None
     return out
 

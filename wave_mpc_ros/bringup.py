@@ -14,6 +14,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -88,14 +89,18 @@ def _assignment(text: str) -> tuple[str, object]:
     return name, yaml.safe_load(value) if value else ""
 
 
-def _peak_rss_mb(pid: int) -> float:
+def _proc_status_mb(pid: int, key: str) -> float:
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
+            if line.startswith(key + ":"):
                 return int(line.split()[1]) / 1024.0
     except OSError:
         pass
     return float("nan")
+
+
+def _peak_rss_mb(pid: int) -> float:
+    return _proc_status_mb(pid, "VmHWM")
 
 
 def _tail(path: Path, lines: int = 5) -> str:
@@ -107,7 +112,8 @@ def _tail(path: Path, lines: int = 5) -> str:
 
 class Bringup:
     def __init__(self, params_file: Path, controller: str, *, bag_dir: Path, bag_name: str,
-                 overrides: dict[str, list[str]], quiet: bool = False) -> None:
+                 overrides: dict[str, list[str]], quiet: bool = False,
+                 rss_every_s: float = 0.0, env: dict[str, str] | None = None) -> None:
         self.params_file = params_file
         self.controller = controller
         self.bag = bag_dir / bag_name
@@ -116,9 +122,14 @@ class Bringup:
         self.quiet = quiet
         self.children: list[Child] = []
         self.interrupted = False
+        #: (wall seconds since start, {node: VmRSS MB}) every ``rss_every_s`` (0 = never).
+        self.rss_every_s = rss_every_s
+        self.extra_env = dict(env or {})
+        self.rss_trace: list[tuple[float, dict[str, float]]] = []
 
     def _env(self) -> dict[str, str]:
         env = dict(os.environ)
+        env.update(self.extra_env)
         env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         env.setdefault("PYTHONUNBUFFERED", "1")
         return env
@@ -170,7 +181,9 @@ class Bringup:
         self.logs.mkdir(parents=True, exist_ok=True)
         stats_file = self.bag / "logs" / "plant_stats.json"
         progress_file = self.bag / "logs" / "plant_progress.txt"
-        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        # Signal handlers exist only on the main thread (a benchmark may run us on another).
+        old = ({s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+               if threading.current_thread() is threading.main_thread() else {})
         bar = ProgressBar("station keeping (sim time)", enabled=not self.quiet)
         params = self._write_params({
             "recorder_node": {"output_dir": str(self.bag.parent), "bag_name": self.bag.name},
@@ -183,11 +196,17 @@ class Bringup:
             others = [self._start("wave_spectrum_node", params),
                       self._start(self.controller, params)]
             plant = self._start("plant_node", params)
+            started = time.monotonic()
+            next_rss = started
             while plant.proc.poll() is None and not self.interrupted:
                 bad = self._failed()
                 if bad is not None:
                     break
                 time.sleep(0.2)
+                if self.rss_every_s and time.monotonic() >= next_rss:
+                    next_rss += self.rss_every_s
+                    self.rss_trace.append((time.monotonic() - started, {
+                        c.name: _proc_status_mb(c.proc.pid, "VmRSS") for c in self.children}))
                 try:
                     done, total = map(int, progress_file.read_text().split())
                     bar(done, total)

@@ -476,6 +476,36 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bag(args: argparse.Namespace) -> int:
+    """Inspect or repair a bag."""
+    from .bags import bag_topics, repair_bag
+
+    if args.action == "repair":
+        out = args.out or args.bag.with_name(args.bag.name.removesuffix(".mcap") + "_repaired")
+        if out.exists():
+            raise InputError("exists already; choose another --out", source=out)
+        report = repair_bag(args.bag, out)
+        state = "truncated: " + report.detail if report.truncated else "the file was complete"
+        print(f"repaired {report.messages} messages into {report.folder} ({state})")
+        for topic, n in sorted(report.topics.items()):
+            print(f"  {topic}: {n}")
+        return 0
+    from .bags import iter_messages
+
+    topics = bag_topics(args.bag)
+    counts: dict[str, int] = {}
+    first = last = None
+    for m in iter_messages(args.bag):
+        counts[m.topic] = counts.get(m.topic, 0) + 1
+        first = m.log_time_ns if first is None else first
+        last = m.log_time_ns
+    span = (last - first) / 1e9 if first is not None else 0.0
+    print(f"{args.bag}: {sum(counts.values())} messages over {span:.1f} s")
+    for name, info in sorted(topics.items()):
+        print(f"  {name:<28} {info.type_name:<40} {counts.get(name, 0):>7}")
+    return 0
+
+
 def cmd_describe(args: argparse.Namespace) -> int:
     """Every parameter of a node: type, default, range, description."""
     from .nodes.describe import describe
@@ -603,6 +633,12 @@ def build_parser() -> argparse.ArgumentParser:
                       help="re-run this controller against the recorded run instead")
     play.add_argument("--horizon", type=_positive, help="with --offline mpc / mpc-paper")
     play.set_defaults(func=cmd_replay)
+
+    bagp = sub.add_parser("bag", help="inspect a bag, or repair an unfinished one")
+    bagp.add_argument("action", choices=("info", "repair"))
+    bagp.add_argument("bag", type=Path, help="bag folder or .mcap file")
+    bagp.add_argument("--out", type=Path, help="repair: the new bag folder")
+    bagp.set_defaults(func=cmd_bag)
 
     desc = sub.add_parser("describe", help="list a node's parameters with ranges")
     desc.add_argument("node", choices=("wave_spectrum_node", "plant_node", "mpc_node",

@@ -14,6 +14,7 @@ CLOCK = "/clock"
 WAVE_STATE = "sim/wave_state"
 STATUS = "controller/status"
 PATH = "mpc/predicted_path"
+DIAGNOSTICS = "/diagnostics"
 
 
 def qualified(topic: str, namespace: str = "") -> str:

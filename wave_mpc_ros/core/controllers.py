@@ -253,7 +253,9 @@ class PaperMPC(Controller):
        Inputs stuck at a bound are nudged 1e-7 inside (``thresholdInput``).
     3. Stop when every |delta| <= ``tolerance`` (the 5 mm exit criterion) on
        both axes (an axis that has converged stops, the other goes on alone),
-       or after ``max_iterations`` (10 000); apply the first input.
+       or after ``max_iterations`` (10 000), or when ``time_budget_s`` of wall
+       time is used (every iterate is feasible; the latest is kept); apply the
+       first input.
 
     The prediction model is :class:`LwtStepModel` (corrected physics, default)
     or :class:`PaperStepModel` (the original code's). ``first_step_quirk``
@@ -283,6 +285,7 @@ class PaperMPC(Controller):
         pd_kp: tuple[float, float] = PAPER_PD_KP,
         pd_kd: tuple[float, float] = PAPER_PD_KD,
         first_step_quirk: bool = False,
+        time_budget_s: float | None = None,
     ) -> None:
         super().__init__(target_xz, dt_s)
         steps = horizon_s / dt_s
@@ -301,6 +304,7 @@ class PaperMPC(Controller):
         self.kp = np.asarray(pd_kp, dtype=float)
         self.kd = np.asarray(pd_kd, dtype=float)
         self.first_step_quirk = first_step_quirk
+        self.time_budget_s = time_budget_s
         self._warm: FloatArray | None = None
         self._prev_error: FloatArray | None = None
         #: Offsets (N, 4) added to the predicted kinematics per horizon step (noise studies).
@@ -377,6 +381,7 @@ class PaperMPC(Controller):
         s1 = s0.copy()
         iterations = 0
         converged = False
+        deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
         for iterations in range(1, self.max_iterations + 1):  # noqa: B007
             u1 = u0.copy()
             u1[:, active] = np.clip(u0[:, active] - delta[:, active], -1.0, 1.0)
@@ -412,6 +417,8 @@ class PaperMPC(Controller):
                 break
             active = [a for a in active if a not in done]
             delta[:, active] = jac[:, active]
+            if time.perf_counter() >= deadline:
+                break
         self._warm = u0[1:].copy()
         return _result(
             u0[0],

@@ -7,11 +7,26 @@ there: the node clock's timer fires the tick, and an odometry message whose
 stamp reaches the next tick fires it too. In lockstep the plant holds time
 until the command arrives, so every tick sees the odometry of its own time and
 a run is deterministic; in real time a driver's faster odometry is simply
-sub-sampled. Odometry older than ``max_odom_age_s`` is not used (a warning).
+sub-sampled.
 
-Tunable parameters (gains, horizon, iteration limits) may change at run time:
-they are checked, then applied between ticks; a bad value is rejected with the
-reason.
+Faults get a defined command, a ``/diagnostics`` status and automatic recovery
+when good data returns:
+
+========================================  ==========================  ==========
+fault                                     command                     status
+========================================  ==========================  ==========
+odometry NaN/Inf or beyond max_offset_m   zero thrust (that message)  ERROR
+odometry older than max_odom_age_s        zero thrust, every tick     ERROR
+no spectrum / older than max_spectrum_    PD on the current state     WARN
+age_s (MPC)
+solver raised or returned non-finite      PD on the current state     WARN
+solve over time_budget_s                  the solver's best iterate   WARN
+                                          (an overrun is counted)
+========================================  ==========================  ==========
+
+Tunable parameters (gains, horizon, iteration limits, budget, thresholds) may
+change at run time: they are checked, then applied between ticks; a bad value
+is rejected with the reason.
 """
 
 from __future__ import annotations
@@ -20,6 +35,7 @@ import math
 from typing import Any
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
@@ -69,6 +85,12 @@ class ControllerNode(StackNode):
         )
         self.max_age = declare_float(self, "max_odom_age_s", 1.0, 0.0, 3600.0,
                                      "oldest odometry a tick may use [s]", read_only=False)
+        self.max_sea_age = declare_float(self, "max_spectrum_age_s", 10.0, 0.0, 1e6,
+                                         "oldest wave spectrum the MPC may use [s]",
+                                         read_only=False)
+        self.max_offset = declare_float(self, "max_offset_m", 50.0, 0.1, 1e4,
+                                        "odometry farther than this from the target is invalid",
+                                        read_only=False)
         self.wait_for = declare_strings(
             self, "wait_for_nodes", [],
             "publish the first command only once these nodes listen to it")
@@ -76,9 +98,15 @@ class ControllerNode(StackNode):
         self.declare_own()
         self.controller = self.make_controller()
         self.odom: tuple[float, np.ndarray] | None = None
+        self.sea_stamp = -math.inf
         self.due_s = -math.inf
         self.pending: dict[str, Any] = {}
         self.ticks = 0
+        self.counts = {"overruns": 0, "fallback_ticks": 0, "zero_thrust_ticks": 0,
+                       "rejected_odometry": 0, "solver_failures": 0}
+        self.mode, self.reason = "waiting", "waiting for odometry"
+        self.last_solve_s = 0.0
+        self.fallback = PDController(target_xz=self.target, dt_s=self.period)
 
         self.pub_cmd = self.create_publisher(Float64MultiArray, itf.TOPIC_COMMAND,
                                              itf.QOS_RELIABLE)
@@ -86,12 +114,15 @@ class ControllerNode(StackNode):
                                                 itf.QOS_RELIABLE)
         self.pub_path = (self.create_publisher(Path, itf.TOPIC_PATH, itf.QOS_RELIABLE)
                          if self.needs_sea else None)
+        self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
+                                              itf.QOS_RELIABLE)
         self.create_subscription(Odometry, itf.TOPIC_ODOM, self._on_odom, itf.QOS_RELIABLE)
         if self.needs_sea:
             self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
                                      itf.QOS_LATCHED)
         self.add_on_set_parameters_callback(self._on_set)
         self.create_timer(self.period, self._tick)
+        self.create_timer(1.0, self._publish_diagnostics)
         # Start-up retries on the wall clock: sim time may stand still until we answer.
         self._startup_timer = self.create_timer(0.05, self._maybe_compute,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -122,21 +153,44 @@ class ControllerNode(StackNode):
 
     def _on_set(self, params: list[Parameter]) -> object:
         changes = {p.name: p.value for p in params}
-        fixed = [n for n in changes if n not in self.tunables and n != "max_odom_age_s"
+        limits = {"max_odom_age_s": "max_age", "max_spectrum_age_s": "max_sea_age",
+                  "max_offset_m": "max_offset"}
+        fixed = [n for n in changes if n not in self.tunables and n not in limits
                  and n != "use_sim_time"]
         if fixed:
             return reject(f"{', '.join(fixed)} cannot change at run time")
         reason = self.check(changes)
         if reason:
             return reject(reason)
-        if "max_odom_age_s" in changes:
-            self.max_age = float(changes.pop("max_odom_age_s"))
+        for name, attr in limits.items():
+            if name in changes:
+                setattr(self, attr, float(changes.pop(name)))
         changes.pop("use_sim_time", None)
         self.pending.update(changes)
         return accept()
 
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _odom_problem(self, state: np.ndarray) -> str | None:
+        if not np.all(np.isfinite(state)):
+            return "odometry has NaN/Inf"
+        offset = math.hypot(state[0] - self.target[0], state[1] - self.target[1])
+        if offset > self.max_offset or state[1] > 0.0:
+            return (f"odometry out of bounds ({offset:.1f} m from the target"
+                    + (", above the surface)" if state[1] > 0.0 else ")"))
+        return None
+
     def _on_odom(self, msg: Odometry) -> None:
-        self.odom = itf.odom_to_state(msg)
+        stamp, state = itf.odom_to_state(msg)
+        problem = self._odom_problem(state)
+        if problem is not None:
+            # Answer it all the same (a lockstep plant waits for this tick's command).
+            self.counts["rejected_odometry"] += 1
+            self._safe(stamp, problem)
+            self.due_s = stamp + self.period
+            return
+        self.odom = (stamp, state)
         self._maybe_compute()
 
     def _on_sea(self, msg: Float64MultiArray) -> None:
@@ -146,21 +200,48 @@ class ControllerNode(StackNode):
             self.get_logger().error(f"rejected wave spectrum: {exc}", throttle_duration_sec=5.0)
             return
         self.controller.set_sea(sea)
+        self.sea_stamp = self._now()
         self._maybe_compute()
 
     def _tick(self) -> None:
-        self._maybe_compute()
+        self._maybe_compute(timer=True)
 
-    def _maybe_compute(self) -> None:
+    def _set_mode(self, mode: str, reason: str) -> None:
+        """Log and publish on a change of mode; the reason alone updates silently."""
+        changed = mode != self.mode
+        self.reason = reason
+        if not changed:
+            return
+        if mode == "normal":
+            self.get_logger().info(f"recovered: {reason}")
+        else:
+            self.get_logger().warning(f"{mode}: {reason}")
+        if mode == "fallback-pd":
+            self.fallback.reset()  # no derivative kick from an old error
+        self.mode = mode
+        self._publish_diagnostics()
+
+    def _safe(self, stamp: float, reason: str) -> None:
+        """Zero thrust: the defined command when the vehicle's state is not known."""
+        self.counts["zero_thrust_ticks"] += 1
+        self._set_mode("zero-thrust", reason)
+        zero = np.zeros(2)
+        self.pub_cmd.publish(itf.command_to_msg(np.zeros(6)))
+        self.pub_status.publish(itf.status_to_msg(stamp, 0.0, math.nan, 0, False, zero))
+
+    def _maybe_compute(self, timer: bool = False) -> None:
         if self.odom is None or self.done.done():
             return
         stamp, state = self.odom
+        now = self._now()
         if stamp < self.due_s - EPS_S:
-            return  # this tick is served
-        now = self.get_clock().now().nanoseconds * 1e-9
+            # No new odometry for this tick: wait, unless it has been too long.
+            if timer and now - stamp > self.max_age:
+                self._safe(now, f"odometry is {now - stamp:.2f} s old")
+            return
         if now - stamp > self.max_age:
-            self.get_logger().warning(f"odometry is {now - stamp:.2f} s old: no command",
-                                      throttle_duration_sec=2.0)
+            self._safe(stamp, f"odometry is {now - stamp:.2f} s old")
+            self.due_s = stamp + self.period
             return
         if not self.outputs_ok:
             outputs = [self.pub_cmd, self.pub_status] + ([self.pub_path] if self.pub_path else [])
@@ -171,18 +252,59 @@ class ControllerNode(StackNode):
                 return
             self.outputs_ok = True
             self._startup_timer.cancel()
-        if self.needs_sea and self.controller.sea is None:
-            self.get_logger().warning(f"waiting for the wave spectrum on {itf.TOPIC_SPECTRUM}",
-                                      throttle_duration_sec=2.0)
-            return
         if self.pending:
             changes, self.pending = self.pending, {}
             self.apply(changes)
             self.get_logger().info(f"applied {changes}")
-        result = self.controller.compute(stamp, state)
+        result, mode, reason = self._control(stamp, state, now)
+        self._set_mode(mode, reason)
         self.publish(stamp, result)
         self.due_s = stamp + self.period
         self.ticks += 1
+
+    def _control(self, stamp: float, state: np.ndarray,
+                 now: float) -> tuple[ControlResult, str, str]:
+        """The tick's command: the controller's, or the PD fallback (and why)."""
+        if self.needs_sea:
+            if self.controller.sea is None:
+                return self._fallback(stamp, state, "no wave spectrum yet")
+            if now - self.sea_stamp > self.max_sea_age:
+                return self._fallback(stamp, state,
+                                      f"wave spectrum is {now - self.sea_stamp:.1f} s old")
+        try:
+            result = self.controller.compute(stamp, state)
+        except Exception as exc:
+            self.counts["solver_failures"] += 1
+            return self._fallback(stamp, state, f"solver failed: {exc}")
+        if not np.all(np.isfinite(result.command)):
+            self.counts["solver_failures"] += 1
+            return self._fallback(stamp, state, "solver returned a non-finite command")
+        self.last_solve_s = result.solve_time_s
+        budget = getattr(self.controller, "time_budget_s", None)
+        if budget and result.solve_time_s > budget:
+            self.counts["overruns"] += 1
+            return result, "normal", f"solve took {1e3 * result.solve_time_s:.0f} ms " \
+                                     f"> budget {1e3 * budget:.0f} ms (best iterate used)"
+        return result, "normal", "station keeping"
+
+    def _fallback(self, stamp: float, state: np.ndarray,
+                  reason: str) -> tuple[ControlResult, str, str]:
+        self.counts["fallback_ticks"] += 1
+        return self.fallback.compute(stamp, state), "fallback-pd", reason
+
+    def _publish_diagnostics(self) -> None:
+        level = {"normal": DiagnosticStatus.OK, "waiting": DiagnosticStatus.STALE,
+                 "fallback-pd": DiagnosticStatus.WARN,
+                 "zero-thrust": DiagnosticStatus.ERROR}[self.mode]
+        values = {"mode": self.mode, "ticks": self.ticks, "last_solve_ms":
+                  f"{1e3 * self.last_solve_s:.2f}", **self.counts}
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=level, name=f"{self.get_name()}: station keeping", message=self.reason,
+            hardware_id="vLBV300",
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])]
+        self.pub_diag.publish(msg)
 
     def publish(self, stamp: float, res: ControlResult) -> None:
         self.pub_cmd.publish(itf.command_to_msg(res.command))
@@ -242,6 +364,7 @@ class MPCNode(ControllerNode):
     needs_sea = True
     tunables = ("horizon_s", "max_iterations", "tolerance", "input_weight", "time_budget_s")
 
+
     def __init__(self) -> None:
         super().__init__("mpc_node")
 
@@ -298,4 +421,5 @@ class MPCNode(ControllerNode):
         model = PaperStepModel() if self.physics == "paper" else LwtStepModel(TABLE_I)
         return PaperMPC(model, horizon_s=self.horizon_s, dt_s=self.period,
                         target_xz=self.target, tolerance=self.tolerance,
-                        max_iterations=int(self.max_iterations), input_weight=self.input_weight)
+                        max_iterations=int(self.max_iterations), input_weight=self.input_weight,
+                        time_budget_s=self.time_budget_s or None)

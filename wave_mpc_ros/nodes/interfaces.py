@@ -14,6 +14,7 @@ topic                      type                                QoS
 ``sim/wave_state``         std_msgs/Float64MultiArray (5)      reliable, volatile, 10
 ``controller/status``      std_msgs/Float64MultiArray (7)      reliable, volatile, 10
 ``mpc/predicted_path``     nav_msgs/Path                       reliable, volatile, 10
+``/diagnostics``           diagnostic_msgs/DiagnosticArray     reliable, volatile, 10
 =========================  ==================================  ===========================
 
 Odometry: frame ``world`` (REP-103, z up), child ``base_link``; the vehicle keeps
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -43,6 +45,7 @@ TOPIC_CLOCK = topics.CLOCK
 TOPIC_WAVE_STATE = topics.WAVE_STATE
 TOPIC_STATUS = topics.STATUS
 TOPIC_PATH = topics.PATH
+TOPIC_DIAGNOSTICS = topics.DIAGNOSTICS
 
 WORLD_FRAME = "world"
 BODY_FRAME = "base_link"
@@ -170,4 +173,5 @@ def documented_topics() -> dict[str, tuple[type, QoSProfile]]:
         TOPIC_WAVE_STATE: (Float64MultiArray, QOS_RELIABLE),
         TOPIC_STATUS: (Float64MultiArray, QOS_RELIABLE),
         TOPIC_PATH: (Path, QOS_RELIABLE),
+        TOPIC_DIAGNOSTICS: (DiagnosticArray, QOS_RELIABLE),
     }

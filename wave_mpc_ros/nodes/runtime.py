@@ -78,8 +78,12 @@ def resolve_file(value: str, subdir: str = "") -> Path:
 def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None) -> int:
     """Run one node in this process until SIGINT/SIGTERM or ``node.finish()``; exit code."""
     prog = Path(sys.argv[0]).stem  # 'plant_node' for the console script and for -m
-    rclpy.init(args=list(args) if args is not None else None,
-               signal_handler_options=SignalHandlerOptions.ALL)
+    try:
+        rclpy.init(args=list(args) if args is not None else None,
+                   signal_handler_options=SignalHandlerOptions.ALL)
+    except Exception as exc:
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
     try:
         node = factory()
     except STARTUP_ERRORS as exc:

@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""Load benchmark: long runs of the node stack, memory over time, missed ticks.
+
+1. Lockstep, ``--lockstep-s`` of sim time (default 3600 s = 1 h), our MPC.
+2. Real time at 5 Hz, ``--realtime-s`` (default 600 s = 10 min), our MPC,
+   while a second, lockstep run of the same length keeps the other core busy
+   (separate DDS domains, so they do not see each other).
+
+Prints per run: steps, wall time, ticks answered, command timeouts at the
+plant (a missed tick: no command within the plant's timeout), controller
+overruns (solve over its budget), latency median / p99 / max, and each node's
+resident memory at the start, the end and its peak, sampled every 10 s.
+
+    .venv/bin/python benchmarks/soak.py [--lockstep-s 3600] [--realtime-s 600]
+
+Not a test: it takes about 12 minutes here and depends on the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from wave_mpc_ros.bags import decoded
+from wave_mpc_ros.bringup import Bringup, scenario_params
+
+
+def run(name: str, bag_dir: Path, duration: float, mode: str, domain: int) -> dict:
+    b = Bringup(scenario_params("mpc"), "mpc_node", bag_dir=bag_dir, bag_name=name,
+                overrides={"plant_node": [f"duration_s:={duration}", f"mode:={mode}",
+                                          "command_timeout_s:=0.5" if mode == "realtime"
+                                          else "command_timeout_s:=30.0"]},
+                quiet=True, rss_every_s=10.0, env={"ROS_DOMAIN_ID": str(domain)})
+    res = b.run()
+    diags = decoded(bag_dir / name, ["/diagnostics"]).get("/diagnostics", [])
+    last = {kv.key: kv.value for kv in diags[-1][1].status[0].values} if diags else {}
+    return {"name": name, "mode": mode, "stats": res.plant_stats, "diag": last,
+            "rss": b.rss_trace, "peak": res.peak_rss_mb}
+
+
+def report(r: dict) -> list[str]:
+    s, d = r["stats"], r["diag"]
+    lines = [f"{r['name']} ({r['mode']}): {s['steps']} steps = {s['sim_time_s']:.0f} s sim in "
+             f"{s['wall_time_s']:.0f} s wall; controller ticks {d.get('ticks', '?')}, "
+             f"overruns {d.get('overruns', '?')}, fallbacks {d.get('fallback_ticks', '?')}; "
+             f"plant command timeouts (missed ticks) {s['command_timeouts']}; latency median "
+             f"{s['latency_ms_median']:.2f} ms, p99 {s['latency_ms_p99']:.2f} ms, max "
+             f"{s['latency_ms_max']:.1f} ms"]
+    trace = r["rss"]
+    if trace:
+        nodes = sorted(trace[0][1])
+        lines.append(f"  {'node':<20} {'RSS start':>10} {'end':>8} {'peak':>8} {'growth':>8}  "
+                     f"(MB, {len(trace)} samples every 10 s)")
+        for n in nodes:
+            values = np.array([t[1].get(n, np.nan) for t in trace])
+            values = values[np.isfinite(values)]
+            if values.size:
+                lines.append(f"  {n:<20} {values[0]:>10.1f} {values[-1]:>8.1f} "
+                             f"{values.max():>8.1f} {values[-1] - values[0]:>+8.1f}")
+    return lines
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lockstep-s", type=float, default=3600.0)
+    parser.add_argument("--realtime-s", type=float, default=600.0)
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    base = 120 + os.getpid() % 40
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmpd = Path(tmp)
+        print("1/2 lockstep ...", file=sys.stderr, flush=True)
+        out.append(run("lockstep_1h", tmpd, args.lockstep_s, "lockstep", base))
+        print("2/2 real time, with a second run beside it ...", file=sys.stderr, flush=True)
+        results: dict[str, dict] = {}
+
+        def background() -> None:
+            results["bg"] = run("background_lockstep", tmpd, args.realtime_s * 6, "lockstep",
+                                base + 1)
+
+        t = threading.Thread(target=background)
+        t.start()
+        time.sleep(5.0)  # the background run is up and computing before the real-time one
+        results["rt"] = run("realtime_10min", tmpd, args.realtime_s, "realtime", base + 2)
+        t.join()
+        out.append(results["rt"])
+        out.append(results["bg"])
+    print(f"Soak test, {os.cpu_count()} cores")
+    for r in out:
+        print("\n".join(report(r)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
