@@ -44,7 +44,7 @@ def test_a_capped_run_is_marked_and_keeps_its_partial_metrics():
 
 
 def test_sweep_table_has_both_controllers_and_the_paper_numbers():
-    rows = horizon_sweep([0.4, 0.8], workers=2, budget_s=2.0)
+    rows = horizon_sweep([0.4, 0.8], workers=2, budget_s=20.0)  # caps the paper MPC only
     assert [(r.controller, r.horizon_s) for r in rows] == [
         ("mpc-paper", 0.4), ("mpc", 0.4), ("mpc-paper", 0.8), ("mpc", 0.8)]
     text = format_sweep(rows, [0.4, 0.8])
@@ -52,3 +52,4 @@ def test_sweep_table_has_both_controllers_and_the_paper_numbers():
     assert "our MPC: RMS 2-D, m" in text and "paper's MPC: compute ms/step" in text
     fast = [r for r in rows if r.controller == "mpc"]
     assert all(not r.capped for r in fast)
+    assert all(r.capped for r in rows if r.controller == "mpc-paper")  # ~100-230 s each

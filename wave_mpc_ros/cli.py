@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .core.constants import whole_steps
 from .core.decompose import DEFAULT_COMPONENTS
 from .core.errors import InputError
 from .core.metrics import format_table
@@ -54,10 +55,10 @@ def _finite(value: str) -> float:
 
 
 def _check_multiple(value: float, step: float, flag: str) -> None:
-    ratio = value / step
-    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-        raise InputError(f"{value:g} s is not a whole multiple of the {step:g} s control step",
-                         field=flag)
+    try:
+        whole_steps(value, step)
+    except ValueError as exc:
+        raise InputError(str(exc), field=flag) from None
 
 
 def _load_sea(arg: str | None) -> SeaState:
@@ -334,6 +335,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     rows = horizon_sweep(args.horizons, paper_mode=args.paper_mode, workers=args.workers,
                          budget_s=args.budget, on_done=done)
     print(format_sweep(rows, args.horizons))
+    if args.json:
+        import json
+
+        data = [{"controller": r.controller, "horizon_s": r.horizon_s, "paper_mode": r.paper_mode,
+                 "steps_done": r.steps_done, "steps_total": r.steps_total, "wall_s": r.wall_s,
+                 "rms_m": r.metrics.rms_m, "paper_metric_m": r.metrics.paper_metric_m,
+                 "solve_ms_mean": r.metrics.solve_ms_mean} for r in rows]
+        write_text_atomic(args.json, json.dumps(data, indent=1) + "\n")
+        print(f"rows: {args.json}")
     if args.plots is not None:
         print(f"plot: {plot_sweep(rows, args.horizons, args.plots / 'table3_sweep.png')}")
     return 0
@@ -595,6 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="wall-time budget per run [s]; capped runs are marked")
     swp.add_argument("--paper-mode", action="store_true",
                      help="the paper's MPC on the original code's model (ours stays corrected)")
+    swp.add_argument("--json", type=Path, help="write every run's results here")
     swp.add_argument("--plots", type=Path, metavar="DIR")
     swp.add_argument("--quiet", action="store_true")
     swp.set_defaults(func=cmd_sweep)

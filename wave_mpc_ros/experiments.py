@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from .core.metrics import Metrics, compute_metrics
-from .core.paper import PAPER_SAMPLES, PAPER_T0_S, PAPER_TABLE_III, table2_sea
-from .core.scenario import make_controller, make_plant
+from .core.paper import PAPER_TABLE_III, table2_sea
+from .core.scenario import make_controller, make_plant, time_vector
 from .core.simulation import simulate
 from .core.waves import SeaState
 
@@ -44,11 +44,7 @@ def run_one(controller: str, horizon_s: float, sea: SeaState | None, paper_mode:
     sea = sea if sea is not None else table2_sea()
     ctl = make_controller(controller, paper_mode=paper_mode, horizon_s=horizon_s)
     plant = make_plant(sea, controller, paper_mode=paper_mode)
-    if paper_mode:
-        steps = PAPER_SAMPLES - 1 - getattr(ctl, "horizon_steps", 0)
-        t0, norm = PAPER_T0_S, PAPER_SAMPLES
-    else:
-        steps, t0, norm = round(duration_s / 0.2), 0.0, None
+    steps, t0, norm = time_vector(ctl, paper_mode, duration_s)
     if controller == "mpc":
         ctl.set_sea(sea)
         ctl.compute(t0, np.array([0.0, -15.0, 0.0, 0.0]))  # compile outside the timing
@@ -150,7 +146,7 @@ def plot_sweep(rows: Sequence[SweepRow], horizons: Sequence[float], path: Path) 
                                 "mean compute per step [ms]"), strict=True):
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xticks(list(horizons), [f"{h:g}" for h in horizons])
+        ax.set_xticks(list(horizons), [f"{h:g}" for h in horizons], rotation=45, fontsize=8)
         ax.minorticks_off()
         ax.set_xlabel("horizon [s]")
         ax.set_title(title)
@@ -197,11 +193,7 @@ def noise_run(label: str, controller: str, sea: SeaState | None, paper_mode: boo
     mode = paper_mode and name in ("mpc-paper", "pd", "drift")
     ctl = make_controller(name, paper_mode=mode)
     plant = make_plant(sea, name, paper_mode=mode)
-    if mode:
-        steps = PAPER_SAMPLES - 1 - getattr(ctl, "horizon_steps", 0)
-        t0, norm = PAPER_T0_S, PAPER_SAMPLES
-    else:
-        steps, t0, norm = 1200, 0.0, None
+    steps, t0, norm = time_vector(ctl, mode)
     observe = None
     if label == "mpc+noise":
         rng = np.random.default_rng(seed)

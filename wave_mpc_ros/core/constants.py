@@ -25,3 +25,14 @@ def seconds_from_ns(ns: int) -> float:
     """Seconds of integer nanoseconds; the one conversion every part of the stack uses,
     so a controller fed ROS stamps computes with bit-identical times."""
     return ns / NS_PER_S
+
+
+def whole_steps(duration_s: float, step_s: float) -> int:
+    """How many ``step_s`` make ``duration_s``; ValueError unless a positive whole number."""
+    if not (step_s > 0 and duration_s > 0):
+        raise ValueError(f"{duration_s:g} s is not a positive multiple of the {step_s:g} s step")
+    steps = duration_s / step_s
+    n = round(steps)
+    if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
+        raise ValueError(f"{duration_s:g} s is not a whole multiple of the {step_s:g} s step")
+    return n

@@ -25,7 +25,7 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .constants import CONTROL_DT_S, TARGET_XZ
+from .constants import CONTROL_DT_S, TARGET_XZ, whole_steps
 from .plants import PaperAxisModel, paper_drag_coefficient
 from .vehicle import PAPER_CODE_VEHICLE, TABLE_I, VehicleParams, axis_efforts_to_thrusters
 from .waves import PaperWaveField, SeaState, WaveField
@@ -288,13 +288,9 @@ class PaperMPC(Controller):
         time_budget_s: float | None = None,
     ) -> None:
         super().__init__(target_xz, dt_s)
-        steps = horizon_s / dt_s
-        if horizon_s <= 0 or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
-            raise ValueError(
-                f"horizon {horizon_s} s is not a positive multiple of the step {dt_s} s")
+        self.horizon_steps = whole_steps(horizon_s, dt_s)
         if max_iterations < 1:
             raise ValueError("max_iterations must be >= 1")
-        self.horizon_steps = round(steps)
         self.horizon_s = horizon_s
         self.model: StepModel = model if model is not None else LwtStepModel()
         self.tolerance = tolerance

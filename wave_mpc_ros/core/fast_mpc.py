@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from .constants import CONTROL_DT_S, TARGET_XZ
+from .constants import CONTROL_DT_S, TARGET_XZ, whole_steps
 from .controllers import Controller, ControlResult, _result
 from .vehicle import TABLE_I, VehicleParams
 from .waves import SeaState, WaveField
@@ -455,13 +455,9 @@ class FastMPC(Controller):
         froude_krylov: bool = False,
     ) -> None:
         super().__init__(target_xz, dt_s)
-        steps = horizon_s / dt_s
-        if horizon_s <= 0 or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
-            raise ValueError(
-                f"horizon {horizon_s} s is not a positive multiple of the step {dt_s} s")
+        self.horizon_steps = whole_steps(horizon_s, dt_s)
         if max_iterations < 1 or substeps < 1 or input_weight < 0:
             raise ValueError("max_iterations and substeps must be >= 1, input_weight >= 0")
-        self.horizon_steps = round(steps)
         self.horizon_s = horizon_s
         self.vehicle = vehicle
         self.V = pack_vehicle(vehicle, froude_krylov)

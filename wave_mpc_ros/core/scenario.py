@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-from .constants import CONTROL_DT_S, DURATION_S
+from .constants import CONTROL_DT_S, DURATION_S, whole_steps
 from .controllers import (
     Controller,
     DriftController,
@@ -100,6 +100,19 @@ def make_plant(sea: SeaState, controller: str, *, paper_mode: bool = False) -> P
     return PaperPlant(sea, kinematics="robot", drop_deep_at_start=(controller == "drift"))
 
 
+def time_vector(controller: Controller, paper_mode: bool,
+                duration_s: float = DURATION_S) -> tuple[int, float, int | None]:
+    """(steps, start time [s], paper-metric normalisation) of a run.
+
+    Paper mode: the original's samples t = 0.2 ... 241 s, normalised by its 1205
+    samples, the MPC stopping its horizon before the end as the original did.
+    """
+    if paper_mode:
+        return (PAPER_SAMPLES - 1 - getattr(controller, "horizon_steps", 0), PAPER_T0_S,
+                PAPER_SAMPLES)
+    return whole_steps(duration_s, controller.dt), 0.0, None
+
+
 @dataclass
 class Run:
     """A finished run: the time series and its metrics."""
@@ -124,16 +137,9 @@ def run_controller(
     controller = make_controller(name, paper_mode=paper_mode, horizon_s=horizon_s, dt_s=dt_s,
                                  **options)
     plant = make_plant(sea, name, paper_mode=paper_mode)
-    if paper_mode:
-        steps = PAPER_SAMPLES - 1
-        if isinstance(controller, PaperMPC):
-            steps -= controller.horizon_steps
-        result = simulate(controller, plant, duration_s=steps * dt_s, dt_s=dt_s,
-                          t0_s=PAPER_T0_S, progress=progress)
-        metrics = compute_metrics(result, paper_n_norm=PAPER_SAMPLES)
-    else:
-        result = simulate(controller, plant, duration_s=duration_s, dt_s=dt_s,
-                          progress=progress)
-        metrics = compute_metrics(result)
+    steps, t0, norm = time_vector(controller, paper_mode, duration_s)
+    result = simulate(controller, plant, duration_s=steps * dt_s, dt_s=dt_s, t0_s=t0,
+                      progress=progress)
+    metrics = compute_metrics(result, paper_n_norm=norm)
     result.meta["paper_mode"] = paper_mode
     return Run(name, result, metrics)

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .constants import CONTROL_DT_S, DURATION_S, TARGET_XZ, ns_from_seconds
+from .constants import CONTROL_DT_S, DURATION_S, TARGET_XZ, ns_from_seconds, whole_steps
 from .controllers import Controller
 from .plants import Plant
 from .waves import SeaState
@@ -87,7 +86,7 @@ def simulate(
     ``stop()``, checked after every step, ends the run early: the result then
     holds the steps done and ``meta["stopped_after"]`` says how many.
     """
-    n = steps_for(duration_s, dt_s)
+    n = whole_steps(duration_s, dt_s)
     if abs(controller.dt - dt_s) > 1e-12:
         raise ValueError(f"controller step {controller.dt} s differs from simulation {dt_s} s")
     target = tuple(float(v) for v in controller.target)
@@ -140,11 +139,3 @@ def simulate(
         iterations=iters, target_xz=(target[0], target[1]), dt_s=dt_s,
         meta={"sea": true_sea.name, "plant": type(plant).__name__, "stopped_after": n},
     )
-
-
-def steps_for(duration_s: float, dt_s: float) -> int:
-    """Number of control steps in a duration (validated multiple)."""
-    steps = duration_s / dt_s
-    if steps < 1 or not math.isclose(steps, round(steps), abs_tol=1e-6):
-        raise ValueError(f"duration {duration_s} s is not a positive multiple of {dt_s} s")
-    return round(steps)

@@ -76,6 +76,14 @@ class SeaReport:
     decomposition: Decomposition | None = None
 
 
+def _first_line(path: Path) -> str:
+    try:
+        with path.open(encoding="utf-8", errors="replace") as fh:
+            return fh.readline()
+    except OSError:
+        raise InputError("cannot read the file", source=path) from None
+
+
 def detect_format(path: Path) -> str:
     name = path.name.lower()
     if name.endswith((".yaml", ".yml")):
@@ -85,18 +93,12 @@ def detect_format(path: Path) -> str:
     if name.endswith("_flt.csv"):
         return "spotter"
     if name.endswith(".csv"):
-        try:
-            head = path.open(encoding="utf-8", errors="replace").readline()
-        except OSError:
-            raise InputError("cannot read the file", source=path) from None
+        head = _first_line(path)
         return "cdip-csv" if "time_utc" in head and "z_m" in head else "csv"
     if name.endswith((".data_spec", ".swden")) or "swden" in name:
         return "ndbc-spec"
     if name.endswith(".txt"):
-        try:
-            head = path.open(encoding="utf-8", errors="replace").readline()
-        except OSError:
-            raise InputError("cannot read the file", source=path) from None
+        head = _first_line(path)
         if "WVHT" in head:
             return "ndbc-stdmet"
         if "." in head.split()[5 if len(head.split()) > 5 else -1]:

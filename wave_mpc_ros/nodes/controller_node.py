@@ -41,6 +41,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
+from ..core.constants import whole_steps
 from ..core.controllers import (
     Controller,
     ControlResult,
@@ -185,6 +186,8 @@ class ControllerNode(StackNode):
         stamp, state = itf.odom_to_state(msg)
         problem = self._odom_problem(state)
         if problem is not None:
+            if stamp < self.due_s - EPS_S:
+                return  # a repeat of a sample already answered
             # Answer it all the same (a lockstep plant waits for this tick's command).
             self.counts["rejected_odometry"] += 1
             self._safe(stamp, problem)
@@ -401,9 +404,10 @@ class MPCNode(ControllerNode):
             self.get_logger().info(f"solver ready in {warm_up():.1f} s")
 
     def _horizon_reason(self, horizon_s: float) -> str | None:
-        steps = horizon_s * self.rate
-        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
-            return f"{horizon_s:g} s is not a whole multiple of the {self.period:g} s tick"
+        try:
+            whole_steps(horizon_s, self.period)
+        except ValueError as exc:
+            return str(exc)
         return None
 
     def check(self, changes: dict[str, Any]) -> str | None:
