@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from wave_mpc_ros.bags import bag_topics, iter_messages, run_from_bag
 from wave_mpc_ros.core.errors import InputError
-from wave_mpc_ros.core.seastate_io import write_text_atomic
+from wave_mpc_ros.core.atomic import write_text_atomic
 
 
 def cli(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
@@ -97,3 +97,19 @@ def test_atomic_write_keeps_the_old_file_on_failure(tmp_path):
         write_text_atomic(target, 42)  # type: ignore[arg-type]
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
+
+
+def test_atomic_outputs_get_the_usual_file_mode(tmp_path):
+    import os
+
+    from wave_mpc_ros.core.atomic import atomic_output
+
+    umask = os.umask(0o022)
+    try:
+        write_text_atomic(tmp_path / "a.txt", "x")
+        with atomic_output(tmp_path / "b.png", suffix=".png") as tmp:
+            tmp.write_bytes(b"png")
+    finally:
+        os.umask(umask)
+    for name in ("a.txt", "b.png"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o644  # not mkstemp's 0600

@@ -33,8 +33,8 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from . import __version__, topics
+from .core.atomic import write_text_atomic
 from .core.errors import InputError
-from .core.seastate_io import write_text_atomic
 from .core.simulation import SimResult
 from .core.vehicle import TABLE_I, thrusters_to_axis_efforts
 

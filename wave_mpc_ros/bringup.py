@@ -22,10 +22,10 @@ from pathlib import Path
 import yaml
 
 from .bags import run_from_bag
+from .core.atomic import write_text_atomic
 from .core.errors import InputError
 from .core.metrics import Metrics, compute_metrics, format_table
 from .core.paths import config_path
-from .core.seastate_io import write_text_atomic
 from .progress import ProgressBar
 
 SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",

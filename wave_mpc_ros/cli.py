@@ -12,12 +12,12 @@ import io
 import math
 import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from .core.atomic import atomic_output, write_text_atomic
 from .core.constants import whole_steps
 from .core.decompose import DEFAULT_COMPONENTS
 from .core.errors import InputError
@@ -25,7 +25,7 @@ from .core.metrics import format_table
 from .core.paper import PAPER_TABLE_IV, load_reference_run
 from .core.paths import config_path
 from .core.scenario import CONTROLLERS, DEFAULT_HORIZON_S, Run, run_controller
-from .core.seastate_io import load_sea_yaml, write_text_atomic
+from .core.seastate_io import load_sea_yaml
 from .core.simulation import SimResult
 from .core.sources import SeaSource
 from .core.waves import SeaState
@@ -89,14 +89,8 @@ def _table(runs: Sequence[Run], title: str, paper: dict[str, float] | None) -> s
 def _write_run(path: Path, result: SimResult) -> None:
     arrays = result.to_arrays()
     if path.suffix == ".npz":
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".npz", dir=path.parent)
-        os.close(fd)
-        try:
+        with atomic_output(path, suffix=".npz") as tmp:
             np.savez_compressed(tmp, **arrays)
-            os.replace(tmp, path)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
         return
     buf = io.StringIO()
     writer = csv.writer(buf)

@@ -86,9 +86,9 @@ class ControllerNode(StackNode):
         )
         self.max_age = declare_float(self, "max_odom_age_s", 1.0, 0.0, 3600.0,
                                      "oldest odometry a tick may use [s]", read_only=False)
-        self.max_sea_age = declare_float(self, "max_spectrum_age_s", 10.0, 0.0, 1e6,
-                                         "oldest wave spectrum the MPC may use [s]",
-                                         read_only=False)
+        self.max_sea_age = (declare_float(self, "max_spectrum_age_s", 10.0, 0.0, 1e6,
+                                          "oldest wave spectrum the MPC may use [s]",
+                                          read_only=False) if self.needs_sea else math.inf)
         self.max_offset = declare_float(self, "max_offset_m", 50.0, 0.1, 1e4,
                                         "odometry farther than this from the target is invalid",
                                         read_only=False)
@@ -154,8 +154,9 @@ class ControllerNode(StackNode):
 
     def _on_set(self, params: list[Parameter]) -> object:
         changes = {p.name: p.value for p in params}
-        limits = {"max_odom_age_s": "max_age", "max_spectrum_age_s": "max_sea_age",
-                  "max_offset_m": "max_offset"}
+        limits = {"max_odom_age_s": "max_age", "max_offset_m": "max_offset"}
+        if self.needs_sea:
+            limits["max_spectrum_age_s"] = "max_sea_age"
         fixed = [n for n in changes if n not in self.tunables and n not in limits
                  and n != "use_sim_time"]
         if fixed:

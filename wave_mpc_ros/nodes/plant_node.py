@@ -31,9 +31,9 @@ from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
+from ..core.atomic import write_text_atomic
 from ..core.constants import ns_from_seconds, seconds_from_ns
 from ..core.plants import LwtPlant, PaperPlant, Plant
-from ..core.seastate_io import write_text_atomic
 from ..core.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
