@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from wave_mpc_ros.bags import bag_topics, iter_messages, run_from_bag
-from wave_mpc_ros.core.errors import InputError
 from wave_mpc_ros.core.atomic import write_text_atomic
+from wave_mpc_ros.core.errors import InputError
 
 
 def cli(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
