@@ -9,6 +9,8 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -124,29 +126,60 @@ def test_stale_odometry_gives_zero_thrust_every_tick(procs, harness):
     assert Procs.stop(proc) == 0
 
 
-def test_stale_spectrum_falls_back_to_pd_and_recovers(procs, harness):
-    proc = procs.node("mpc_node", "-p", "max_spectrum_age_s:=1.0", "-p", "horizon_s:=2.0")
-    _wait_listening(harness, "mpc_node")
-    harness.pub_sea.publish(itf.spectrum_to_msg(table2_sea()))
+@contextmanager
+def _odometry_stream(h: Harness, x: float = 0.3) -> Iterator[None]:
+    """Odometry at 5 Hz, ``x`` m off station, while the block runs."""
     stop = threading.Event()
 
-    def stream() -> None:  # odometry at 5 Hz, 0.3 m off station
+    def stream() -> None:
         while not stop.is_set():
-            harness.odom(0.3)
+            h.odom(x)
             time.sleep(0.2)
 
     feeder = threading.Thread(target=stream, daemon=True)
     feeder.start()
     try:
+        yield
+    finally:
+        stop.set()
+        feeder.join()
+
+
+def test_stale_spectrum_falls_back_to_pd_and_recovers(procs, harness):
+    proc = procs.node("mpc_node", "-p", "max_spectrum_age_s:=1.0", "-p", "horizon_s:=2.0")
+    _wait_listening(harness, "mpc_node")
+    harness.pub_sea.publish(itf.spectrum_to_msg(table2_sea()))
+    with _odometry_stream(harness):
         assert wait_until(lambda: harness.mode() == "normal", 30), log_text(proc)
         assert wait_until(lambda: harness.mode() == "fallback-pd", 10), log_text(proc)
         assert "wave spectrum is" in harness.diags[-1][0]
         harness.pub_sea.publish(itf.spectrum_to_msg(table2_sea()))
         assert wait_until(lambda: harness.mode() == "normal", 10)
-    finally:
-        stop.set()
-        feeder.join()
     assert int(harness.diags[-1][1]["fallback_ticks"]) > 0
+    assert Procs.stop(proc) == 0
+
+
+def test_mpc_holds_its_first_command_for_a_late_spectrum(procs, harness):
+    proc = procs.node("mpc_node", "-p", "spectrum_wait_s:=30.0", "-p", "horizon_s:=2.0")
+    _wait_listening(harness, "mpc_node")
+    with _odometry_stream(harness):
+        time.sleep(1.5)
+        assert not harness.cmds, "commanded before the spectrum came"
+        harness.pub_sea.publish(itf.spectrum_to_msg(table2_sea()))
+        assert wait_until(lambda: harness.cmds and harness.mode() == "normal", 30), \
+            log_text(proc)
+    assert int(harness.diags[-1][1]["fallback_ticks"]) == 0
+    assert Procs.stop(proc) == 0
+
+
+def test_mpc_without_a_spectrum_falls_back_to_pd_after_the_wait(procs, harness):
+    proc = procs.node("mpc_node", "-p", "spectrum_wait_s:=1.0", "-p", "horizon_s:=2.0")
+    _wait_listening(harness, "mpc_node")
+    with _odometry_stream(harness):
+        assert wait_until(lambda: harness.cmds, 20), log_text(proc)
+        assert wait_until(lambda: harness.mode() == "fallback-pd", 10), log_text(proc)
+    assert "no wave spectrum yet" in harness.diags[-1][0]
+    assert np.abs(harness.cmds[-1][1]).max() > 0  # PD pushes back to station
     assert Procs.stop(proc) == 0
 
 

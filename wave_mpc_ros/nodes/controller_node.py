@@ -18,7 +18,8 @@ fault                                     command                     status
 odometry NaN/Inf or beyond max_offset_m   zero thrust (that message)  ERROR
 odometry older than max_odom_age_s        zero thrust, every tick     ERROR
 no spectrum / older than max_spectrum_    PD on the current state     WARN
-age_s (MPC)
+age_s (MPC; at start-up after waiting
+spectrum_wait_s for the first one)
 solver raised or returned non-finite      PD on the current state     WARN
 solve over time_budget_s                  the solver's best iterate   WARN
                                           (an overrun is counted)
@@ -32,6 +33,7 @@ is rejected with the reason.
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -89,6 +91,13 @@ class ControllerNode(StackNode):
         self.max_sea_age = (declare_float(self, "max_spectrum_age_s", 10.0, 0.0, 1e6,
                                           "oldest wave spectrum the MPC may use [s]",
                                           read_only=False) if self.needs_sea else math.inf)
+        # A latched spectrum can reach a just-started node after its first odometry
+        # (DDS matching); holding the first command keeps a lockstep run deterministic.
+        self.sea_wait = (declare_float(self, "spectrum_wait_s", 5.0, 0.0, 3600.0,
+                                       "at start-up, hold the first command up to this long "
+                                       "for a wave spectrum [s, wall] (0 = PD at once)",
+                                       read_only=True) if self.needs_sea else 0.0)
+        self.started_wall_s = time.monotonic()
         self.max_offset = declare_float(self, "max_offset_m", 50.0, 0.1, 1e4,
                                         "odometry farther than this from the target is invalid",
                                         read_only=False)
@@ -255,7 +264,10 @@ class ControllerNode(StackNode):
                                        throttle_duration_sec=5.0)
                 return
             self.outputs_ok = True
-            self._startup_timer.cancel()
+        if (self.ticks == 0 and self.needs_sea and self.controller.sea is None
+                and time.monotonic() - self.started_wall_s < self.sea_wait):
+            self.get_logger().info("waiting for a wave spectrum", throttle_duration_sec=5.0)
+            return
         if self.pending:
             changes, self.pending = self.pending, {}
             self.apply(changes)
@@ -264,6 +276,8 @@ class ControllerNode(StackNode):
         self._set_mode(mode, reason)
         self.publish(stamp, result)
         self.due_s = stamp + self.period
+        if self.ticks == 0:
+            self._startup_timer.cancel()
         self.ticks += 1
 
     def _control(self, stamp: float, state: np.ndarray,
