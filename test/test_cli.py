@@ -129,3 +129,11 @@ def test_noise_study_smoke(tmp_path, capsys):
     runs = json.loads(out.read_text())["runs"]
     assert [r["seed"] for r in runs if r["label"] == "mpc+noise"] == [1000, 1001]
     assert (tmp_path / "table4_noise_study.png").is_file()
+
+
+def test_noise_study_on_another_sea_shows_no_paper_numbers(capsys):
+    assert main(["noise-study", "--runs", "1", "--controller", "mpc", "--workers", "1",
+                 "--quiet", "--sea", "jonswap:hs=2,tp=9,depth=50"]) == 0
+    text = capsys.readouterr().out
+    assert "Mean MPC with Gaussian noise" in text
+    assert "1.737" not in text and "43.9" not in text

@@ -251,10 +251,14 @@ def format_noise_study(study: NoiseStudy) -> str:
              f"noise model '{study.noise}', sea {study.sea_name}")
     head = f"{'scenario':<34} {'paper metric [m]':>18} {'(paper)':>14} {'RMS 2-D [m]':>18}"
     rows = [title, head, "-" * len(head)]
+    # The paper's Table IV is of Table II's sea: another sea has nothing to compare with.
+    on_table2 = study.sea_name == "table2"
     paper = {"mpc": f"{PAPER_TABLE_IV['mpc-paper']:.3f}",
              "mpc+noise": f"{PAPER_TABLE_IV['mpc-noise-mean']:.3f} ± "
                           f"{PAPER_TABLE_IV['mpc-noise-std']:.3f}",
              "pd": f"{PAPER_TABLE_IV['pd']:.3f}", "drift": f"{PAPER_TABLE_IV['drift']:.3f}"}
+    if not on_table2:
+        paper = dict.fromkeys(paper, "–")
     labels = {"mpc": "Model Predictive Control", "mpc+noise": "Mean MPC with Gaussian noise",
               "pd": "Feedback (PD) Control", "drift": "Drifting Robot"}
     for label in ("mpc", "mpc+noise", "pd", "drift"):
@@ -266,7 +270,7 @@ def format_noise_study(study: NoiseStudy) -> str:
         pd = study.of("pd")[0].metrics
         mean = np.mean([r.metrics.paper_metric_m for r in noisy])
         rows.append(f"noisy MPC vs PD: {100 * (1 - mean / pd.paper_metric_m):.1f} % lower in the "
-                    f"paper metric (paper: 43.9 %), "
+                    f"paper metric{' (paper: 43.9 %)' if on_table2 else ''}, "
                     f"{100 * (1 - np.mean([r.metrics.rms_m for r in noisy]) / pd.rms_m):.1f} % "
                     "in standard RMS")
         worst = max(noisy, key=lambda r: r.metrics.rms_m)
