@@ -47,9 +47,10 @@ def main() -> int:
             s = run.plant_stats
             rows.append((scenario, total, s, run.peak_rss_mb))
     nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller"]
+    short = ["spectrum", "plant", "recorder", "controller"]
     head = (f"{'scenario':<9} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
-            f"{'lat p50 ms':>10} {'lat p99 ms':>10} " + " ".join(f"{n[:12]:>12}" for n in nodes))
-    print(f"Lockstep stack on Table II, {args.duration:g} s sim time; peak RSS in MB; "
+            f"{'lat p50 ms':>10} {'lat p99 ms':>10} " + " ".join(f"{n:>10}" for n in short))
+    print(f"Lockstep stack on Table II, {args.duration:g} s sim time; peak RSS per node in MB; "
           f"{os.cpu_count()} cores")
     print(head)
     print("-" * len(head))
@@ -58,7 +59,7 @@ def main() -> int:
         mem = [rss.get(n, float("nan")) for n in nodes[:3]] + [ctl]
         print(f"{scenario:<9} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
               f"{s['real_time_factor']:>7.1f} {s['latency_ms_median']:>10.2f} "
-              f"{s['latency_ms_p99']:>10.2f} " + " ".join(f"{m:>12.0f}" for m in mem))
+              f"{s['latency_ms_p99']:>10.2f} " + " ".join(f"{m:>10.0f}" for m in mem))
     print("wall s: first odometry to last sample; incl. start: the whole bringup (process "
           "start, discovery, shutdown, reading the bag); latency: odometry published -> "
           "command received at the plant.")
