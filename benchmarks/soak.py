@@ -3,13 +3,15 @@
 
 1. Lockstep, ``--lockstep-s`` of sim time (default 3600 s = 1 h), our MPC.
 2. Real time at 5 Hz, ``--realtime-s`` (default 600 s = 10 min), our MPC,
-   while a second, lockstep run of the same length keeps the other core busy
+   while back-to-back lockstep runs keep the other core busy all along
    (separate DDS domains, so they do not see each other).
 
 Prints per run: steps, wall time, ticks answered, command timeouts at the
 plant (a missed tick: no command within the plant's timeout), controller
 overruns (solve over its budget), latency median / p99 / max, and each node's
-resident memory at the start, the end and its peak, sampled every 10 s.
+resident memory at the start, after the 60 s warm-up (imports, the solver's
+compile), at the end and its peak, sampled every 10 s; growth is end minus
+the 60 s value.
 
     .venv/bin/python benchmarks/soak.py [--lockstep-s 3600] [--realtime-s 600]
 
@@ -32,6 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from wave_mpc_ros.bags import decoded
 from wave_mpc_ros.bringup import Bringup, scenario_params
+
+WARM_UP_SAMPLES = 6  # RSS samples (10 s apart) before memory counts as grown
+BACKGROUND_RUN_S = 1200.0  # sim time of each background run (about 45 s of wall time)
 
 
 def run(name: str, bag_dir: Path, duration: float, mode: str, domain: int) -> dict:
@@ -58,14 +63,15 @@ def report(r: dict) -> list[str]:
     trace = r["rss"]
     if trace:
         nodes = sorted(trace[0][1])
-        lines.append(f"  {'node':<20} {'RSS start':>10} {'end':>8} {'peak':>8} {'growth':>8}  "
-                     f"(MB, {len(trace)} samples every 10 s)")
+        lines.append(f"  {'node':<20} {'RSS start':>10} {'at 60 s':>8} {'end':>8} {'peak':>8} "
+                     f"{'growth':>8}  (MB, {len(trace)} samples every 10 s)")
         for n in nodes:
             values = np.array([t[1].get(n, np.nan) for t in trace])
             values = values[np.isfinite(values)]
             if values.size:
-                lines.append(f"  {n:<20} {values[0]:>10.1f} {values[-1]:>8.1f} "
-                             f"{values.max():>8.1f} {values[-1] - values[0]:>+8.1f}")
+                warm = values[min(WARM_UP_SAMPLES, values.size - 1)]
+                lines.append(f"  {n:<20} {values[0]:>10.1f} {warm:>8.1f} {values[-1]:>8.1f} "
+                             f"{values.max():>8.1f} {values[-1] - warm:>+8.1f}")
     return lines
 
 
@@ -83,21 +89,30 @@ def main() -> int:
         out.append(run("lockstep_1h", tmpd, args.lockstep_s, "lockstep", base))
         print("2/2 real time, with a second run beside it ...", file=sys.stderr, flush=True)
         results: dict[str, dict] = {}
+        background_runs: list[dict] = []
+        rt_done = threading.Event()
 
-        def background() -> None:
-            results["bg"] = run("background_lockstep", tmpd, args.realtime_s * 6, "lockstep",
-                                base + 1)
+        def background() -> None:  # back-to-back lockstep runs until the real-time one ends
+            while not rt_done.is_set():
+                background_runs.append(run(f"background_{len(background_runs)}", tmpd,
+                                           BACKGROUND_RUN_S, "lockstep", base + 1))
 
         t = threading.Thread(target=background)
         t.start()
         time.sleep(5.0)  # the background run is up and computing before the real-time one
         results["rt"] = run("realtime_10min", tmpd, args.realtime_s, "realtime", base + 2)
+        rt_done.set()
         t.join()
         out.append(results["rt"])
-        out.append(results["bg"])
     print(f"Soak test, {os.cpu_count()} cores")
     for r in out:
         print("\n".join(report(r)))
+    steps = sum(r["stats"]["steps"] for r in background_runs)
+    timeouts = sum(r["stats"]["command_timeouts"] for r in background_runs)
+    peak = max(max(r["peak"].values(), default=0.0) for r in background_runs)
+    print(f"beside it: {len(background_runs)} back-to-back lockstep runs of {BACKGROUND_RUN_S:g} s "
+          f"sim time (the other core busy throughout), {steps} steps, command timeouts "
+          f"{timeouts}, peak RSS of any node {peak:.0f} MB")
     return 0
 
 

@@ -234,6 +234,15 @@ def test_realtime_mode_keeps_wall_pace(tmp_path):
     assert run.state.shape == (16, 4) and np.all(np.isfinite(run.state))
 
 
+def test_realtime_sim_time_starts_with_the_first_command(tmp_path):
+    # The MPC's start-up (discovery, spectrum, first solve) must not count as missed ticks.
+    bag, _ = bringup(tmp_path, "mpc", 3.0, "--mode", "realtime",
+                     "--set", "plant_node:command_timeout_s:=0.3")
+    stats = json.loads((bag / "logs" / "plant_stats.json").read_text())
+    assert stats["steps"] == 15 and stats["command_timeouts"] == 0
+    assert np.all(run_from_bag(bag).command[0] != 0)  # step 0 under the controller's command
+
+
 def test_the_shipped_sample_bag_is_a_complete_run():
     run = run_from_bag(REPO / "bags" / "sample")
     assert run.state.shape == (101, 4) and np.all(np.isfinite(run.command))

@@ -7,10 +7,12 @@ Subscribes to ``thrusters/cmd`` (six commands in [-1, 1]) and the true sea on
 when the next command arrives (the first command received after that
 odometry is step k's), so a run is as fast as the controller and
 deterministic. If no command comes within ``command_timeout_s`` of wall time
-it applies zero thrust, warns and goes on. ``mode=realtime``: steps every
-``dt_s`` of wall time with the latest command (zero before the first one); a
-command older than ``command_timeout_s`` is replaced by zero thrust (with a
-warning), and the step is taken all the same.
+it applies zero thrust, warns and goes on. ``mode=realtime``: publishes the initial
+odometry and starts sim time with the first command (a controller's start-up,
+discovery or first solve, is not a missed tick; after ``START_WAIT_S`` without
+one it starts with zero thrust), then steps every ``dt_s`` of wall time with
+the latest command; a command older than ``command_timeout_s`` is replaced by
+zero thrust (with a warning), and the step is taken all the same.
 
 Its own timers run on the steady clock, whatever ``use_sim_time`` says: it is
 the source of sim time. After ``duration_s`` (0 = forever) it writes its
@@ -45,6 +47,8 @@ from .params import (
     declare_strings,
 )
 from .runtime import StackNode, main_for
+
+START_WAIT_S = 30.0  # realtime: longest wait for the first command [s, wall]
 
 
 class PlantNode(StackNode):
@@ -103,6 +107,7 @@ class PlantNode(StackNode):
         self.latest_cmd_wall = -np.inf
         self.wall_start = 0.0
         self.started = False
+        self.clock_running = False  # realtime: sim time runs from the first command
 
         self.pub_odom = self.create_publisher(Odometry, itf.TOPIC_ODOM, itf.QOS_RELIABLE)
         self.pub_clock = self.create_publisher(ClockMsg, itf.TOPIC_CLOCK, itf.QOS_RELIABLE)
@@ -154,11 +159,14 @@ class PlantNode(StackNode):
                                       throttle_duration_sec=1.0)
         if self.mode == "realtime":
             self.latest_cmd, self.latest_cmd_wall = command, time.monotonic()
-            if self.waiting:  # the first command after an odometry: its latency
+            if not self.clock_running and self.started:
+                self._start_clock()  # no latency: it includes the controller's start-up
+            elif self.waiting:  # the first command after an odometry: its latency
                 self.waiting = False
                 self.latencies.append(time.perf_counter() - self.sent_wall)
         elif self.waiting:
-            self.latencies.append(time.perf_counter() - self.sent_wall)
+            if self.k > 0:  # step 0's wait is the controller's start-up, not a latency
+                self.latencies.append(time.perf_counter() - self.sent_wall)
             self._advance(command)
 
     # -------------------------------------------------------------- stepping
@@ -242,8 +250,17 @@ class PlantNode(StackNode):
         if not self.started:
             if self._peers_ready():
                 self.started = True
-                self.wall_start = time.perf_counter()
                 self._send()
+            return
+        if not self.clock_running:
+            now = time.perf_counter()
+            if now - self.sent_wall > START_WAIT_S:
+                self.get_logger().warning(f"no thruster command in {START_WAIT_S:g} s: "
+                                          "starting with zero thrust")
+                self._start_clock()
+            elif now - self.last_republish > 1.0:
+                self.last_republish = now  # a controller that missed it gets it again
+                self._publish_sample()
             return
         age = time.monotonic() - self.latest_cmd_wall
         command = self.latest_cmd
@@ -254,6 +271,11 @@ class PlantNode(StackNode):
             command = np.zeros(6)
         if self._integrate(command):
             self._send()
+
+    def _start_clock(self) -> None:
+        self.clock_running = True
+        self.waiting = False
+        self.wall_start = time.perf_counter()
 
     # -------------------------------------------------------------- end
 
