@@ -405,7 +405,8 @@ class MPCNode(ControllerNode):
                                           "weight R of u^2 in the cost (paper's code: 0)",
                                           read_only=False)
         self.time_budget_s = declare_float(self, "time_budget_s", 0.1, 0.0, 60.0,
-                                           "fast MPC's wall-time budget per tick [s], 0 = none",
+                                           "wall-time budget per tick, either solver "
+                                           "(then its best iterate) [s], 0 = none",
                                            read_only=False)
         self.rti = declare_bool(self, "rti", False,
                                 "fast MPC: one Gauss-Newton step per tick (real-time iteration)")
