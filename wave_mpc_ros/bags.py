@@ -34,6 +34,7 @@ from mcap.writer import CompressionType, Writer
 
 from . import __version__, topics
 from .core.atomic import write_text_atomic
+from .core.constants import TARGET_XZ
 from .core.errors import InputError
 from .core.simulation import SimResult
 from .core.vehicle import TABLE_I, thrusters_to_axis_efforts
@@ -423,7 +424,7 @@ def decoded(path: str | os.PathLike[str],
     return out
 
 
-def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = (0.0, -15.0),
+def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = TARGET_XZ,
                  controller: str = "", namespace: str = "") -> SimResult:
     """The closed-loop time series of a recorded run (odom, commands, status, wave state).
 

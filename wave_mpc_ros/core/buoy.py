@@ -41,6 +41,7 @@ from .waves import SeaState
 FloatArray = NDArray[np.float64]
 R = TypeVar("R", "SpectralRecord", "StdmetRecord")
 MISSING = {"MM", "99", "99.0", "99.00", "999", "999.0", "999.00", "9999", "9999.0"}
+SPECTRAL_FILL_MIN = 998.9  # NDBC spectral files fill missing bands with 999.0 (or 9999)
 
 
 @dataclass
@@ -315,7 +316,7 @@ def read_ndbc_pairs(path: str | Path) -> list[SpectralRecord]:
                              source=p, line=i)
         values = np.array([math.nan if v == "MM" else float(v) for v, _ in pairs])
         freqs = np.array([float(f) for _, f in pairs])
-        values[values >= 998.9] = math.nan
+        values[values >= SPECTRAL_FILL_MIN] = math.nan
         if np.any(np.diff(freqs) <= 0):
             raise InputError("frequencies must increase along a line", source=p, line=i)
         records.append(SpectralRecord(time, freqs, values, str(p), i))
@@ -352,7 +353,7 @@ def read_ndbc_swden(path: str | Path) -> list[SpectralRecord]:
         time = _time_of(tokens, has_minute, source=p, line=i)
         values = np.array([_float(tok, source=p, line=i, field_name=f"S({f:g} Hz)")
                            for tok, f in zip(tokens[n_time:], freqs, strict=True)])
-        values[values >= 998.9] = math.nan
+        values[values >= SPECTRAL_FILL_MIN] = math.nan
         records.append(SpectralRecord(time, freqs, values, str(p), i))
     if not records:
         raise InputError("no data lines", source=p)

@@ -43,7 +43,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
-from ..core.constants import whole_steps
+from ..core.constants import TARGET_XZ, whole_steps
 from ..core.controllers import (
     Controller,
     ControlResult,
@@ -83,8 +83,10 @@ class ControllerNode(StackNode):
                                   read_only=True)
         self.period = 1.0 / self.rate
         self.target = (
-            declare_float(self, "target_x_m", 0.0, -1e4, 1e4, "station x [m]", read_only=True),
-            declare_float(self, "target_z_m", -15.0, -1e4, 0.0, "station z [m]", read_only=True),
+            declare_float(self, "target_x_m", TARGET_XZ[0], -1e4, 1e4, "station x [m]",
+                          read_only=True),
+            declare_float(self, "target_z_m", TARGET_XZ[1], -1e4, 0.0, "station z [m]",
+                          read_only=True),
         )
         self.max_age = declare_float(self, "max_odom_age_s", 1.0, 0.0, 3600.0,
                                      "oldest odometry a tick may use [s]", read_only=False)

@@ -34,7 +34,13 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
 from ..core.atomic import write_text_atomic
-from ..core.constants import ns_from_seconds, seconds_from_ns
+from ..core.constants import (
+    CONTROL_DT_S,
+    DURATION_S,
+    TARGET_XZ,
+    ns_from_seconds,
+    seconds_from_ns,
+)
 from ..core.plants import LwtPlant, PaperPlant, Plant
 from ..core.vehicle import TABLE_I
 from . import interfaces as itf
@@ -56,9 +62,9 @@ class PlantNode(StackNode):
         super().__init__("plant_node")
         self.mode = declare_choice(self, "mode", "lockstep", ("lockstep", "realtime"),
                                    "advance on each command, or on the wall clock")
-        self.dt = declare_float(self, "dt_s", 0.2, 0.001, 10.0, "integration / control step [s]",
-                                read_only=True)
-        self.duration = declare_float(self, "duration_s", 240.0, 0.0, 1e7,
+        self.dt = declare_float(self, "dt_s", CONTROL_DT_S, 0.001, 10.0,
+                                "integration / control step [s]", read_only=True)
+        self.duration = declare_float(self, "duration_s", DURATION_S, 0.0, 1e7,
                                       "simulated time before the plant exits, 0 = forever [s]",
                                       read_only=True)
         self.t0 = declare_float(self, "start_time_s", 0.0, 0.0, 1e9,
@@ -69,9 +75,9 @@ class PlantNode(StackNode):
                                     "integrator of the default physics")
         substeps = declare_int(self, "substeps", 4, 1, 1000, "RK4 sub-steps per step",
                                read_only=True)
-        x0 = declare_float(self, "initial_x_m", 0.0, -1e4, 1e4, "start position x [m]",
+        x0 = declare_float(self, "initial_x_m", TARGET_XZ[0], -1e4, 1e4, "start position x [m]",
                            read_only=True)
-        z0 = declare_float(self, "initial_z_m", -15.0, -1e4, 0.0, "start position z [m]",
+        z0 = declare_float(self, "initial_z_m", TARGET_XZ[1], -1e4, 0.0, "start position z [m]",
                            read_only=True)
         self.timeout = declare_float(self, "command_timeout_s", 10.0, 0.01, 3600.0,
                                      "wall time without a command before zero thrust [s]")
