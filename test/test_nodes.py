@@ -58,7 +58,8 @@ def test_node_advertises_documented_topics_and_stops_on_sigint(procs: Procs, pro
 
 def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, probe, tmp_path):
     proc = procs.node("recorder_node", "-p", f"output_dir:={tmp_path}", "-p", "bag_name:=b")
-    assert wait_until(lambda: "/odom" in _graph(probe, "recorder_node", "sub"), 20)
+    assert wait_until(lambda: "/odom" in _graph(probe, "recorder_node", "sub"), 20), \
+        log_text(proc)
     assert Procs.stop(proc) == 0, log_text(proc)
     assert (tmp_path / "b" / "metadata.yaml").is_file() and (tmp_path / "b" / "b_0.mcap").is_file()
 
