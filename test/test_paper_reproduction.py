@@ -1,9 +1,11 @@
 """Paper-faithful mode against the original simulator's saved runs.
 
 Always on: the first 100 steps against fixtures extracted from PDX.mat and
-drift.mat. With ../shared/data present: the whole runs, with the acceptance
-bounds of issue #2 (PD within 2 cm and drift within 6 cm at every sample, paper
-metric within 5 %; paper MPC's metric within 15 % of 0.789).
+drift.mat. With ../shared/data present: the whole runs — PD and drift within
+1 mm at every one of the 1205 samples (the drag coefficient of the commit that
+made them, 1.05 - 0.25|sin 2β|, issue #14), their metrics to the saved runs'
+own digits; the paper MPC's metric within 15 % of 0.789. Without the data the
+whole-run tests skip and say which file is missing.
 """
 
 from __future__ import annotations
@@ -12,14 +14,19 @@ import numpy as np
 import pytest
 from conftest import load_fixture, need_shared
 
-from wave_mpc_ros.core.paper import PAPER_TABLE_IV, load_reference_run
-from wave_mpc_ros.core.plants import PaperPlant
+from wave_mpc_ros.core.paper import (
+    PAPER_TABLE_IV,
+    compare_with_saved,
+    load_reference_run,
+    table2_sea,
+)
+from wave_mpc_ros.core.plants import PaperPlant, paper_drag_coefficient
 from wave_mpc_ros.core.scenario import make_controller, make_plant, run_controller
 from wave_mpc_ros.core.simulation import simulate
 
 
 @pytest.mark.parametrize(("name", "fixture", "bound_m"), [
-    ("pd", "pdx_first100.csv", 0.02), ("drift", "drift_first100.csv", 0.06)])
+    ("pd", "pdx_first100.csv", 1e-3), ("drift", "drift_first100.csv", 1e-3)])
 def test_first_100_steps_match_the_saved_runs(table2, name, fixture, bound_m):
     ref = load_fixture(fixture)
     ctl = make_controller(name, paper_mode=True)
@@ -29,17 +36,82 @@ def test_first_100_steps_match_the_saved_runs(table2, name, fixture, bound_m):
     assert dev.max() < bound_m
 
 
-@pytest.mark.parametrize(("name", "file", "bound_m"), [
-    ("pd", "PDX.mat", 0.02), ("drift", "drift.mat", 0.06)])
-def test_whole_saved_run_is_reproduced(name, file, bound_m):
+@pytest.mark.parametrize(("name", "file"), [("pd", "PDX.mat"), ("drift", "drift.mat")])
+def test_whole_saved_run_is_reproduced_to_a_millimetre(name, file):
     ref = load_reference_run(need_shared("wavesmpc-results", file))
     run = run_controller(name, ref.sea, paper_mode=True)
     k = run.result.n_steps
     assert k == ref.n_steps == 1204
-    dev = np.hypot(run.result.state[:, 0] - ref.x, run.result.state[:, 1] - ref.z)
-    assert dev.max() < bound_m
+    assert run.result.state.shape[0] == ref.x.size == 1205
+    rep = compare_with_saved(run.result.state, run.result.efforts, ref)
+    assert rep.max_m < 1e-3, f"sample {int(np.argmax(rep.deviation_m))} off by {rep.max_m} m"
+    assert rep.departs_step is None and rep.follows_steps == 1204
     assert ref.paper_metric == pytest.approx(PAPER_TABLE_IV[name], abs=5e-4)
-    assert run.metrics.paper_metric_m == pytest.approx(PAPER_TABLE_IV[name], rel=0.05)
+    assert run.metrics.paper_metric_m == pytest.approx(ref.paper_metric, rel=1e-4)
+    assert run.metrics.rms_m == pytest.approx(ref.standard_rms, rel=1e-4)
+
+
+def test_paper_drag_coefficient_is_the_saved_runs_one():
+    # 1.05 - 0.25|sin 2β|: in line with the flow 1.05, at 45° 0.80 (data README).
+    assert paper_drag_coefficient(1.0, 0.0) == pytest.approx(1.05)
+    assert paper_drag_coefficient(0.0, -2.0) == pytest.approx(1.05)
+    assert paper_drag_coefficient(1.0, 1.0) == pytest.approx(0.80)
+    assert paper_drag_coefficient(-1.0, 1.0) == pytest.approx(0.80)
+
+
+class _OneAxisModel:
+    """x has no effect on its cost (converges at once); z's cost is 0.25 u² per
+    step, on which the secant descent shrinks u by about half an iteration."""
+
+    def set_sea(self, sea):
+        pass
+
+    def kinematics(self, t, x, z):
+        return np.zeros((np.size(t), 4))
+
+    def step_axis(self, axis, p, v, effort, kin, dt):
+        if axis == 0:
+            return p, v
+        return -15.0 + 0.5 * effort, v
+
+
+def _capped_mpc(original_rules):
+    from wave_mpc_ros.core.controllers import PaperMPC
+
+    ctl = PaperMPC(_OneAxisModel(), horizon_s=0.4, max_iterations=3,
+                   original_rules=original_rules)
+    ctl.set_sea(table2_sea())
+    return ctl
+
+
+def test_original_rules_return_the_pre_split_iterate_when_the_cap_ends_the_continuation():
+    state = np.array([0.0, -15.1, 0.0, 0.0])
+    latest = _capped_mpc(False).compute(0.2, state)
+    original = _capped_mpc(True).compute(0.2, state)
+    assert not latest.converged and not original.converged
+    assert original.iterations == 4  # the continuation restarts at the split's index
+    assert latest.iterations == 3
+    # Pre-split z: the first iterate (PD guess minus delta = 5e-6), which the
+    # latest iterate (3 descent steps on) is not.
+    guess = _capped_mpc(True)
+    u_guess, _ = guess._first_guess(0.2, state, guess.target - state[:2],
+                                    guess.target - state[:2])
+    assert original.efforts[1] == pytest.approx(u_guess[0, 1] - 5e-6, abs=1e-12)
+    assert latest.efforts[1] != pytest.approx(original.efforts[1], abs=1e-6)
+
+
+def test_threshold_nudge_only_when_every_row_is_equal():
+    from wave_mpc_ros.core.controllers import nudge_off_bounds
+
+    u0 = np.array([[1.0, 0.2], [0.5, -1.0]])
+    some_equal = np.array([[1.0, 0.2], [0.4, -1.0]])  # row 0 equal, row 1 not
+    np.testing.assert_array_equal(nudge_off_bounds(u0, some_equal.copy(), every_row=True),
+                                  some_equal)
+    nudged = nudge_off_bounds(u0, some_equal.copy(), every_row=False)
+    np.testing.assert_array_equal(nudged, [[1.0 - 1e-7, 0.2], [0.4, -1.0 + 1e-7]])
+    all_equal = u0.copy()
+    np.testing.assert_array_equal(nudge_off_bounds(u0, all_equal, every_row=True),
+                                  [[1.0 - 1e-7, 0.2], [0.5, -1.0 + 1e-7]])
 
 
 @pytest.mark.slow

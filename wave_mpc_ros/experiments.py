@@ -186,7 +186,7 @@ class NoiseStudy:
 def noise_run(label: str, controller: str, sea: SeaState | None, paper_mode: bool,
               noise: str, seed: int | None, quirk: bool = True) -> NoiseRun:
     """One run of the study: the clean or noisy MPC, PD or drift."""
-    from .core.noise import KinematicsNoise, ParamNoise
+    from .core.noise import BlindAfterFirstStep, KinematicsNoise, ParamNoise
 
     sea = sea if sea is not None else table2_sea()
     name = controller if label.startswith("mpc") else label
@@ -197,8 +197,9 @@ def noise_run(label: str, controller: str, sea: SeaState | None, paper_mode: boo
     observe = None
     if label == "mpc+noise":
         rng = np.random.default_rng(seed)
-        if noise == "params":
-            model = ParamNoise(period_first_step_only=quirk)
+        if noise in ("params", "blind"):
+            model = (ParamNoise(period_first_step_only=quirk) if noise == "params"
+                     else BlindAfterFirstStep())
             observe = lambda k, t: model.observe(sea, rng, k)  # noqa: E731
         else:
             kn = KinematicsNoise()
@@ -259,7 +260,9 @@ def format_noise_study(study: NoiseStudy) -> str:
              "pd": f"{PAPER_TABLE_IV['pd']:.3f}", "drift": f"{PAPER_TABLE_IV['drift']:.3f}"}
     if not on_table2:
         paper = dict.fromkeys(paper, "–")
-    labels = {"mpc": "Model Predictive Control", "mpc+noise": "Mean MPC with Gaussian noise",
+    noisy_label = ("MPC blind after its first step" if study.noise == "blind"
+                   else "Mean MPC with Gaussian noise")
+    labels = {"mpc": "Model Predictive Control", "mpc+noise": noisy_label,
               "pd": "Feedback (PD) Control", "drift": "Drifting Robot"}
     for label in ("mpc", "mpc+noise", "pd", "drift"):
         runs = study.of(label)

@@ -236,6 +236,21 @@ class PaperStepModel:
 # --------------------------------------------------------------------------- paper MPC
 
 
+def nudge_off_bounds(u0: FloatArray, u1: FloatArray, *, every_row: bool) -> FloatArray:
+    """The original's ``thresholdInput``: where a step left inputs unchanged, move
+    those of ``u0`` at ±1 by 1e-7 inside, so the next finite difference is defined.
+
+    ``u0``, ``u1`` (N, m). It acts when any row of ``u1`` equals ``u0``'s, or,
+    with ``every_row`` (the original, whose ``while`` over a vector needs all
+    true), only when every row does. Returns ``u1``, changed in place.
+    """
+    equal_rows = np.all(u1 == u0, axis=1)
+    if np.all(equal_rows) if every_row else np.any(equal_rows):
+        u1[u0 == 1.0] = 1.0 - 1e-7
+        u1[u0 == -1.0] = -1.0 + 1e-7
+    return u1
+
+
 class PaperMPC(Controller):
     """The paper's MPC (Algorithm 1) as its original code runs it.
 
@@ -264,9 +279,14 @@ class PaperMPC(Controller):
     all-component kinematics for horizon step 0 and then overwrote them, so
     the iterations used the deep-dropped kinematics at (guess position after
     step 0, t0) instead, and the first "Jacobian" mostly measured that
-    mismatch. One deviation: when the iteration cap ends a single-axis
-    continuation, this returns that axis's latest iterate where the original
-    returned the one before the split.
+    mismatch. ``original_rules`` (paper mode) keeps two more rules of the
+    original's ``getForecast``/``thresholdInput``: the nudge off the bounds
+    happens only when *every* row of the new iterate equals the old one
+    (MATLAB's ``while`` on a vector), and a single-axis continuation gets one
+    more iteration than the shared cap leaves (its loop restarts at the split's
+    index) and, when that cap ends it unconverged, returns the pre-split iterate
+    for that axis. Without it the nudge happens when any row is equal and the
+    latest iterate is returned.
     """
 
     name = "mpc-paper"
@@ -285,6 +305,7 @@ class PaperMPC(Controller):
         pd_kp: tuple[float, float] = PAPER_PD_KP,
         pd_kd: tuple[float, float] = PAPER_PD_KD,
         first_step_quirk: bool = False,
+        original_rules: bool = False,
         time_budget_s: float | None = None,
     ) -> None:
         super().__init__(target_xz, dt_s)
@@ -300,6 +321,7 @@ class PaperMPC(Controller):
         self.kp = np.asarray(pd_kp, dtype=float)
         self.kd = np.asarray(pd_kd, dtype=float)
         self.first_step_quirk = first_step_quirk
+        self.original_rules = original_rules
         self.time_budget_s = time_budget_s
         self._warm: FloatArray | None = None
         self._prev_error: FloatArray | None = None
@@ -376,16 +398,20 @@ class PaperMPC(Controller):
         active = [0, 1]
         s1 = s0.copy()
         iterations = 0
+        limit = self.max_iterations
         converged = False
+        capped = False
+        split_u: FloatArray | None = None  # the iterate when one axis converged first
         deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
-        for iterations in range(1, self.max_iterations + 1):  # noqa: B007
+        while True:
+            if iterations >= limit:
+                capped = True
+                break
+            iterations += 1
             u1 = u0.copy()
             u1[:, active] = np.clip(u0[:, active] - delta[:, active], -1.0, 1.0)
-            if np.any(np.all(u1[:, active] == u0[:, active], axis=1)):
-                sub = u1[:, active]
-                sub[u0[:, active] == 1.0] = 1.0 - 1e-7
-                sub[u0[:, active] == -1.0] = -1.0 + 1e-7
-                u1[:, active] = sub
+            u1[:, active] = nudge_off_bounds(u0[:, active], u1[:, active],
+                                             every_row=self.original_rules)
             kin = self.model.kinematics(times, s0[:n, 0], s0[:n, 1])
             if kin_first is not None:
                 kin[0] = kin_first
@@ -411,10 +437,15 @@ class PaperMPC(Controller):
             if len(done) == len(active):
                 converged = True
                 break
+            if done and self.original_rules:
+                split_u = u0.copy()
+                limit += 1  # the original's inner loop restarts at the split's index
             active = [a for a in active if a not in done]
             delta[:, active] = jac[:, active]
             if time.perf_counter() >= deadline:
                 break
+        if capped and split_u is not None:
+            u0[:, active] = split_u[:, active]
         self._warm = u0[1:].copy()
         return _result(
             u0[0],

@@ -15,6 +15,11 @@ Two models, selectable:
   particle velocity and acceleration, per control step and horizon step, held
   over the optimiser's iterations, with an SNR against the signal's measured
   power at the station point.
+* :class:`BlindAfterFirstStep` — no noise but no sea: the true sea on the first
+  control step, a calm one (every height 0) afterwards. Not a noise model of
+  anyone's; it bounds what any forecast noise that leaves the first step
+  intact can cost (data README: the original's noisy runs started from the
+  true sea).
 
 The plant always sees the true sea.
 """
@@ -106,3 +111,13 @@ class KinematicsNoise:
                 rng: np.random.Generator) -> FloatArray:
         """One control step's noise, (N, 4): held over the horizon step and the iterations."""
         return rng.standard_normal((horizon_steps, 4)) * sigmas
+
+
+@dataclass
+class BlindAfterFirstStep:
+    """The true sea on step 0, a calm sea (all heights 0) on every later step."""
+
+    def observe(self, sea: SeaState, rng: np.random.Generator, step: int) -> SeaState:
+        if step == 0:
+            return sea
+        return sea.with_(height_m=np.zeros(sea.n_components), name=f"{sea.name}, blind")

@@ -102,3 +102,46 @@ def load_reference_run(path: str | os.PathLike[str]) -> ReferenceRun:
         efforts=np.stack([ux[:n_steps], uz[:n_steps]], axis=-1), n_steps=n_steps,
         saved_paper_metric=saved_metric, compute_s=compute_s, sea=sea,
     )
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """A paper-mode run against a saved run, sample by sample.
+
+    ``deviation_m`` (K+1,) is |Δposition| per sample; ``follows_steps`` the
+    number of steps from the start whose samples all stay within
+    ``tolerance_m``; ``departs_step`` the first step whose sample leaves it
+    (None if none does), with ``effort_difference`` (2,) = ours − saved of that
+    step's applied (x, z) effort, or of the first step whose effort differs.
+    """
+
+    deviation_m: FloatArray
+    tolerance_m: float
+    follows_steps: int
+    departs_step: int | None
+    first_effort_step: int | None
+    effort_difference: FloatArray
+
+    @property
+    def max_m(self) -> float:
+        return float(self.deviation_m.max())
+
+    @property
+    def mean_m(self) -> float:
+        return float(self.deviation_m.mean())
+
+
+def compare_with_saved(state: FloatArray, efforts: FloatArray, ref: ReferenceRun,
+                       tolerance_m: float = 1e-3, effort_tolerance: float = 1e-9) -> Reproduction:
+    """Compare a run's ``state`` (K+1, ≥2) and ``efforts`` (K, 2) with a saved run."""
+    k = min(state.shape[0] - 1, ref.n_steps)
+    dev = np.hypot(state[: k + 1, 0] - ref.x[: k + 1], state[: k + 1, 1] - ref.z[: k + 1])
+    out = np.nonzero(dev > tolerance_m)[0]
+    departs = int(out[0]) if out.size else None
+    follows = (departs - 1) if departs is not None else k
+    n = min(efforts.shape[0], ref.efforts.shape[0])
+    diff = efforts[:n] - ref.efforts[:n]
+    differs = np.nonzero(np.any(np.abs(diff) > effort_tolerance, axis=1))[0]
+    first = int(differs[0]) if differs.size else None
+    return Reproduction(dev, tolerance_m, max(follows, 0), departs, first,
+                        diff[first] if first is not None else np.zeros(2))

@@ -90,8 +90,13 @@ class LwtPlant(Plant):
 
 
 def paper_drag_coefficient(vx: float, vz: float) -> float:
-    """The original code's single C_d from the flow angle: 1.06 - 0.22*|sin(2*beta)|."""
-    return 1.06 - 0.22 * abs(math.sin(2.0 * math.atan2(vz, vx)))
+    """The original code's single C_d from the flow angle: 1.05 - 0.25*|sin(2*beta)|.
+
+    These are the constants of the commit that produced the saved runs
+    (2015-09-02); the repository's later clean-up changed them to 1.06 - 0.22,
+    which reproduces no saved run (data README).
+    """
+    return 1.05 - 0.25 * abs(math.sin(2.0 * math.atan2(vz, vx)))
 
 
 class PaperAxisModel:

@@ -81,7 +81,7 @@ def make_controller(name: str, *, paper_mode: bool = False, horizon_s: float | N
     if name == "mpc-paper":
         if paper_mode:
             return PaperMPC(PaperStepModel(), horizon_s=horizon_s, dt_s=dt_s,
-                            first_step_quirk=True, **options)  # type: ignore[arg-type]
+                            first_step_quirk=True, original_rules=True, **options)  # type: ignore[arg-type]
         return PaperMPC(LwtStepModel(TABLE_I), horizon_s=horizon_s, dt_s=dt_s,
                         **options)  # type: ignore[arg-type]
     raise ValueError(f"unknown controller {name!r} (choose from {', '.join(CONTROLLERS)})")
