@@ -9,7 +9,16 @@ from scipy.optimize import minimize
 
 from wave_mpc_ros.core.bound import clairvoyant_bound
 from wave_mpc_ros.core.controllers import PDController
-from wave_mpc_ros.core.fast_mpc import OCP, FastMPC, box_qp, cost_of, pack_field, pack_vehicle
+from wave_mpc_ros.core.fast_mpc import (
+    OCP,
+    FastMPC,
+    box_qp,
+    cost_of,
+    pack_field,
+    pack_vehicle,
+    projected_gradient_norm,
+    qp_iteration_cap,
+)
 from wave_mpc_ros.core.plants import LwtPlant
 from wave_mpc_ros.core.simulation import simulate
 from wave_mpc_ros.core.vehicle import TABLE_I, axis_efforts_to_thrusters
@@ -70,12 +79,68 @@ def test_box_qp_solves_a_bounded_quadratic_exactly():
     H = M @ M.T + 0.1 * np.eye(8)
     g = rng.normal(size=8) * 5
     lo, hi = -np.ones(8) * 0.3, np.ones(8) * 0.3
-    x, _ = box_qp(H, g, lo, hi, 100, 1e-12)
+    x, _, solved = box_qp(H, g, lo, hi, 100, 1e-12)
+    assert solved
     ref = minimize(lambda v: 0.5 * v @ H @ v + g @ v, np.zeros(8), jac=lambda v: H @ v + g,
                    bounds=list(zip(lo, hi, strict=True)), method="L-BFGS-B",
                    options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 10_000})
     assert 0.5 * x @ H @ x + g @ x <= ref.fun + 1e-10
     assert np.any(np.isclose(np.abs(x), 0.3))  # bounds are active
+
+
+def _kkt_violation(H, g, x, lo, hi):
+    grad = H @ x + g
+    free = (x > lo + 1e-12) & (x < hi - 1e-12)
+    return max(np.abs(grad[free]).max(initial=0.0), (-grad[x <= lo + 1e-12]).max(initial=0.0),
+               grad[x >= hi - 1e-12].max(initial=0.0))
+
+
+def test_box_qp_says_when_its_cap_ended_it():
+    # Many bounds change one at a time: a small cap must not pass for a solution.
+    rng = np.random.default_rng(7)
+    n = 120
+    M = rng.normal(size=(n, n))
+    H = M @ M.T / n + 0.05 * np.eye(n)
+    g = rng.normal(size=n) * 3
+    lo, hi = -np.ones(n), np.ones(n)
+    x, it, solved = box_qp(H, g, lo, hi, 5, 1e-12)
+    assert not solved and it == 5
+    assert np.all(x >= lo) and np.all(x <= hi)
+    x, it, solved = box_qp(H, g, lo, hi, qp_iteration_cap(n), 1e-12)
+    assert solved and it < qp_iteration_cap(n)
+    assert _kkt_violation(H, g, x, lo, hi) < 1e-8
+
+
+def test_converged_means_first_order_optimal_on_a_long_cold_window(table2):
+    """Issue #12: the 80 s window from u = 0 stopped at J = 7.05 claiming convergence
+    (its QPs capped at 50 iterations); IPOPT reaches 0.591 from the same start."""
+    ocp = OCP(pack_field(WaveField(table2)), pack_vehicle(TABLE_I), dt_s=0.2, substeps=4,
+              target=np.array([0.0, -15.0]), input_weight=1e-4)
+    s0 = np.array([0.0, -15.0, 0.0, 0.0])
+    U, info = ocp.solve(0.0, s0, np.zeros((400, 2)), max_iterations=200, rtol=1e-12)
+    assert info.converged and info.qp_capped == 0
+    grad = ocp.gradient(0.0, s0, U)
+    assert projected_gradient_norm(U, grad) <= 1e-6
+    assert info.cost == pytest.approx(0.59109, abs=1e-4)  # IPOPT (CasADi 3.8.2): 0.591
+    # A cap that ends it early is not convergence.
+    _, capped = ocp.solve(0.0, s0, np.zeros((400, 2)), max_iterations=2)
+    assert not capped.converged and capped.optimality > 1e-6
+
+
+@pytest.mark.slow
+def test_long_cold_window_matches_an_independent_optimiser(table2):
+    """40 s from u = 0: Gauss-Newton against L-BFGS-B (a different method)."""
+    ocp = OCP(pack_field(WaveField(table2)), pack_vehicle(TABLE_I), dt_s=0.2, substeps=4,
+              target=np.array([0.0, -15.0]), input_weight=1e-4)
+    s0, n = np.array([0.0, -15.0, 0.0, 0.0]), 200
+    _, info = ocp.solve(0.0, s0, np.zeros((n, 2)), max_iterations=200, rtol=1e-12)
+    assert info.converged
+    ref = minimize(lambda v: ocp.cost(0.0, s0, v.reshape(n, 2)), np.zeros(2 * n),
+                   jac=lambda v: ocp.gradient(0.0, s0, v.reshape(n, 2)).ravel(),
+                   bounds=[(-1, 1)] * (2 * n), method="L-BFGS-B",
+                   options={"ftol": 1e-15, "gtol": 1e-10, "maxiter": 20_000})
+    assert info.cost <= ref.fun * (1 + 1e-6)
+    assert ref.fun <= info.cost * (1 + 1e-3)  # the same optimum, not merely a lower one
 
 
 def test_solver_reaches_the_reference_optimum_with_active_bounds(ocp):

@@ -2,8 +2,16 @@
 
 Perfect knowledge of the future sea, the plant's exact discretisation, the same
 0.2 s zero-order-hold inputs and the same limits as the controllers, and the
-same cost as :class:`fast_mpc.FastMPC`; no causal controller can have a lower
-cost on that run.
+same cost as :class:`fast_mpc.FastMPC`.
+
+What it is: a first-order optimal point (every window's solve ends with its
+projected gradient below tolerance, ``Bound.windows_converged``) of a
+non-convex problem, found from a cold start by Gauss-Newton. It is not proven
+to be the global optimum, so it is not a proven lower bound on every causal
+controller's cost: a controller could in principle find a lower cost on
+another branch. What supports it as the reference: an independent whole-run
+IPOPT solve (2400 variables at once, no windows) lands on the same cost to 7
+digits, and windows of 20/10, 40/20 and 80/40 s agree (``window_error``).
 
 Method: the run's problem (1200 steps, 2400 inputs for 240 s) is solved in
 overlapping windows: solve ``window_s``, keep the first ``commit_s`` of inputs,
@@ -40,6 +48,15 @@ class Bound:
     window_s: float
     commit_s: float
     iterations: int
+    #: Windows solved, and how many of them ended first-order optimal.
+    windows: int = 0
+    windows_converged: int = 0
+    #: Largest projected-gradient norm over the windows (see fast_mpc).
+    worst_optimality: float = 0.0
+
+    @property
+    def converged(self) -> bool:
+        return self.windows_converged == self.windows
 
     def as_result(self, sea: SeaState, t0_s: float = 0.0, dt_s: float = CONTROL_DT_S,
                   target_xz: tuple[float, float] = TARGET_XZ) -> SimResult:
@@ -69,7 +86,7 @@ def clairvoyant_bound(
     initial_state: FloatArray | None = None,
     window_s: float = 40.0,
     commit_s: float = 20.0,
-    max_iterations: int = 60,
+    max_iterations: int = 200,
     progress: Progress | None = None,
 ) -> Bound:
     """Solve the whole-run problem by overlapping windows (see the module docstring)."""
@@ -85,7 +102,8 @@ def clairvoyant_bound(
     efforts = np.zeros((n_total, 2))
     guess = np.zeros((min(w, n_total), 2))
     k = 0
-    iterations = 0
+    iterations = windows = converged = 0
+    worst = 0.0
     while k < n_total:
         n = min(w, n_total - k)
         U0 = np.zeros((n, 2))
@@ -94,6 +112,9 @@ def clairvoyant_bound(
         t0 = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * k) / 1e9
         U, info = ocp.solve(t0, state, U0, max_iterations=max_iterations, rtol=1e-12)
         iterations += info.iterations
+        windows += 1
+        converged += info.converged
+        worst = max(worst, info.optimality)
         keep = n if k + n >= n_total else c
         efforts[k:k + keep] = U[:keep]
         state = info.states[keep]
@@ -104,14 +125,12 @@ def clairvoyant_bound(
     states = ocp.rollout(t0_s, initial_state if initial_state is not None else
                          np.array([target[0], target[1], 0.0, 0.0]), efforts)[0]
     cost = cost_of(states, efforts, target, input_weight)
-    return Bound(efforts, states, cost, window_s, commit_s, iterations)
+    return Bound(efforts, states, cost, window_s, commit_s, iterations, windows, converged,
+                 worst)
 
 
 def window_error(sea: SeaState, windows: list[tuple[float, float]], **kwargs: object
-                 ) -> list[tuple[float, float, float]]:
-    """(window_s, commit_s, cost) for several windowings of the same run."""
-    out = []
-    for window_s, commit_s in windows:
-        b = clairvoyant_bound(sea, window_s=window_s, commit_s=commit_s, **kwargs)  # type: ignore[arg-type]
-        out.append((window_s, commit_s, b.cost))
-    return out
+                 ) -> list[Bound]:
+    """The bound of the same run under several (window_s, commit_s) windowings."""
+    return [clairvoyant_bound(sea, window_s=w, commit_s=c, **kwargs)  # type: ignore[arg-type]
+            for w, c in windows]

@@ -257,9 +257,19 @@ def rollout(t0, s0, U, dt, substeps, W, V, jac, KO):
     return S, dP
 
 
+def qp_iteration_cap(n: int) -> int:
+    """Active-set iterations a box QP of ``n`` variables may take: each adds or
+    releases one bound, so a cold start that saturates most of a long horizon
+    needs about ``n`` (an 80 s window: 800 variables, hundreds of changes)."""
+    return 4 * n + 50
+
+
 @njit(cache=True)
 def box_qp(H, g, lo, hi, max_iter, tol):
-    """min 1/2 x^T H x + g^T x, lo <= x <= hi (H SPD), from x = P(0); (x, iterations).
+    """min 1/2 x^T H x + g^T x, lo <= x <= hi (H SPD), from x = P(0).
+
+    Returns (x, iterations, solved): ``solved`` is false when ``max_iter`` ended
+    it before the KKT conditions held (x is then feasible but not the minimiser).
 
     Primal active set: the working set starts as the bounds at which x = P(0)
     sits with the gradient pushing outwards; each iteration minimises over the
@@ -277,6 +287,7 @@ def box_qp(H, g, lo, hi, max_iter, tol):
         if (x[i] <= lo[i] and grad[i] > 0) or (x[i] >= hi[i] and grad[i] < 0):
             fixed[i] = True
     it = 0
+    solved = False
     for it in range(1, max_iter + 1):  # noqa: B007 - returned
         free = np.nonzero(~fixed)[0]
         bound = np.nonzero(fixed)[0]
@@ -304,6 +315,7 @@ def box_qp(H, g, lo, hi, max_iter, tol):
                 if wrong > worst:
                     worst, which = wrong, i
             if which < 0:
+                solved = True
                 break
             fixed[which] = False
             continue
@@ -323,7 +335,7 @@ def box_qp(H, g, lo, hi, max_iter, tol):
             x[block] = lo[block] if step[block] < 0 else hi[block]
             fixed[block] = True
         x = np.minimum(np.maximum(x, lo), hi)
-    return x, it
+    return x, it, solved
 
 
 def cost_of(S: FloatArray, U: FloatArray, target: FloatArray, R: float) -> float:
@@ -332,13 +344,28 @@ def cost_of(S: FloatArray, U: FloatArray, target: FloatArray, R: float) -> float
     return float(np.sum(e * e) + R * np.sum(U * U))
 
 
+def projected_gradient_norm(U: FloatArray, grad: FloatArray) -> float:
+    """First-order optimality of ``min J(U), -1 <= U <= 1``: max |U - P(U - dJ/dU)|.
+
+    Zero exactly at a KKT point (free inputs with zero gradient, inputs at a bound
+    with the gradient pushing outwards); the stopping test of :meth:`OCP.solve`.
+    """
+    return float(np.abs(U - np.clip(U - grad, -1.0, 1.0)).max()) if U.size else 0.0
+
+
 @dataclass
 class SolveInfo:
+    """``converged``: the first-order optimality measure (``optimality``, see
+    :func:`projected_gradient_norm`) reached the tolerance; never merely a small
+    step. ``qp_capped``: Gauss-Newton steps whose QP hit its iteration cap."""
+
     cost: float
     iterations: int
     qp_iterations: int
     converged: bool
     states: FloatArray
+    optimality: float = math.nan
+    qp_capped: int = 0
 
 
 class OCP:
@@ -373,29 +400,41 @@ class OCP:
         return (2.0 * (J.T @ e) + 2.0 * self.R * U.reshape(-1)).reshape(n, 2)
 
     def solve(self, t0: float, s0: FloatArray, U0: FloatArray, *, max_iterations: int = 20,
-              deadline: float = math.inf, rtol: float = 1e-9) -> tuple[FloatArray, SolveInfo]:
-        """Gauss-Newton from U0 (clipped); stops at ``max_iterations``, at the wall-clock
-        ``deadline`` (time.perf_counter), or when the cost stalls; best iterate returned."""
+              deadline: float = math.inf, rtol: float = 1e-9,
+              gtol: float = 1e-6) -> tuple[FloatArray, SolveInfo]:
+        """Gauss-Newton from U0 (clipped); best iterate returned.
+
+        Converged means first-order optimal: ``projected_gradient_norm <= gtol``
+        (dJ/dU in m² per unit effort). It also stops, *not* converged unless that
+        holds, at ``max_iterations``, at the wall-clock ``deadline``
+        (time.perf_counter), or when it stalls (no descent direction, a failed
+        line search, or a cost decrease below ``rtol`` relative).
+        """
         n = U0.shape[0]
         U = np.clip(np.asarray(U0, dtype=float), -1.0, 1.0)
         S, dP = self.rollout(t0, s0, U, jac=True)
         cost = cost_of(S, U, self.target, self.R)
         eye = np.eye(2 * n)
-        qp_total = 0
-        converged = False
+        cap = qp_iteration_cap(2 * n)
+        qp_total = qp_capped = 0
         it = 0
-        for it in range(1, max_iterations + 1):
+        optimality = math.inf
+        for it in range(1, max_iterations + 1):  # noqa: B007 - returned
             e = (S[1:, :2] - self.target).reshape(2 * n)
             J = dP.reshape(2 * n, 2 * n)
             u = U.reshape(2 * n)
+            g = J.T @ e + self.R * u  # 1/2 dJ/dU
+            optimality = projected_gradient_norm(u, 2.0 * g)
+            if optimality <= gtol:
+                break
             H = J.T @ J + self.R * eye
-            g = J.T @ e + self.R * u
-            d, qp_it = box_qp(H, g, -1.0 - u, 1.0 - u, 50, 1e-12 + 1e-9 * np.abs(g).max())
+            d, qp_it, solved = box_qp(H, g, -1.0 - u, 1.0 - u, cap,
+                                      1e-12 + 1e-9 * np.abs(g).max())
             qp_total += qp_it
+            qp_capped += not solved
             slope = float(g @ d)  # 1/2 of the directional derivative of the cost
             if slope > -1e-16 * max(cost, 1e-30):
-                converged = True
-                break
+                break  # no descent direction left: stalled (optimal only if gtol holds)
             alpha = 1.0
             for _ in range(12):
                 U_try = np.clip(U + alpha * d.reshape(n, 2), -1.0, 1.0)
@@ -406,17 +445,18 @@ class OCP:
                     break
                 alpha *= 0.5
             else:
-                converged = True  # no descent left at this resolution
-                break
+                break  # no decrease at this resolution: stalled
             improvement = cost - cost_try
             U, S, cost = U_try, S_try, cost_try
-            if improvement <= rtol * max(cost, 1e-12):
-                converged = True
-                break
-            if it == max_iterations or time.perf_counter() >= deadline:
-                break
             dP = dP_try if alpha == 1.0 else self.rollout(t0, s0, U, jac=True)[1]
-        return U, SolveInfo(cost, it, qp_total, converged, S)
+            e = (S[1:, :2] - self.target).reshape(2 * n)
+            optimality = projected_gradient_norm(
+                U.reshape(2 * n), 2.0 * (dP.reshape(2 * n, 2 * n).T @ e
+                                         + self.R * U.reshape(2 * n)))
+            if (optimality <= gtol or improvement <= rtol * max(cost, 1e-12)
+                    or time.perf_counter() >= deadline):
+                break
+        return U, SolveInfo(cost, it, qp_total, optimality <= gtol, S, optimality, qp_capped)
 
 
 def warm_up() -> float:
