@@ -21,13 +21,14 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/config/waves", glob("config/waves/*.yaml")),
+        (f"share/{PACKAGE}/config/foxglove", glob("config/foxglove/*.json")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     python_requires=">=3.11",
     # Pinned versions live in requirements.txt; ROS packages come from the ROS
     # install (colcon) or the ros-* wheels (pip), so they are not listed here.
     install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
-                      "numba", "h5py"],
+                      "lz4", "numba", "h5py"],
     extras_require={"test": ["pytest", "ruff", "hypothesis", "colcon-common-extensions"],
                     "bench": ["casadi"]},
     zip_safe=True,
@@ -36,15 +37,16 @@ setup(
     description="Wave-aware station keeping MPC for a vLBV300 ROV, as ROS 2 nodes.",
     license="Apache-2.0",
     tests_require=["pytest"],
+    # wave_mpc_ros.entry sets one BLAS thread per process before numpy loads.
     entry_points={
         "console_scripts": [
-            "wave-mpc = wave_mpc_ros.cli:main",
-            "wave_spectrum_node = wave_mpc_ros.nodes.wave_spectrum_node:main",
-            "plant_node = wave_mpc_ros.nodes.plant_node:main",
-            "mpc_node = wave_mpc_ros.nodes.mpc_node:main",
-            "pd_node = wave_mpc_ros.nodes.pd_node:main",
-            "drift_node = wave_mpc_ros.nodes.drift_node:main",
-            "recorder_node = wave_mpc_ros.nodes.recorder_node:main",
+            "wave-mpc = wave_mpc_ros.entry:wave_mpc",
+            "wave_spectrum_node = wave_mpc_ros.entry:wave_spectrum_node",
+            "plant_node = wave_mpc_ros.entry:plant_node",
+            "mpc_node = wave_mpc_ros.entry:mpc_node",
+            "pd_node = wave_mpc_ros.entry:pd_node",
+            "drift_node = wave_mpc_ros.entry:drift_node",
+            "recorder_node = wave_mpc_ros.entry:recorder_node",
         ],
     },
 )

@@ -33,17 +33,17 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from wave_mpc_ros.bags import decoded
-from wave_mpc_ros.bringup import Bringup, scenario_params
+from wave_mpc_ros.bringup import Bringup
+from wave_mpc_ros.stack import plan
 
 WARM_UP_SAMPLES = 6  # RSS samples (10 s apart) before memory counts as grown
 BACKGROUND_RUN_S = 1200.0  # sim time of each background run (about 45 s of wall time)
 
 
 def run(name: str, bag_dir: Path, duration: float, mode: str, domain: int) -> dict:
-    b = Bringup(scenario_params("mpc"), "mpc_node", bag_dir=bag_dir, bag_name=name,
-                overrides={"plant_node": [f"duration_s:={duration}", f"mode:={mode}",
-                                          "command_timeout_s:=0.5" if mode == "realtime"
-                                          else "command_timeout_s:=30.0"]},
+    b = Bringup(plan("mpc", mode=mode, duration_s=duration, bag_dir=bag_dir, bag_name=name,
+                     overrides={"plant_node": ["command_timeout_s:=0.5" if mode == "realtime"
+                                               else "command_timeout_s:=30.0"]}),
                 quiet=True, rss_every_s=10.0, env={"ROS_DOMAIN_ID": str(domain)})
     res = b.run()
     diags = decoded(bag_dir / name, ["/diagnostics"]).get("/diagnostics", [])

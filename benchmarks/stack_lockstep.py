@@ -23,7 +23,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from wave_mpc_ros.bringup import SCENARIOS, Bringup, scenario_params
+from wave_mpc_ros.bringup import Bringup
+from wave_mpc_ros.stack import SCENARIOS, plan
 
 
 def main() -> int:
@@ -40,29 +41,31 @@ def main() -> int:
             print(f"running {scenario} ({args.duration:g} s sim time) ...", file=sys.stderr,
                   flush=True)
             start = time.perf_counter()
-            run = Bringup(scenario_params(scenario), SCENARIOS[scenario], bag_dir=Path(tmp),
-                          bag_name=scenario, overrides={"plant_node": [
-                              f"duration_s:={args.duration}"]}, quiet=True).run()
+            run = Bringup(plan(scenario, duration_s=args.duration, bag_dir=Path(tmp),
+                               bag_name=scenario), quiet=True).run()
             total = time.perf_counter() - start
             s = run.plant_stats
-            rows.append((scenario, total, s, run.peak_rss_mb))
+            rows.append((scenario, total, s, run.peak_rss_mb, run.first_solve_ms))
     nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller"]
     short = ["spectrum", "plant", "recorder", "controller"]
     head = (f"{'scenario':<9} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
-            f"{'lat p50 ms':>10} {'lat p99 ms':>10} " + " ".join(f"{n:>10}" for n in short))
+            f"{'1st solve':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} "
+            + " ".join(f"{n:>10}" for n in short))
     print(f"Lockstep stack on Table II, {args.duration:g} s sim time; peak RSS per node in MB; "
           f"{os.cpu_count()} cores")
     print(head)
     print("-" * len(head))
-    for scenario, total, s, rss in rows:
+    for scenario, total, s, rss, first in rows:
         ctl = rss.get(SCENARIOS[scenario], float("nan"))
         mem = [rss.get(n, float("nan")) for n in nodes[:3]] + [ctl]
         print(f"{scenario:<9} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
-              f"{s['real_time_factor']:>7.1f} {s['latency_ms_median']:>10.2f} "
+              f"{s['real_time_factor']:>7.1f} {first:>10.2f} "
+              f"{s['latency_ms_median']:>10.2f} "
               f"{s['latency_ms_p99']:>10.2f} " + " ".join(f"{m:>10.0f}" for m in mem))
     print("wall s: first odometry to last sample; incl. start: the whole bringup (process "
           "start, discovery, shutdown, reading the bag); latency: odometry published -> "
-          "command received at the plant.")
+          "command received at the plant; 1st solve: the controller's solve time on the run's "
+          "first tick [ms] (its solver compiled and primed on the sea before).")
     return 0
 
 

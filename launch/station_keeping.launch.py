@@ -1,62 +1,72 @@
 """Station keeping under waves: the whole stack in a full ROS 2 install.
 
     ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=mpc
-    ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=pd params_file:=/my/params.yaml
+    ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=pd mode:=realtime duration:=60
+    ros2 launch wave_mpc_ros station_keeping.launch.py params_file:=/my/params.yaml
 
-Starts wave_spectrum_node, plant_node, the scenario's controller node
-(mpc_node for mpc, mpc_paper and noisy_mpc, pd_node for pd and pd_tuned,
-drift_node) and recorder_node with
-the scenario's params file from share/wave_mpc_ros/config/, and shuts
-everything down when the plant has run its duration (the recorder then closes
-the bag). ``record:=false`` leaves the recorder out. The pip-install
-equivalent is ``wave-mpc bringup --scenario <scenario>``.
+The same run as ``wave-mpc bringup --scenario <scenario>``: both take it from
+one description (``wave_mpc_ros.stack.plan``): the scenario's params file from
+share/wave_mpc_ros/config/ (or ``params_file``), the controller node that file
+configures, recorder_node first and waited for by the plant and the controller,
+``mode``/``duration`` as the plant's entries, and the bag in
+``<bag_dir>/<scenario>_<UTC time>/`` (``bag_name`` to choose), its merged
+params file in ``<bag>/logs/params.yaml``. Everything shuts down when the plant
+has run its duration; the recorder then takes what is still in flight and
+closes the bag. ``record:=false`` leaves the recorder out.
 """
 
-import os
+import tempfile
+from pathlib import Path
 
-from ament_index_python.packages import get_package_share_directory
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
-from launch.conditions import IfCondition
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from launch import LaunchDescription
-
-CONTROLLERS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "noisy_mpc": "mpc_node",
-               "pd": "pd_node", "pd_tuned": "pd_node", "drift": "drift_node"}
+from wave_mpc_ros.stack import SCENARIOS, plan
 
 
 def _nodes(context, *args, **kwargs):
-    scenario = LaunchConfiguration("scenario").perform(context)
-    if scenario not in CONTROLLERS:
-        raise RuntimeError(f"scenario must be one of {', '.join(CONTROLLERS)}, got {scenario!r}")
-    params = LaunchConfiguration("params_file").perform(context) or os.path.join(
-        get_package_share_directory("wave_mpc_ros"), "config", f"{scenario}.yaml")
-    record = LaunchConfiguration("record")
-    plant = Node(package="wave_mpc_ros", executable="plant_node", name="plant_node",
-                 parameters=[params], output="screen")
+    def arg(name):
+        return LaunchConfiguration(name).perform(context)
+
+    duration = arg("duration")
+    try:
+        run = plan(arg("scenario"), Path(arg("params_file")) if arg("params_file") else None,
+                   mode=arg("mode"), duration_s=float(duration) if duration else None,
+                   record=arg("record").lower() in ("true", "1", "yes"),
+                   bag_dir=Path(arg("bag_dir")), bag_name=arg("bag_name"))
+    except ValueError as exc:  # InputError is a ValueError: one line, no traceback
+        raise RuntimeError(str(exc)) from None
+    logs = run.bag / "logs" if run.bag else Path(tempfile.mkdtemp(prefix="wave_mpc_"))
+    params = str(run.write_params(logs / "params.yaml"))
+    nodes = {name: Node(package="wave_mpc_ros", executable=name, name=name,
+                        parameters=[params], output="screen") for name in run.nodes}
     return [
-        Node(package="wave_mpc_ros", executable="recorder_node", name="recorder_node",
-             parameters=[params], output="screen", condition=IfCondition(record)),
-        Node(package="wave_mpc_ros", executable="wave_spectrum_node", name="wave_spectrum_node",
-             parameters=[params], output="screen"),
-        Node(package="wave_mpc_ros", executable=CONTROLLERS[scenario],
-             name=CONTROLLERS[scenario], parameters=[params], output="screen"),
-        plant,
+        *nodes.values(),
         RegisterEventHandler(OnProcessExit(
-            target_action=plant, on_exit=[EmitEvent(event=Shutdown(reason="run complete"))])),
+            target_action=nodes["plant_node"],
+            on_exit=[EmitEvent(event=Shutdown(reason="run complete"))])),
     ]
 
 
 def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument("scenario", default_value="mpc",
-                              description="mpc, mpc_paper, noisy_mpc, pd, pd_tuned or drift"),
+                              description=", ".join(SCENARIOS)),
         DeclareLaunchArgument("params_file", default_value="",
                               description="ROS 2 params file (default: the scenario's)"),
+        DeclareLaunchArgument("mode", default_value="",
+                              description="plant mode: lockstep or realtime (default: file's)"),
+        DeclareLaunchArgument("duration", default_value="",
+                              description="sim time to run [s] (default: the file's)"),
         DeclareLaunchArgument("record", default_value="true",
                               description="record the run to an MCAP bag"),
+        DeclareLaunchArgument("bag_dir", default_value="bags",
+                              description="folder the bag folder goes in"),
+        DeclareLaunchArgument("bag_name", default_value="",
+                              description="bag folder name (default: <scenario>_<UTC time>)"),
         OpaqueFunction(function=_nodes),
     ])

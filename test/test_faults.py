@@ -220,7 +220,8 @@ def test_plant_clamps_or_rejects_bad_commands_and_never_crashes(procs, harness, 
     got: list[Odometry] = []
     sub = harness.probe.create_subscription(Odometry, "/odom", got.append, itf.QOS_RELIABLE)
     try:
-        assert wait_until(lambda: len(got) > 2, 20), log_text(plant)
+        # The waiting sample reaches a subscriber that joins late (it is sent again for it).
+        assert wait_until(lambda: len(got) >= 1, 20), log_text(plant)
         for data in ([0.1] * 5, [3.0, 0, 0, 0, 0, 0], [math.nan] * 6, [0.2] * 6):
             harness.pub_cmd.publish(Float64MultiArray(data=data))
             time.sleep(0.1)

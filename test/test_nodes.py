@@ -21,7 +21,7 @@ F64 = "std_msgs/msg/Float64MultiArray"
 EXPECTED = {
     "wave_spectrum_node": ({"/wave/spectrum": F64, "/wave/spectrum/truth": F64}, {}),
     "plant_node": ({"/odom": "nav_msgs/msg/Odometry", "/clock": "rosgraph_msgs/msg/Clock",
-                    "/sim/wave_state": F64},
+                    "/sim/wave_state": F64, "/sim/applied_command": F64},
                    {"/thrusters/cmd": F64, "/wave/spectrum/truth": F64}),
     "mpc_node": ({"/thrusters/cmd": F64, "/controller/status": F64,
                   "/mpc/predicted_path": "nav_msgs/msg/Path"},
@@ -186,3 +186,37 @@ def test_spectrum_node_takes_every_source(procs, probe, args, n):
         probe.destroy_subscription(sub)
     assert spectrum_from(got[-1]).n_components == n
     assert Procs.stop(proc) == 0
+
+
+def test_remapped_plant_and_controller_run_and_say_what_they_wait_for(procs, tmp_path):
+    # What a user does to wire a real driver: the endpoints' own match counts follow it.
+    remap = ["-r", "odom:=/vehicle/odom", "-r", "thrusters/cmd:=/vehicle/thrusters"]
+    stats = tmp_path / "stats.json"
+    procs.node("wave_spectrum_node")
+    plant = procs.node("plant_node", "-p", "duration_s:=2.0", "-p", f"stats_file:={stats}",
+                       *remap)
+    assert wait_until(lambda: "waiting for a publisher of /vehicle/thrusters" in log_text(plant),
+                      30), log_text(plant)
+    procs.node("pd_node", "-p", "use_sim_time:=true", *remap)
+    assert wait_until(lambda: plant.poll() is not None, 60), log_text(plant)
+    assert plant.returncode == 0, log_text(plant)
+    import json
+
+    assert json.loads(stats.read_text())["published"]["/vehicle/odom"] >= 11
+
+
+def test_empty_string_arrays_are_declared_values(procs, probe):
+    from rcl_interfaces.srv import GetParameters
+
+    procs.node("pd_node")
+    client = probe.create_client(GetParameters, "/pd_node/get_parameters")
+    try:
+        assert client.wait_for_service(timeout_sec=20)
+        future = client.call_async(GetParameters.Request(names=["wait_for_nodes"]))
+        rclpy.spin_until_future_complete(probe, future, timeout_sec=10)
+        value = future.result().values[0]
+        # NOT_SET values are what `ros2 param dump` leaves out.
+        assert value.type == ParameterType.PARAMETER_STRING_ARRAY
+        assert list(value.string_array_value) == []
+    finally:
+        probe.destroy_client(client)

@@ -249,3 +249,31 @@ def test_the_shipped_sample_bag_is_a_complete_run():
     assert np.all(run.iterations >= 1)
     assert set(bag_topics(REPO / "bags" / "sample")) >= {"/odom", "/thrusters/cmd", "/clock",
                                                          "/wave/spectrum", "/mpc/predicted_path"}
+
+
+def test_foxglove_layout_plots_fields_the_bag_holds(pd_bag):
+    import re
+
+    from wave_mpc_ros import layouts
+    from wave_mpc_ros.bags import bag_topics, decoded
+
+    layout = json.loads((REPO / "config" / "foxglove" / "station_keeping.json").read_text())
+    fields = {"/controller/status": layouts.STATUS_FIELDS,
+              "/sim/wave_state": layouts.WAVE_STATE_FIELDS}
+    expected = {"error x": "error_x_m", "error z": "error_z_m", "effort x": "effort_x",
+                "effort z": "effort_z", "eta": "eta_m", "solve time": "solve_time_s"}
+    in_bag = bag_topics(pd_bag[0])
+    plotted = 0
+    for panel, cfg in layout["configById"].items():
+        if panel.startswith("Plot!"):
+            for path in cfg["paths"]:
+                topic, index = re.fullmatch(r"(/[\w/]+)\.data\[(\d+)\]", path["value"]).groups()
+                assert topic in in_bag, topic
+                assert fields[topic][int(index)] == expected[path["label"]], path
+                last = decoded(pd_bag[0], [topic])[topic][-1][1]
+                assert int(index) < len(last.data)
+                plotted += 1
+        if panel.startswith("3D!"):
+            shown = [t for t, c in cfg["topics"].items() if c["visible"]]
+            assert shown and all(t in in_bag for t in shown), shown
+    assert plotted == 6

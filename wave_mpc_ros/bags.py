@@ -13,6 +13,7 @@ finished chunk is flushed to the OS, so a crash loses at most the open chunk.
 
 from __future__ import annotations
 
+import heapq
 import json
 import os
 import re
@@ -34,7 +35,7 @@ from mcap.writer import CompressionType, Writer
 
 from . import __version__, topics
 from .core.atomic import write_text_atomic
-from .core.constants import TARGET_XZ
+from .core.constants import TARGET_XZ, ns_from_seconds
 from .core.errors import InputError
 from .core.simulation import SimResult
 from .core.vehicle import TABLE_I, thrusters_to_axis_efforts
@@ -160,6 +161,49 @@ class _Topic:
     count: int = 0
 
 
+@dataclass
+class SequenceTally:
+    """What one topic's publication sequence numbers say of its recording.
+
+    A DDS writer numbers its samples 1, 2, 3, ...; a gap between two recorded
+    numbers is samples lost, numbers below the first recorded one were sent
+    before the recorder listened. Several publishers on one topic interleave
+    their numbers (not increasing): then loss cannot be told (``checked`` off).
+    """
+
+    count: int = 0
+    first: int | None = None
+    last: int | None = None
+    lost: int = 0
+    checked: bool = True
+
+    def add(self, sequence: int | None) -> int:
+        """Count one message; returns the samples lost just before it."""
+        self.count += 1
+        if not self.checked:
+            return 0
+        if not sequence or sequence < 0:  # rmw without sequence numbers
+            self.checked = False
+            return 0
+        if self.last is not None and sequence <= self.last:
+            self.checked = False  # several publishers, or one restarted
+            return 0
+        gap = 0 if self.last is None else sequence - self.last - 1
+        self.first = sequence if self.first is None else self.first
+        self.last = sequence
+        self.lost += gap
+        return gap
+
+    def summary(self) -> dict[str, int | None]:
+        ok = self.checked and self.first is not None
+        return {"recorded": self.count,
+                "sent_before_recording": (self.first - 1) if ok else None,  # type: ignore[operator]
+                "lost": self.lost if ok else None}
+
+
+COMPLETENESS_KEY = "completeness"
+
+
 class BagWriter:
     """Write one rosbag2 MCAP bag folder; ``close()`` finalises it (footer, metadata.yaml)."""
 
@@ -219,7 +263,8 @@ class BagWriter:
         """Close the open chunk and hand it to the OS (what a crash keeps)."""
         self._writer.flush()
 
-    def metadata(self) -> dict[str, Any]:
+    def metadata(self, completeness: dict[str, dict[str, int | None]] | None = None
+                 ) -> dict[str, Any]:
         start = self._start_ns or 0
         duration = max(0, self._end_ns - start)
         count = sum(t.count for t in self._topics.values())
@@ -243,15 +288,19 @@ class BagWriter:
                        "starting_time": {"nanoseconds_since_epoch": start},
                        "duration": {"nanoseconds": duration},
                        "message_count": count}],
-            "custom_data": {"writer": f"wave_mpc_ros {__version__}"},
+            "custom_data": {"writer": f"wave_mpc_ros {__version__}",
+                            **({COMPLETENESS_KEY: json.dumps(completeness, sort_keys=True)}
+                               if completeness is not None else {})},
             "ros_distro": "kilted",
         }}
 
-    def close(self) -> None:
+    def close(self, completeness: dict[str, dict[str, int | None]] | None = None) -> None:
+        """Finish the file; ``completeness`` (per topic: recorded, sent before
+        recording, lost) goes into the metadata's ``custom_data``."""
         if self.closed:
             return
         self.closed = True
-        meta = yaml.safe_dump(self.metadata(), sort_keys=False)
+        meta = yaml.safe_dump(self.metadata(completeness), sort_keys=False)
         self._writer.add_metadata("rosbag2", {"serialized_metadata": meta})
         self._writer.finish()
         self._fh.close()
@@ -277,29 +326,52 @@ def qos_profiles_yaml(profiles: Iterable[dict[str, int]]) -> str:
 # ------------------------------------------------------------------ reading
 
 
-def bag_file(path: str | os.PathLike[str]) -> Path:
-    """The .mcap file of a bag folder (via metadata.yaml) or the file itself."""
+def bag_files(path: str | os.PathLike[str]) -> list[Path]:
+    """The .mcap file(s) of a bag: a folder's ``metadata.yaml`` list (several for a
+    split bag, as ``ros2 bag record --max-bag-size`` writes), else its one .mcap
+    file, or the file itself."""
     p = Path(path)
     if p.is_dir():
         meta = p / "metadata.yaml"
         if meta.is_file():
             try:
                 info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-                files = info["relative_file_paths"]
+                files = [p / f for f in info["relative_file_paths"]]
             except (yaml.YAMLError, KeyError, TypeError) as exc:
                 raise InputError(f"not a rosbag2 metadata file ({exc})", source=meta) from None
-            if len(files) != 1:
-                raise InputError(f"split bags are not supported ({len(files)} files)",
+            missing = [f for f in files if not f.is_file()]
+            if not files or missing:
+                raise InputError("metadata.yaml lists no file" if not files else
+                                 f"metadata.yaml lists {missing[0].name}, which is missing",
                                  source=meta)
-            return p / files[0]
+            return files
         found = sorted(p.glob("*.mcap"))
         if len(found) != 1:
-            raise InputError(f"expected one .mcap file in the folder, found {len(found)}",
-                             source=p)
-        return found[0]
+            raise InputError(f"expected one .mcap file in the folder (or a metadata.yaml), "
+                             f"found {len(found)}", source=p)
+        return found
     if not p.is_file():
         raise InputError("no such bag file or folder", source=p)
-    return p
+    return [p]
+
+
+def bag_file(path: str | os.PathLike[str]) -> Path:
+    """The (first) .mcap file of a bag: what error messages name."""
+    return bag_files(path)[0]
+
+
+def bag_completeness(path: str | os.PathLike[str]) -> dict[str, dict[str, int | None]] | None:
+    """Per topic {recorded, sent_before_recording, lost} as the recorder stated it in
+    ``metadata.yaml`` (None: a bag without that statement, e.g. not ours)."""
+    meta = Path(path) / "metadata.yaml"
+    if not meta.is_file():
+        return None
+    try:
+        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        text = (info.get("custom_data") or {}).get(COMPLETENESS_KEY)
+        return json.loads(text) if text else None
+    except (yaml.YAMLError, KeyError, TypeError, AttributeError, json.JSONDecodeError) as exc:
+        raise InputError(f"unreadable completeness statement ({exc})", source=meta) from None
 
 
 @dataclass(frozen=True)
@@ -320,20 +392,22 @@ class BagTopic:
 
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
     """Topics of a bag with their types, offered QoS and schema text."""
-    file = bag_file(path)
-    try:
-        with open(file, "rb") as fh:
-            summary = make_reader(fh).get_summary()
-    except PARSE_ERRORS as exc:
-        raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}", source=file) from None
-    if summary is None:
-        raise InputError(f"MCAP file has no summary{REPAIR_HINT}", source=file)
     out = {}
-    for ch in summary.channels.values():
-        schema = summary.schemas.get(ch.schema_id)
-        out[ch.topic] = BagTopic(ch.topic, schema.name if schema else "",
-                                 ch.metadata.get("offered_qos_profiles", ""),
-                                 schema.data.decode(errors="replace") if schema else "")
+    for file in bag_files(path):
+        try:
+            with open(file, "rb") as fh:
+                summary = make_reader(fh).get_summary()
+        except PARSE_ERRORS as exc:
+            raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}",
+                             source=file) from None
+        if summary is None:
+            raise InputError(f"MCAP file has no summary{REPAIR_HINT}", source=file)
+        for ch in summary.channels.values():
+            schema = summary.schemas.get(ch.schema_id)
+            out.setdefault(ch.topic, BagTopic(ch.topic, schema.name if schema else "",
+                                              ch.metadata.get("offered_qos_profiles", ""),
+                                              schema.data.decode(errors="replace")
+                                              if schema else ""))
     return out
 
 
@@ -392,18 +466,22 @@ def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Rep
 
 def iter_messages(path: str | os.PathLike[str],
                   topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
-    """Raw messages in log-time order."""
-    file = bag_file(path)
-    wanted = set(topics) if topics is not None else None
-    try:
-        with open(file, "rb") as fh:
-            reader = make_reader(fh)
-            for schema, channel, message in reader.iter_messages(
-                    topics=list(wanted) if wanted is not None else None, log_time_order=True):
-                yield BagMessage(channel.topic, schema.name if schema else "", message.log_time,
-                                 message.data)
-    except PARSE_ERRORS as exc:
-        raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}", source=file) from None
+    """Raw messages in log-time order (across the files of a split bag)."""
+    wanted = list(topics) if topics is not None else None
+
+    def one(file: Path) -> Iterator[BagMessage]:
+        try:
+            with open(file, "rb") as fh:
+                reader = make_reader(fh)
+                for schema, channel, message in reader.iter_messages(topics=wanted,
+                                                                     log_time_order=True):
+                    yield BagMessage(channel.topic, schema.name if schema else "",
+                                     message.log_time, message.data)
+        except PARSE_ERRORS as exc:
+            raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}",
+                             source=file) from None
+
+    yield from heapq.merge(*(one(f) for f in bag_files(path)), key=lambda m: m.log_time_ns)
 
 
 def decoded(path: str | os.PathLike[str],
@@ -412,27 +490,34 @@ def decoded(path: str | os.PathLike[str],
     from mcap_ros2.decoder import DecoderFactory
 
     out: dict[str, list[tuple[int, Any]]] = defaultdict(list)
-    file = bag_file(path)
-    try:
-        with open(file, "rb") as fh:
-            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
-            for _, channel, message, ros_msg in reader.iter_decoded_messages(
-                    topics=list(names), log_time_order=True):
-                out[channel.topic].append((message.log_time, ros_msg))
-    except PARSE_ERRORS as exc:
-        raise InputError(f"cannot decode the bag ({exc})", source=file) from None
+    for file in bag_files(path):
+        try:
+            with open(file, "rb") as fh:
+                reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+                for _, channel, message, ros_msg in reader.iter_decoded_messages(
+                        topics=list(names), log_time_order=True):
+                    out[channel.topic].append((message.log_time, ros_msg))
+        except PARSE_ERRORS as exc:
+            raise InputError(f"cannot decode the bag ({exc})", source=file) from None
+    for rows in out.values():
+        rows.sort(key=lambda r: r[0])  # stable: files in order, then log time
     return out
 
 
 def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = TARGET_XZ,
                  controller: str = "", namespace: str = "") -> SimResult:
-    """The closed-loop time series of a recorded run (odom, commands, status, wave state).
+    """The closed-loop time series of a recorded run, every part paired by stamp.
 
-    Samples are the odometry messages (duplicates of a stamp dropped); the k-th
-    command and status belong to the k-th control tick.
+    Samples are the odometry messages, one per stamp (a republished stamp
+    counts once). Step k's command is the ``sim/applied_command`` stamped t_k
+    (what the plant integrated); a bag without that topic (older bags, a real
+    vehicle's) takes the k-th ``thrusters/cmd`` in order, and ``meta['pairing']``
+    says so. Status rows go by their ``stamp_s``, wave states by their stamp; a
+    step with none recorded holds NaN, never another step's values.
     """
     names = {t: topics.qualified(t, namespace) for t in
-             (topics.ODOM, topics.COMMAND, topics.STATUS, topics.WAVE_STATE)}
+             (topics.ODOM, topics.COMMAND, topics.STATUS, topics.WAVE_STATE,
+              topics.APPLIED_COMMAND)}
     found = decoded(path, names.values())
     msgs = {t: [m for _, m in found.get(q, [])] for t, q in names.items()}
     odom = msgs[topics.ODOM]
@@ -440,33 +525,110 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
         raise InputError(f"the bag holds no odometry on {names[topics.ODOM]}",
                          source=bag_file(path))
     samples: dict[int, np.ndarray] = {}
-    waves: dict[int, np.ndarray] = {}
-    wave_msgs = msgs[topics.WAVE_STATE]
-    for i, m in enumerate(odom):
+    for m in odom:
         ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
         p, v = m.pose.pose.position, m.twist.twist.linear
         samples.setdefault(ns, np.array([p.x, p.z, v.x, v.z]))
-        if i < len(wave_msgs):
-            waves.setdefault(ns, np.asarray(wave_msgs[i].data, dtype=float))
     stamps = sorted(samples)
     n = len(stamps) - 1
     state = np.array([samples[s] for s in stamps])
-    commands = np.array([np.asarray(m.data, dtype=float) for m in msgs[topics.COMMAND]])
-    commands = commands.reshape(-1, 6)[:n] if commands.size else np.zeros((0, 6))
-    status = np.array([np.asarray(m.data, dtype=float) for m in
-                       msgs[topics.STATUS]]).reshape(-1, 7)[:n]
-    k = min(n, commands.shape[0])
-    wave = np.array([waves.get(s, np.full(5, np.nan)) for s in stamps])
-    pad = np.full(n - status.shape[0], np.nan)
+
+    def by_stamp(rows: list[Any], width: int) -> dict[int, np.ndarray]:
+        """stamp [ns] -> the ``width - 1`` values after the stamp (later fields ignored)."""
+        out: dict[int, np.ndarray] = {}
+        for m in rows:
+            data = np.asarray(m.data, dtype=float)
+            if data.size >= width:
+                out.setdefault(ns_from_seconds(float(data[0])), data[1:width])
+        return out
+
+    applied = by_stamp(msgs[topics.APPLIED_COMMAND], 7)
+    if applied:
+        pairing = "stamps"
+        commands = np.array([applied.get(s, np.full(6, np.nan)) for s in stamps[:n]])
+    else:
+        pairing = "order"
+        cmds = [np.asarray(m.data, dtype=float) for m in msgs[topics.COMMAND]]
+        cmds = [c for c in cmds if c.size == 6][:n]
+        commands = np.vstack([np.array(cmds).reshape(-1, 6), np.full((n - len(cmds), 6), np.nan)])
+    commands = commands.reshape(n, 6)
+    status = by_stamp(msgs[topics.STATUS], 7)
+    rows = np.array([status.get(s, np.full(6, np.nan)) for s in stamps[:n]]).reshape(n, 6)
+    waves = by_stamp(msgs[topics.WAVE_STATE], 6)
+    if not waves and msgs[topics.WAVE_STATE]:  # before 0.3: no stamp, one per odometry
+        old = [np.asarray(m.data, dtype=float) for m in msgs[topics.WAVE_STATE]]
+        waves = {s: w for s, w in zip(stamps, old, strict=False) if w.size == 5}
+    wave = np.array([waves.get(s, np.full(5, np.nan)) for s in stamps]).reshape(n + 1, 5)
+    efforts = np.full((n, 2), np.nan)
+    ok = np.all(np.isfinite(commands), axis=1)
+    if np.any(ok):
+        efforts[ok] = thrusters_to_axis_efforts(commands[ok], TABLE_I)
     return SimResult(
         controller=controller, t_s=np.array(stamps) / 1e9, state=state,
-        efforts=np.vstack([thrusters_to_axis_efforts(commands[:k], TABLE_I),
-                           np.full((n - k, 2), np.nan)]),
-        command=np.vstack([commands[:k], np.full((n - k, 6), np.nan)]),
+        efforts=efforts, command=commands,
         kinematics=wave[:n, 1:5], eta_m=wave[:, 0],
-        solve_time_s=np.concatenate([status[:, 1], pad]),
-        cost=np.concatenate([status[:, 2], pad]),
-        iterations=np.concatenate([status[:, 3], pad]),
+        solve_time_s=rows[:, 0], cost=rows[:, 1], iterations=rows[:, 2],
         target_xz=target_xz, dt_s=float(np.median(np.diff(stamps))) * 1e-9 if n else 0.0,
-        meta={"bag": str(bag_file(path))},
+        meta={"bag": str(bag_file(path)), "pairing": pairing},
     )
+
+
+@dataclass(frozen=True)
+class Completeness:
+    """Expected against recorded samples per topic of a bag.
+
+    ``rows``: topic -> (recorded, expected or None when it cannot be told).
+    Expected is what the publisher sent (its last sequence number; for the
+    plant's own topics its published count). On the stack's streams
+    (:data:`topics.STREAMS`) samples sent before the recorder listened count as
+    missing too, since a lockstep run waits for the recorder; on other topics
+    (latched ones, ROS's own) only samples lost after the first recorded one.
+    """
+
+    rows: dict[str, tuple[int, int | None]]
+    problems: list[str]
+
+    @property
+    def complete(self) -> bool:
+        return not self.problems
+
+    def format(self) -> str:
+        checked = {t: r for t, r in self.rows.items() if r[1] is not None}
+        head = (f"recording: {len(checked)} of {len(self.rows)} topics checked, "
+                + ("every sample recorded" if self.complete
+                   else f"INCOMPLETE ({len(self.problems)} topic(s))"))
+        body = ", ".join(f"{t} {r}/{e}" for t, (r, e) in sorted(checked.items()))
+        return "\n".join([head, f"  {body}", *(f"  missing: {p}" for p in self.problems)])
+
+
+def completeness(path: str | os.PathLike[str],
+                 published: dict[str, int] | None = None) -> Completeness:
+    """Check a bag's own completeness statement, and ``published`` counts per topic
+    (e.g. the plant's statistics) against what the bag holds."""
+    statement = bag_completeness(path)
+    if statement is None:
+        raise InputError("the bag states no completeness (not recorded by recorder_node "
+                         "0.3 or newer)", source=Path(path) / "metadata.yaml")
+    rows: dict[str, tuple[int, int | None]] = {}
+    problems = []
+    for topic, s in statement.items():
+        recorded, lost, before = s.get("recorded", 0), s.get("lost"), s.get("sent_before_recording")
+        if not topics.is_stream(topic):
+            before = 0 if before is not None else None
+        expected = None if lost is None or before is None else recorded + lost + before
+        if published and topic in published:
+            expected = published[topic]
+        rows[topic] = (int(recorded or 0), expected)
+        if expected is not None and recorded != expected:
+            why = []
+            if lost:
+                why.append(f"{lost} lost")
+            if before:
+                why.append(f"{before} sent before the recorder listened")
+            problems.append(f"{topic}: {recorded} of {expected} recorded"
+                            + (f" ({', '.join(why)})" if why else ""))
+    for topic in sorted(set(published or {}) - set(statement)):
+        rows[topic] = (0, published[topic])  # type: ignore[index]
+        if published[topic]:  # type: ignore[index]
+            problems.append(f"{topic}: 0 of {published[topic]} recorded")  # type: ignore[index]
+    return Completeness(rows, problems)

@@ -19,17 +19,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
-from .bags import run_from_bag
-from .core.atomic import write_text_atomic
+from .bags import Completeness, completeness, run_from_bag
 from .core.errors import InputError
 from .core.metrics import Metrics, compute_metrics, format_table
-from .core.paths import config_path
+from .entry import blas_environment
 from .progress import ProgressBar
+from .stack import SCENARIOS, StackPlan, scenario_params  # noqa: F401 - re-exported
 
-SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
-             "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node"}
 NODE_MODULES = {
     "recorder_node": "wave_mpc_ros.nodes.recorder_node",
     "wave_spectrum_node": "wave_mpc_ros.nodes.wave_spectrum_node",
@@ -57,36 +53,9 @@ class BringupResult:
     peak_rss_mb: dict[str, float]
     exit_codes: dict[str, int | None] = field(default_factory=dict)
     interrupted: bool = False
-
-
-def scenario_params(scenario: str) -> Path:
-    if scenario not in SCENARIOS:
-        raise InputError(f"unknown scenario {scenario!r} (choose from {', '.join(SCENARIOS)})",
-                         field="--scenario")
-    return config_path(f"{scenario}.yaml")
-
-
-def controller_of(params_file: Path, default: str) -> str:
-    """The controller node a params file configures (the one of our three it names)."""
-    try:
-        data = yaml.safe_load(params_file.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputError(f"not a readable ROS 2 params file ({exc})", source=params_file) \
-            from None
-    if not isinstance(data, dict):
-        raise InputError("a ROS 2 params file maps node names to ros__parameters",
-                         source=params_file)
-    named = [n for n in ("mpc_node", "pd_node", "drift_node") if n in data]
-    if len(named) > 1:
-        raise InputError(f"configures several controllers ({', '.join(named)}); pick one",
-                         source=params_file)
-    return named[0] if named else default
-
-
-def _assignment(text: str) -> tuple[str, object]:
-    """'name:=value' -> (name, YAML-typed value), as ROS parses -p."""
-    name, _, value = text.partition(":=")
-    return name, yaml.safe_load(value) if value else ""
+    recording: Completeness | None = None
+    #: The controller's solve time on the run's first tick [ms] (from the bag).
+    first_solve_ms: float = float("nan")
 
 
 def _proc_status_mb(pid: int, key: str) -> float:
@@ -111,14 +80,16 @@ def _tail(path: Path, lines: int = 5) -> str:
 
 
 class Bringup:
-    def __init__(self, params_file: Path, controller: str, *, bag_dir: Path, bag_name: str,
-                 overrides: dict[str, list[str]], quiet: bool = False,
-                 rss_every_s: float = 0.0, env: dict[str, str] | None = None) -> None:
-        self.params_file = params_file
-        self.controller = controller
-        self.bag = bag_dir / bag_name
+    """Run a :class:`~wave_mpc_ros.stack.StackPlan`: one process per node, in order."""
+
+    def __init__(self, plan: StackPlan, *, quiet: bool = False, rss_every_s: float = 0.0,
+                 env: dict[str, str] | None = None) -> None:
+        if plan.bag is None:
+            raise ValueError("the bringup records every run: plan it with record=True")
+        self.plan = plan
+        self.controller = plan.controller
+        self.bag = plan.bag
         self.logs = self.bag / "logs"
-        self.overrides = overrides
         self.quiet = quiet
         self.children: list[Child] = []
         self.interrupted = False
@@ -130,21 +101,10 @@ class Bringup:
     def _env(self) -> dict[str, str]:
         env = dict(os.environ)
         env.update(self.extra_env)
+        blas_environment(env)  # the children run `python -m`, not the console scripts
         env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         env.setdefault("PYTHONUNBUFFERED", "1")
         return env
-
-    def _write_params(self, extra: dict[str, dict[str, object]]) -> Path:
-        """The params file with the overrides merged in (node-specific entries beat -p)."""
-        data = yaml.safe_load(self.params_file.read_text()) or {}
-        for node, items in [*((n, dict(_assignment(a) for a in v))
-                              for n, v in self.overrides.items()), *extra.items()]:
-            section = data.setdefault(node, {}).setdefault("ros__parameters", {})
-            section.update(items)
-        path = self.logs / "params.yaml"
-        write_text_atomic(path, f"# {self.params_file} with this run's overrides\n"
-                          + yaml.safe_dump(data, sort_keys=False))
-        return path
 
     def _start(self, name: str, params: Path) -> Child:
         log = self.logs / f"{name}.log"
@@ -185,17 +145,17 @@ class Bringup:
         old = ({s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
                if threading.current_thread() is threading.main_thread() else {})
         bar = ProgressBar("station keeping (sim time)", enabled=not self.quiet)
-        params = self._write_params({
-            "recorder_node": {"output_dir": str(self.bag.parent), "bag_name": self.bag.name},
-            self.controller: {"wait_for_nodes": ["recorder_node"]},
-            "plant_node": {"stats_file": str(stats_file), "progress_file": str(progress_file),
-                           "wait_for_nodes": ["recorder_node"]},
-        })
+        # What only the bringup adds: where the plant reports (no effect on the run).
+        plant_entry = self.plan.params.setdefault("plant_node", {}).setdefault(
+            "ros__parameters", {})
+        plant_entry.update({"stats_file": str(stats_file), "progress_file": str(progress_file)})
+        params = self.plan.write_params(self.logs / "params.yaml")
         try:
-            recorder = self._start("recorder_node", params)
-            others = [self._start("wave_spectrum_node", params),
-                      self._start(self.controller, params)]
-            plant = self._start("plant_node", params)
+            started_nodes = {n: self._start(n, params) for n in self.plan.nodes}
+            recorder = started_nodes["recorder_node"]
+            plant = started_nodes["plant_node"]
+            others = [c for n, c in started_nodes.items()
+                      if n not in ("recorder_node", "plant_node")]
             started = time.monotonic()
             next_rss = started
             while plant.proc.poll() is None and not self.interrupted:
@@ -236,12 +196,19 @@ class Bringup:
             raise InputError(f"{name} exited with code {failed[name]}: "
                              f"{_tail(child.log, 1)} (log: {child.log})")
         metrics = None
+        record = None
+        first_solve_ms = float("nan")
         if (self.bag / "metadata.yaml").is_file():
             try:
-                metrics = compute_metrics(run_from_bag(self.bag, controller=self.controller))
+                record = completeness(self.bag, stats.get("published"))  # type: ignore[arg-type]
+                series = run_from_bag(self.bag, controller=self.controller)
+                metrics = compute_metrics(series)
+                if series.solve_time_s.size:
+                    first_solve_ms = 1e3 * float(series.solve_time_s[0])
             except InputError:
                 metrics = None
-        return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted)
+        return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted, record,
+                             first_solve_ms)
 
 
 def format_result(res: BringupResult, controller: str) -> str:
@@ -259,6 +226,11 @@ def format_result(res: BringupResult, controller: str) -> str:
     rss = ", ".join(f"{n} {v:.0f} MB" for n, v in res.peak_rss_mb.items() if v == v)
     if rss:
         lines.append(f"peak memory: {rss}")
+    if res.recording is not None:
+        lines.append(res.recording.format())
+        if not res.recording.complete:
+            lines.append("WARNING: the bag lacks samples the stack published; the metrics "
+                         "above are of the recorded samples only")
     lines.append(f"bag: {res.bag} (logs in {res.bag / 'logs'})")
     if res.interrupted:
         lines.append("interrupted: every node stopped, the bag holds the run so far")

@@ -22,7 +22,7 @@ from .core.constants import whole_steps
 from .core.decompose import DEFAULT_COMPONENTS
 from .core.errors import InputError
 from .core.metrics import format_table
-from .core.paper import PAPER_TABLE_IV, load_reference_run
+from .core.paper import PAPER_TABLE_IV, compare_with_saved, load_reference_run
 from .core.paths import config_path
 from .core.scenario import CONTROLLERS, DEFAULT_HORIZON_S, Run, run_controller
 from .core.seastate_io import load_sea_yaml
@@ -165,7 +165,19 @@ def _bound_run(sea: SeaState, quiet: bool, window_s: float = 40.0,
     bound = clairvoyant_bound(sea, window_s=window_s, commit_s=commit_s,
                               progress=ProgressBar("bound (clairvoyant)", enabled=not quiet))
     result = bound.as_result(sea)
+    result.meta["bound"] = bound
     return Run("bound", result, compute_metrics(result))
+
+
+def _bound_line(b: object) -> str:
+    from .core.bound import Bound
+
+    assert isinstance(b, Bound)
+    state = ("first-order optimal" if b.converged else
+             f"NOT CONVERGED in {b.windows - b.windows_converged} window(s)")
+    return (f"windows {b.window_s:g}/{b.commit_s:g} s: J = {b.cost:.6f}, {b.windows} windows, "
+            f"{state} (largest projected gradient {b.worst_optimality:.1e}), "
+            f"{b.iterations} Gauss-Newton iterations")
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -353,12 +365,12 @@ def cmd_bound(args: argparse.Namespace) -> int:
     run = _bound_run(sea, args.quiet, args.window, args.commit)
     print(format_table([("bound", run.metrics)], title=f"Clairvoyant bound, sea {sea.name}, "
                        f"240 s, windows {args.window:g} s committing {args.commit:g} s"))
+    print(_bound_line(run.result.meta["bound"]))
     if args.check_windows:
-        rows = window_error(sea, [(args.window / 2, args.commit / 2), (args.window, args.commit),
-                                  (2 * args.window, 2 * args.commit)])
-        print("window [s]  commit [s]  cost J")
-        for w, c, j in rows:
-            print(f"{w:>10g}  {c:>10g}  {j:.6f}")
+        for w, c in [(args.window / 2, args.commit / 2), (2 * args.window, 2 * args.commit)]:
+            if not args.quiet:
+                print(f"checking windows {w:g}/{c:g} s ...", file=sys.stderr, flush=True)
+            print(_bound_line(window_error(sea, [(w, c)])[0]))
     return 0
 
 
@@ -400,54 +412,62 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
               f"{'saved':>8} {'Δ':>7} {'RMS 2-D':>8} {'saved':>7}")
     lines = ["Paper-faithful mode vs the original simulator's saved runs", header,
              "-" * len(header)]
+    notes = []
     for name in names:
         path = args.data / files[name]
         ref = load_reference_run(path)
         run = run_controller(name, ref.sea, paper_mode=True,
                              progress=ProgressBar(f"{name} vs {path.name}", enabled=not args.quiet))
-        k = run.result.n_steps
-        dev = np.hypot(run.result.state[:, 0] - ref.x[: k + 1],
-                       run.result.state[:, 1] - ref.z[: k + 1])
+        rep = compare_with_saved(run.result.state, run.result.efforts, ref)
         m = run.metrics
         lines.append(
-            f"{name:<10} {100 * dev.max():>16.2f} {100 * dev.mean():>10.2f} "
+            f"{name:<10} {100 * rep.max_m:>16.2f} {100 * rep.mean_m:>10.2f} "
             f"{m.paper_metric_m:>13.3f} {ref.paper_metric:>8.3f} "
             f"{100 * (m.paper_metric_m / ref.paper_metric - 1):>6.1f}% {m.rms_m:>8.4f} "
             f"{ref.standard_rms:>7.4f}")
-    print("\n".join(lines))
+        if rep.departs_step is None:
+            notes.append(f"{name}: every sample within {1000 * rep.tolerance_m:g} mm "
+                         f"({rep.follows_steps} steps)")
+        else:
+            k = rep.departs_step
+            note = (f"{name}: within {1000 * rep.tolerance_m:g} mm for {rep.follows_steps} "
+                    f"step(s); departs at sample {k} (t = {ref.t_s[k]:.1f} s) by "
+                    f"{1000 * rep.deviation_m[k]:.2f} mm")
+            if rep.first_effort_step is not None:
+                dx, dz = rep.effort_difference
+                note += (f"; the applied effort first differs at step {rep.first_effort_step}"
+                         f" by ({dx:+.4f}, {dz:+.4f}) (x, z)")
+            notes.append(note)
+    print("\n".join(lines + notes))
     return 0
 
 
 def cmd_bringup(args: argparse.Namespace) -> int:
     """The whole node stack, one process per node, recorded; then its metrics."""
-    from .bags import default_bag_name
-    from .bringup import SCENARIOS, Bringup, controller_of, format_result, scenario_params
+    from . import stack
+    from .bringup import Bringup, format_result
 
-    params = Path(args.params) if args.params else scenario_params(args.scenario)
-    if not params.is_file():
-        raise InputError("no such params file", source=params, field="--params")
-    controller = controller_of(params, SCENARIOS.get(args.scenario, "mpc_node"))
-    overrides: dict[str, list[str]] = {"plant_node": []}
-    if args.mode:
-        overrides["plant_node"].append(f"mode:={args.mode}")
-    if args.duration is not None:
-        overrides["plant_node"].append(f"duration_s:={args.duration}")
+    overrides: dict[str, list[str]] = {}
     for item in args.set or []:
         node, sep, assignment = item.partition(":")
         if not sep or ":=" not in assignment:
             raise InputError(f"expected NODE:NAME:=VALUE, got {item!r}", field="--set")
         overrides.setdefault(node, []).append(assignment)
-    bag_name = args.bag_name or default_bag_name(args.scenario)
-    if (args.bag_dir / bag_name).exists():
-        raise InputError("bag folder exists already", source=args.bag_dir / bag_name,
-                         field="--bag-name")
-    print(f"bringup: scenario {args.scenario} ({params}), controller {controller}, "
+    plan = stack.plan(args.scenario, Path(args.params) if args.params else None,
+                      mode=args.mode or "", duration_s=args.duration, bag_dir=args.bag_dir,
+                      bag_name=args.bag_name or "", overrides=overrides)
+    assert plan.bag is not None
+    if plan.bag.exists():
+        raise InputError("bag folder exists already", source=plan.bag, field="--bag-name")
+    controller = plan.controller
+    print(f"bringup: scenario {args.scenario} ({plan.source}), controller {controller}, "
           f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}", flush=True)
-    run = Bringup(params, controller, bag_dir=args.bag_dir, bag_name=bag_name,
-                  overrides=overrides, quiet=args.quiet)
+    run = Bringup(plan, quiet=args.quiet)
     result = run.run()
     print(format_result(result, controller))
-    return 130 if result.interrupted else 0
+    if result.interrupted:
+        return 130
+    return 1 if result.recording is not None and not result.recording.complete else 0
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -474,7 +494,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     total = sum(report.published.values())
     print(f"replayed {total} messages in {report.wall_s:.2f} s ({report.loops} pass(es)):")
     for topic, count in sorted(report.published.items()):
-        print(f"  {topic}: {count}")
+        unheard = report.unheard.get(topic, 0)
+        print(f"  {topic}: {count}" + (f" ({unheard} published while no subscriber listened: "
+                                        "nobody received them)" if unheard else ""))
     for topic, why in sorted(report.skipped.items()):
         print(f"  {topic}: skipped ({why})")
     return 0
@@ -494,7 +516,7 @@ def cmd_bag(args: argparse.Namespace) -> int:
         for topic, n in sorted(report.topics.items()):
             print(f"  {topic}: {n}")
         return 0
-    from .bags import iter_messages
+    from .bags import bag_completeness, bag_files, completeness, iter_messages
 
     topics = bag_topics(args.bag)
     counts: dict[str, int] = {}
@@ -504,9 +526,13 @@ def cmd_bag(args: argparse.Namespace) -> int:
         first = m.log_time_ns if first is None else first
         last = m.log_time_ns
     span = (last - first) / 1e9 if first is not None else 0.0
-    print(f"{args.bag}: {sum(counts.values())} messages over {span:.1f} s")
+    files = bag_files(args.bag)
+    print(f"{args.bag}: {sum(counts.values())} messages over {span:.1f} s"
+          + (f" in {len(files)} files" if len(files) > 1 else ""))
     for name, info in sorted(topics.items()):
         print(f"  {name:<28} {info.type_name:<40} {counts.get(name, 0):>7}")
+    if bag_completeness(args.bag) is not None:
+        print(completeness(args.bag).format())
     return 0
 
 
@@ -575,9 +601,11 @@ def build_parser() -> argparse.ArgumentParser:
     ns.add_argument("--runs", type=int, default=50)
     ns.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ns.add_argument("--controller", choices=("mpc-paper", "mpc"), default="mpc-paper")
-    ns.add_argument("--noise", choices=("params", "kinematics"), default="params",
+    ns.add_argument("--noise", choices=("params", "kinematics", "blind"), default="params",
                     help="params: awgn on H, T, phi (the original code); kinematics: on the "
-                         "particle velocity and acceleration (the paper's text)")
+                         "particle velocity and acceleration (the paper's text); blind: the "
+                         "true sea on the first step, a calm one after it (deterministic: "
+                         "--runs 1 is enough) (default: %(default)s)")
     ns.add_argument("--no-quirk", action="store_true",
                     help="noise the periods every step (the original did on the first only)")
     ns.add_argument("--default-mode", action="store_true",
@@ -632,8 +660,9 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--topics", nargs="+", help="only these topics")
     play.add_argument("--clock", type=_positive, nargs="?", const=100.0, default=0.0,
                       metavar="HZ", help="publish /clock from the bag time (default 100 Hz)")
-    play.add_argument("--wait-for-subscribers", type=_positive, default=0.0, metavar="S",
-                      help="wait up to S seconds for a subscriber on every topic")
+    play.add_argument("--wait-for-subscribers", type=float, default=5.0, metavar="S",
+                      help="before playing, wait up to S seconds for a subscriber on every "
+                           "topic (0: start at once) (default: %(default)s)")
     play.add_argument("--offline", choices=CONTROLLERS, metavar="CONTROLLER",
                       help="re-run this controller against the recorded run instead")
     play.add_argument("--horizon", type=_positive, help="with --offline mpc / mpc-paper")

@@ -13,12 +13,25 @@ Thruster command: six values u1..u6 in [-1, 1] (fraction of full thrust, see
 ``core.vehicle``), one dim labelled ``thruster:u1,u2,u3,u4,u5,u6``: the layout a
 real vLBV300 driver takes.
 
-``sim/wave_state``: ``[eta_m, vx, vz, ax, az]``, the plant's truth at the vehicle
-(surface elevation above it, particle velocity and acceleration), published
-right after each odometry message and valid at its stamp.
+``sim/wave_state``: ``[stamp_s, eta_m, vx, vz, ax, az]``, the plant's truth at
+the vehicle (surface elevation above it, particle velocity and acceleration)
+at the stamp of the odometry it follows. (Bags before 0.3 hold the five values
+without the stamp.)
+
+``sim/applied_command``: ``[stamp_s, u1, ..., u6]``, the thruster command the
+plant applied over the step that starts at ``stamp_s`` (what it integrated,
+after clamping or a timeout's zero thrust), so a recorded run pairs samples
+and commands by stamp, never by order.
 
 ``controller/status``: ``[stamp_s, solve_time_s, cost, iterations, converged,
-effort_x, effort_z]`` per control tick.
+effort_x, effort_z, error_x_m, error_z_m]`` per control tick (the error is
+target − position of the odometry the tick used; before 0.3 the first seven).
+
+``sim/markers`` and ``controller/markers`` (visualization_msgs/MarkerArray, frame
+``world``): the vehicle (a 0.7 × 0.4 × 0.4 m box) and the sea surface profile
+above it (±50 m) from the plant; the station (target) and, for the MPC, its
+predicted path from the controller. For Foxglove's 3D panel
+(``config/foxglove/station_keeping.json``).
 """
 
 from __future__ import annotations
@@ -35,10 +48,12 @@ SPECTRUM_FIELDS = ("period_s", "height_m", "phase_rad", "direction_rad")
 SPECTRUM_HEADER = ("depth_m", "reference_time_s")
 SPECTRUM_FIELD_LABEL = "field:" + ",".join(SPECTRUM_FIELDS)
 THRUSTER_LABEL = "thruster:u1,u2,u3,u4,u5,u6"
-WAVE_STATE_FIELDS = ("eta_m", "vx_m_s", "vz_m_s", "ax_m_s2", "az_m_s2")
+WAVE_STATE_FIELDS = ("stamp_s", "eta_m", "vx_m_s", "vz_m_s", "ax_m_s2", "az_m_s2")
 WAVE_STATE_LABEL = "wave_state:" + ",".join(WAVE_STATE_FIELDS)
+APPLIED_FIELDS = ("stamp_s", "u1", "u2", "u3", "u4", "u5", "u6")
+APPLIED_LABEL = "applied_command:" + ",".join(APPLIED_FIELDS)
 STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
-                 "effort_z")
+                 "effort_z", "error_x_m", "error_z_m")
 STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
 
 Dim = tuple[str, int, int]  # (label, size, stride)
@@ -91,6 +106,8 @@ def command_from(msg: Any) -> tuple[np.ndarray, bool]:
 
 
 def status_values(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
-                  converged: bool, efforts: np.ndarray) -> list[float]:
+                  converged: bool, efforts: np.ndarray,
+                  error_m: np.ndarray | tuple[float, float] = (math.nan, math.nan)) -> list[float]:
     return [stamp_s, solve_time_s, cost if math.isfinite(cost) else math.nan,
-            float(iterations), 1.0 if converged else 0.0, float(efforts[0]), float(efforts[1])]
+            float(iterations), 1.0 if converged else 0.0, float(efforts[0]), float(efforts[1]),
+            float(error_m[0]), float(error_m[1])]

@@ -12,9 +12,22 @@ COMMAND = "thrusters/cmd"
 ODOM = "odom"
 CLOCK = "/clock"
 WAVE_STATE = "sim/wave_state"
+APPLIED_COMMAND = "sim/applied_command"
+SIM_MARKERS = "sim/markers"
+CONTROLLER_MARKERS = "controller/markers"
 STATUS = "controller/status"
 PATH = "mpc/predicted_path"
 DIAGNOSTICS = "/diagnostics"
+
+#: The stack's streams: recorded from their first sample (a lockstep run waits
+#: for the recorder), so every sample sent is expected in the bag.
+STREAMS = (COMMAND, ODOM, CLOCK, WAVE_STATE, APPLIED_COMMAND, STATUS, PATH, DIAGNOSTICS,
+           SIM_MARKERS, CONTROLLER_MARKERS)
+
+
+def is_stream(name: str) -> bool:
+    """Whether a recorded (qualified) topic is one of :data:`STREAMS`, in any namespace."""
+    return any(name == s if s.startswith("/") else name.endswith("/" + s) for s in STREAMS)
 
 
 def qualified(topic: str, namespace: str = "") -> str:

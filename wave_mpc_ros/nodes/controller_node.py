@@ -42,6 +42,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
+from visualization_msgs.msg import MarkerArray
 
 from ..core.constants import TARGET_XZ, whole_steps
 from ..core.controllers import (
@@ -55,6 +56,7 @@ from ..core.controllers import (
 )
 from ..core.fast_mpc import FastMPC, warm_up
 from ..core.vehicle import TABLE_I
+from ..core.waves import SeaState
 from . import interfaces as itf
 from .params import (
     ParameterError,
@@ -121,13 +123,15 @@ class ControllerNode(StackNode):
         self.fallback = PDController(target_xz=self.target, dt_s=self.period)
 
         self.pub_cmd = self.create_publisher(Float64MultiArray, itf.TOPIC_COMMAND,
-                                             itf.QOS_RELIABLE)
+                                             itf.QOS_STREAM)
         self.pub_status = self.create_publisher(Float64MultiArray, itf.TOPIC_STATUS,
-                                                itf.QOS_RELIABLE)
-        self.pub_path = (self.create_publisher(Path, itf.TOPIC_PATH, itf.QOS_RELIABLE)
+                                                itf.QOS_STREAM)
+        self.pub_path = (self.create_publisher(Path, itf.TOPIC_PATH, itf.QOS_STREAM)
                          if self.needs_sea else None)
+        self.pub_markers = self.create_publisher(MarkerArray, itf.TOPIC_CONTROLLER_MARKERS,
+                                                 itf.QOS_STREAM)
         self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
-                                              itf.QOS_RELIABLE)
+                                              itf.QOS_STREAM)
         self.create_subscription(Odometry, itf.TOPIC_ODOM, self._on_odom, itf.QOS_RELIABLE)
         if self.needs_sea:
             self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
@@ -214,9 +218,26 @@ class ControllerNode(StackNode):
         except itf.MessageError as exc:
             self.get_logger().error(f"rejected wave spectrum: {exc}", throttle_duration_sec=5.0)
             return
+        first = self.sea_stamp == -math.inf
         self.controller.set_sea(sea)
         self.sea_stamp = self._now()
+        if first and self.odom is None:
+            self._prime(sea)
         self._maybe_compute()
+
+    def _prime(self, sea: SeaState) -> None:
+        """One throw-away solve on the real sea before the first tick, so the first
+        command of a real-time run is not also the solver's first (cold) run."""
+        start = time.perf_counter()
+        try:
+            self.controller.compute(sea.reference_time_s,
+                                    np.array([self.target[0], self.target[1], 0.0, 0.0]))
+        except Exception as exc:
+            self.get_logger().warning(f"solver priming failed: {exc}")
+        self.controller.reset()
+        self.controller.set_sea(sea)
+        self.get_logger().info(f"solver primed on the sea in "
+                               f"{1e3 * (time.perf_counter() - start):.1f} ms")
 
     def _tick(self) -> None:
         self._maybe_compute(timer=True)
@@ -228,7 +249,9 @@ class ControllerNode(StackNode):
         if not changed:
             return
         if mode == "normal":
-            self.get_logger().info(f"recovered: {reason}")
+            # Leaving the start-up wait is a start, not a recovery from a failure.
+            verb = "started" if self.mode == "waiting" else "recovered"
+            self.get_logger().info(f"{verb}: {reason}")
         else:
             self.get_logger().warning(f"{mode}: {reason}")
         if mode == "fallback-pd":
@@ -241,8 +264,10 @@ class ControllerNode(StackNode):
         self.counts["zero_thrust_ticks"] += 1
         self._set_mode("zero-thrust", reason)
         zero = np.zeros(2)
+        error = (self.target - self.odom[1][:2]) if self.odom is not None else (math.nan,) * 2
         self.pub_cmd.publish(itf.command_to_msg(np.zeros(6)))
-        self.pub_status.publish(itf.status_to_msg(stamp, 0.0, math.nan, 0, False, zero))
+        self.pub_status.publish(itf.status_to_msg(stamp, 0.0, math.nan, 0, False, zero, error))
+        self.pub_markers.publish(itf.controller_markers(stamp, self.target, None))
 
     def _maybe_compute(self, timer: bool = False) -> None:
         if self.odom is None or self.done.done():
@@ -259,7 +284,8 @@ class ControllerNode(StackNode):
             self.due_s = stamp + self.period
             return
         if not self.outputs_ok:
-            outputs = [self.pub_cmd, self.pub_status] + ([self.pub_path] if self.pub_path else [])
+            outputs = [self.pub_cmd, self.pub_status, self.pub_markers] + (
+                [self.pub_path] if self.pub_path else [])
             missing = self.outputs_ready(outputs, self.wait_for)
             if missing:
                 self.get_logger().info(f"waiting for {', '.join(missing)}",
@@ -328,10 +354,14 @@ class ControllerNode(StackNode):
 
     def publish(self, stamp: float, res: ControlResult) -> None:
         self.pub_cmd.publish(itf.command_to_msg(res.command))
+        error = self.target - self.odom[1][:2] if self.odom is not None else (math.nan,) * 2
         self.pub_status.publish(itf.status_to_msg(stamp, res.solve_time_s, res.cost,
-                                                  res.iterations, res.converged, res.efforts))
+                                                  res.iterations, res.converged, res.efforts,
+                                                  error))
         if self.pub_path is not None and res.predicted_xz is not None:
             self.pub_path.publish(itf.path_to_msg(stamp, self.period, res.predicted_xz))
+        self.pub_markers.publish(itf.controller_markers(
+            stamp, self.target, res.predicted_xz if self.pub_path is not None else None))
 
 
 class DriftNode(ControllerNode):
@@ -444,4 +474,5 @@ class MPCNode(ControllerNode):
         return PaperMPC(model, horizon_s=self.horizon_s, dt_s=self.period,
                         target_xz=self.target, tolerance=self.tolerance,
                         max_iterations=int(self.max_iterations), input_weight=self.input_weight,
+                        original_rules=self.physics == "paper",
                         time_budget_s=self.time_budget_s or None)

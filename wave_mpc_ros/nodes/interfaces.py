@@ -4,18 +4,24 @@ Topic names live in :mod:`wave_mpc_ros.topics`, array layouts in
 :mod:`wave_mpc_ros.layouts` (both ROS-free, shared with the bag tools):
 
 =========================  ==================================  ===========================
-topic                      type                                QoS
+topic                      type                                QoS (publisher)
 =========================  ==================================  ===========================
 ``wave/spectrum``          std_msgs/Float64MultiArray          reliable, transient-local, 1
 ``wave/spectrum/truth``    std_msgs/Float64MultiArray          reliable, transient-local, 1
-``thrusters/cmd``          std_msgs/Float64MultiArray (6)      reliable, volatile, 10
-``odom``                   nav_msgs/Odometry                   reliable, volatile, 10
-``/clock``                 rosgraph_msgs/Clock                 reliable, volatile, 10
-``sim/wave_state``         std_msgs/Float64MultiArray (5)      reliable, volatile, 10
-``controller/status``      std_msgs/Float64MultiArray (7)      reliable, volatile, 10
-``mpc/predicted_path``     nav_msgs/Path                       reliable, volatile, 10
-``/diagnostics``           diagnostic_msgs/DiagnosticArray     reliable, volatile, 10
+``thrusters/cmd``          std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
+``odom``                   nav_msgs/Odometry                   reliable, volatile, keep all
+``/clock``                 rosgraph_msgs/Clock                 reliable, volatile, keep all
+``sim/wave_state``         std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
+``sim/applied_command``    std_msgs/Float64MultiArray (7)      reliable, volatile, keep all
+``controller/status``      std_msgs/Float64MultiArray (7)      reliable, volatile, keep all
+``mpc/predicted_path``     nav_msgs/Path                       reliable, volatile, keep all
+``/diagnostics``           diagnostic_msgs/DiagnosticArray     reliable, volatile, keep all
+``sim/markers``            visualization_msgs/MarkerArray      reliable, volatile, keep all
+``controller/markers``     visualization_msgs/MarkerArray      reliable, volatile, keep all
 =========================  ==================================  ===========================
+
+Controllers and the plant subscribe with depth 10 (they want the latest); the
+recorder subscribes to every stream with KEEP_ALL (it wants every sample).
 
 Odometry: frame ``world`` (REP-103, z up), child ``base_link``; the vehicle keeps
 its heading, so the twist (child frame) equals the world velocity.
@@ -26,11 +32,12 @@ from __future__ import annotations
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from visualization_msgs.msg import Marker, MarkerArray
 
 from .. import layouts, topics
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
@@ -43,9 +50,12 @@ TOPIC_COMMAND = topics.COMMAND
 TOPIC_ODOM = topics.ODOM
 TOPIC_CLOCK = topics.CLOCK
 TOPIC_WAVE_STATE = topics.WAVE_STATE
+TOPIC_APPLIED = topics.APPLIED_COMMAND
 TOPIC_STATUS = topics.STATUS
 TOPIC_PATH = topics.PATH
 TOPIC_DIAGNOSTICS = topics.DIAGNOSTICS
+TOPIC_SIM_MARKERS = topics.SIM_MARKERS
+TOPIC_CONTROLLER_MARKERS = topics.CONTROLLER_MARKERS
 
 WORLD_FRAME = "world"
 BODY_FRAME = "base_link"
@@ -54,10 +64,19 @@ BODY_FRAME = "base_link"
 QOS_LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: Commands, odometry and everything lockstep depends on: nothing dropped.
+#: Subscriptions to commands and odometry: reliable, the latest ten kept.
 QOS_RELIABLE = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
+#: Publishers of every stream (odometry, clock, commands, status, ...) and the
+#: recorder's subscriptions: reliable and KEEP_ALL, so no sample is dropped for a
+#: slow reader. A writer keeps each sample until every reader acknowledged it and
+#: a KEEP_ALL reader keeps it until it is taken; when a reader's history is full
+#: DDS stops acknowledging and the writer waits (flow control), it never
+#: overwrites. A KEEP_LAST depth-10 recorder lost samples on a busy machine.
+QOS_STREAM = QoSProfile(depth=10, history=HistoryPolicy.KEEP_ALL,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
 
 
 def seconds_to_time(t_s: float) -> Time:
@@ -136,14 +155,70 @@ def state_is_valid(state: np.ndarray, depth_m: float | None = None) -> bool:
 # ------------------------------------------------------------------ diagnostics
 
 
-def wave_state_to_msg(eta_m: float, kin: tuple[float, float, float, float]) -> Float64MultiArray:
-    return _labelled([eta_m, *kin], layouts.WAVE_STATE_LABEL)
+def wave_state_to_msg(stamp_s: float, eta_m: float,
+                      kin: tuple[float, float, float, float]) -> Float64MultiArray:
+    return _labelled([stamp_s, eta_m, *kin], layouts.WAVE_STATE_LABEL)
+
+
+def applied_to_msg(stamp_s: float, command: np.ndarray) -> Float64MultiArray:
+    return _labelled([stamp_s, *(float(u) for u in command)], layouts.APPLIED_LABEL)
 
 
 def status_to_msg(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
-                  converged: bool, efforts: np.ndarray) -> Float64MultiArray:
+                  converged: bool, efforts: np.ndarray,
+                  error_m: np.ndarray | tuple[float, float] = (np.nan, np.nan)
+                  ) -> Float64MultiArray:
     return _labelled(layouts.status_values(stamp_s, solve_time_s, cost, iterations, converged,
-                                           efforts), layouts.STATUS_LABEL)
+                                           efforts, error_m), layouts.STATUS_LABEL)
+
+
+# ------------------------------------------------------------------ markers (Foxglove)
+
+VEHICLE_SIZE_M = (0.7, 0.4, 0.4)  # the vLBV300's hull (length, width, height)
+SURFACE_HALF_SPAN_M = 50.0
+SURFACE_POINTS = 41
+
+
+def _marker(ns: str, kind: int, t_s: float, rgba: tuple[float, float, float, float],
+            scale: tuple[float, float, float]) -> Marker:
+    m = Marker()
+    m.header.stamp = seconds_to_time(t_s)
+    m.header.frame_id = WORLD_FRAME
+    m.ns, m.id, m.type, m.action = ns, 0, kind, Marker.ADD
+    m.pose.orientation.w = 1.0
+    m.scale.x, m.scale.y, m.scale.z = scale
+    m.color.r, m.color.g, m.color.b, m.color.a = rgba
+    m.frame_locked = True
+    return m
+
+
+def _points(xz: np.ndarray) -> list[Point]:
+    return [Point(x=float(x), y=0.0, z=float(z)) for x, z in xz]
+
+
+def plant_markers(t_s: float, state: np.ndarray, surface_x_m: np.ndarray,
+                  surface_eta_m: np.ndarray) -> MarkerArray:
+    """The vehicle at ``state[:2]`` and the surface profile η (N,) at x (N,) [m]."""
+    vehicle = _marker("vehicle", Marker.CUBE, t_s, (1.0, 0.8, 0.0, 1.0), VEHICLE_SIZE_M)
+    vehicle.pose.position.x, vehicle.pose.position.z = float(state[0]), float(state[1])
+    surface = _marker("sea_surface", Marker.LINE_STRIP, t_s, (0.2, 0.5, 1.0, 1.0),
+                      (0.1, 0.0, 0.0))
+    surface.points = _points(np.column_stack([surface_x_m, surface_eta_m]))
+    return MarkerArray(markers=[vehicle, surface])
+
+
+def controller_markers(t_s: float, target_xz: np.ndarray,
+                       predicted_xz: np.ndarray | None) -> MarkerArray:
+    """The station and (MPC) the predicted positions (N+1, 2) [m]."""
+    target = _marker("target", Marker.SPHERE, t_s, (1.0, 0.2, 0.2, 0.8), (0.3, 0.3, 0.3))
+    target.pose.position.x, target.pose.position.z = float(target_xz[0]), float(target_xz[1])
+    markers = [target]
+    if predicted_xz is not None:
+        path = _marker("predicted_path", Marker.LINE_STRIP, t_s, (0.1, 0.9, 0.3, 1.0),
+                       (0.05, 0.0, 0.0))
+        path.points = _points(np.asarray(predicted_xz))
+        markers.append(path)
+    return MarkerArray(markers=markers)
 
 
 def path_to_msg(t0_s: float, dt_s: float, xz: np.ndarray) -> Path:
@@ -167,11 +242,14 @@ def documented_topics() -> dict[str, tuple[type, QoSProfile]]:
     return {
         TOPIC_SPECTRUM: (Float64MultiArray, QOS_LATCHED),
         TOPIC_SPECTRUM_TRUTH: (Float64MultiArray, QOS_LATCHED),
-        TOPIC_COMMAND: (Float64MultiArray, QOS_RELIABLE),
-        TOPIC_ODOM: (Odometry, QOS_RELIABLE),
-        TOPIC_CLOCK: (ClockMsg, QOS_RELIABLE),
-        TOPIC_WAVE_STATE: (Float64MultiArray, QOS_RELIABLE),
-        TOPIC_STATUS: (Float64MultiArray, QOS_RELIABLE),
-        TOPIC_PATH: (Path, QOS_RELIABLE),
-        TOPIC_DIAGNOSTICS: (DiagnosticArray, QOS_RELIABLE),
+        TOPIC_COMMAND: (Float64MultiArray, QOS_STREAM),
+        TOPIC_ODOM: (Odometry, QOS_STREAM),
+        TOPIC_CLOCK: (ClockMsg, QOS_STREAM),
+        TOPIC_WAVE_STATE: (Float64MultiArray, QOS_STREAM),
+        TOPIC_APPLIED: (Float64MultiArray, QOS_STREAM),
+        TOPIC_STATUS: (Float64MultiArray, QOS_STREAM),
+        TOPIC_PATH: (Path, QOS_STREAM),
+        TOPIC_DIAGNOSTICS: (DiagnosticArray, QOS_STREAM),
+        TOPIC_SIM_MARKERS: (MarkerArray, QOS_STREAM),
+        TOPIC_CONTROLLER_MARKERS: (MarkerArray, QOS_STREAM),
     }

@@ -67,9 +67,16 @@ def declare_string(node: Node, name: str, default: str, description: str,
 def declare_strings(node: Node, name: str, default: Sequence[str], description: str,
                     *, read_only: bool = True) -> list[str]:
     desc = ParameterDescriptor(description=description, read_only=read_only)
-    value = node.declare_parameter(name, Parameter.Type.STRING_ARRAY if not default
-                                   else list(default), desc).value
-    return [] if value is None else [str(v) for v in value]
+    if default or name in node._parameter_overrides:
+        value = node.declare_parameter(name, list(default) if default
+                                       else Parameter.Type.STRING_ARRAY, desc).value
+        return [] if value is None else [str(v) for v in value]
+    # An empty default must still be a value (`ros2 param dump` skips NOT_SET ones), but
+    # rclpy's public declare infers [] as a byte array: declare the typed value directly.
+    desc.type = Parameter.Type.STRING_ARRAY.value
+    node._declare_parameter_common([Parameter(name, Parameter.Type.STRING_ARRAY, [])],
+                                   {name: desc})
+    return []
 
 
 def reject(reason: str) -> SetParametersResult:

@@ -1,7 +1,9 @@
 """plant_node: the simulated vLBV300 under the true sea; the stack's clock.
 
 Subscribes to ``thrusters/cmd`` (six commands in [-1, 1]) and the true sea on
-``wave/spectrum/truth``; publishes ``odom``, ``sim/wave_state`` and ``/clock``.
+``wave/spectrum/truth``; publishes ``odom``, ``sim/wave_state``,
+``sim/applied_command`` (what it integrated, stamped) and ``/clock``, all
+KEEP_ALL: a slow recorder slows a lockstep run down, it never loses a sample.
 
 ``mode=lockstep``: the plant publishes odometry for step k and advances only
 when the next command arrives (the first command received after that
@@ -30,8 +32,11 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
+from visualization_msgs.msg import MarkerArray
 
 from ..core.atomic import write_text_atomic
 from ..core.constants import (
@@ -106,23 +111,34 @@ class PlantNode(StackNode):
         self.waiting = False
         self.sent_wall = 0.0
         self.last_republish = 0.0
+        self.sent_to: set[bytes] = set()
         self.latencies: list[float] = []
         self.timeouts = 0
         self.rejected = 0
+        self.dropped = 0
         self.latest_cmd = np.zeros(6)
         self.latest_cmd_wall = -np.inf
         self.wall_start = 0.0
         self.started = False
         self.clock_running = False  # realtime: sim time runs from the first command
 
-        self.pub_odom = self.create_publisher(Odometry, itf.TOPIC_ODOM, itf.QOS_RELIABLE)
-        self.pub_clock = self.create_publisher(ClockMsg, itf.TOPIC_CLOCK, itf.QOS_RELIABLE)
+        self.pub_odom = self.create_publisher(Odometry, itf.TOPIC_ODOM, itf.QOS_STREAM)
+        self.pub_clock = self.create_publisher(ClockMsg, itf.TOPIC_CLOCK, itf.QOS_STREAM)
         self.pub_wave = self.create_publisher(Float64MultiArray, itf.TOPIC_WAVE_STATE,
-                                              itf.QOS_RELIABLE)
-        self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH, self._on_sea,
-                                 itf.QOS_LATCHED)
-        self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND, self._on_command,
-                                 itf.QOS_RELIABLE)
+                                              itf.QOS_STREAM)
+        self.pub_applied = self.create_publisher(Float64MultiArray, itf.TOPIC_APPLIED,
+                                                 itf.QOS_STREAM)
+        self.pub_markers = self.create_publisher(MarkerArray, itf.TOPIC_SIM_MARKERS,
+                                                 itf.QOS_STREAM)
+        self.outputs = (self.pub_odom, self.pub_clock, self.pub_wave, self.pub_applied,
+                        self.pub_markers)
+        self.surface_dx = np.linspace(-itf.SURFACE_HALF_SPAN_M, itf.SURFACE_HALF_SPAN_M,
+                                      itf.SURFACE_POINTS)
+        self.published = {pub.topic_name: 0 for pub in self.outputs}
+        self.sub_sea = self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH,
+                                                self._on_sea, itf.QOS_LATCHED)
+        self.sub_cmd = self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND,
+                                                self._on_command, itf.QOS_RELIABLE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.mode == "lockstep":
             self.create_timer(0.05, self._lockstep_watchdog, clock=steady)
@@ -181,17 +197,37 @@ class PlantNode(StackNode):
     def t(self) -> float:
         return seconds_from_ns(self.t0_ns + self.k * self.dt_ns)
 
+    def _publish(self, pub: Publisher, msg: object) -> None:
+        """Publish; if DDS flow control holds the writer (a reader's history is
+        full) past its blocking time, retry: a lockstep plant waits for a slow
+        recorder rather than drop, a real-time one reports the drop."""
+        for attempt in range(100 if self.mode == "lockstep" else 1):
+            try:
+                pub.publish(msg)
+                self.published[pub.topic_name] += 1
+                return
+            except _rclpy.RCLError as exc:
+                if attempt % 10 == 0:
+                    self.get_logger().warning(f"{pub.topic_name}: a reader is not keeping up "
+                                              f"({' '.join(str(exc).split())}); retrying")
+        self.dropped += 1
+        self.get_logger().error(f"{pub.topic_name}: sample at t = {self.t:.2f} s not published")
+
     def _publish_sample(self) -> None:
         assert self.plant is not None
         t = self.t
         kin = self.plant.kinematics(t, self.state)
         eta = float(self.plant.field.eta(self.state[0], t))
-        self.pub_clock.publish(ClockMsg(clock=itf.seconds_to_time(t)))
-        self.pub_odom.publish(itf.state_to_odom(t, self.state))
-        self.pub_wave.publish(itf.wave_state_to_msg(eta, kin))
+        self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(t)))
+        self._publish(self.pub_odom, itf.state_to_odom(t, self.state))
+        self._publish(self.pub_wave, itf.wave_state_to_msg(t, eta, kin))
+        xs = self.state[0] + self.surface_dx
+        self._publish(self.pub_markers, itf.plant_markers(
+            t, self.state, xs, np.asarray(self.plant.field.eta(xs, t), dtype=float)))
 
     def _integrate(self, command: np.ndarray) -> bool:
         assert self.plant is not None
+        self._publish(self.pub_applied, itf.applied_to_msg(self.t, command))
         new = self.plant.step(self.t, self.state, command, self.dt)
         if not np.all(np.isfinite(new)):
             self.get_logger().error(f"non-finite vehicle state at t = {self.t:.2f} s; stopping")
@@ -217,14 +253,31 @@ class PlantNode(StackNode):
         self.waiting = True
         self.sent_wall = time.perf_counter()
         self.last_republish = self.sent_wall
+        self.sent_to = self._odom_readers()
+
+    def _odom_readers(self) -> set[bytes]:
+        return {bytes(i.endpoint_gid) for i in
+                self.get_subscriptions_info_by_topic(self.pub_odom.topic_name)}
+
+    def _republish_for_newcomers(self, now: float) -> None:
+        """Publish the waiting sample again, once a second, only if a reader joined
+        since it was sent (a restarted controller): everyone matched got it (reliable,
+        KEEP_ALL), and a repeat would put one stamp twice in the bag."""
+        if now - self.last_republish <= 1.0:
+            return
+        self.last_republish = now
+        readers = self._odom_readers()
+        if readers - self.sent_to:
+            self.sent_to = readers
+            self._publish_sample()
 
     def _lockstep_watchdog(self) -> None:
         if self.plant is None or self.done.done():
             return
         if self.k == 0 and not self.waiting:
-            # Start once a controller listens and talks, so step 0 is not lost.
-            if (self.pub_odom.get_subscription_count() > 0
-                    and self.count_publishers(itf.TOPIC_COMMAND) > 0 and self._peers_ready()):
+            # Start once a controller listens and talks, so step 0 is not lost. The
+            # endpoints' own matched counts: they follow remaps (-r odom:=...).
+            if self._peers_ready(need_controller=True):
                 self.wall_start = time.perf_counter()
                 self._send()
             return
@@ -237,14 +290,19 @@ class PlantNode(StackNode):
                 f"no thruster command for t = {self.t:.2f} s within {self.timeout:g} s: "
                 "zero thrust")
             self._advance(np.zeros(6))
-        elif now - self.last_republish > 1.0:
-            self.last_republish = now  # a controller that missed it (startup) gets it again
-            self._publish_sample()
+        else:
+            self._republish_for_newcomers(now)
 
-    def _peers_ready(self) -> bool:
-        """Every node of ``wait_for_nodes`` listens, and every listener is matched."""
-        missing = self.outputs_ready((self.pub_odom, self.pub_clock, self.pub_wave),
-                                     self.wait_for)
+    def _peers_ready(self, need_controller: bool = False) -> bool:
+        """Every node of ``wait_for_nodes`` listens, every listener is matched, and
+        (``need_controller``) a subscriber of odometry and a publisher of commands
+        are matched; logs what it still waits for every 5 s."""
+        missing = self.outputs_ready(self.outputs, self.wait_for)
+        if need_controller:
+            if self.pub_odom.get_subscription_count() == 0:
+                missing.append(f"a subscriber of {self.pub_odom.topic_name}")
+            if self.sub_cmd.get_publisher_count() == 0:
+                missing.append(f"a publisher of {self.sub_cmd.topic_name}")
         if missing and time.monotonic() - self.waited_since > 5.0:
             self.waited_since = time.monotonic()
             self.get_logger().warning(f"waiting for {', '.join(sorted(set(missing)))}")
@@ -264,9 +322,8 @@ class PlantNode(StackNode):
                 self.get_logger().warning(f"no thruster command in {START_WAIT_S:g} s: "
                                           "starting with zero thrust")
                 self._start_clock()
-            elif now - self.last_republish > 1.0:
-                self.last_republish = now  # a controller that missed it gets it again
-                self._publish_sample()
+            else:
+                self._republish_for_newcomers(now)
             return
         age = time.monotonic() - self.latest_cmd_wall
         command = self.latest_cmd
@@ -295,6 +352,8 @@ class PlantNode(StackNode):
             "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else float("nan"),
             "latency_ms_max": float(lat.max()) if lat.size else float("nan"),
             "command_timeouts": self.timeouts, "rejected_commands": self.rejected,
+            "published": dict(self.published), "dropped": self.dropped,
+            "samples": self.k + 1 if self.wall_start or self.clock_running else 0,
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         }  # type: ignore[return-value]
 
@@ -308,7 +367,7 @@ class PlantNode(StackNode):
         if self.stats_file:
             write_text_atomic(Path(self.stats_file), json.dumps(stats, indent=2) + "\n")
         # Exit only once the last samples are delivered (reliable), or the recorder misses them.
-        for pub in (self.pub_odom, self.pub_clock, self.pub_wave):
+        for pub in self.outputs:
             pub.wait_for_all_acked(Duration(seconds=self.ack_timeout_s))
         self.finish(code)
 

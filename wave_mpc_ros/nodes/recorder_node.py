@@ -4,7 +4,12 @@ Subscribes at once to the stack's documented topics (with their documented
 QoS), so a run is recorded from its first message, and discovers every other
 topic continually, subscribing to each (raw CDR, no deserialisation) with a
 QoS every publisher can serve: reliable and transient-local only when all
-publishers offer it, so latched topics are recorded from their first message. Log times are the
+publishers offer it, so latched topics are recorded from their first message.
+Streams are subscribed KEEP_ALL, so a slow recorder holds its publishers back
+(DDS flow control) instead of losing samples. Each message's publication
+sequence number is checked: a gap is logged at once as an error, and the bag's
+``metadata.yaml`` states per topic how many samples were recorded, sent before
+the recorder listened, and lost (``custom_data: completeness``). Log times are the
 node clock (sim time under ``use_sim_time``). Finished chunks are flushed every
 ``flush_period_s`` of wall time; SIGINT/SIGTERM close the bag cleanly (footer,
 summary, ``metadata.yaml``).
@@ -17,9 +22,16 @@ from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.subscription import MessageInfo
 
 from .. import topics as stack_topics
-from ..bags import DEFAULT_CHUNK_BYTES, BagWriter, default_bag_name, qos_profiles_yaml
+from ..bags import (
+    DEFAULT_CHUNK_BYTES,
+    BagWriter,
+    SequenceTally,
+    default_bag_name,
+    qos_profiles_yaml,
+)
 from .interfaces import documented_topics
 from .params import ParameterError, declare_float, declare_int, declare_string, declare_strings
 from .runtime import StackNode, main_for
@@ -34,7 +46,17 @@ def message_class(type_name: str) -> type | None:
         return None
 
 
+def _keep_all(qos: QoSProfile) -> QoSProfile:
+    """``qos`` with KEEP_ALL history: the recorder wants every sample, not the latest."""
+    if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL:
+        return qos  # latched: the last sample is what there is to get
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=qos.depth,
+                      reliability=qos.reliability, durability=qos.durability)
+
+
 class RecorderNode(StackNode):
+    drains_on_stop = True  # a stop must not lose what DDS has delivered but we have not taken
+
     def __init__(self) -> None:
         super().__init__("recorder_node")
         out_dir = declare_string(self, "output_dir", "bags", "folder the bag folder goes in")
@@ -53,6 +75,7 @@ class RecorderNode(StackNode):
         except (FileExistsError, OSError) as exc:
             raise ParameterError(f"parameter bag_name: {exc}") from None
         self.subscribed: set[str] = set()
+        self.tallies: dict[str, SequenceTally] = {}
         self.unknown: set[str] = set()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery, self._discover, clock=steady)
@@ -72,7 +95,8 @@ class RecorderNode(StackNode):
                                           "reliability": qos.reliability.value,
                                           "durability": qos.durability.value}])
             self.writer.add_topic(topic, type_name, offered)
-            self.create_subscription(cls, topic, self._recorder_for(topic), qos, raw=True)
+            self.create_subscription(cls, topic, self._recorder_for(topic), _keep_all(qos),
+                                     raw=True)
             self.subscribed.add(topic)
 
     def _wanted(self, topic: str) -> bool:
@@ -95,7 +119,7 @@ class RecorderNode(StackNode):
             reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
             latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
             qos = QoSProfile(
-                history=HistoryPolicy.KEEP_LAST, depth=1000,
+                history=HistoryPolicy.KEEP_ALL, depth=1000,
                 reliability=ReliabilityPolicy.RELIABLE if reliable
                 else ReliabilityPolicy.BEST_EFFORT,
                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
@@ -111,17 +135,29 @@ class RecorderNode(StackNode):
                 self.get_logger().warning(f"not recording {topic}: {exc}")
                 continue
             self.create_subscription(cls, topic, self._recorder_for(topic), qos, raw=True)
+            if len(infos) > 1:  # interleaved sequence numbers tell nothing of loss
+                self.tallies[topic].checked = False
             self.subscribed.add(topic)
 
     def _recorder_for(self, topic: str):
-        def record(data: bytes) -> None:
-            if not self.writer.closed:
-                self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+        tally = self.tallies.setdefault(topic, SequenceTally())
+
+        def record(data: bytes, info: MessageInfo) -> None:
+            if self.writer.closed:
+                return
+            self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+            lost = tally.add(info.get("publication_sequence_number"))
+            if lost:
+                self.get_logger().error(f"{topic}: {lost} sample(s) lost before this one "
+                                        f"(publisher sequence {tally.last})")
 
         return record
 
+    def activity(self) -> int:
+        return sum(t.count for t in self.tallies.values())
+
     def close(self) -> None:
-        self.writer.close()
+        self.writer.close(completeness={t: c.summary() for t, c in self.tallies.items()})
         print(f"recorder_node: bag closed: {self.folder}", flush=True)
 
 

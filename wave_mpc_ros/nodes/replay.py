@@ -5,7 +5,10 @@ the recorded QoS (reliability, durability), and the raw CDR bytes are
 published unchanged at ``log_time`` offsets divided by ``rate``. Topics whose
 message type is not installed are skipped and reported. ``clock_hz`` > 0
 publishes ``/clock`` from the bag time (and then leaves out a recorded
-``/clock``).
+``/clock``). Before the first message it waits (``wait_for_subscribers_s``,
+default 5 s) until every topic's publisher has matched a subscriber, since
+DDS delivers nothing published before a match; every message published on a
+topic nobody listened to is counted and reported as unheard, not as sent.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from pathlib import Path
 
 import rclpy
 import yaml
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
@@ -48,6 +52,8 @@ def qos_from_offered(offered: str) -> QoSProfile:
 @dataclass
 class ReplayReport:
     published: Counter = field(default_factory=Counter)
+    #: Messages published while the topic had no matched subscriber (nobody got them).
+    unheard: Counter = field(default_factory=Counter)
     skipped: dict[str, str] = field(default_factory=dict)
     loops: int = 0
     wall_s: float = 0.0
@@ -55,7 +61,7 @@ class ReplayReport:
 
 def replay(bag: str | Path, *, rate: float = 1.0, loop: bool = False,
            topics: Iterable[str] | None = None, clock_hz: float = 0.0,
-           wait_for_subscribers_s: float = 0.0, loops_max: int = 0) -> ReplayReport:
+           wait_for_subscribers_s: float = 5.0, loops_max: int = 0) -> ReplayReport:
     """Publish the bag's messages; returns what was published and what was skipped."""
     if not rate > 0:
         raise InputError(f"rate must be > 0, got {rate}", field="--rate")
@@ -90,10 +96,9 @@ def replay(bag: str | Path, *, rate: float = 1.0, loop: bool = False,
             report.loops += 1
             if not loop or (loops_max and report.loops >= loops_max):
                 break
-        # Give reliable transports a moment to deliver the tail before we tear down.
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.05)
+        # Reliable subscribers acknowledge what they got: wait for that (bounded).
+        for pub in pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=2.0))
         report.wall_s = time.monotonic() - start
     finally:
         node.destroy_node()
@@ -124,5 +129,8 @@ def _play_once(node, bag, pubs, clock_pub, rate, clock_hz, report) -> None:
             if clock_pub is not None:
                 wait = min(wait, max(0.0, next_clock - now))
             time.sleep(min(wait, 0.05))
-        pubs[msg.topic].publish(msg.data)
+        pub = pubs[msg.topic]
+        if pub.get_subscription_count() == 0:
+            report.unheard[msg.topic] += 1
+        pub.publish(msg.data)
         report.published[msg.topic] += 1

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -13,7 +16,7 @@ from rclpy.exceptions import (
     InvalidParameterValueException,
     ParameterException,
 )
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.signals import SignalHandlerOptions
@@ -28,7 +31,15 @@ STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
 
 
 class StackNode(Node):
-    """A node of the stack: ``close()`` runs on every exit path; ``done`` ends the spin."""
+    """A node of the stack: ``close()`` runs on every exit path; ``done`` ends the spin.
+
+    A class with ``drains_on_stop = True`` (the recorder) takes SIGINT/SIGTERM
+    itself: it then keeps spinning until nothing more arrives (``activity()``
+    stops changing), so what publishers had delivered before the stop is still
+    handled, and only then closes.
+    """
+
+    drains_on_stop = False
 
     def __init__(self, name: str, **kwargs: object) -> None:
         super().__init__(name, **kwargs)  # type: ignore[arg-type]
@@ -43,6 +54,10 @@ class StackNode(Node):
 
     def close(self) -> None:
         """Release resources (files); must not need a live ROS context."""
+
+    def activity(self) -> int:
+        """A counter that grows with every message handled (for the drain)."""
+        return 0
 
     def outputs_ready(self, publishers: Sequence[Publisher], nodes: Sequence[str]) -> list[str]:
         """What still keeps ``publishers`` from reaching ``nodes``: [] when ready.
@@ -78,27 +93,53 @@ def resolve_file(value: str, subdir: str = "") -> Path:
 def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None) -> int:
     """Run one node in this process until SIGINT/SIGTERM or ``node.finish()``; exit code."""
     prog = Path(sys.argv[0]).stem  # 'plant_node' for the console script and for -m
+    drains = bool(getattr(factory, "drains_on_stop", False))
+    stop = threading.Event()
+    if drains:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop.set())
     try:
         rclpy.init(args=list(args) if args is not None else None,
-                   signal_handler_options=SignalHandlerOptions.ALL)
+                   signal_handler_options=SignalHandlerOptions.NO if drains
+                   else SignalHandlerOptions.ALL)
     except Exception as exc:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    node: StackNode | None = None
     try:
+        # Created inside the try: a SIGINT during start-up still shuts down cleanly.
         node = factory()
+        if drains:
+            _spin_then_drain(node, stop)
+        else:
+            rclpy.spin_until_future_complete(node, node.done)
     except STARTUP_ERRORS as exc:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        rclpy.try_shutdown()
         return 2
-    try:
-        rclpy.spin_until_future_complete(node, node.done)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.close()
-        node.destroy_node()
+        if node is not None:
+            node.close()
+            node.destroy_node()
         rclpy.try_shutdown()
-    return node.exit_code
+    return node.exit_code if node is not None else 0  # stopped during start-up: a clean stop
+
+
+def _spin_then_drain(node: StackNode, stop: threading.Event, quiet_s: float = 0.5,
+                     limit_s: float = 10.0) -> None:
+    """Spin until ``node.done`` or a stop signal; then until ``quiet_s`` pass with no
+    message handled (at most ``limit_s``)."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while not stop.is_set() and not node.done.done():
+        executor.spin_once(timeout_sec=0.1)
+    last, quiet_since, deadline = node.activity(), time.monotonic(), time.monotonic() + limit_s
+    while time.monotonic() - quiet_since < quiet_s and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+        if node.activity() != last:
+            last, quiet_since = node.activity(), time.monotonic()
+    executor.remove_node(node)
 
 
 def main_for(factory: Callable[[], StackNode]) -> Callable[[], None]:

@@ -1,0 +1,267 @@
+"""Recording that states its completeness, pairing by stamps, split bags, one run plan.
+
+ROS-free except for CDR serialisation of test messages (rclpy.serialization).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from wave_mpc_ros import layouts, stack, topics
+from wave_mpc_ros.bags import (
+    BagWriter,
+    SequenceTally,
+    bag_files,
+    bag_topics,
+    completeness,
+    iter_messages,
+    run_from_bag,
+)
+from wave_mpc_ros.core.constants import seconds_from_ns
+from wave_mpc_ros.core.errors import InputError
+
+F64 = "std_msgs/msg/Float64MultiArray"
+ODOM = "nav_msgs/msg/Odometry"
+DT_NS = 200_000_000
+
+
+def _odom(t_ns: int, x: float) -> bytes:
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+
+    m = Odometry()
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+    m.pose.pose.position.x = x
+    m.pose.pose.position.z = -15.0
+    return serialize_message(m)
+
+
+def _f64(values: list[float], label: str) -> bytes:
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    m = Float64MultiArray()
+    m.layout.dim = [MultiArrayDimension(label=label, size=len(values), stride=len(values))]
+    m.data = [float(v) for v in values]
+    return serialize_message(m)
+
+
+# ------------------------------------------------------------------ sequence tally
+
+
+def test_tally_counts_gaps_and_what_came_before_the_recorder():
+    t = SequenceTally()
+    assert [t.add(s) for s in (3, 4, 7, 8)] == [0, 0, 2, 0]
+    assert t.summary() == {"recorded": 4, "sent_before_recording": 2, "lost": 2}
+
+
+def test_tally_gives_up_on_interleaved_publishers_and_missing_numbers():
+    t = SequenceTally()
+    for s in (1, 2, 1, 3):
+        t.add(s)
+    assert t.summary() == {"recorded": 4, "sent_before_recording": None, "lost": None}
+    u = SequenceTally()
+    u.add(None)
+    assert u.summary()["lost"] is None
+
+
+def _statement_bag(tmp_path: Path, statement: dict) -> Path:
+    w = BagWriter(tmp_path / "b")
+    w.add_topic("/odom", ODOM)
+    w.write("/odom", _odom(0, 0.0), 0)
+    w.close(completeness=statement)
+    return tmp_path / "b"
+
+
+def test_completeness_flags_loss_and_a_late_recorder_on_streams_only(tmp_path):
+    bag = _statement_bag(tmp_path, {
+        "/odom": {"recorded": 10, "sent_before_recording": 0, "lost": 2},
+        "/controller/status": {"recorded": 12, "sent_before_recording": 1, "lost": 0},
+        "/wave/spectrum": {"recorded": 3, "sent_before_recording": 5, "lost": 0},
+        "/rosout": {"recorded": 9, "sent_before_recording": None, "lost": None},
+    })
+    c = completeness(bag)
+    assert not c.complete
+    assert c.rows["/odom"] == (10, 12)
+    assert c.rows["/controller/status"] == (12, 13)
+    assert c.rows["/wave/spectrum"] == (3, 3)  # latched: joining late loses nothing owed
+    assert c.rows["/rosout"] == (9, None)
+    assert len(c.problems) == 2 and "2 lost" in c.problems[0] + c.problems[1]
+    assert "INCOMPLETE" in c.format()
+
+
+def test_completeness_checks_the_publishers_own_counts(tmp_path):
+    bag = _statement_bag(tmp_path, {"/odom": {"recorded": 11, "sent_before_recording": 0,
+                                              "lost": 0}})
+    assert completeness(bag, {"/odom": 11}).complete
+    c = completeness(bag, {"/odom": 12, "/sim/applied_command": 10})
+    assert not c.complete
+    assert c.rows["/sim/applied_command"] == (0, 10)
+
+
+def test_a_bag_without_a_statement_says_so(tmp_path):
+    w = BagWriter(tmp_path / "b")
+    w.close()
+    with pytest.raises(InputError, match="states no completeness"):
+        completeness(tmp_path / "b")
+
+
+def test_streams_are_known_in_any_namespace():
+    assert topics.is_stream("/odom") and topics.is_stream("/auv1/odom")
+    assert topics.is_stream("/diagnostics") and not topics.is_stream("/auv1/diagnostics")
+    assert not topics.is_stream("/wave/spectrum") and not topics.is_stream("/rosout")
+
+
+# ------------------------------------------------------------------ pairing by stamps
+
+
+def _run_bag(tmp_path: Path, *, drop: int, repeat: int, applied: bool = True) -> Path:
+    """11 samples; odometry of step ``drop`` lost, of step ``repeat`` recorded twice;
+    commands and status written out of order; command k = k/10 on every thruster."""
+    w = BagWriter(tmp_path / "run")
+    for name, t in ((topics.qualified(topics.ODOM), ODOM),
+                    (topics.qualified(topics.APPLIED_COMMAND), F64),
+                    (topics.qualified(topics.COMMAND), F64),
+                    (topics.qualified(topics.STATUS), F64),
+                    (topics.qualified(topics.WAVE_STATE), F64)):
+        w.add_topic(name, t)
+    for k in range(11):
+        t = k * DT_NS
+        if k != drop:
+            w.write("/odom", _odom(t, 0.01 * k), t)
+        if k == repeat:
+            w.write("/odom", _odom(t, 0.01 * k), t + 1)
+        w.write("/sim/wave_state", _f64([seconds_from_ns(t), 0.1 * k, 0, 0, 0, 0],
+                                        layouts.WAVE_STATE_LABEL), t)
+    for k in reversed(range(10)):  # order must not matter
+        t = k * DT_NS
+        if applied:
+            w.write("/sim/applied_command", _f64([seconds_from_ns(t), *[k / 10] * 6],
+                                                 layouts.APPLIED_LABEL), t)
+        w.write("/controller/status", _f64([seconds_from_ns(t), 1e-3 * k, k, k, 1, 0, 0],
+                                           layouts.STATUS_LABEL), t)
+    for k in range(10):
+        if k != 4:  # one command lost on the controller's topic
+            w.write("/thrusters/cmd", _f64([k / 10] * 6, layouts.THRUSTER_LABEL), k * DT_NS)
+    w.close()
+    return tmp_path / "run"
+
+
+def test_run_from_bag_pairs_every_series_by_stamp(tmp_path):
+    res = run_from_bag(_run_bag(tmp_path, drop=5, repeat=2))
+    assert res.meta["pairing"] == "stamps"
+    stamps = [k for k in range(11) if k != 5]
+    np.testing.assert_allclose(res.t_s, np.array(stamps) * 0.2)
+    np.testing.assert_allclose(res.state[:, 0], 0.01 * np.array(stamps))
+    # Step i of the result starts at stamps[i]: its command, status and wave state.
+    for i, k in enumerate(stamps[:-1]):
+        assert res.command[i, 0] == pytest.approx(k / 10)
+        assert res.iterations[i] == k
+        assert res.eta_m[i] == pytest.approx(0.1 * k)
+
+
+def test_without_applied_commands_pairing_is_by_order_and_says_so(tmp_path):
+    res = run_from_bag(_run_bag(tmp_path, drop=99, repeat=99, applied=False))
+    assert res.meta["pairing"] == "order"
+    assert res.state.shape[0] == 11 and res.command.shape == (10, 6)
+    assert np.isnan(res.command[-1]).all()  # 9 commands for 10 steps: the tail is NaN
+
+
+# ------------------------------------------------------------------ split bags
+
+
+def _split_bag(tmp_path: Path) -> Path:
+    folder = tmp_path / "split"
+    folder.mkdir()
+    for part in (0, 1):
+        w = BagWriter(tmp_path / f"p{part}")
+        w.add_topic("/odom", ODOM)
+        for k in range(5):
+            t = (part * 5 + k) * DT_NS
+            w.write("/odom", _odom(t, float(part * 5 + k)), t)
+        w.close()
+        shutil.move(str(w.file), folder / f"split_{part}.mcap")
+    meta = yaml.safe_load((tmp_path / "p0" / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    info["relative_file_paths"] = ["split_0.mcap", "split_1.mcap"]
+    (folder / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    return folder
+
+
+def test_split_bags_are_read_across_their_files(tmp_path):
+    bag = _split_bag(tmp_path)
+    assert [f.name for f in bag_files(bag)] == ["split_0.mcap", "split_1.mcap"]
+    assert set(bag_topics(bag)) == {"/odom"}
+    times = [m.log_time_ns for m in iter_messages(bag)]
+    assert times == sorted(times) and len(times) == 10
+    np.testing.assert_allclose(run_from_bag(bag).state[:, 0], np.arange(10.0))
+    out = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "bag", "info", str(bag)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "in 2 files" in out.stdout, out.stderr
+
+
+def test_a_split_bag_missing_a_file_is_one_line_error(tmp_path):
+    bag = _split_bag(tmp_path)
+    (bag / "split_1.mcap").unlink()
+    with pytest.raises(InputError, match=r"split_1\.mcap, which is missing"):
+        bag_files(bag)
+
+
+# ------------------------------------------------------------------ one run plan
+
+
+def test_plan_is_what_both_front_ends_start(tmp_path):
+    p = stack.plan("pd", mode="realtime", duration_s=60, bag_dir=tmp_path, bag_stamp="X")
+    assert p.nodes == ["recorder_node", "wave_spectrum_node", "pd_node", "plant_node"]
+    assert p.bag == tmp_path / "pd_X"
+    entry = {n: p.params[n]["ros__parameters"] for n in p.params if n != "/**"}
+    assert entry["plant_node"]["mode"] == "realtime"
+    assert entry["plant_node"]["duration_s"] == 60.0
+    assert entry["plant_node"]["wait_for_nodes"] == ["recorder_node"]
+    assert entry["pd_node"]["wait_for_nodes"] == ["recorder_node"]
+    assert entry["recorder_node"] == {**entry["recorder_node"], "output_dir": str(tmp_path),
+                                      "bag_name": "pd_X"}
+    written = yaml.safe_load(p.write_params(tmp_path / "params.yaml").read_text())
+    assert written == p.params
+
+
+def test_plan_takes_the_controller_from_the_params_file(tmp_path):
+    f = tmp_path / "mine.yaml"
+    f.write_text(yaml.safe_dump({"pd_node": {"ros__parameters": {"kp_x": 2.0}}}))
+    p = stack.plan("mpc", f, record=False)
+    assert p.controller == "pd_node" and p.bag is None
+    assert p.nodes == ["wave_spectrum_node", "pd_node", "plant_node"]
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"mode": "fast"}, "mode must be one of lockstep, realtime"),
+    ({"duration_s": -1.0}, "duration must be >= 0"),
+    ({"overrides": {"plant_node": ["mode=realtime"]}}, "expected name:=value"),
+])
+def test_plan_rejects_bad_input(kwargs, message):
+    with pytest.raises(InputError, match=message):
+        stack.plan("pd", **kwargs)
+
+
+def test_launch_file_builds_its_nodes_from_the_plan():
+    text = (Path(__file__).resolve().parents[1] / "launch" / "station_keeping.launch.py"
+            ).read_text()
+    assert "from wave_mpc_ros.stack import SCENARIOS, plan" in text
+    for arg in ("scenario", "params_file", "mode", "duration", "record", "bag_dir", "bag_name"):
+        assert f'DeclareLaunchArgument("{arg}"' in text
+    assert "CONTROLLERS" not in text  # the controller comes from the params file
+
+
+def test_completeness_statement_is_json_in_custom_data(tmp_path):
+    bag = _statement_bag(tmp_path, {"/odom": {"recorded": 1, "sent_before_recording": 0,
+                                              "lost": 0}})
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert json.loads(info["custom_data"]["completeness"])["/odom"]["recorded"] == 1
