@@ -25,6 +25,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from _common import isolate
+
 from wave_mpc_ros.bringup import Bringup
 from wave_mpc_ros.stack import SCENARIOS, plan
 
@@ -49,8 +51,7 @@ def main() -> int:
     parser.add_argument("--hogs", type=int, default=os.cpu_count() or 2,
                         help="CPU-bound processes kept running (default: one per core)")
     args = parser.parse_args()
-    os.environ.setdefault("ROS_DOMAIN_ID", str(120 + os.getpid() % 30))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    isolate()
     stop = mp.Event()
     hogs = [mp.Process(target=_hog, args=(stop,), daemon=True) for _ in range(args.hogs)]
     for h in hogs:
@@ -89,7 +90,12 @@ def main() -> int:
         print(f"{i:>3} {wall:>7.1f} " + " ".join(f"{c:>16}" for c in cells)
               + f" {'yes' if ok else 'NO':>8} {m.rms_m if m else float('nan'):>8.4f} "
               f"{m.paper_metric_m if m else float('nan'):>7.3f}")
-    print(f"{complete} of {len(rows)} runs recorded every published sample on every topic")
+    for i, _wall, run in rows:
+        for problem in (run.recording.problems if run.recording else ["no completeness"]):
+            print(f"run {i}: {problem}")
+    print(f"{complete} of {len(rows)} runs recorded every published sample on every topic "
+          f"(all {len(rows[0][2].recording.rows) if rows and rows[0][2].recording else '?'} "
+          "topics checked, the columns above are the streams)")
     return 0 if complete == len(rows) else 1
 
 

@@ -32,6 +32,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from _common import domain_id
+
 from wave_mpc_ros.bags import decoded
 from wave_mpc_ros.bringup import Bringup
 from wave_mpc_ros.stack import plan
@@ -81,7 +83,7 @@ def main() -> int:
     parser.add_argument("--realtime-s", type=float, default=600.0)
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    base = 120 + os.getpid() % 40
+    base = domain_id()
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         tmpd = Path(tmp)

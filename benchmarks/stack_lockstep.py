@@ -23,6 +23,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from _common import isolate
+
 from wave_mpc_ros.bringup import Bringup
 from wave_mpc_ros.stack import SCENARIOS, plan
 
@@ -33,8 +35,7 @@ def main() -> int:
                         choices=sorted(SCENARIOS))
     parser.add_argument("--duration", type=float, default=240.0)
     args = parser.parse_args()
-    os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    isolate()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for scenario in args.scenarios:

@@ -50,8 +50,9 @@ import time  # noqa: E402
 
 def pytest_configure(config: pytest.Config) -> None:
     # One DDS domain per test session, discovery kept on this machine: concurrent
-    # sessions (and anything else on the host) never see each other's topics.
-    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+    # sessions (and anything else on the host) never see each other's topics. IDs
+    # 1-60, inside ROS's safe 0-101 and apart from the benchmarks' 61-100.
+    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 60))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 

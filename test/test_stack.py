@@ -277,3 +277,24 @@ def test_foxglove_layout_plots_fields_the_bag_holds(pd_bag):
             shown = [t for t, c in cfg["topics"].items() if c["visible"]]
             assert shown and all(t in in_bag for t in shown), shown
     assert plotted == 6
+
+
+def test_a_misspelt_parameter_fails_the_bringup_and_leaves_no_empty_bag(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", "pd", "--set",
+         "pd_node:kp:=3", "--bag-dir", str(tmp_path), "--bag-name", "typo", "--quiet"],
+        capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "pd_node has no parameter kp (did you mean kp_z?)" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "typo").exists()
+
+
+def test_console_scripts_pass_on_the_exit_code():
+    # The entry points set the BLAS threads, then run main(): its code must reach the shell.
+    script = Path(sys.executable).with_name("wave-mpc")
+    if not script.exists():
+        pytest.skip(f"no console script next to {sys.executable}")
+    proc = subprocess.run([str(script), "simulate", "--controller", "pd", "--sea", "/no/such.yaml"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "no such file" in proc.stderr, proc.stderr

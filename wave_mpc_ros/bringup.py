@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -19,7 +20,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bags import Completeness, completeness, run_from_bag
+from . import topics
+from .bags import Completeness, bag_completeness, completeness, run_from_bag
 from .core.errors import InputError
 from .core.metrics import Metrics, compute_metrics, format_table
 from .entry import blas_environment
@@ -97,6 +99,16 @@ class Bringup:
         self.rss_every_s = rss_every_s
         self.extra_env = dict(env or {})
         self.rss_trace: list[tuple[float, dict[str, float]]] = []
+
+    def _recorded_any(self) -> bool:
+        """Whether the bag holds a control step (an applied command): a bag without
+        one holds at most the start sample, and is no run."""
+        try:
+            statement = bag_completeness(self.bag) or {}
+        except InputError:
+            return True  # unreadable: keep it for a look
+        return any(v.get("recorded", 0) for t, v in statement.items()
+                   if t.endswith("/" + topics.APPLIED_COMMAND))
 
     def _env(self) -> dict[str, str]:
         env = dict(os.environ)
@@ -193,8 +205,13 @@ class Bringup:
         if failed and not self.interrupted:
             name = next(iter(failed))
             child = next(c for c in self.children if c.name == name)
-            raise InputError(f"{name} exited with code {failed[name]}: "
-                             f"{_tail(child.log, 1)} (log: {child.log})")
+            line = _tail(child.log, 1)
+            if not self._recorded_any():  # the run never started: no empty bag left behind
+                shutil.rmtree(self.bag, ignore_errors=True)
+                raise InputError(f"{name} exited with code {failed[name]}: {line} "
+                                 "(nothing was recorded; the bag folder is removed)")
+            raise InputError(f"{name} exited with code {failed[name]}: {line} "
+                             f"(log: {child.log})")
         metrics = None
         record = None
         first_solve_ms = float("nan")

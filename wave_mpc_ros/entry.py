@@ -5,7 +5,7 @@ imported, and by default starts a thread per core. Our solves are small dense
 operations where those threads only contend with the other nodes' processes
 and with each other (issue #11 reports a 10 s horizon at 15–35 ms per step
 median with default threads on a loaded 2-core machine, 3–14 ms with one;
-``benchmarks/mpc_solvers.py --blas-threads`` measures it side by side). So every
+``benchmarks/blas_threads.py`` measures it side by side). So every
 entry point sets one thread per process unless the user chose otherwise
 (``OPENBLAS_NUM_THREADS``/``OMP_NUM_THREADS``/``MKL_NUM_THREADS`` already set,
 or ``WAVE_MPC_BLAS_THREADS=N``), and only then imports the real module.
@@ -28,34 +28,35 @@ def blas_environment(env: dict[str, str] | None = None) -> dict[str, str]:
     return env  # type: ignore[return-value]
 
 
-def _run(module: str) -> None:
+def _run(module: str) -> int | None:
+    """Import ``module`` with the BLAS default set, run its ``main``, pass on its exit code."""
     blas_environment()
-    importlib.import_module(module).main()
+    return importlib.import_module(module).main()
 
 
-def wave_mpc() -> None:
-    _run("wave_mpc_ros.cli")
+def wave_mpc() -> int | None:
+    return _run("wave_mpc_ros.cli")
 
 
-def wave_spectrum_node() -> None:
-    _run("wave_mpc_ros.nodes.wave_spectrum_node")
+def wave_spectrum_node() -> int | None:
+    return _run("wave_mpc_ros.nodes.wave_spectrum_node")
 
 
-def plant_node() -> None:
-    _run("wave_mpc_ros.nodes.plant_node")
+def plant_node() -> int | None:
+    return _run("wave_mpc_ros.nodes.plant_node")
 
 
-def mpc_node() -> None:
-    _run("wave_mpc_ros.nodes.mpc_node")
+def mpc_node() -> int | None:
+    return _run("wave_mpc_ros.nodes.mpc_node")
 
 
-def pd_node() -> None:
-    _run("wave_mpc_ros.nodes.pd_node")
+def pd_node() -> int | None:
+    return _run("wave_mpc_ros.nodes.pd_node")
 
 
-def drift_node() -> None:
-    _run("wave_mpc_ros.nodes.drift_node")
+def drift_node() -> int | None:
+    return _run("wave_mpc_ros.nodes.drift_node")
 
 
-def recorder_node() -> None:
-    _run("wave_mpc_ros.nodes.recorder_node")
+def recorder_node() -> int | None:
+    return _run("wave_mpc_ros.nodes.recorder_node")

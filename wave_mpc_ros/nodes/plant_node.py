@@ -299,10 +299,17 @@ class PlantNode(StackNode):
         are matched; logs what it still waits for every 5 s."""
         missing = self.outputs_ready(self.outputs, self.wait_for)
         if need_controller:
-            if self.pub_odom.get_subscription_count() == 0:
-                missing.append(f"a subscriber of {self.pub_odom.topic_name}")
             if self.sub_cmd.get_publisher_count() == 0:
                 missing.append(f"a publisher of {self.sub_cmd.topic_name}")
+            # The node that commands must already listen to odometry, or step 0 would
+            # reach it only as a repeat (and the bag would hold that stamp twice).
+            readers = {(i.node_namespace, i.node_name) for i in
+                       self.get_subscriptions_info_by_topic(self.pub_odom.topic_name)}
+            for w in self.get_publishers_info_by_topic(self.sub_cmd.topic_name):
+                if (w.node_namespace, w.node_name) not in readers:
+                    missing.append(f"{w.node_name} on {self.pub_odom.topic_name}")
+            if not readers:
+                missing.append(f"a subscriber of {self.pub_odom.topic_name}")
         if missing and time.monotonic() - self.waited_since > 5.0:
             self.waited_since = time.monotonic()
             self.get_logger().warning(f"waiting for {', '.join(sorted(set(missing)))}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import os
 import signal
 import sys
@@ -54,6 +55,19 @@ class StackNode(Node):
 
     def close(self) -> None:
         """Release resources (files); must not need a live ROS context."""
+
+    def check_overrides(self) -> None:
+        """Reject a parameter given to this node that it does not declare (a typo
+        such as ``horizon:=3`` for ``horizon_s`` would otherwise be ignored)."""
+        unknown = sorted(n for n in self._parameter_overrides
+                         if n not in self._parameters and not n.startswith("qos_overrides."))
+        if unknown:
+            hints = []
+            for name in unknown:
+                close = difflib.get_close_matches(name, list(self._parameters), n=1)
+                hints.append(f"{name}" + (f" (did you mean {close[0]}?)" if close else ""))
+            raise ParameterError(f"{self.get_name()} has no parameter {', '.join(hints)}; "
+                                 "`wave-mpc describe NODE` lists them")
 
     def activity(self) -> int:
         """A counter that grows with every message handled (for the drain)."""
@@ -109,6 +123,7 @@ def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None
     try:
         # Created inside the try: a SIGINT during start-up still shuts down cleanly.
         node = factory()
+        node.check_overrides()
         if drains:
             _spin_then_drain(node, stop)
         else:
