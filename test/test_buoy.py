@@ -45,8 +45,12 @@ def test_ndbc_46050_spectral_file():
     assert newest.time == datetime(2024, 5, 26, 21, 50, tzinfo=UTC)
     assert newest.f_hz.size == 46 and newest.f_hz[0] == 0.033 and newest.f_hz[-1] == 0.485
     assert newest.hs_m == pytest.approx(1.24, abs=0.005)  # the data README's known check
-    oldest = pick_record(recs, datetime(2024, 4, 1, tzinfo=UTC))
-    assert oldest.time.date().isoformat() == "2024-04-11"
+    oldest = pick_record(recs, datetime(2024, 4, 11, tzinfo=UTC))
+    assert oldest.time == datetime(2024, 4, 11, 0, 20, tzinfo=UTC)
+    # A time the file does not cover is an error, not another day's record.
+    with pytest.raises(InputError, match="no record near 2024-04-01 00:00 UTC: the file spans "
+                                         "2024-04-11 00:20 to 2024-05-26 21:50 UTC"):
+        pick_record(recs, datetime(2024, 4, 1, tzinfo=UTC))
 
 
 def test_ndbc_46050_stdmet_and_its_agreement_with_the_spectrum():

@@ -24,6 +24,7 @@ malformed file raises :class:`InputError` naming file, line and reason.
 from __future__ import annotations
 
 import csv
+import gzip
 import math
 import re
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InputError
+from .limits import MAX_ELEVATION_M, check_hs, check_period
 from .spectra import jonswap, random_phase_sea
 from .waves import SeaState
 
@@ -63,10 +65,17 @@ class ElevationRecord:
 
 
 def _open_text(path: Path) -> list[str]:
+    """The file's lines; gzip-compressed files (NDBC serves ``.gz``) are read through."""
     if not path.is_file():
         raise InputError("no such file", source=path)
     try:
-        return path.read_text(encoding="utf-8", errors="strict").splitlines()
+        raw = path.read_bytes()
+        if raw[:2] == b"\x1f\x8b":
+            try:
+                raw = gzip.decompress(raw)
+            except (OSError, EOFError) as exc:
+                raise InputError(f"a damaged gzip file ({exc})", source=path) from None
+        return raw.decode("utf-8", errors="strict").splitlines()
     except UnicodeDecodeError as exc:
         raise InputError(f"not UTF-8 text ({exc.reason})", source=path) from None
 
@@ -369,11 +378,22 @@ def read_ndbc_spectrum(path: str | Path) -> list[SpectralRecord]:
     return read_ndbc_swden(p)
 
 
-def pick_record(records: list[R], when: datetime | None = None) -> R:
-    """The record (anything with a ``time``) nearest ``when`` (default: the newest)."""
+def pick_record(records: list[R], when: datetime | None = None,
+                tolerance_s: float = 3 * 3600.0) -> R:
+    """The record (anything with a ``time``) nearest ``when`` (default: the newest).
+
+    ``when`` more than ``tolerance_s`` from every record is an error, not the
+    nearest record of another day (the archive spans what it spans)."""
     if when is None:
         return max(records, key=lambda r: r.time)
-    return min(records, key=lambda r: abs((r.time - when).total_seconds()))
+    best = min(records, key=lambda r: abs((r.time - when).total_seconds()))
+    if abs((best.time - when).total_seconds()) > tolerance_s:
+        first, last = min(r.time for r in records), max(r.time for r in records)
+        src = getattr(best, "source", None)
+        raise InputError(f"no record near {when:%Y-%m-%d %H:%M} UTC: the file spans "
+                         f"{first:%Y-%m-%d %H:%M} to {last:%Y-%m-%d %H:%M} UTC",
+                         source=src, field="--time")
+    return best
 
 
 def attach_directions(record: SpectralRecord, swdir: str | Path, swr1: str | Path) -> None:
@@ -388,6 +408,35 @@ def attach_directions(record: SpectralRecord, swdir: str | Path, swr1: str | Pat
     record.spread_deg = np.degrees(np.sqrt(np.clip(2.0 * (1.0 - r1.s_m2_hz), 0.0, None)))
 
 
+def check_density(record: SpectralRecord) -> None:
+    """Spectral densities are finite and >= 0 (NaN = a missing band), and 4 sqrt(m0)
+    is a real sea's Hs; else an error naming the file, line and band."""
+    s = record.s_m2_hz
+    bad = np.nonzero(~np.isnan(s) & ~((s >= 0) & np.isfinite(s)))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"spectral density {s[i]:.4g} m^2/Hz at {record.f_hz[i]:g} Hz: must be "
+                         "finite and >= 0", source=record.source, line=record.line,
+                         field=f"S({record.f_hz[i]:g} Hz)")
+    with np.errstate(over="ignore", invalid="ignore"):
+        m0 = float(np.sum(np.nan_to_num(s) * band_widths(record.f_hz)))
+    check_hs(4.0 * math.sqrt(m0) if math.isfinite(m0) else math.inf, source=record.source,
+             line=record.line, field="Hs = 4 sqrt(m0)")
+
+
+def check_elevations(rec: ElevationRecord) -> None:
+    """Usable samples stay within any real sea's |eta| (30 m): a larger one is a
+    fill value or a unit error that the file's flags call usable."""
+    with np.errstate(invalid="ignore"):
+        bad = np.nonzero(rec.valid & ~(np.abs(rec.eta_m) <= MAX_ELEVATION_M))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"elevation {rec.eta_m[i]:.6g} m at t = {rec.t_s[i]:.3f} s (sample "
+                         f"{i}) is beyond any real sea (|eta| <= {MAX_ELEVATION_M:g} m): a fill "
+                         f"value or unit error marked usable ({int(bad.size)} such samples)",
+                         source=rec.source, field="elevation")
+
+
 def spectral_sea(record: SpectralRecord, *, depth_m: float, seed: int = 0,
                  x_heading_deg: float | None = None) -> SeaState:
     """One component per band, amplitude sqrt(2 S df), seeded random phases (NDBC gives none).
@@ -396,6 +445,7 @@ def spectral_sea(record: SpectralRecord, *, depth_m: float, seed: int = 0,
     ``x_heading_deg`` is the compass heading of the model's +x axis (default: the
     energy-weighted mean travel direction, so the dominant waves run along x).
     """
+    check_density(record)
     s = np.nan_to_num(record.s_m2_hz)
     keep = s > 0
     if not np.any(keep):
@@ -458,6 +508,8 @@ def read_ndbc_stdmet(path: str | Path) -> list[StdmetRecord]:
         values = {n: _float(tok[j], source=p, line=i, field_name=n) for n, j in idx.items()}
         if not (math.isfinite(values["WVHT"]) and math.isfinite(values["DPD"])):
             continue
+        check_hs(values["WVHT"], source=p, line=i, field="WVHT")
+        check_period(values["DPD"], source=p, line=i, field="DPD")
         out.append(StdmetRecord(_time_of(tok, has_minute, source=p, line=i), values["WVHT"],
                                 values["DPD"], values["APD"], values["MWD"], i))
     if not out:

@@ -10,6 +10,7 @@ or ``pm:hs=4.5,tp=10,depth=50`` (Pierson-Moskowitz).
 
 from __future__ import annotations
 
+import gzip
 import math
 from dataclasses import dataclass, field, replace
 from datetime import datetime
@@ -20,6 +21,7 @@ import numpy as np
 
 from .buoy import (
     attach_directions,
+    check_elevations,
     parse_time,
     pick_record,
     read_cdip_csv,
@@ -33,6 +35,7 @@ from .buoy import (
 )
 from .decompose import DEFAULT_COMPONENTS, DEFAULT_WINDOW_S, Decomposition, decompose
 from .errors import InputError
+from .limits import check_depth, check_hs, check_period
 from .seastate_io import load_sea_yaml
 from .spectra import jonswap, pierson_moskowitz, random_phase_sea
 from .waves import SeaState
@@ -77,15 +80,31 @@ class SeaReport:
 
 
 def _first_line(path: Path) -> str:
+    """The first non-empty line (through gzip), '' for an empty file."""
     try:
-        with path.open(encoding="utf-8", errors="replace") as fh:
-            return fh.readline()
-    except OSError:
+        with path.open("rb") as fh:
+            magic = fh.read(2)
+        opener = gzip.open if magic == b"\x1f\x8b" else open
+        with opener(path, "rt", encoding="utf-8", errors="replace") as fh:  # type: ignore[operator]
+            for line in fh:
+                if line.strip():
+                    return line
+        return ""
+    except (OSError, EOFError):
         raise InputError("cannot read the file", source=path) from None
 
 
 def detect_format(path: Path) -> str:
-    name = path.name.lower()
+    """The format from the name, else from the first line (content beats a bad name)."""
+    name = path.name.lower().removesuffix(".gz")
+    head = _first_line(path)
+    if not head.strip() and path.stat().st_size == 0:
+        raise InputError("empty file", source=path)
+    if "outz(mm)" in head.lower() and "gps_epoch_time" in head.lower():
+        return "spotter"
+    if "significantwaveheight" in head.replace("_", "").lower():
+        raise InputError("a Spotter bulk-parameter (summary) file, not a displacement record: "
+                         "give the *_FLT.csv displacement file", source=path)
     if name.endswith((".yaml", ".yml")):
         return "yaml"
     if name.endswith((".nc", ".nc4", ".h5")):
@@ -93,15 +112,14 @@ def detect_format(path: Path) -> str:
     if name.endswith("_flt.csv"):
         return "spotter"
     if name.endswith(".csv"):
-        head = _first_line(path)
         return "cdip-csv" if "time_utc" in head and "z_m" in head else "csv"
     if name.endswith((".data_spec", ".swden")) or "swden" in name:
         return "ndbc-spec"
     if name.endswith(".txt"):
-        head = _first_line(path)
         if "WVHT" in head:
             return "ndbc-stdmet"
-        if "." in head.split()[5 if len(head.split()) > 5 else -1]:
+        tokens = head.split()
+        if tokens and "." in tokens[5 if len(tokens) > 5 else -1]:
             return "ndbc-spec"
     raise InputError("cannot tell the format from the name; give it explicitly "
                      f"(one of {', '.join(FORMATS[1:])})", source=path, field="format")
@@ -132,15 +150,20 @@ def parse_parametric(spec: str) -> SeaState:
         if not (math.isfinite(values[key]) and values[key] > 0):
             raise InputError(f"{key} must be > 0", field="sea")
     hs, tp, depth = values["hs"], values["tp"], values["depth"]
-    n = int(values.get("n", 48))
-    if n < 2:
-        raise InputError("n must be >= 2", field="sea")
+    check_hs(hs, field="sea: hs")
+    check_period(tp, field="sea: tp")
+    check_depth(depth, field="sea: depth")
+    gamma = values.get("gamma", 3.3)
+    if not (math.isfinite(gamma) and 1.0 <= gamma <= 20.0):
+        raise InputError(f"gamma {gamma:g} is outside 1-20", field="sea")
+    n = int(values["n"]) if "n" in values and math.isfinite(values["n"]) else 48
+    if not 2 <= n <= 100_000:
+        raise InputError("n must be 2-100000", field="sea")
     fp = 1.0 / tp
     f = np.linspace(values.get("fmin", 0.5 * fp), values.get("fmax", 3.0 * fp), n)
+    if not (np.all(np.isfinite(f)) and f[0] > 0 and f[-1] > f[0]):
+        raise InputError("need 0 < fmin < fmax", field="sea")
     if kind == "jonswap":
-        gamma = values.get("gamma", 3.3)
-        if gamma < 1:
-            raise InputError("gamma must be >= 1", field="sea")
         s = jonswap(f, hs, tp, gamma)
         name = f"JONSWAP Hs {hs:g} m Tp {tp:g} s gamma {gamma:g}"
     else:
@@ -162,6 +185,24 @@ def load_sea(src: SeaSource) -> tuple[SeaState, SeaReport]:
     path = Path(src.spec).expanduser()
     if not path.exists():
         raise InputError("no such file", source=path)
+    if src.depth_m is not None:
+        check_depth(src.depth_m, field="--depth")
+    try:
+        sea, report = _load_file(src, path)
+    except InputError as exc:
+        if exc.source is None:  # a check deep down that did not know the file
+            raise InputError(exc.reason, source=path, line=exc.line, field=exc.field) from None
+        raise
+    check_depth(sea.depth_m, source=path)
+    with np.errstate(over="ignore"):
+        hs = 4.0 * math.sqrt(float(np.sum(sea.height_m**2)) / 8.0)
+    check_hs(hs, source=path, field="Hs of the components")
+    if not hs > 0:
+        raise InputError("the sea holds no waves (every height 0)", source=path)
+    return sea, report
+
+
+def _load_file(src: SeaSource, path: Path) -> tuple[SeaState, SeaReport]:
     fmt = detect_format(path) if src.format == "auto" else src.format
     report = SeaReport(fmt)
     if fmt == "yaml":
@@ -196,6 +237,7 @@ def load_sea(src: SeaSource) -> tuple[SeaState, SeaReport]:
     reader = {"cdip-nc": read_cdip_netcdf, "cdip-csv": read_cdip_csv,
               "spotter": read_spotter_flt, "csv": read_elevation_csv}[fmt]
     rec = reader(path)
+    check_elevations(rec)
     start = None
     if src.time is not None:
         if rec.epoch is None:

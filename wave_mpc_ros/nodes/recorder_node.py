@@ -47,10 +47,13 @@ def message_class(type_name: str) -> type | None:
 
 
 def _keep_all(qos: QoSProfile) -> QoSProfile:
-    """``qos`` with KEEP_ALL history: the recorder wants every sample, not the latest."""
-    if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL:
-        return qos  # latched: the last sample is what there is to get
-    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=qos.depth,
+    """``qos`` with KEEP_ALL history: the recorder wants every sample, not the latest.
+
+    Latched topics too: a depth-1 reader keeps only the newest untaken sample, so a
+    republish arriving while the recorder is busy replaced the one before it (seen
+    under load: 240 of 241 spectra). Durability is kept (late joiners still get the
+    last sample)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=max(qos.depth, 1),
                       reliability=qos.reliability, durability=qos.durability)
 
 
