@@ -148,7 +148,8 @@ def decompose(rec: ElevationRecord, n_components: int | None = DEFAULT_COMPONENT
     """
     depth = depth_m if depth_m is not None else rec.depth_m
     if depth is None or not depth > 0:
-        raise InputError("the water depth is unknown for this record: give it (--depth, or depth_m of the spectrum node)",
+        raise InputError("the water depth is unknown for this record: give it (--depth, "
+                         "or depth_m of the spectrum node)",
                          source=rec.source, field="depth_m")
     win = clean_window(rec, window_s=window_s, **window_options)  # type: ignore[arg-type]
     eta = win.eta_m
