@@ -197,5 +197,6 @@ def test_paper_axis_model_drag_and_position_sum():
     # Still water, no thrust: a moving vehicle slows down, position advances by ~v dt.
     p, v, a = model.step_axis(0, 0.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.2)
     assert 0 < v < 0.5 and a < 0 and 0.08 < p < 0.1
-    assert paper_drag_coefficient(1.0, 0.0) == pytest.approx(1.06)
-    assert paper_drag_coefficient(1.0, 1.0) == pytest.approx(0.84)
+    # The saved runs' constants (1.05 - 0.25|sin 2β|, issue #14).
+    assert paper_drag_coefficient(1.0, 0.0) == pytest.approx(1.05)
+    assert paper_drag_coefficient(1.0, 1.0) == pytest.approx(0.80)
