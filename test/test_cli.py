@@ -137,3 +137,19 @@ def test_noise_study_on_another_sea_shows_no_paper_numbers(capsys):
     text = capsys.readouterr().out
     assert "Mean MPC with Gaussian noise" in text
     assert "1.737" not in text and "43.9" not in text
+
+
+def test_every_option_with_a_default_says_it_in_help():
+    import argparse
+
+    from wave_mpc_ros.cli import build_parser
+
+    missing = []
+    for action in build_parser()._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                for a in sub._actions:
+                    if a.option_strings and a.default not in (None, False, argparse.SUPPRESS) \
+                            and "%(default)" not in (a.help or ""):
+                        missing.append(f"{name} {a.option_strings[0]}")
+    assert not missing, missing

@@ -265,3 +265,23 @@ def test_completeness_statement_is_json_in_custom_data(tmp_path):
                                               "lost": 0}})
     info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert json.loads(info["custom_data"]["completeness"])["/odom"]["recorded"] == 1
+
+
+def test_repairing_a_bag_with_nothing_whole_is_an_error(tmp_path):
+    from wave_mpc_ros.bags import repair_bag
+
+    data = (Path(__file__).resolve().parents[1] / "bags" / "sample" / "sample_0.mcap").read_bytes()
+    head = tmp_path / "head.mcap"
+    head.write_bytes(data[:300])  # the magic and the header, no whole message
+    with pytest.raises(InputError, match="no complete message could be recovered") as err:
+        repair_bag(head, tmp_path / "fixed")
+    assert "()" not in str(err.value)
+    assert not (tmp_path / "fixed").exists()
+
+
+def test_paper_mode_keeps_its_time_grid_on_a_shorter_run():
+    from wave_mpc_ros.core.scenario import make_controller, time_vector
+
+    pd = make_controller("pd", paper_mode=True)
+    assert time_vector(pd, True) == (1204, 0.2, 1205)  # the original's 1205 samples
+    assert time_vector(pd, True, 30.0) == (150, 0.2, 151)

@@ -17,6 +17,7 @@ import heapq
 import json
 import os
 import re
+import shutil
 import struct
 import sys
 from collections import defaultdict
@@ -456,11 +457,15 @@ def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Rep
                         writer.write(ch.topic, record.data, record.log_time, record.publish_time)
                         counts[ch.topic] += 1
             except PARSE_ERRORS as exc:
-                truncated, detail = True, f"stopped at a damaged or missing record ({exc})"
+                why = str(exc).strip() or type(exc).__name__
+                truncated, detail = True, f"stopped at a damaged or missing record: {why}"
     except OSError as exc:
         raise InputError(f"cannot read ({exc})", source=file) from None
     finally:
         writer.close()
+    if not counts:
+        shutil.rmtree(writer.folder, ignore_errors=True)
+        raise InputError(f"no complete message could be recovered ({detail})", source=file)
     return RepairReport(writer.folder, sum(counts.values()), dict(counts), truncated, detail)
 
 

@@ -511,7 +511,7 @@ def cmd_bag(args: argparse.Namespace) -> int:
         if out.exists():
             raise InputError("exists already; choose another --out", source=out)
         report = repair_bag(args.bag, out)
-        state = "truncated: " + report.detail if report.truncated else "the file was complete"
+        state = report.detail if report.truncated else "the file was complete"
         print(f"repaired {report.messages} messages into {report.folder} ({state})")
         for topic, n in sorted(report.topics.items()):
             print(f"  {topic}: {n}")
@@ -542,6 +542,22 @@ def cmd_describe(args: argparse.Namespace) -> int:
 
     print(describe(args.node, markdown=args.markdown))
     return 0
+
+
+def _show_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every option with a default says it in ``--help`` (options without a help
+    text get one that is just the default)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _show_defaults(sub)
+            continue
+        if not action.option_strings or action.default in (None, False, argparse.SUPPRESS):
+            continue
+        if action.help is None:
+            action.help = "(default: %(default)s)"
+        elif "%(default)" not in action.help:
+            action.help += " (default: %(default)s)"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -635,7 +651,9 @@ def build_parser() -> argparse.ArgumentParser:
     tune = sub.add_parser("tune-pd", help="search PD gains on a JONSWAP sea")
     tune.add_argument("--seed", type=int, default=2026, help="seed of the JONSWAP phases")
     tune.add_argument("--evaluations", type=int, default=200)
-    tune.add_argument("--out", type=Path, default=Path("config/pd_tuned.yaml"))
+    tune.add_argument("--out", type=Path, default=Path("out/pd_tuned.yaml"),
+                      help="params file to write (default: %(default)s; the shipped "
+                           "config/pd_tuned.yaml is what `--scenario pd_tuned` runs)")
     tune.add_argument("--quiet", action="store_true")
     tune.set_defaults(func=cmd_tune_pd)
 
@@ -679,6 +697,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "pd_node", "drift_node", "recorder_node"))
     desc.add_argument("--markdown", action="store_true")
     desc.set_defaults(func=cmd_describe)
+    _show_defaults(parser)
     return parser
 
 

@@ -13,6 +13,7 @@ normalised by the original's 1205 samples.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -105,11 +106,14 @@ def time_vector(controller: Controller, paper_mode: bool,
     """(steps, start time [s], paper-metric normalisation) of a run.
 
     Paper mode: the original's samples t = 0.2 ... 241 s, normalised by its 1205
-    samples, the MPC stopping its horizon before the end as the original did.
+    samples, the MPC stopping its horizon before the end as the original did; a
+    shorter or longer ``duration_s`` keeps that start and those rules on its own
+    number of samples.
     """
     if paper_mode:
-        return (PAPER_SAMPLES - 1 - getattr(controller, "horizon_steps", 0), PAPER_T0_S,
-                PAPER_SAMPLES)
+        samples = (PAPER_SAMPLES if math.isclose(duration_s, DURATION_S)
+                   else whole_steps(duration_s, controller.dt) + 1)
+        return (samples - 1 - getattr(controller, "horizon_steps", 0), PAPER_T0_S, samples)
     return whole_steps(duration_s, controller.dt), 0.0, None
 
 

@@ -108,6 +108,9 @@ class ControllerNode(StackNode):
         self.wait_for = declare_strings(
             self, "wait_for_nodes", [],
             "publish the first command only once these nodes listen to it")
+        self.markers = declare_bool(self, "markers", True,
+                                    "publish controller/markers (station, predicted path) "
+                                    "for Foxglove", read_only=True)
         self.outputs_ok = False
         self.declare_own()
         self.controller = self.make_controller()
@@ -267,7 +270,8 @@ class ControllerNode(StackNode):
         error = (self.target - self.odom[1][:2]) if self.odom is not None else (math.nan,) * 2
         self.pub_cmd.publish(itf.command_to_msg(np.zeros(6)))
         self.pub_status.publish(itf.status_to_msg(stamp, 0.0, math.nan, 0, False, zero, error))
-        self.pub_markers.publish(itf.controller_markers(stamp, self.target, None))
+        if self.markers:
+            self.pub_markers.publish(itf.controller_markers(stamp, self.target, None))
 
     def _maybe_compute(self, timer: bool = False) -> None:
         if self.odom is None or self.done.done():
@@ -360,8 +364,9 @@ class ControllerNode(StackNode):
                                                   error))
         if self.pub_path is not None and res.predicted_xz is not None:
             self.pub_path.publish(itf.path_to_msg(stamp, self.period, res.predicted_xz))
-        self.pub_markers.publish(itf.controller_markers(
-            stamp, self.target, res.predicted_xz if self.pub_path is not None else None))
+        if self.markers:
+            self.pub_markers.publish(itf.controller_markers(
+                stamp, self.target, res.predicted_xz if self.pub_path is not None else None))
 
 
 class DriftNode(ControllerNode):

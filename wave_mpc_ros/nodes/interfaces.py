@@ -176,7 +176,7 @@ def status_to_msg(stamp_s: float, solve_time_s: float, cost: float, iterations: 
 
 VEHICLE_SIZE_M = (0.7, 0.4, 0.4)  # the vLBV300's hull (length, width, height)
 SURFACE_HALF_SPAN_M = 50.0
-SURFACE_POINTS = 41
+SURFACE_POINTS = 21  # every 5 m: the shortest Table II wave is 56 m long
 
 
 def _marker(ns: str, kind: int, t_s: float, rgba: tuple[float, float, float, float],

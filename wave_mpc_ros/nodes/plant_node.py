@@ -95,6 +95,9 @@ class PlantNode(StackNode):
         self.progress_file = declare_string(self, "progress_file", "",
                                             "keep 'steps_done steps_total' up to date here")
         self.progress_every = 1
+        self.markers = declare_bool(self, "markers", True,
+                                    "publish sim/markers (vehicle, sea surface) for Foxglove",
+                                    read_only=True)
         self.wait_for = declare_strings(
             self, "wait_for_nodes", [],
             "start only when these nodes subscribe to odom, /clock and sim/wave_state")
@@ -221,9 +224,10 @@ class PlantNode(StackNode):
         self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(t)))
         self._publish(self.pub_odom, itf.state_to_odom(t, self.state))
         self._publish(self.pub_wave, itf.wave_state_to_msg(t, eta, kin))
-        xs = self.state[0] + self.surface_dx
-        self._publish(self.pub_markers, itf.plant_markers(
-            t, self.state, xs, np.asarray(self.plant.field.eta(xs, t), dtype=float)))
+        if self.markers:
+            xs = self.state[0] + self.surface_dx
+            self._publish(self.pub_markers, itf.plant_markers(
+                t, self.state, xs, np.asarray(self.plant.field.eta(xs, t), dtype=float)))
 
     def _integrate(self, command: np.ndarray) -> bool:
         assert self.plant is not None
