@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing as mp
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+from _common import cpu_hogs
 
 ROOT = Path(__file__).resolve().parents[1]
 CDIP = ROOT.parent / "shared" / "data" / "buoy" / "cdip_067_xyz" / \
@@ -47,12 +48,6 @@ print(json.dumps({"n": sea.n_components, "p50": float(np.median(st)),
 """
 
 
-def _hog(stop) -> None:  # type: ignore[no-untyped-def]
-    x = 0
-    while not stop.is_set():
-        for _ in range(100_000):
-            x = (x * 1103515245 + 12345) % 2**31
-
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -62,12 +57,8 @@ def main() -> int:
     parser.add_argument("--horizon", type=float, default=10.0, help="default: %(default)s s")
     args = parser.parse_args()
     sources = ["table2"] + ([str(CDIP)] if CDIP.is_file() else [])
-    stop = mp.Event()
-    hogs = [mp.Process(target=_hog, args=(stop,), daemon=True) for _ in range(args.hogs)]
-    for h in hogs:
-        h.start()
     rows = []
-    try:
+    with cpu_hogs(args.hogs):
         for source in sources:
             for threads in ("1", "default"):
                 env = {k: v for k, v in os.environ.items()
@@ -80,10 +71,6 @@ def main() -> int:
                                       str(args.horizon)], env=env, capture_output=True,
                                      text=True, check=True, cwd=ROOT)
                 rows.append((threads, json.loads(out.stdout.strip().splitlines()[-1])))
-    finally:
-        stop.set()
-        for h in hogs:
-            h.join(timeout=5)
     print(f"Our MPC, {args.horizon:g} s horizon, {args.duration:g} s closed loop, "
           f"{args.hogs} CPU hog(s) on {os.cpu_count()} cores; ms per step")
     print(f"{'components':>10} {'BLAS threads':>12} {'p50':>8} {'p99':>8}")

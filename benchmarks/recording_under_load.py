@@ -16,7 +16,6 @@ Not a test: it takes minutes and its timing depends on the machine.
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import os
 import sys
 import tempfile
@@ -25,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from _common import isolate
+from _common import cpu_hogs, isolate
 
 from wave_mpc_ros.bringup import Bringup
 from wave_mpc_ros.stack import SCENARIOS, plan
@@ -33,12 +32,6 @@ from wave_mpc_ros.stack import SCENARIOS, plan
 STREAMS = ("/odom", "/clock", "/sim/wave_state", "/sim/applied_command", "/thrusters/cmd",
            "/controller/status")
 
-
-def _hog(stop: mp.Event) -> None:  # type: ignore[valid-type]
-    x = 0
-    while not stop.is_set():  # type: ignore[attr-defined]
-        for _ in range(100_000):
-            x = (x * 1103515245 + 12345) % 2**31
 
 
 def main() -> int:
@@ -52,13 +45,8 @@ def main() -> int:
                         help="CPU-bound processes kept running (default: one per core)")
     args = parser.parse_args()
     isolate()
-    stop = mp.Event()
-    hogs = [mp.Process(target=_hog, args=(stop,), daemon=True) for _ in range(args.hogs)]
-    for h in hogs:
-        h.start()
     rows = []
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
+    with cpu_hogs(args.hogs), tempfile.TemporaryDirectory() as tmp:
             for i in range(args.runs):
                 print(f"run {i + 1}/{args.runs} ({args.scenario}, {args.duration:g} s, "
                       f"{args.hogs} CPU hogs) ...", file=sys.stderr, flush=True)
@@ -66,10 +54,6 @@ def main() -> int:
                 run = Bringup(plan(args.scenario, duration_s=args.duration, bag_dir=Path(tmp),
                                    bag_name=f"run{i}"), quiet=True).run()
                 rows.append((i + 1, time.perf_counter() - start, run))
-    finally:
-        stop.set()
-        for h in hogs:
-            h.join(timeout=5)
     short = [t.rsplit("/", 1)[-1] for t in STREAMS]
     head = (f"{'run':>3} {'wall s':>7} " + " ".join(f"{s:>16}" for s in short)
             + f" {'complete':>8} {'RMS 2-D':>8} {'paper':>7}")
