@@ -100,7 +100,7 @@ class PlantNode(StackNode):
                                     read_only=True)
         self.wait_for = declare_strings(
             self, "wait_for_nodes", [],
-            "start only when these nodes subscribe to odom, /clock and sim/wave_state")
+            "start only when these nodes subscribe to every topic the plant publishes")
         self.ack_timeout_s = 2.0
         self.waited_since = time.monotonic()
         self.physics, self.integrator, self.substeps = physics, integrator, substeps
