@@ -298,3 +298,9 @@ def test_console_scripts_pass_on_the_exit_code():
     proc = subprocess.run([str(script), "simulate", "--controller", "pd", "--sea", "/no/such.yaml"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "no such file" in proc.stderr, proc.stderr
+
+
+def test_a_controller_starting_says_started_not_recovered(pd_bag):
+    log = (pd_bag[0] / "logs" / "pd_node.log").read_text()
+    assert "started: station keeping" in log
+    assert "recovered" not in log
