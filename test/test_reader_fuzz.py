@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import gzip
 import math
+import os
 import shutil
 from datetime import UTC, datetime
 from pathlib import Path
@@ -83,6 +84,13 @@ def test_each_found_case_is_a_one_line_error(tmp_path, name, text, kw, message):
     assert "\n" not in str(err.value)
 
 
+def test_a_spectrum_line_cut_to_one_band_is_an_error(tmp_path):
+    # Found by the fuzzer in a CI run: one band has no width.
+    path = _write(tmp_path, "s.data_spec", SPEC[:119] + "\n")
+    with pytest.raises(InputError, match="a spectrum needs at least 2 bands"):
+        _load(path, depth_m=50.0)
+
+
 def test_a_time_outside_the_record_is_an_error(tmp_path):
     path = _write(tmp_path, "s.data_spec", SPEC)
     with pytest.raises(InputError, match="no record near 1999-01-01 00:00 UTC"):
@@ -130,7 +138,10 @@ def _mutate(text: str, data: st.DataObject) -> str:
     ("s.data_spec", SPEC, {"depth_m": 50.0}),
     ("s.swden", SWDEN, {"depth_m": 50.0}), ("m.txt", STDMET, {"depth_m": 50.0}),
 ])
-@settings(max_examples=60, deadline=None,
+# Derandomised: the same examples every run, so CI is repeatable; a deeper search
+# (what found the one-band line below): WAVE_MPC_FUZZ_EXAMPLES=2000 WAVE_MPC_FUZZ_RANDOM=1.
+@settings(max_examples=int(os.environ.get("WAVE_MPC_FUZZ_EXAMPLES", "60")), deadline=None,
+          derandomize=not os.environ.get("WAVE_MPC_FUZZ_RANDOM"),
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_fuzz_each_reader(tmp_path, name, text, kw, data):

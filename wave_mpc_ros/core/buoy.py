@@ -80,6 +80,18 @@ def _open_text(path: Path) -> list[str]:
         raise InputError(f"not UTF-8 text ({exc.reason})", source=path) from None
 
 
+MAX_TIME_S = 1e10  # about 317 years: no record's time (relative or Unix epoch) is larger
+
+
+def _time(token: str, *, source: Path, line: int, field_name: str) -> float:
+    """A sample time [s]: finite and within +-MAX_TIME_S, else an error."""
+    value = _float(token, source=source, line=line, field_name=field_name)
+    if not (math.isfinite(value) and abs(value) <= MAX_TIME_S):
+        raise InputError(f"time {token.strip()!r} is not a finite time within "
+                         f"{MAX_TIME_S:g} s", source=source, line=line, field=field_name)
+    return value
+
+
 def _float(token: str, *, source: Path, line: int, field_name: str) -> float:
     token = token.strip()
     if token == "" or token in MISSING:
@@ -176,14 +188,14 @@ def read_cdip_csv(path: str | Path) -> ElevationRecord:
         if len(row) < len(names):
             raise InputError(f"expected {len(names)} columns, got {len(row)}", source=p,
                              line=line)
-        t.append(_float(row[it], source=p, line=line, field_name="t_s"))
+        t.append(_time(row[it], source=p, line=line, field_name="t_s"))
         z.append(_float(row[iz], source=p, line=line, field_name="z_m"))
         flag = row[iflag].strip()
         ok.append(flag in ("1", "2") and math.isfinite(z[-1]))
         if epoch is None and row[itime].strip():
             try:
                 epoch = _parse_time(row[itime]) - timedelta(seconds=t[-1])
-            except ValueError:
+            except (ValueError, OverflowError):
                 raise InputError(f"not a time: {row[itime]!r}", source=p, line=line,
                                  field="time_utc") from None
     return ElevationRecord(np.array(t), np.array(z), np.array(ok), epoch, str(p), "cdip-csv")
@@ -210,12 +222,16 @@ def read_spotter_flt(path: str | Path) -> ElevationRecord:
         if flag == "I":
             dropped += 1
             continue
-        t.append(_float(row[it], source=p, line=line, field_name="GPS_Epoch_Time(s)"))
+        t.append(_time(row[it], source=p, line=line, field_name="GPS_Epoch_Time(s)"))
         z.append(_float(row[iz], source=p, line=line, field_name="outz(mm)") / 1000.0)
     if not t:
         raise InputError("no samples after dropping initialising rows", source=p)
     t_arr = np.array(t)
-    epoch = datetime.fromtimestamp(float(t_arr[0]), tz=UTC)
+    try:
+        epoch = datetime.fromtimestamp(float(t_arr[0]), tz=UTC)
+    except (ValueError, OverflowError, OSError):
+        raise InputError(f"GPS epoch time {t_arr[0]:g} s is not a date", source=p,
+                         field="GPS_Epoch_Time(s)") from None
     rec = ElevationRecord(t_arr - t_arr[0], np.array(z), np.isfinite(z), epoch, str(p),
                           "spotter")
     rec.notes.append(f"dropped {dropped} initialising rows (flag I)")
@@ -235,7 +251,7 @@ def read_elevation_csv(path: str | Path) -> ElevationRecord:
             raise InputError("expected two columns: time [s], elevation [m]", source=p, line=i)
         if not t and not _looks_numeric(cells[0]):
             continue  # a header row
-        t.append(_float(cells[0], source=p, line=i, field_name="time"))
+        t.append(_time(cells[0], source=p, line=i, field_name="time"))
         z.append(_float(cells[1], source=p, line=i, field_name="elevation"))
     if len(t) < 8:
         raise InputError(f"too few samples ({len(t)}) for a decomposition", source=p)
@@ -412,6 +428,9 @@ def check_density(record: SpectralRecord) -> None:
     """Spectral densities are finite and >= 0 (NaN = a missing band), and 4 sqrt(m0)
     is a real sea's Hs; else an error naming the file, line and band."""
     s = record.s_m2_hz
+    if record.f_hz.size < 2:
+        raise InputError(f"a spectrum needs at least 2 bands, this line has {record.f_hz.size}",
+                         source=record.source, line=record.line)
     bad = np.nonzero(~np.isnan(s) & ~((s >= 0) & np.isfinite(s)))[0]
     if bad.size:
         i = int(bad[0])
@@ -427,8 +446,13 @@ def check_density(record: SpectralRecord) -> None:
 def check_elevations(rec: ElevationRecord) -> None:
     """Usable samples stay within any real sea's |eta| (30 m): a larger one is a
     fill value or a unit error that the file's flags call usable."""
+    if np.asarray(rec.eta_m).size < 2:
+        raise InputError(f"{np.asarray(rec.eta_m).size} sample(s): nothing to decompose",
+                         source=rec.source)
+    valid = np.asarray(rec.valid, dtype=bool)
     with np.errstate(invalid="ignore"):
-        bad = np.nonzero(rec.valid & ~(np.abs(rec.eta_m) <= MAX_ELEVATION_M))[0]
+        bad = np.nonzero(valid & ~(np.abs(np.asarray(rec.eta_m, dtype=float))
+                                   <= MAX_ELEVATION_M))[0]
     if bad.size:
         i = int(bad[0])
         raise InputError(f"elevation {rec.eta_m[i]:.6g} m at t = {rec.t_s[i]:.3f} s (sample "
