@@ -84,8 +84,13 @@ MAX_TIME_S = 1e10  # about 317 years: no record's time (relative or Unix epoch) 
 
 
 def _time(token: str, *, source: Path, line: int, field_name: str) -> float:
-    """A sample time [s]: finite and within +-MAX_TIME_S, else an error."""
-    value = _float(token, source=source, line=line, field_name=field_name)
+    """A sample time [s]: finite and within +-MAX_TIME_S, else an error (NDBC's
+    missing-value markers such as 99.0 are real times here)."""
+    try:
+        value = float(token.strip())
+    except ValueError:
+        raise InputError(f"not a number: {token.strip()!r}", source=source, line=line,
+                         field=field_name) from None
     if not (math.isfinite(value) and abs(value) <= MAX_TIME_S):
         raise InputError(f"time {token.strip()!r} is not a finite time within "
                          f"{MAX_TIME_S:g} s", source=source, line=line, field=field_name)
