@@ -251,13 +251,17 @@ def _stack(procs: Procs, tmp_path: Path, *, plant_args: tuple[str, ...] = (),
 
 def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(procs, tmp_path):
     spectrum, recorder, pd, plant = _stack(procs, tmp_path)
-    time.sleep(6.0)
+    # Wait for control, not for a fixed time: a loaded machine starts nodes slowly.
+    assert wait_until(lambda: "started: station keeping" in log_text(pd), 90), log_text(pd)
+    time.sleep(4.0)
     pd.kill()  # SIGKILL: no goodbye
     pd.wait()
     time.sleep(2.0)
     assert plant.poll() is None and recorder.poll() is None
-    procs.node("pd_node", "-p", "use_sim_time:=true")
-    time.sleep(5.0)
+    again = procs.node("pd_node", "-p", "use_sim_time:=true")
+    assert wait_until(lambda: "started: station keeping" in log_text(again), 90), \
+        log_text(again)
+    time.sleep(3.0)
     for p in (plant, recorder, spectrum):
         assert Procs.stop(p) == 0, log_text(p)
     run = run_from_bag(tmp_path / "run")
@@ -266,14 +270,15 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     assert "zero thrust" in log_text(plant)  # while no controller was there
     cmds = decoded(tmp_path / "run", ["/thrusters/cmd"])["/thrusters/cmd"]
     times = np.array([t for t, _ in cmds]) / 1e9
-    assert np.any(times > times.min() + 8.0)  # commands again after the restart
+    assert np.any(times > times.min() + 6.0)  # commands again after the restart
 
 
 def test_killing_the_recorder_loses_at_most_the_open_chunk(procs, tmp_path):
     spectrum, recorder, pd, plant = _stack(procs, tmp_path, rec_args=("-p",
                                                                       "flush_period_s:=0.5"))
     assert wait_until(lambda: "recording to" in log_text(recorder), 20)
-    time.sleep(6.0)
+    assert wait_until(lambda: "started: station keeping" in log_text(pd), 90), log_text(pd)
+    time.sleep(5.0)
     recorder.kill()
     killed_at = time.time()
     recorder.wait()
