@@ -418,13 +418,17 @@ class OCP:
         cap = qp_iteration_cap(2 * n)
         qp_total = qp_capped = 0
         it = 0
-        optimality = math.inf
-        for it in range(1, max_iterations + 1):  # noqa: B007 - returned
+
+        def linearise() -> tuple[FloatArray, FloatArray, FloatArray, float]:
+            """(J, u, g = 1/2 dJ/dU, optimality) at the current iterate, once per iterate."""
             e = (S[1:, :2] - self.target).reshape(2 * n)
             J = dP.reshape(2 * n, 2 * n)
             u = U.reshape(2 * n)
-            g = J.T @ e + self.R * u  # 1/2 dJ/dU
-            optimality = projected_gradient_norm(u, 2.0 * g)
+            g = J.T @ e + self.R * u
+            return J, u, g, projected_gradient_norm(u, 2.0 * g)
+
+        J, u, g, optimality = linearise()
+        for it in range(1, max_iterations + 1):  # noqa: B007 - returned
             if optimality <= gtol:
                 break
             H = J.T @ J + self.R * eye
@@ -449,10 +453,7 @@ class OCP:
             improvement = cost - cost_try
             U, S, cost = U_try, S_try, cost_try
             dP = dP_try if alpha == 1.0 else self.rollout(t0, s0, U, jac=True)[1]
-            e = (S[1:, :2] - self.target).reshape(2 * n)
-            optimality = projected_gradient_norm(
-                U.reshape(2 * n), 2.0 * (dP.reshape(2 * n, 2 * n).T @ e
-                                         + self.R * U.reshape(2 * n)))
+            J, u, g, optimality = linearise()  # the next iteration's, and the stopping test
             if (optimality <= gtol or improvement <= rtol * max(cost, 1e-12)
                     or time.perf_counter() >= deadline):
                 break

@@ -364,7 +364,6 @@ class PlantNode(StackNode):
             "latency_ms_max": float(lat.max()) if lat.size else float("nan"),
             "command_timeouts": self.timeouts, "rejected_commands": self.rejected,
             "published": dict(self.published), "dropped": self.dropped,
-            "samples": self.k + 1 if self.wall_start or self.clock_running else 0,
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         }  # type: ignore[return-value]
 
