@@ -10,6 +10,7 @@ import pytest
 from scipy.stats import chi2
 
 from wave_mpc_ros.core.closed_loop import simulate_with_sensors
+from wave_mpc_ros.core.constants import G
 from wave_mpc_ros.core.controllers import PDController
 from wave_mpc_ros.core.estimator import EstimatorConfig, StationEKF, nees
 from wave_mpc_ros.core.plants import LwtPlant
@@ -64,8 +65,10 @@ def test_hermite_interpolation_is_exact_for_cubics():
 
 def _stream(seed: int = 0) -> list[Measurement]:
     rng = np.random.default_rng(seed)
-    ms = [Measurement("imu", round(0.01 * i, 2), round(0.01 * i, 2), rng.normal(0, 0.01, 2),
-                      np.full(2, 1e-4)) for i in range(1, 300)]
+    at_rest = np.array([0.0, G])  # an accelerometer's specific force, z up
+    ms = [Measurement("imu", round(0.01 * i, 2), round(0.01 * i, 2),
+                      at_rest + rng.normal(0, 0.01, 2), np.full(2, 1e-4))
+          for i in range(1, 300)]
     ms += [Measurement("dvl", 0.125 * i, 0.125 * i + 0.05, rng.normal(0, 0.01, 2),
                        np.full(2, 1e-4)) for i in range(1, 24)]
     ms += [Measurement("usbl", float(i), i + 0.5, rng.normal(0, 0.3, 1), np.full(1, 0.09))

@@ -21,9 +21,9 @@ from .constants import CONTROL_DT_S, DURATION_S, ns_from_seconds, whole_steps
 from .controllers import Controller
 from .estimator import StationEKF
 from .plants import LwtPlant
-from .sensors import Measurement, SensorSimulator, SensorSuite, hermite
+from .sensors import KINDS, Measurement, SensorSimulator, SensorSuite, Truth, hermite
 from .simulation import Progress, SimResult
-from .vehicle import dynamics
+from .vehicle import VehicleParams, dynamics
 from .waves import SeaState
 
 FloatArray = NDArray[np.float64]
@@ -45,6 +45,34 @@ class EstimatedRun:
     def estimate_error(self) -> FloatArray:
         """estimate - truth (K+1, 4)."""
         return self.estimate - self.result.state
+
+
+def step_truth(params: VehicleParams, t0_s: float, t1_s: float, state0: FloatArray,
+               state1: FloatArray, command: FloatArray) -> Truth:
+    """The true motion inside one plant step from ``state0`` (4,) at ``t0_s`` to
+    ``state1`` at ``t1_s`` under ``command`` (6,): cubic Hermite in the state, the
+    model's acceleration at the interpolated state (what the sensors sample)."""
+    s0, s1, cmd = np.array(state0, dtype=float), np.array(state1, dtype=float), \
+        np.array(command, dtype=float)
+    f0, f1 = dynamics(t0_s, s0, cmd, params), dynamics(t1_s, s1, cmd, params)
+
+    def truth(ts: float) -> tuple[FloatArray, FloatArray]:
+        s = hermite(t0_s, t1_s, s0, s1, f0, f1, ts)
+        return s, dynamics(ts, s, cmd, params)[2:4]
+
+    return truth
+
+
+def arrivals(pending: list[Measurement], t_s: float
+             ) -> tuple[list[Measurement], list[Measurement]]:
+    """(the measurements arrived by ``t_s`` in stamp order, those still in flight).
+
+    Stamp order (then :data:`sensors.KINDS` order) is what a receiver can
+    reproduce from the messages alone; the estimator's rewind makes any order give
+    the same estimate, this one makes it the same bit for bit."""
+    due = [m for m in pending if m.arrival_s <= t_s + 1e-12]
+    due.sort(key=lambda m: (m.stamp_s, KINDS.index(m.kind)))
+    return due, [m for m in pending if m.arrival_s > t_s + 1e-12]
 
 
 def simulate_with_sensors(
@@ -94,9 +122,7 @@ def simulate_with_sensors(
     for k in range(n):
         tk, tk1 = float(t[k]), float(t[k + 1])
         start = time.perf_counter()
-        arrived = sorted((m for m in pending if m.arrival_s <= tk + 1e-12),
-                         key=lambda m: (m.arrival_s, m.stamp_s))
-        pending = [m for m in pending if m.arrival_s > tk + 1e-12]
+        arrived, pending = arrivals(pending, tk)
         for m in arrived:
             estimator.feed(m)
         delivered += len(arrived)
@@ -107,24 +133,15 @@ def simulate_with_sensors(
         estimator.command(tk, res.command)
         kin[k] = plant.kinematics(tk, state)
         nxt = plant.step(tk, state, res.command, dt_s)
-        f0 = dynamics(tk, state, res.command, params)
-        f1 = dynamics(tk1, nxt, res.command, params)
-        s0, cmd = state.copy(), res.command
-
-        def truth(ts: float, s0=s0, nxt=nxt, f0=f0, f1=f1, cmd=cmd, tk=tk, tk1=tk1
-                  ) -> tuple[FloatArray, FloatArray]:
-            s = hermite(tk, tk1, s0, nxt, f0, f1, ts)
-            return s, dynamics(ts, s, cmd, params)[2:4]
-
-        pending.extend(sensors.sample(tk, tk1, truth))
+        pending.extend(sensors.sample(tk, tk1, step_truth(params, tk, tk1, state, nxt,
+                                                          res.command)))
         state = nxt
         states[k + 1] = state
         efforts[k], commands[k] = res.efforts, res.command
         solve[k], cost[k], iters[k] = res.solve_time_s, res.cost, res.iterations
         if progress is not None:
             progress(k + 1, n)
-    for m in sorted((m for m in pending if m.arrival_s <= float(t[n]) + 1e-12),
-                    key=lambda m: (m.arrival_s, m.stamp_s)):
+    for m in arrivals(pending, float(t[n]))[0]:
         estimator.feed(m)
     estimates[n], covs[n] = estimator.estimate(float(t[n]))
     result = SimResult(

@@ -20,8 +20,8 @@ DVL and the position fixes see it) and the bias does not.
 
 Measurements (see :mod:`sensors`): DVL velocity, absolute pressure (its model
 includes the forecast's dynamic pressure at the estimated position, so the
-waves are not taken for depth changes), IMU acceleration (model acceleration +
-bias), acoustic x fix. A measurement may arrive late (stamped earlier than the
+waves are not taken for depth changes), IMU specific force (model acceleration
++ bias + gravity), acoustic x fix. A measurement may arrive late (stamped earlier than the
 filter's time): the filter rewinds to its last checkpoint before the stamp and
 re-applies everything since, in stamp order, so latency costs no accuracy.
 """
@@ -43,6 +43,8 @@ from .waves import SeaState, WaveField
 
 FloatArray = NDArray[np.float64]
 N_STATE = 8
+#: What an accelerometer at rest reads (specific force, z up) [m/s^2].
+_GRAVITY_UP = np.array([0.0, G])
 #: Smallest measurement noise variance the filter assumes, per kind (SI units
 #: squared): ideal sensors report exact values, but an update with R = 0 makes P
 #: singular and the next one ill-conditioned.
@@ -231,7 +233,7 @@ class StationEKF:
             u = self._u(m.stamp_s, left=True)
             H[:, :] = self._acc_jacobian(s, u, m.stamp_s)
             H[0, 4] = H[1, 5] = H[0, 6] = H[1, 7] = 1.0
-            return self._acc(s, u, m.stamp_s) + s[4:6] + s[6:8], H, R
+            return self._acc(s, u, m.stamp_s) + s[4:6] + s[6:8] + _GRAVITY_UP, H, R
         # pressure: hydrostatic + the forecast's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
         bias_var = self.suite.pressure.bias_std[0] ** 2  # a constant offset, not a state

@@ -8,8 +8,9 @@ stamped when it was taken and arrives ``latency_s`` later):
 * pressure sensor: absolute pressure [Pa] = atmosphere + rho g |z| + the waves'
   dynamic pressure at the sensor (:meth:`waves.WaveField.dynamic_pressure`), which
   a real depth sensor cannot tell from a depth change;
-* IMU accelerometers: the vehicle's acceleration (ax, az) [m/s^2] (gravity
-  removed; the 2-D model has no attitude);
+* IMU accelerometers: the specific force (ax, az + g) [m/s^2], as an
+  accelerometer reports it (REP-145: at rest it reads +g upwards; the 2-D model
+  has no attitude, so gravity stays on z);
 * USBL-like acoustic fix: the horizontal position x [m].
 
 The default figures come from instruments of this class (README, "Sensors"):
@@ -31,7 +32,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from .constants import RHO_SEA
+from .constants import NS_PER_S, RHO_SEA, G, ns_from_seconds, seconds_from_ns
 from .waves import WaveField
 
 FloatArray = NDArray[np.float64]
@@ -39,6 +40,8 @@ FloatArray = NDArray[np.float64]
 #: Standard atmosphere at the surface [Pa].
 P_ATM_PA = 101_325.0
 KINDS = ("dvl", "pressure", "imu", "usbl")
+#: Names of the suites (:meth:`SensorSuite.named`).
+SUITES = ("realistic", "ideal")
 
 
 @dataclass(frozen=True)
@@ -102,6 +105,13 @@ class SensorSuite:
         base = cls()
         return cls(*(clean(getattr(base, k)) for k in KINDS))
 
+    @classmethod
+    def named(cls, name: str) -> SensorSuite:
+        """``"realistic"`` (the datasheet figures) or ``"ideal"``."""
+        if name not in SUITES:
+            raise ValueError(f"sensors must be one of {', '.join(SUITES)}, got {name!r}")
+        return cls.ideal() if name == "ideal" else cls()
+
     def spec(self, kind: str) -> SensorSpec:
         return getattr(self, kind)
 
@@ -155,21 +165,22 @@ class SensorSimulator:
             p_d = float(self.wave_field.dynamic_pressure(state[0], state[1], t, self.rho_kg_m3))
             g = self.wave_field.g
             return np.array([self.p_atm_pa - self.rho_kg_m3 * g * state[1] + p_d])
-        if kind == "imu":
-            return np.asarray(acc, dtype=float).copy()
+        if kind == "imu":  # specific force, gravity included (REP-145: z up reads +g at rest)
+            return np.asarray(acc, dtype=float) + np.array([0.0, G])
         return state[:1].copy()  # usbl
 
     def sample(self, t0_s: float, t1_s: float, truth: Truth) -> list[Measurement]:
         """Every measurement taken in (t0_s, t1_s], in stamp order."""
         out = []
+        t0_ns, t1_ns = ns_from_seconds(t0_s), ns_from_seconds(t1_s)
         for kind in KINDS:
             spec = self.suite.spec(kind)
-            period = 1.0 / spec.rate_hz
-            first = math.floor(t0_s / period + 1e-9) + 1
-            last = math.floor(t1_s / period + 1e-9)
+            # whole nanoseconds, as a message stamp holds them: a stamp read back
+            # from a message is the very float the simulator used
+            period_ns = round(NS_PER_S / spec.rate_hz)
             std = np.asarray(spec.noise_std)
-            for i in range(first, last + 1):
-                t = i * period
+            for i in range(t0_ns // period_ns + 1, t1_ns // period_ns + 1):
+                t = seconds_from_ns(i * period_ns)
                 state, acc = truth(t)
                 value = self._ideal(kind, t, state, acc) + self.bias[kind] + \
                     std * self._rng.standard_normal(std.size)
