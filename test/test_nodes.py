@@ -32,6 +32,13 @@ EXPECTED = {
                 {"/odom": "nav_msgs/msg/Odometry"}),
     "drift_node": ({"/thrusters/cmd": F64, "/controller/status": F64},
                    {"/odom": "nav_msgs/msg/Odometry"}),
+    "state_estimator_node": (
+        {"/odom": "nav_msgs/msg/Odometry"},
+        {"/sensors/dvl": "geometry_msgs/msg/TwistWithCovarianceStamped",
+         "/sensors/pressure": "sensor_msgs/msg/FluidPressure",
+         "/sensors/imu": "sensor_msgs/msg/Imu",
+         "/sensors/position": "geometry_msgs/msg/PoseWithCovarianceStamped",
+         "/thrusters/cmd": F64, "/wave/spectrum": F64, "/lockstep/step": F64}),
 }
 
 
@@ -71,6 +78,41 @@ def test_node_advertises_documented_topics_and_stops_on_sigint(procs: Procs, pro
     assert "Traceback" not in log_text(proc)
 
 
+def test_plant_with_sensors_publishes_the_instruments_and_keeps_the_truth_on_sim(procs, probe):
+    proc, node = _unique(procs, "plant_node", "-p", "sensors:=realistic")
+    pubs = {"/sensors/dvl": "geometry_msgs/msg/TwistWithCovarianceStamped",
+            "/sensors/pressure": "sensor_msgs/msg/FluidPressure",
+            "/sensors/imu": "sensor_msgs/msg/Imu",
+            "/sensors/position": "geometry_msgs/msg/PoseWithCovarianceStamped",
+            "/sim/ground_truth": "nav_msgs/msg/Odometry", "/lockstep/step": F64}
+    assert wait_until(lambda: pubs.items() <= _graph(probe, node, "pub").items(), 20), \
+        f"{_graph(probe, node, 'pub')}\n{log_text(proc)}"
+    assert "/odom" not in _graph(probe, node, "pub")  # odometry is the estimator's
+    assert Procs.stop(proc) == 0, log_text(proc)
+
+
+def test_sensor_messages_carry_what_was_measured():
+    from wave_mpc_ros.core.sensors import KINDS, Measurement
+    from wave_mpc_ros.nodes import interfaces as itf
+
+    for kind in KINDS:
+        n = 1 if kind in ("pressure", "usbl") else 2
+        m = Measurement(kind, 12.34, 12.34, np.array([1.5, -2.25][:n]) + (1e5 if
+                        kind == "pressure" else 0.0), np.array([4e-4, 9e-4][:n]))
+        back = itf.msg_to_measurement(kind, itf.measurement_to_msg(m))
+        assert (back.kind, back.stamp_s) == (kind, 12.34)
+        np.testing.assert_array_equal(back.value, m.value)
+        np.testing.assert_array_equal(back.noise_var, m.noise_var)
+    bad = itf.measurement_to_msg(Measurement("dvl", 1.0, 1.0, np.array([np.nan, 0.0]),
+                                             np.zeros(2)))
+    with pytest.raises(itf.MessageError, match="non-finite"):
+        itf.msg_to_measurement("dvl", bad)
+    cov = np.diag([0.01, 0.02, 0.03, 0.04])
+    cov[0, 1] = cov[1, 0] = 0.005
+    odom = itf.state_to_odom(1.0, np.array([0.1, -15.0, 0.2, 0.0]), cov)
+    np.testing.assert_array_equal(itf.odom_covariance(odom), cov)
+
+
 def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, probe, tmp_path):
     proc, node = _unique(procs, "recorder_node", "-p", f"output_dir:={tmp_path}", "-p",
                          "bag_name:=b")
@@ -91,6 +133,11 @@ def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, pr
      "/no/such/sea.yaml: no such file"),
     ("wave_spectrum_node", ["-p", "noise_height_m:=-0.1"], "noise_height_m"),
     ("recorder_node", ["-p", "chunk_bytes:=10"], "chunk_bytes"),
+    ("plant_node", ["-p", "sensors:=perfect"], "sensors: 'perfect' is not one of"),
+    ("plant_node", ["-p", "sensors:=ideal", "-p", "physics:=paper"], "sensors need physics"),
+    ("state_estimator_node", ["-p", "model_drag_error:=-1.0"], "model_drag_error"),
+    ("state_estimator_node", ["-p", "sensors:=perfect"], "sensors: 'perfect' is not one of"),
+    ("mpc_node", ["-p", "model_added_mass_error:=20.0"], "model_added_mass_error"),
 ])
 def test_out_of_range_parameters_are_rejected(procs, name, args, message):
     proc = procs.node(name, *args)

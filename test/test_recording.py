@@ -241,6 +241,25 @@ def test_plan_takes_the_controller_from_the_params_file(tmp_path):
     assert p.nodes == ["wave_spectrum_node", "pd_node", "plant_node"]
 
 
+def test_plan_with_sensors_starts_the_estimator_in_the_plants_mode(tmp_path):
+    p = stack.plan("mpc_sensors", mode="realtime", bag_dir=tmp_path, bag_stamp="X")
+    assert p.nodes == ["recorder_node", "wave_spectrum_node", "state_estimator_node",
+                       "mpc_node", "plant_node"]
+    entry = {n: p.params[n]["ros__parameters"] for n in p.params if n != "/**"}
+    assert entry["plant_node"]["sensors"] == "realistic"
+    assert entry["state_estimator_node"]["mode"] == "realtime"
+    assert entry["state_estimator_node"]["wait_for_nodes"] == ["recorder_node"]
+    assert stack.plan("pd_sensors", record=False).nodes == [
+        "wave_spectrum_node", "state_estimator_node", "pd_node", "plant_node"]
+
+
+def test_plan_refuses_an_estimator_without_sensors(tmp_path):
+    f = tmp_path / "mine.yaml"
+    f.write_text(yaml.safe_dump({"state_estimator_node": {"ros__parameters": {}}}))
+    with pytest.raises(InputError, match="plant_node has sensors off"):
+        stack.plan("mpc", f)
+
+
 @pytest.mark.parametrize(("kwargs", "message"), [
     ({"mode": "fast"}, "mode must be one of lockstep, realtime"),
     ({"duration_s": -1.0}, "duration must be >= 0"),
@@ -317,6 +336,14 @@ def test_launch_file_starts_what_the_plan_says(monkeypatch, tmp_path):
     handler = next(a for a in actions if type(a).__name__ == "RegisterEventHandler")
     assert handler.args[0].kwargs["target_action"] is nodes[-1]  # the plant ends the run
     assert nodes[-1].kwargs["name"] == "plant_node"
+
+
+def test_launch_file_starts_the_estimator_with_sensors(monkeypatch, tmp_path):
+    _, actions = _launch(monkeypatch, scenario="mpc_sensors", bag_dir=str(tmp_path),
+                         bag_name="run")
+    names = [a.kwargs["name"] for a in actions if type(a).__name__ == "Node"]
+    assert names == stack.plan("mpc_sensors", bag_dir=tmp_path, bag_name="run").nodes
+    assert "state_estimator_node" in names
 
 
 def test_launch_file_without_recording_and_with_a_bad_scenario(monkeypatch, tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -17,8 +18,18 @@ from conftest import REPO, need_shared, wait_until
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from wave_mpc_ros.bags import bag_topics, decoded, message_definition, run_from_bag
+from wave_mpc_ros.bags import (
+    bag_topics,
+    decoded,
+    estimates_from_bag,
+    message_definition,
+    run_from_bag,
+)
+from wave_mpc_ros.core.closed_loop import simulate_with_sensors
+from wave_mpc_ros.core.estimator import StationEKF
+from wave_mpc_ros.core.plants import LwtPlant
 from wave_mpc_ros.core.scenario import make_controller, make_plant
+from wave_mpc_ros.core.sensors import SensorSuite
 from wave_mpc_ros.core.simulation import simulate
 
 rclpy = pytest.importorskip("rclpy")
@@ -98,6 +109,71 @@ def test_mpc_stack_equals_the_core_simulation_exactly(tmp_path, table2, scenario
     np.testing.assert_array_equal(run.state, ref.state)
     assert np.all(run.iterations[:15] == ref.iterations)
     assert "/mpc/predicted_path" in bag_topics(bag)
+
+
+def test_the_chain_through_sensors_and_estimator_equals_the_core_loop_exactly(tmp_path, table2):
+    # 4 s: USBL fixes (0.5 s late) arrive after later IMU samples, so the estimator's
+    # rewind runs; the lockstep barrier makes the processes see what the core loop sees.
+    bag, out = bringup(tmp_path, "mpc_sensors", 4.0, "--set", "mpc_node:time_budget_s:=0.0")
+    run = run_from_bag(bag)
+    assert run.meta["state_topic"] == "/sim/ground_truth"
+    _, estimate, truth = estimates_from_bag(bag)
+    ref = simulate_with_sensors(make_controller("mpc"), LwtPlant(table2),
+                                StationEKF(SensorSuite()), duration_s=4.0, seed=1)
+    np.testing.assert_array_equal(run.state, ref.result.state)
+    np.testing.assert_array_equal(truth, ref.result.state)
+    np.testing.assert_array_equal(estimate, ref.estimate)
+    assert np.abs(estimate - truth)[1:, 0].min() > 0  # the controller saw an estimate
+    counts = {t: len(m) for t, m in decoded(bag, ["/sensors/imu", "/sensors/position"]).items()}
+    assert counts == {"/sensors/imu": 400, "/sensors/position": 3}  # 1 Hz, the 4th in flight
+    assert "estimator:" in out
+    from wave_mpc_ros.offline import rerun
+
+    # the offline re-run feeds the odometry the controller read (the estimate), not the truth
+    assert rerun(str(bag), make_controller("mpc")).max_abs_diff == 0.0
+
+
+def _subscriptions(probe, node: str) -> set[str]:
+    from rclpy._rclpy_pybind11 import NodeNameNonExistentError
+
+    rclpy.spin_once(probe, timeout_sec=0.05)
+    try:
+        return {t for t, _ in probe.get_subscriber_names_and_types_by_node(node, "/")}
+    except NodeNameNonExistentError:  # not discovered yet
+        return set()
+
+
+def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe):
+    """The ROS graph of a running chain: the truth (sim/) reaches the recorder only."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", "pd_sensors",
+         "--mode", "realtime", "--duration", "20", "--bag-dir", str(tmp_path),
+         "--bag-name", "graph", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True)
+    sensors = {"/sensors/dvl", "/sensors/pressure", "/sensors/imu", "/sensors/position"}
+    try:
+        # wait until the graph shows the whole chain, the truth's reader included (so
+        # the check below looks at a graph that can show a sim/ subscription)
+        assert wait_until(lambda: sensors <= _subscriptions(probe, "state_estimator_node")
+                          and "/odom" in _subscriptions(probe, "pd_node")
+                          and "/sim/ground_truth" in _subscriptions(probe, "recorder_node"),
+                          60), proc.poll()
+        for node in ("state_estimator_node", "pd_node"):
+            assert not {t for t in _subscriptions(probe, node) if t.startswith("/sim/")}, node
+        out, _ = proc.communicate(timeout=240)
+    finally:
+        if proc.poll() is None:  # SIGINT: the bringup stops its nodes (a kill would orphan them)
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+    assert proc.returncode == 0, out
+    run = run_from_bag(tmp_path / "graph")
+    assert run.state.shape == (101, 4)
+    error = np.hypot(run.state[:, 0], run.state[:, 1] + 15.0)
+    assert error.max() < 0.5, error.max()  # held station from the estimate, in real time
 
 
 def test_offline_rerun_reproduces_the_recorded_commands(pd_bag):

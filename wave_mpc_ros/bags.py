@@ -521,27 +521,25 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
                  controller: str = "", namespace: str = "") -> SimResult:
     """The closed-loop time series of a recorded run, every part paired by stamp.
 
-    Samples are the odometry messages, one per stamp (a republished stamp
-    counts once). Step k's command is the ``sim/applied_command`` stamped t_k
+    Samples are the true states, one per stamp (a republished stamp counts
+    once): ``sim/ground_truth`` when the bag has it (a run off the oracle, whose
+    ``odom`` is the estimator's), else ``odom``; ``meta['state_topic']`` says which.
+    Step k's command is the ``sim/applied_command`` stamped t_k
     (what the plant integrated); a bag without that topic (older bags, a real
     vehicle's) takes the k-th ``thrusters/cmd`` in order, and ``meta['pairing']``
     says so. Status rows go by their ``stamp_s``, wave states by their stamp; a
     step with none recorded holds NaN, never another step's values.
     """
     names = {t: topics.qualified(t, namespace) for t in
-             (topics.ODOM, topics.COMMAND, topics.STATUS, topics.WAVE_STATE,
-              topics.APPLIED_COMMAND)}
+             (topics.ODOM, topics.GROUND_TRUTH, topics.COMMAND, topics.STATUS,
+              topics.WAVE_STATE, topics.APPLIED_COMMAND)}
     found = decoded(path, names.values())
     msgs = {t: [m for _, m in found.get(q, [])] for t, q in names.items()}
-    odom = msgs[topics.ODOM]
-    if not odom:
+    state_topic = topics.GROUND_TRUTH if msgs[topics.GROUND_TRUTH] else topics.ODOM
+    if not msgs[state_topic]:
         raise InputError(f"the bag holds no odometry on {names[topics.ODOM]}",
                          source=bag_file(path))
-    samples: dict[int, np.ndarray] = {}
-    for m in odom:
-        ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-        p, v = m.pose.pose.position, m.twist.twist.linear
-        samples.setdefault(ns, np.array([p.x, p.z, v.x, v.z]))
+    samples = odometry_by_stamp(msgs[state_topic])
     stamps = sorted(samples)
     n = len(stamps) - 1
     state = np.array([samples[s] for s in stamps])
@@ -582,8 +580,34 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
         kinematics=wave[:n, 1:5], eta_m=wave[:, 0],
         solve_time_s=rows[:, 0], cost=rows[:, 1], iterations=rows[:, 2],
         target_xz=target_xz, dt_s=float(np.median(np.diff(stamps))) * 1e-9 if n else 0.0,
-        meta={"bag": str(bag_file(path)), "pairing": pairing},
+        meta={"bag": str(bag_file(path)), "pairing": pairing,
+              "state_topic": names[state_topic]},
     )
+
+
+def odometry_by_stamp(rows: Iterable[Any]) -> dict[int, np.ndarray]:
+    """stamp [ns] -> [x, z, vx, vz] of nav_msgs/Odometry messages (first of a stamp)."""
+    samples: dict[int, np.ndarray] = {}
+    for m in rows:
+        ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        p, v = m.pose.pose.position, m.twist.twist.linear
+        samples.setdefault(ns, np.array([p.x, p.z, v.x, v.z]))
+    return samples
+
+
+def estimates_from_bag(path: str | os.PathLike[str], namespace: str = ""
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A run off the oracle: (stamps [s] (K,), the estimator's ``odom`` (K, 4), the
+    truth ``sim/ground_truth`` (K, 4)) at the stamps both hold."""
+    odom, truth = (topics.qualified(t, namespace) for t in (topics.ODOM, topics.GROUND_TRUTH))
+    found = decoded(path, [odom, truth])
+    est, true = (odometry_by_stamp(m for _, m in found.get(q, [])) for q in (odom, truth))
+    if not true:
+        raise InputError(f"the bag holds no {truth} (not a run with sensors)",
+                         source=bag_file(path))
+    stamps = sorted(set(est) & set(true))
+    return (np.array(stamps) / 1e9, np.array([est[s] for s in stamps]).reshape(-1, 4),
+            np.array([true[s] for s in stamps]).reshape(-1, 4))
 
 
 @dataclass(frozen=True)

@@ -20,14 +20,16 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from . import topics
-from .bags import Completeness, bag_completeness, completeness, run_from_bag
+from .bags import Completeness, bag_completeness, completeness, estimates_from_bag, run_from_bag
 from .core.errors import InputError
 from .core.metrics import Metrics, compute_metrics, format_table
 from .entry import blas_environment
 from .progress import ProgressBar
 from .registry import NODES
-from .stack import SCENARIOS, StackPlan, scenario_params  # noqa: F401 - re-exported
+from .stack import ESTIMATOR, SCENARIOS, StackPlan, scenario_params  # noqa: F401 - re-exported
 
 NODE_MODULES = {name: module for name, (module, _, _) in NODES.items()}
 STOP_TIMEOUT_S = 15.0
@@ -54,6 +56,9 @@ class BringupResult:
     recording: Completeness | None = None
     #: The controller's solve time on the run's first tick [ms] (from the bag).
     first_solve_ms: float = float("nan")
+    #: With sensors: the estimator's statistics, and its RMS error against
+    #: sim/ground_truth (position [m], velocity [m/s]) from the bag.
+    estimator: dict[str, float] = field(default_factory=dict)
 
 
 def _proc_status_mb(pid: int, key: str) -> float:
@@ -157,6 +162,9 @@ class Bringup:
         plant_entry = self.plan.params.setdefault("plant_node", {}).setdefault(
             "ros__parameters", {})
         plant_entry.update({"stats_file": str(stats_file), "progress_file": str(progress_file)})
+        estimator_stats = self.bag / "logs" / "estimator_stats.json"
+        if ESTIMATOR in self.plan.nodes:
+            self.plan.params[ESTIMATOR]["ros__parameters"]["stats_file"] = str(estimator_stats)
         params = self.plan.write_params(self.logs / "params.yaml")
         if not self.quiet and self.plan.controller == "mpc_node":
             from .core.fast_mpc import COMPILE_NOTICE, kernels_cached
@@ -233,8 +241,15 @@ class Bringup:
                     first_solve_ms = 1e3 * float(series.solve_time_s[0])
             except InputError:
                 metrics = None
+        estimator: dict[str, float] = {}
+        if estimator_stats.is_file() and metrics is not None:
+            estimator = json.loads(estimator_stats.read_text())
+            _, est, true = estimates_from_bag(self.bag)
+            err = est - true
+            estimator["rms_position_m"] = float(np.sqrt(np.mean(np.sum(err[:, :2]**2, axis=1))))
+            estimator["rms_velocity_m_s"] = float(np.sqrt(np.mean(np.sum(err[:, 2:]**2, axis=1))))
         return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted, record,
-                             first_solve_ms)
+                             first_solve_ms, estimator)
 
 
 def format_result(res: BringupResult, controller: str) -> str:
@@ -249,6 +264,13 @@ def format_result(res: BringupResult, controller: str) -> str:
             f"{s['wall_time_s']:.1f} s wall (real-time factor {s['real_time_factor']:.1f}), "
             f"odometry -> command latency median {s['latency_ms_median']:.2f} ms, "
             f"p99 {s['latency_ms_p99']:.2f} ms, timeouts {s['command_timeouts']}")
+    e = res.estimator
+    if e:
+        lines.append(
+            f"estimator: RMS error vs {topics.GROUND_TRUTH} {100 * e['rms_position_m']:.1f} cm "
+            f"(position), {100 * e['rms_velocity_m_s']:.1f} cm/s (velocity); "
+            f"{e['odometry']} odometry, {e['updates']} updates, compute per odometry median "
+            f"{e['compute_ms_median']:.2f} ms, p99 {e['compute_ms_p99']:.2f} ms")
     rss = ", ".join(f"{n} {v:.0f} MB" for n, v in res.peak_rss_mb.items() if v == v)
     if rss:
         lines.append(f"peak memory: {rss}")

@@ -23,6 +23,14 @@ plant applied over the step that starts at ``stamp_s`` (what it integrated,
 after clamping or a timeout's zero thrust), so a recorded run pairs samples
 and commands by stamp, never by order.
 
+``lockstep/step`` (a lockstep plant with sensors, after each step's
+measurements): ``[stamp_s, zero_thrust_timeout, n_dvl, n_pressure, n_imu,
+n_position]``: the step's time, 1 if the plant applied zero thrust because no
+command came, and how many messages it has published on each sensor topic so
+far. The estimator answers the step once it has received that many: the
+lockstep barrier (DDS acknowledgements come only with heartbeats, 3 s apart in
+Fast DDS). It says nothing of the vehicle's state.
+
 ``controller/status``: ``[stamp_s, solve_time_s, cost, iterations, converged,
 effort_x, effort_z, error_x_m, error_z_m]`` per control tick (the error is
 target − position of the odometry the tick used; before 0.3 the first seven).
@@ -55,6 +63,8 @@ APPLIED_LABEL = "applied_command:" + ",".join(APPLIED_FIELDS)
 STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
                  "effort_z", "error_x_m", "error_z_m")
 STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
+STEP_FIELDS = ("stamp_s", "zero_thrust_timeout", "dvl", "pressure", "imu", "position")
+STEP_LABEL = "lockstep_step:" + ",".join(STEP_FIELDS)
 
 Dim = tuple[str, int, int]  # (label, size, stride)
 

@@ -1,6 +1,7 @@
 """Re-run a controller against a recorded run and report how its commands differ.
 
-For every recorded control tick the controller gets the recorded odometry and
+For every recorded control tick the controller gets the recorded odometry
+(what the live controller read: the estimator's in a run with sensors) and
 the latest spectrum recorded on ``wave/spectrum`` up to that tick's odometry
 (by log time), and its command is compared with the recorded one. For a
 lockstep recording of the same controller on a noise-free spectrum the
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layouts, topics
-from .bags import bag_file, decoded, run_from_bag
+from .bags import bag_file, decoded, odometry_by_stamp, run_from_bag
 from .core.controllers import Controller
 from .core.errors import InputError
 
@@ -49,6 +50,11 @@ def rerun(path: str, controller: Controller, namespace: str = "") -> OfflineRepo
     for t_log, m in found.get(odom_name, []):
         first_log.setdefault(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, t_log)
     log_times = [first_log[s] for s in sorted(first_log)]
+    seen = odometry_by_stamp(m for _, m in found.get(odom_name, []))
+    states = [seen[s] for s in sorted(seen)]
+    if len(states) < ticks:
+        raise InputError(f"the bag holds {len(states)} odometry samples for {ticks} commands",
+                         source=bag_file(path))
     sea_times = [t for t, _ in seas]
     controller.reset()
     current = None
@@ -59,7 +65,7 @@ def rerun(path: str, controller: Controller, namespace: str = "") -> OfflineRepo
             if seas[i][1] is not current:
                 current = seas[i][1]
                 controller.set_sea(current)
-        recomputed[k] = controller.compute(float(run.t_s[k]), run.state[k]).command
+        recomputed[k] = controller.compute(float(run.t_s[k]), states[k]).command
     diff = np.abs(recomputed - run.command[:ticks])
     return OfflineReport(ticks, float(diff.max()), float(diff.mean()), run.command[:ticks],
                          recomputed)

@@ -14,6 +14,8 @@ NODES: dict[str, tuple[str, str, str]] = {
     "pd_node": ("wave_mpc_ros.nodes.pd_node", "wave_mpc_ros.nodes.controller_node", "PDNode"),
     "drift_node": ("wave_mpc_ros.nodes.drift_node", "wave_mpc_ros.nodes.controller_node",
                    "DriftNode"),
+    "state_estimator_node": ("wave_mpc_ros.nodes.state_estimator_node",
+                             "wave_mpc_ros.nodes.state_estimator_node", "StateEstimatorNode"),
     "recorder_node": ("wave_mpc_ros.nodes.recorder_node", "wave_mpc_ros.nodes.recorder_node",
                       "RecorderNode"),
 }

@@ -26,7 +26,9 @@ from .registry import CONTROLLER_NODES
 
 #: Scenario -> the controller node its params file configures.
 SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
-             "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node"}
+             "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node",
+             "mpc_sensors": "mpc_node", "pd_sensors": "pd_node"}
+ESTIMATOR = "state_estimator_node"
 CONTROLLERS = CONTROLLER_NODES
 MODES = ("lockstep", "realtime")
 DEFAULT_BAG_DIR = Path("bags")
@@ -110,8 +112,6 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
         raise InputError(f"duration must be >= 0 s, got {duration_s}", field="duration")
     controller = controller_of(source, SCENARIOS.get(scenario, "mpc_node"))
     data = read_params(source)
-    nodes = (["recorder_node"] if record else []) + ["wave_spectrum_node", controller,
-                                                     "plant_node"]
 
     def entry(node: str) -> dict[str, Any]:
         return data.setdefault(node, {}).setdefault("ros__parameters", {})
@@ -120,6 +120,18 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
         entry(node).update(dict(assignment(a) for a in items))
     if mode:
         entry("plant_node")["mode"] = mode
+    # With sensors on, the controllers read the estimator's odometry (same mode as the
+    # plant: a lockstep estimator answers each step's /clock).
+    sensors = str(entry("plant_node").get("sensors", "off")) != "off"
+    estimator = [ESTIMATOR] if sensors else []
+    if sensors:
+        entry(ESTIMATOR)["mode"] = entry("plant_node").get("mode", "lockstep")
+        entry(ESTIMATOR).setdefault("sensors", entry("plant_node")["sensors"])
+    elif ESTIMATOR in data:
+        raise InputError(f"configures {ESTIMATOR} but plant_node has sensors off "
+                         "(set plant_node's sensors: realistic or ideal)", source=source)
+    nodes = (["recorder_node"] if record else []) + ["wave_spectrum_node", *estimator,
+                                                     controller, "plant_node"]
     if duration_s is not None:
         entry("plant_node")["duration_s"] = float(duration_s)
     bag = None
@@ -130,7 +142,7 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
             bag_name = f"{scenario}_{bag_stamp or datetime.now(UTC).strftime('%Y%m%d_%H%M%S')}"
         bag = Path(bag_dir) / bag_name
         entry("recorder_node").update({"output_dir": str(bag.parent), "bag_name": bag.name})
-        for node in (controller, "plant_node"):
+        for node in (*estimator, controller, "plant_node"):
             waits = list(entry(node).get("wait_for_nodes") or [])
             entry(node)["wait_for_nodes"] = waits + [n for n in ["recorder_node"]
                                                      if n not in waits]

@@ -18,11 +18,25 @@ CONTROLLER_MARKERS = "controller/markers"
 STATUS = "controller/status"
 PATH = "mpc/predicted_path"
 DIAGNOSTICS = "/diagnostics"
+#: The simulated instruments (plant_node with ``sensors`` on), as a real driver names them.
+DVL = "sensors/dvl"
+PRESSURE = "sensors/pressure"
+IMU = "sensors/imu"
+POSITION = "sensors/position"
+SENSORS = (DVL, PRESSURE, IMU, POSITION)
+#: A lockstep plant with sensors: each step's time and sensor message counts
+#: (:mod:`layouts`), the estimator's barrier; no state.
+STEP = "lockstep/step"
+#: The plant's exact state when the controllers read the estimator's ``odom``.
+GROUND_TRUTH = "sim/ground_truth"
+#: Topics under this prefix are the simulator's truth: for metrics and recording
+#: only, never read by a controller or the estimator (a test checks the graph).
+TRUTH_PREFIX = "sim/"
 
 #: The stack's streams: recorded from their first sample (a lockstep run waits
 #: for the recorder), so every sample sent is expected in the bag.
 STREAMS = (COMMAND, ODOM, CLOCK, WAVE_STATE, APPLIED_COMMAND, STATUS, PATH, DIAGNOSTICS,
-           SIM_MARKERS, CONTROLLER_MARKERS)
+           SIM_MARKERS, CONTROLLER_MARKERS, *SENSORS, GROUND_TRUTH, STEP)
 
 
 def is_stream(name: str) -> bool:

@@ -64,6 +64,7 @@ from .params import (
     declare_choice,
     declare_float,
     declare_int,
+    declare_model,
     declare_strings,
     reject,
 )
@@ -382,6 +383,10 @@ class MPCNode(ControllerNode):
                                 "fast MPC: one Gauss-Newton step per tick (real-time iteration)")
         self.substeps = declare_int(self, "substeps", RK4_SUBSTEPS, 1, 100,
                                     "fast MPC's RK4 sub-steps per step (the plant's)")
+        self.model = declare_model(self)
+        if self.physics == "paper" and self.model != TABLE_I:
+            raise ParameterError("model_*_error needs physics:=default (the paper's model "
+                                 "has its own constants)")
         reason = self._horizon_reason(self.horizon_s)
         if reason:
             raise ParameterError(f"parameter horizon_s: {reason}")
@@ -403,12 +408,12 @@ class MPCNode(ControllerNode):
 
     def make_controller(self) -> Controller:
         if self.algorithm == "fast":
-            return FastMPC(TABLE_I, horizon_s=self.horizon_s, dt_s=self.period,
+            return FastMPC(self.model, horizon_s=self.horizon_s, dt_s=self.period,
                            target_xz=self.target, substeps=int(self.substeps),
                            input_weight=self.input_weight,
                            max_iterations=int(self.max_iterations),
                            time_budget_s=self.time_budget_s or None, rti=self.rti)
-        model = PaperStepModel() if self.physics == "paper" else LwtStepModel(TABLE_I)
+        model = PaperStepModel() if self.physics == "paper" else LwtStepModel(self.model)
         return PaperMPC(model, horizon_s=self.horizon_s, dt_s=self.period,
                         target_xz=self.target, tolerance=self.tolerance,
                         max_iterations=int(self.max_iterations), input_weight=self.input_weight,

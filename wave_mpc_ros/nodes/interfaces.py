@@ -18,6 +18,12 @@ topic                      type                                QoS (publisher)
 ``/diagnostics``           diagnostic_msgs/DiagnosticArray     reliable, volatile, keep all
 ``sim/markers``            visualization_msgs/MarkerArray      reliable, volatile, keep all
 ``controller/markers``     visualization_msgs/MarkerArray      reliable, volatile, keep all
+``sensors/dvl``            geometry_msgs/TwistWithCovarianceStamped  reliable, keep all
+``sensors/pressure``       sensor_msgs/FluidPressure           reliable, volatile, keep all
+``sensors/imu``            sensor_msgs/Imu                     reliable, volatile, keep all
+``sensors/position``       geometry_msgs/PoseWithCovarianceStamped   reliable, keep all
+``sim/ground_truth``       nav_msgs/Odometry                   reliable, volatile, keep all
+``lockstep/step``          std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
 =========================  ==================================  ===========================
 
 Controllers and the plant subscribe with depth 10 (they want the latest); the
@@ -25,6 +31,16 @@ recorder subscribes to every stream with KEEP_ALL (it wants every sample).
 
 Odometry: frame ``world`` (REP-103, z up), child ``base_link``; the vehicle keeps
 its heading, so the twist (child frame) equals the world velocity.
+
+Sensors (plant_node with ``sensors`` on; what a real driver publishes): each
+header stamp is when the sample was taken, the message goes out when it
+arrives (latency). DVL: bottom-track velocity in ``base_link`` (linear x, z;
+y = 0 in the 2-D model) with the instrument's variance on the diagonal, the
+unmeasured angular rates with variance :data:`UNMEASURED_VAR`. Pressure:
+absolute pressure [Pa] and its variance. IMU: specific force in ``base_link``
+(REP-145: z up reads +g at rest), ``orientation_covariance[0] = -1`` and
+``angular_velocity_covariance[0] = -1`` (not provided). Position: the acoustic
+fix of x in ``world`` (y = 0), z not measured (:data:`UNMEASURED_VAR`).
 """
 
 from __future__ import annotations
@@ -32,17 +48,24 @@ from __future__ import annotations
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Point, PoseStamped
+from geometry_msgs.msg import (
+    Point,
+    PoseStamped,
+    PoseWithCovarianceStamped,
+    TwistWithCovarianceStamped,
+)
 from nav_msgs.msg import Odometry, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import FluidPressure, Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .. import layouts, topics
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
+from ..core.sensors import Measurement
 from ..core.waves import SeaState
-from ..layouts import MessageError  # noqa: F401 - re-exported for the nodes
+from ..layouts import MessageError
 
 TOPIC_SPECTRUM = topics.SPECTRUM
 TOPIC_SPECTRUM_TRUTH = topics.SPECTRUM_TRUTH
@@ -56,6 +79,18 @@ TOPIC_PATH = topics.PATH
 TOPIC_DIAGNOSTICS = topics.DIAGNOSTICS
 TOPIC_SIM_MARKERS = topics.SIM_MARKERS
 TOPIC_CONTROLLER_MARKERS = topics.CONTROLLER_MARKERS
+TOPIC_GROUND_TRUTH = topics.GROUND_TRUTH
+TOPIC_STEP = topics.STEP
+#: sensor kind (core.sensors.KINDS) -> (topic, message type)
+SENSOR_TOPICS: dict[str, tuple[str, type]] = {
+    "dvl": (topics.DVL, TwistWithCovarianceStamped),
+    "pressure": (topics.PRESSURE, FluidPressure),
+    "imu": (topics.IMU, Imu),
+    "usbl": (topics.POSITION, PoseWithCovarianceStamped),
+}
+#: Variance of a component an instrument does not measure (ROS has no flag for it
+#: in TwistWithCovariance/PoseWithCovariance; robot_localization's convention).
+UNMEASURED_VAR = 1e6
 
 WORLD_FRAME = "world"
 BODY_FRAME = "base_link"
@@ -122,10 +157,14 @@ def command_to_msg(command: np.ndarray) -> Float64MultiArray:
 # ------------------------------------------------------------------ odometry
 
 
-def state_to_odom(t_s: float, state: np.ndarray) -> Odometry:
+def state_to_odom(t_s: float, state: np.ndarray,
+                  covariance: np.ndarray | None = None) -> Odometry:
     """nav_msgs/Odometry for state [x, z, vx, vz] at sim time ``t_s`` (REP-103, z up).
 
     The vehicle keeps its heading, so the twist (child frame) equals the world velocity.
+    ``covariance`` (4, 4) of the state (an estimate's) fills the x/z blocks of the pose
+    and twist covariances; y and the rotations, which the 2-D model does not estimate,
+    get :data:`UNMEASURED_VAR`. Without it the covariances stay zero (the exact state).
     """
     msg = Odometry()
     msg.header.stamp = seconds_to_time(t_s)
@@ -136,7 +175,23 @@ def state_to_odom(t_s: float, state: np.ndarray) -> Odometry:
     msg.pose.pose.orientation.w = 1.0
     msg.twist.twist.linear.x = float(state[2])
     msg.twist.twist.linear.z = float(state[3])
+    if covariance is not None:
+        c = np.asarray(covariance, dtype=float)
+        for block, field in ((slice(0, 2), msg.pose), (slice(2, 4), msg.twist)):
+            full = np.diag([0.0, UNMEASURED_VAR, 0.0, UNMEASURED_VAR, UNMEASURED_VAR,
+                            UNMEASURED_VAR])
+            full[np.ix_([0, 2], [0, 2])] = c[block, block]
+            field.covariance = full.ravel().tolist()
     return msg
+
+
+def odom_covariance(msg: Odometry) -> np.ndarray:
+    """The (4, 4) covariance of [x, z, vx, vz] in an odometry message."""
+    out = np.zeros((4, 4))
+    for block, field in ((slice(0, 2), msg.pose), (slice(2, 4), msg.twist)):
+        full = np.asarray(field.covariance, dtype=float).reshape(6, 6)
+        out[block, block] = full[np.ix_([0, 2], [0, 2])]
+    return out
 
 
 def odom_to_state(msg: Odometry) -> tuple[float, np.ndarray]:
@@ -152,12 +207,93 @@ def state_is_valid(state: np.ndarray, depth_m: float | None = None) -> bool:
     return depth_m is None or (-depth_m <= state[1] <= 0.0)
 
 
+# ------------------------------------------------------------------ sensors
+
+
+def measurement_to_msg(m: Measurement) -> object:
+    """The message a driver of ``m.kind`` publishes for ``m`` (see the module docstring)."""
+    stamp = seconds_to_time(m.stamp_s)
+    v, var = [float(a) for a in m.value], [float(a) for a in m.noise_var]
+    if m.kind == "dvl":
+        msg = TwistWithCovarianceStamped()
+        msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
+        msg.twist.twist.linear.x, msg.twist.twist.linear.z = v
+        cov = np.zeros((6, 6))
+        cov[0, 0], cov[1, 1], cov[2, 2] = var[0], var[0], var[1]
+        cov[3, 3] = cov[4, 4] = cov[5, 5] = UNMEASURED_VAR
+        msg.twist.covariance = cov.ravel().tolist()
+        return msg
+    if m.kind == "pressure":
+        msg = FluidPressure(fluid_pressure=v[0], variance=var[0])
+        msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
+        return msg
+    if m.kind == "imu":
+        msg = Imu()
+        msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
+        msg.orientation_covariance[0] = -1.0
+        msg.angular_velocity_covariance[0] = -1.0
+        msg.linear_acceleration.x, msg.linear_acceleration.z = v
+        msg.linear_acceleration_covariance = [var[0], 0.0, 0.0, 0.0, var[0], 0.0,
+                                              0.0, 0.0, var[1]]
+        return msg
+    if m.kind == "usbl":
+        msg = PoseWithCovarianceStamped()
+        msg.header.stamp, msg.header.frame_id = stamp, WORLD_FRAME
+        msg.pose.pose.position.x = v[0]
+        msg.pose.pose.orientation.w = 1.0
+        cov = np.zeros((6, 6))
+        cov[0, 0] = cov[1, 1] = var[0]
+        cov[2, 2] = cov[3, 3] = cov[4, 4] = cov[5, 5] = UNMEASURED_VAR
+        msg.pose.covariance = cov.ravel().tolist()
+        return msg
+    raise ValueError(f"unknown sensor kind {m.kind!r}")
+
+
+def msg_to_measurement(kind: str, msg: object) -> Measurement:
+    """A sensor message as the estimator's :class:`Measurement` (arrival unknown:
+    the stamp); a non-finite value or a negative variance is a :class:`MessageError`."""
+    stamp = time_to_seconds(msg.header.stamp)  # type: ignore[attr-defined]
+    if kind == "dvl":
+        lin, cov = msg.twist.twist.linear, msg.twist.covariance  # type: ignore[attr-defined]
+        value, var = [lin.x, lin.z], [cov[0], cov[14]]
+    elif kind == "pressure":
+        value, var = [msg.fluid_pressure], [msg.variance]  # type: ignore[attr-defined]
+    elif kind == "imu":
+        a, cov = msg.linear_acceleration, msg.linear_acceleration_covariance  # type: ignore[attr-defined]
+        value, var = [a.x, a.z], [cov[0], cov[8]]
+    elif kind == "usbl":
+        value, var = [msg.pose.pose.position.x], [msg.pose.covariance[0]]  # type: ignore[attr-defined]
+    else:
+        raise ValueError(f"unknown sensor kind {kind!r}")
+    value_a, var_a = np.array(value, dtype=float), np.array(var, dtype=float)
+    if not (np.all(np.isfinite(value_a)) and np.all(np.isfinite(var_a)) and np.all(var_a >= 0)):
+        raise MessageError(f"{kind}: non-finite value or negative variance")
+    return Measurement(kind, stamp, stamp, value_a, var_a)
+
+
 # ------------------------------------------------------------------ diagnostics
 
 
 def wave_state_to_msg(stamp_s: float, eta_m: float,
                       kin: tuple[float, float, float, float]) -> Float64MultiArray:
     return _labelled([stamp_s, eta_m, *kin], layouts.WAVE_STATE_LABEL)
+
+
+def step_to_msg(stamp_s: float, zero_thrust_timeout: bool,
+                counts: dict[str, int]) -> Float64MultiArray:
+    """The lockstep barrier (:mod:`layouts`); ``counts``: kind -> messages published."""
+    return _labelled([stamp_s, float(zero_thrust_timeout),
+                      *(float(counts[k]) for k in SENSOR_TOPICS)], layouts.STEP_LABEL)
+
+
+def msg_to_step(msg: Float64MultiArray) -> tuple[float, bool, dict[str, int]]:
+    """(stamp [s], zero thrust by timeout, kind -> messages published) of a step message."""
+    data = list(msg.data)
+    if len(data) != len(layouts.STEP_FIELDS) or not all(np.isfinite(data)):
+        raise MessageError(f"expected {len(layouts.STEP_FIELDS)} finite values "
+                           f"({layouts.STEP_LABEL})")
+    return data[0], bool(data[1]), {k: int(v) for k, v in zip(SENSOR_TOPICS, data[2:],
+                                                              strict=True)}
 
 
 def applied_to_msg(stamp_s: float, command: np.ndarray) -> Float64MultiArray:
@@ -252,4 +388,7 @@ def documented_topics() -> dict[str, tuple[type, QoSProfile]]:
         TOPIC_DIAGNOSTICS: (DiagnosticArray, QOS_STREAM),
         TOPIC_SIM_MARKERS: (MarkerArray, QOS_STREAM),
         TOPIC_CONTROLLER_MARKERS: (MarkerArray, QOS_STREAM),
+        TOPIC_GROUND_TRUTH: (Odometry, QOS_STREAM),
+        TOPIC_STEP: (Float64MultiArray, QOS_STREAM),
+        **{topic: (cls, QOS_STREAM) for topic, cls in SENSOR_TOPICS.values()},
     }

@@ -21,6 +21,8 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ..core.vehicle import TABLE_I, VehicleParams
+
 
 class ParameterError(ValueError):
     """A parameter value the node cannot run with."""
@@ -89,3 +91,16 @@ def accept() -> SetParametersResult:
 
 def values(params: Sequence[Parameter[Any]]) -> dict[str, Any]:
     return {p.name: p.value for p in params}
+
+
+def declare_model(node: Node) -> VehicleParams:
+    """The vehicle a node predicts with: Table I wrong by the declared fractions
+    (``model_*_error``, e.g. -0.2 = 20 % low), never the plant's own parameters."""
+    errors = {kind: declare_float(node, f"model_{kind}_error", 0.0, -0.9, 10.0,
+                                  f"{what} of the prediction model, as a fraction of the "
+                                  "plant's (0 = exact)")
+              for kind, what in (("added_mass", "added-mass error"),
+                                 ("drag", "drag-coefficient error"),
+                                 ("thrust", "thrust-per-command error"),
+                                 ("dry_mass", "dry-mass error"))}
+    return TABLE_I.with_model_error(**errors)

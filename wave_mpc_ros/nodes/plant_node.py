@@ -5,6 +5,18 @@ Subscribes to ``thrusters/cmd`` (six commands in [-1, 1]) and the true sea on
 ``sim/applied_command`` (what it integrated, stamped) and ``/clock``, all
 KEEP_ALL: a slow recorder slows a lockstep run down, it never loses a sample.
 
+``sensors`` (``realistic`` or ``ideal``, default ``off``): the vehicle's
+instruments instead of its exact state. The plant then publishes the exact
+state on ``sim/ground_truth`` (metrics and recording only) and no ``odom``
+(the state estimator's), and the DVL, pressure, IMU and position messages
+(:mod:`core.sensors`, seeded by ``sensor_seed``) when each arrives: a sample
+taken inside a step and delivered ``latency`` later goes out with the first
+step at or after its arrival, stamped when it was taken. In lockstep each
+step ends with ``lockstep/step`` (its time and how many messages each sensor
+topic has carried): the estimator answers it once it has them all, so it
+sees the same measurements, in the same order, as
+:func:`core.closed_loop.simulate_with_sensors`.
+
 ``mode=lockstep``: the plant publishes odometry for step k and advances only
 when the next command arrives (the first command received after that
 odometry is step k's), so a run is as fast as the controller and
@@ -39,6 +51,7 @@ from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from ..core.atomic import write_text_atomic
+from ..core.closed_loop import arrivals, step_truth
 from ..core.constants import (
     CONTROL_DT_S,
     DURATION_S,
@@ -48,9 +61,11 @@ from ..core.constants import (
     seconds_from_ns,
 )
 from ..core.plants import LwtPlant, PaperPlant, Plant
+from ..core.sensors import SUITES, Measurement, SensorSimulator, SensorSuite
 from ..core.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
+    ParameterError,
     declare_bool,
     declare_choice,
     declare_float,
@@ -102,7 +117,17 @@ class PlantNode(StackNode):
         self.wait_for = declare_strings(
             self, "wait_for_nodes", [],
             "start only when these nodes subscribe to every topic the plant publishes")
-        self.ack_timeout_s = 2.0
+        self.sensors = declare_choice(
+            self, "sensors", "off", ("off", *SUITES),
+            "off: publish the exact state on odom; realistic/ideal: publish the "
+            "instruments on sensors/* and the exact state on sim/ground_truth only",
+            read_only=True)
+        self.sensor_seed = declare_int(self, "sensor_seed", 1, 0, 2**31 - 1,
+                                       "seed of the sensors' noise and biases", read_only=True)
+        if self.sensors != "off" and physics == "paper":
+            raise ParameterError("sensors need physics:=default (the paper's simulator "
+                                 "has no sensor model)")
+        self.ack_timeout_s = 4.0
         self.waited_since = time.monotonic()
         self.physics, self.integrator, self.substeps = physics, integrator, substeps
         self.t0_ns, self.dt_ns = ns_from_seconds(self.t0), ns_from_seconds(self.dt)
@@ -126,7 +151,20 @@ class PlantNode(StackNode):
         self.started = False
         self.clock_running = False  # realtime: sim time runs from the first command
 
-        self.pub_odom = self.create_publisher(Odometry, itf.TOPIC_ODOM, itf.QOS_STREAM)
+        # With sensors the exact state is the simulator's truth, not the vehicle's odometry.
+        self.pub_odom = self.create_publisher(
+            Odometry, itf.TOPIC_ODOM if self.sensors == "off" else itf.TOPIC_GROUND_TRUTH,
+            itf.QOS_STREAM)
+        self.pub_sensors = {} if self.sensors == "off" else {
+            kind: self.create_publisher(cls, topic, itf.QOS_STREAM)
+            for kind, (topic, cls) in itf.SENSOR_TOPICS.items()}
+        self.sensor_sim: SensorSimulator | None = None
+        self.in_flight: list[Measurement] = []
+        self.sensor_counts = {kind: 0 for kind in self.pub_sensors}
+        self.zero_by_timeout = False  # the step just taken had no command
+        self.pub_step = (self.create_publisher(Float64MultiArray, itf.TOPIC_STEP,
+                                               itf.QOS_STREAM)
+                         if self.pub_sensors and self.mode == "lockstep" else None)
         self.pub_clock = self.create_publisher(ClockMsg, itf.TOPIC_CLOCK, itf.QOS_STREAM)
         self.pub_wave = self.create_publisher(Float64MultiArray, itf.TOPIC_WAVE_STATE,
                                               itf.QOS_STREAM)
@@ -135,7 +173,8 @@ class PlantNode(StackNode):
         self.pub_markers = self.create_publisher(MarkerArray, itf.TOPIC_SIM_MARKERS,
                                                  itf.QOS_STREAM)
         self.outputs = (self.pub_odom, self.pub_clock, self.pub_wave, self.pub_applied,
-                        self.pub_markers)
+                        self.pub_markers, *self.pub_sensors.values(),
+                        *([self.pub_step] if self.pub_step else []))
         self.surface_dx = np.linspace(-itf.SURFACE_HALF_SPAN_M, itf.SURFACE_HALF_SPAN_M,
                                       itf.SURFACE_POINTS)
         self.published = {pub.topic_name: 0 for pub in self.outputs}
@@ -169,6 +208,9 @@ class PlantNode(StackNode):
                                   substeps=self.substeps, froude_krylov=self.fk,
                                   convective_acceleration=self.conv)
         self.plant.reset()
+        if self.sensors != "off":
+            self.sensor_sim = SensorSimulator(SensorSuite.named(self.sensors), self.plant.field,
+                                              seed=self.sensor_seed)
         self.get_logger().info(f"sea received: {sea.n_components} components, "
                                f"depth {sea.depth_m:g} m")
 
@@ -217,11 +259,20 @@ class PlantNode(StackNode):
         self.dropped += 1
         self.get_logger().error(f"{pub.topic_name}: sample at t = {self.t:.2f} s not published")
 
+    def _publish_sensors(self, t: float) -> None:
+        """The measurements arrived by ``t``, in stamp order."""
+        due, self.in_flight = arrivals(self.in_flight, t)
+        for m in due:
+            self._publish(self.pub_sensors[m.kind], itf.measurement_to_msg(m))
+            self.sensor_counts[m.kind] += 1
+
     def _publish_sample(self) -> None:
         assert self.plant is not None
         t = self.t
         kin = self.plant.kinematics(t, self.state)
         eta = float(self.plant.field.eta(self.state[0], t))
+        if self.pub_sensors:
+            self._publish_sensors(t)
         self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(t)))
         self._publish(self.pub_odom, itf.state_to_odom(t, self.state))
         self._publish(self.pub_wave, itf.wave_state_to_msg(t, eta, kin))
@@ -229,6 +280,9 @@ class PlantNode(StackNode):
             xs = self.state[0] + self.surface_dx
             self._publish(self.pub_markers, itf.plant_markers(
                 t, self.state, xs, np.asarray(self.plant.field.eta(xs, t), dtype=float)))
+        if self.pub_step is not None:  # last: the estimator's barrier for this step
+            self._publish(self.pub_step, itf.step_to_msg(t, self.zero_by_timeout,
+                                                         self.sensor_counts))
 
     def _integrate(self, command: np.ndarray) -> bool:
         assert self.plant is not None
@@ -238,6 +292,10 @@ class PlantNode(StackNode):
             self.get_logger().error(f"non-finite vehicle state at t = {self.t:.2f} s; stopping")
             self._finish(1)
             return False
+        if self.sensor_sim is not None:
+            t1 = seconds_from_ns(self.t0_ns + (self.k + 1) * self.dt_ns)
+            self.in_flight += self.sensor_sim.sample(self.t, t1, step_truth(
+                self.plant.params, self.t, t1, self.state, new, command))
         self.state = new
         self.k += 1
         if self.progress_file and self.k % self.progress_every == 0:
@@ -267,8 +325,10 @@ class PlantNode(StackNode):
     def _republish_for_newcomers(self, now: float) -> None:
         """Publish the waiting sample again, once a second, only if a reader joined
         since it was sent (a restarted controller): everyone matched got it (reliable,
-        KEEP_ALL), and a repeat would put one stamp twice in the bag."""
-        if now - self.last_republish <= 1.0:
+        KEEP_ALL), and a repeat would put one stamp twice in the bag. With sensors the
+        estimator keeps the odometry and answers newcomers; measurements are never
+        sent twice."""
+        if now - self.last_republish <= 1.0 or self.pub_sensors:
             return
         self.last_republish = now
         readers = self._odom_readers()
@@ -294,7 +354,9 @@ class PlantNode(StackNode):
             self.get_logger().warning(
                 f"no thruster command for t = {self.t:.2f} s within {self.timeout:g} s: "
                 "zero thrust")
+            self.zero_by_timeout = True
             self._advance(np.zeros(6))
+            self.zero_by_timeout = False
         else:
             self._republish_for_newcomers(now)
 
@@ -303,7 +365,22 @@ class PlantNode(StackNode):
         (``need_controller``) a subscriber of odometry and a publisher of commands
         are matched; logs what it still waits for every 5 s."""
         missing = self.outputs_ready(self.outputs, self.wait_for)
-        if need_controller:
+        if need_controller and self.pub_sensors:
+            # The estimator answers the step's /clock: it must be listening.
+            if self.sub_cmd.get_publisher_count() == 0:
+                missing.append(f"a publisher of {self.sub_cmd.topic_name}")
+            # The estimator (a node that reads the sensors and publishes odometry)
+            # answers each step: it must listen to every instrument first.
+            odom = self.resolve_topic_name(itf.TOPIC_ODOM)
+            estimators = {(i.node_namespace, i.node_name)
+                          for i in self.get_publishers_info_by_topic(odom)}
+            for pub in (*self.pub_sensors.values(), *([self.pub_step] if self.pub_step
+                                                      else [])):
+                readers = {(i.node_namespace, i.node_name)
+                           for i in self.get_subscriptions_info_by_topic(pub.topic_name)}
+                if not readers & estimators or pub.get_subscription_count() < len(readers):
+                    missing.append(f"the estimator on {pub.topic_name}")
+        elif need_controller:
             if self.sub_cmd.get_publisher_count() == 0:
                 missing.append(f"a publisher of {self.sub_cmd.topic_name}")
             # The node that commands must already listen to odometry, or step 0 would
@@ -377,9 +454,12 @@ class PlantNode(StackNode):
             f"{stats['command_timeouts']}")
         if self.stats_file:
             write_text_atomic(Path(self.stats_file), json.dumps(stats, indent=2) + "\n")
-        # Exit only once the last samples are delivered (reliable), or the recorder misses them.
+        # Exit only once the last samples are delivered (reliable), or the recorder misses
+        # them. One deadline for all: acknowledgements come with the writers' heartbeats
+        # (every 3 s in Fast DDS), all at once, not one publisher after another.
+        deadline = time.monotonic() + self.ack_timeout_s
         for pub in self.outputs:
-            pub.wait_for_all_acked(Duration(seconds=self.ack_timeout_s))
+            pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
         self.finish(code)
 
 

@@ -1,0 +1,347 @@
+"""state_estimator_node: the vehicle's state from its sensors, on ``odom``.
+
+Fuses what a real vLBV300 has (``sensors/dvl``, ``sensors/pressure``,
+``sensors/imu``, ``sensors/position``: standard driver messages, whose
+covariances are taken as the instruments' noise), the commanded thrust
+(``thrusters/cmd``, the process model's input) and the wave forecast the
+controllers use (``wave/spectrum``: the waves enter the process model as a
+known input) with the ROS-free :class:`core.estimator.StationEKF`, and
+publishes ``nav_msgs/Odometry`` on ``odom`` with the estimate's covariance.
+The controllers read it unchanged. It never reads a ``sim/`` topic (the truth).
+
+``mode=lockstep`` (with the lockstep plant): each step the plant ends with
+``lockstep/step`` (its time t and how many messages it has sent on each
+sensor topic); the node answers it with one odometry stamped t once it has
+received that many and the command of the step before (or the step says the
+plant applied zero thrust), feeding the step's measurements in stamp order.
+Callback order then does not matter: a run is deterministic and equals
+:func:`core.closed_loop.simulate_with_sensors` bit for bit. If they do not
+come within ``step_wait_s`` of wall time (a lost sample, a restarted node) it
+answers with what it has and says so.
+``mode=realtime``: measurements are fed as they arrive, commands from their
+arrival time, and the estimate predicted to the node clock's now is published
+at ``rate_hz``.
+
+``/diagnostics`` once a second: updates, dropped (older than ``history_s``),
+compute per odometry, position std. ``stats_file`` gets the same at exit.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.subscription import Subscription
+from std_msgs.msg import Float64MultiArray
+
+from ..core.atomic import write_text_atomic
+from ..core.constants import TARGET_XZ
+from ..core.estimator import EstimatorConfig, StationEKF
+from ..core.sensors import KINDS, SUITES, Measurement, SensorSuite
+from . import interfaces as itf
+from .params import (
+    declare_choice,
+    declare_float,
+    declare_model,
+    declare_string,
+    declare_strings,
+)
+from .runtime import StackNode, main_for
+
+
+class StateEstimatorNode(StackNode):
+    def __init__(self) -> None:
+        super().__init__("state_estimator_node")
+        self.mode = declare_choice(self, "mode", "lockstep", ("lockstep", "realtime"),
+                                   "answer each lockstep/step of the plant, or publish at "
+                                   "rate_hz", read_only=True)
+        self.rate = declare_float(self, "rate_hz", 20.0, 0.1, 1000.0,
+                                  "realtime: odometry rate [Hz]", read_only=True)
+        suite = declare_choice(self, "sensors", "realistic", SUITES,
+                               "the instruments' datasheet figures it assumes (the "
+                               "pressure sensor's offset; noise comes with each message)",
+                               read_only=True)
+        x0 = declare_float(self, "initial_x_m", TARGET_XZ[0], -1e4, 1e4,
+                           "start estimate x [m]", read_only=True)
+        z0 = declare_float(self, "initial_z_m", TARGET_XZ[1], -1e4, 0.0,
+                           "start estimate z [m]", read_only=True)
+        defaults = EstimatorConfig()
+        accel = declare_float(self, "accel_noise_psd", defaults.accel_noise_psd[0], 0.0, 1e3,
+                              "white acceleration noise of the model [m^2/s^3]")
+        walk = declare_float(self, "disturbance_walk_psd", defaults.disturbance_walk_psd[0],
+                             0.0, 1e4, "random walk of the disturbance acceleration [m^2/s^5]")
+        history = declare_float(self, "history_s", defaults.history_s, 0.0, 60.0,
+                                "how late a measurement may come and still be applied [s]")
+        self.step_wait = declare_float(
+            self, "step_wait_s", 5.0, 0.0, 3600.0,
+            "lockstep: longest wait for a step's measurements and command [s, wall]")
+        self.sea_wait = declare_float(self, "spectrum_wait_s", 5.0, 0.0, 3600.0,
+                                      "at start-up, hold the first odometry up to this long "
+                                      "for a wave spectrum [s, wall] (0 = calm at once)")
+        self.stats_file = declare_string(self, "stats_file", "",
+                                         "write the estimator's statistics (JSON) here at exit")
+        self.wait_for = declare_strings(
+            self, "wait_for_nodes", [],
+            "publish the first odometry only once these nodes listen to it")
+        model = declare_model(self)
+        config = EstimatorConfig(accel_noise_psd=(accel, accel),
+                                 disturbance_walk_psd=(walk, walk), history_s=history)
+        self.ekf = StationEKF(SensorSuite.named(suite), vehicle=model, config=config)
+        self.initial = np.array([x0, z0, 0.0, 0.0])
+        self.started = False  # the filter is reset at the first tick
+        self.started_wall = time.monotonic()
+        self.sea_data: tuple[float, ...] | None = None
+        self.inbox: list[Measurement] = []
+        self.last_t: float | None = None  # stamp of the last odometry published
+        self.command_since_odom = False
+        # lockstep: the step not answered yet: (t, zero thrust by timeout, counts)
+        self.pending: tuple[float, bool, dict[str, int]] | None = None
+        self.pending_wall = 0.0
+        self.offset = {k: 0 for k in KINDS}  # counts lost to a restart or a timeout
+        self.last_odom: Odometry | None = None
+        self.odom_readers: set[bytes] = set()
+        self.compute_s: list[float] = []  # per odometry (lockstep: the step's updates too)
+        self.feed_s: list[float] = []  # realtime: per measurement
+        self.received = {k: 0 for k in KINDS}  # messages, rejected ones included
+        self.rejected = 0
+
+        self.pub_odom = self.create_publisher(Odometry, itf.TOPIC_ODOM, itf.QOS_STREAM)
+        self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
+                                              itf.QOS_STREAM)
+        self.subs: dict[str, Subscription] = {}
+        for kind, (topic, cls) in itf.SENSOR_TOPICS.items():
+            self.subs[kind] = self.create_subscription(
+                cls, topic, lambda msg, kind=kind: self._on_measurement(kind, msg),
+                itf.QOS_STREAM)
+        self.sub_cmd = self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND,
+                                                self._on_command, itf.QOS_STREAM)
+        self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
+                                 itf.QOS_LATCHED)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self.mode == "lockstep":
+            self.create_subscription(Float64MultiArray, itf.TOPIC_STEP, self._on_step,
+                                     itf.QOS_STREAM)
+            self.create_timer(0.01, self._retry, clock=steady)
+        else:
+            # Steady clock: sim time stands still until the controller's first command,
+            # which needs the first odometry; a new sim time is published once.
+            self.create_timer(1.0 / self.rate, self._realtime_tick, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.get_logger().info(f"{self.mode} EKF on {', '.join(sorted(self.subs))}, "
+                               f"{suite} sensor figures")
+
+    # -- inputs ------------------------------------------------------------------
+
+    def _on_measurement(self, kind: str, msg: object) -> None:
+        self.received[kind] += 1
+        try:
+            m = itf.msg_to_measurement(kind, msg)
+        except itf.MessageError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f"rejected {kind} message: {exc}",
+                                      throttle_duration_sec=5.0)
+        else:
+            self._take(m)
+        if self.pending is not None:
+            self._answer()
+
+    def _take(self, m: Measurement) -> None:
+        if self.mode == "realtime" and self.started:
+            start = time.perf_counter()
+            self.ekf.feed(m)
+            self.feed_s.append(time.perf_counter() - start)
+        else:
+            self.inbox.append(m)
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        try:
+            command, _clamped = itf.msg_to_command(msg)
+        except itf.MessageError:
+            return  # the plant rejects it too, and says so
+        if self.mode == "lockstep":
+            # The lockstep plant applies the first command after an odometry from
+            # that odometry's time on, as the filter must.
+            if self.last_t is not None and not self.command_since_odom:
+                self.ekf.command(self.last_t, command)
+                self.command_since_odom = True
+                if self.pending is not None:
+                    self._answer()
+        elif self.started:
+            self.ekf.command(self._now(), command)
+
+    def _on_sea(self, msg: Float64MultiArray) -> None:
+        if tuple(msg.data) == self.sea_data:
+            return  # a periodic repeat: the field is built once per forecast
+        try:
+            sea = itf.msg_to_spectrum(msg)
+        except itf.MessageError as exc:
+            self.get_logger().error(f"rejected wave spectrum: {exc}", throttle_duration_sec=5.0)
+            return
+        self.sea_data = tuple(msg.data)
+        self.ekf.set_sea(sea)
+
+    def _on_step(self, msg: Float64MultiArray) -> None:
+        try:
+            step = itf.msg_to_step(msg)
+        except itf.MessageError as exc:
+            self.get_logger().error(f"rejected {itf.TOPIC_STEP}: {exc}")
+            return
+        if self.pending is not None:  # the plant moved on without our answer
+            self.get_logger().warning(f"step t = {self.pending[0]:.2f} s superseded")
+            self._answer(force=True)
+        if self.last_t is not None and step[0] <= self.last_t:
+            return
+        self.pending, self.pending_wall = step, time.monotonic()
+        self._answer()
+
+    # -- lockstep ------------------------------------------------------------------
+
+    def _retry(self) -> None:
+        if self.pending is not None:
+            self._answer()
+        else:
+            self._republish_for_newcomers()
+
+    def _ready_to_start(self) -> bool:
+        """Step 0: a controller listens (else it would miss the first odometry), the
+        commands reach us, and the sea has come (or ``spectrum_wait_s`` passed)."""
+        missing = self.outputs_ready([self.pub_odom], self.wait_for)
+        if self.pub_odom.get_subscription_count() == 0 or \
+                self.sub_cmd.get_publisher_count() == 0:
+            missing.append("a controller on odom and thrusters/cmd")
+        if missing:
+            self.get_logger().info(f"waiting for {', '.join(missing)}",
+                                   throttle_duration_sec=5.0)
+            return False
+        if self.sea_data is None and time.monotonic() - self.started_wall < self.sea_wait:
+            self.get_logger().info("waiting for a wave spectrum", throttle_duration_sec=5.0)
+            return False
+        return True
+
+    def _answer(self, force: bool = False) -> None:
+        """Answer the pending step once its inputs are in (see the module docstring)."""
+        assert self.pending is not None
+        t, zero_thrust, counts = self.pending
+        if not self.started:
+            if not self._ready_to_start():
+                return
+            self.ekf.reset(t, self.initial)
+            self.started = True
+        short = {k: n - self.offset[k] - self.received[k] for k, n in counts.items()
+                 if n - self.offset[k] > self.received[k]}
+        no_command = self.last_t is not None and not self.command_since_odom
+        if short or (no_command and not zero_thrust):
+            if not force and time.monotonic() - self.pending_wall < self.step_wait:
+                return
+            self.get_logger().warning(
+                f"step t = {t:.2f} s answered without "
+                + ", ".join([f"{n} {k} message(s)" for k, n in short.items()]
+                            + (["the command (zero thrust assumed)"] if no_command else [])))
+            for k, n in short.items():
+                self.offset[k] += n  # later steps count from here
+        if zero_thrust or no_command:  # the plant's zero thrust beats a late command
+            self.ekf.command(self.last_t if self.last_t is not None else t, np.zeros(6))
+        start = time.perf_counter()
+        batch, self.inbox = self.inbox, []
+        batch.sort(key=lambda m: (m.stamp_s, KINDS.index(m.kind)))  # as arrivals() does
+        for m in batch:
+            self.ekf.feed(m)
+        self.pending = None
+        self.command_since_odom = False
+        self._publish(t, start)
+
+    def _publish(self, t: float, start: float) -> None:
+        state, cov = self.ekf.estimate(t)
+        msg = itf.state_to_odom(t, state, cov)
+        self.compute_s.append(time.perf_counter() - start)
+        self.pub_odom.publish(msg)
+        self.last_t, self.last_odom = t, msg
+        self.odom_readers = self._readers()
+
+    def _readers(self) -> set[bytes]:
+        return {bytes(i.endpoint_gid) for i in
+                self.get_subscriptions_info_by_topic(self.pub_odom.topic_name)}
+
+    def _republish_for_newcomers(self) -> None:
+        """A controller that (re)starts while the plant waits for its command gets
+        the odometry it waits for (once; everyone else already has it)."""
+        if self.last_odom is None or self.command_since_odom:
+            return
+        now = time.monotonic()
+        if now - getattr(self, "_last_check", 0.0) < 1.0:
+            return
+        self._last_check = now
+        readers = self._readers()
+        if readers - self.odom_readers:
+            self.pub_odom.publish(self.last_odom)
+        self.odom_readers = readers
+
+    # -- realtime -----------------------------------------------------------------
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _realtime_tick(self) -> None:
+        now = self._now()
+        if not self.started:
+            if not self._ready_to_start():
+                return
+            self.ekf.reset(now, self.initial)
+            self.started = True
+            for m in sorted(self.inbox, key=lambda m: m.stamp_s):
+                if m.stamp_s >= now:
+                    self.ekf.feed(m)
+            self.inbox.clear()
+        if self.last_t is not None and now <= self.last_t:
+            return
+        self._publish(now, time.perf_counter())
+
+    # -- reporting ----------------------------------------------------------------
+
+    def stats(self) -> dict[str, Any]:
+        ms = np.asarray(self.compute_s) * 1e3
+        pos_std = math.nan
+        if self.last_odom is not None:
+            cov = itf.odom_covariance(self.last_odom)
+            pos_std = float(np.sqrt(cov[0, 0] + cov[1, 1]))
+        feed = np.asarray(self.feed_s) * 1e3
+        return {
+            "mode": self.mode, "odometry": int(ms.size),
+            "updates": self.ekf.updates, "dropped": self.ekf.dropped,
+            "rejected": self.rejected, "received": dict(self.received),
+            "compute_ms_median": float(np.median(ms)) if ms.size else math.nan,
+            "compute_ms_p99": float(np.percentile(ms, 99)) if ms.size else math.nan,
+            "compute_ms_max": float(ms.max()) if ms.size else math.nan,
+            "feed_ms_mean": float(feed.mean()) if feed.size else math.nan,
+            "position_std_m": pos_std,
+        }
+
+    def _publish_diagnostics(self) -> None:
+        stats = self.stats()
+        level = DiagnosticStatus.OK if self.started else DiagnosticStatus.STALE
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=level, name=f"{self.get_name()}: state estimate",
+            message="estimating" if self.started else "waiting for the first tick",
+            hardware_id="vLBV300",
+            values=[KeyValue(key=k, value=str(v)) for k, v in stats.items()
+                    if not isinstance(v, dict)])]
+        self.pub_diag.publish(msg)
+
+    def close(self) -> None:
+        if self.stats_file:
+            write_text_atomic(Path(self.stats_file), json.dumps(self.stats(), indent=2) + "\n")
+
+
+main = main_for(StateEstimatorNode)
+
+if __name__ == "__main__":
+    main()
