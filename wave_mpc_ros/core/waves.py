@@ -273,6 +273,14 @@ class WaveField:
         """Surface elevation eta(x, t) [m], eq. (3)."""
         return np.sum(self.amplitude * np.cos(self.theta(x, t)), axis=-1)
 
+    def eta_xy(self, x: ArrayLike, y: ArrayLike, t: ArrayLike) -> FloatArray:
+        """Surface elevation [m] anywhere on the horizontal plane (a buoy off the
+        vehicle's line y = 0 sees each component at phase k (x cos b + y sin b))."""
+        x, y, t = (np.asarray(a, dtype=float)[..., None] for a in (x, y, t))
+        th = self.kx * x + self.k * np.sin(self.sea.direction_rad) * y - self.omega * t + \
+            self.phase
+        return np.sum(self.amplitude * np.cos(th), axis=-1)
+
     def kinematics(self, x: ArrayLike, z: ArrayLike, t: ArrayLike,
                    convective: bool = False) -> Kinematics:
         """Particle velocity and acceleration at points (x, z, t); arrays broadcast.

@@ -1,0 +1,117 @@
+"""The wave predictor (core, no ROS): analytic cases of a buoy up-wave of the vehicle."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wave_mpc_ros.core.constants import G
+from wave_mpc_ros.core.errors import InputError
+from wave_mpc_ros.core.predictor import (
+    BuoySimulator,
+    PredictorConfig,
+    group_velocity,
+    predict_from_buoy,
+    predictable_zone,
+)
+from wave_mpc_ros.core.waves import SeaState, WaveField, solve_dispersion
+
+DEPTH = 60.0
+
+
+def test_group_velocity_is_the_slope_of_the_dispersion_relation():
+    for period in (4.0, 9.0, 20.0):
+        w = 2 * math.pi / period
+        dw = 1e-6 * w
+        k1, k2 = solve_dispersion(np.array([w - dw, w + dw]), DEPTH)
+        assert group_velocity(period, DEPTH) == pytest.approx(2 * dw / (k2 - k1), rel=1e-6)
+    assert group_velocity(8.0, 1e4) == pytest.approx(G * 8.0 / (4 * math.pi), rel=1e-9)
+
+
+def test_one_component_reaches_the_vehicle_with_the_phase_of_the_distance_travelled():
+    W = 200.0
+    period = W / 20  # on the window's frequency grid: the fit is exact
+    true = SeaState.from_components([period], [1.2], [0.7], depth_m=DEPTH)
+    buoy = BuoySimulator(WaveField(true), -100.0, 0.0, rate_hz=2.5, noise_std_m=0.0)
+    t, eta = buoy.record(0.0, 300.0)
+    pred = predict_from_buoy(t, eta, (-100.0, 0.0), DEPTH, PredictorConfig(window_s=W))
+    field = WaveField(pred.sea)
+    i = int(np.argmax(pred.sea.height_m))
+    assert pred.sea.period_s[i] == pytest.approx(period)
+    assert pred.sea.height_m[i] == pytest.approx(1.2, rel=1e-9)
+    k = float(solve_dispersion(2 * math.pi / period, DEPTH))
+    # at the vehicle (x = 0) the wave is the buoy's, k * 100 m of phase later
+    ts = np.linspace(300.0, 330.0, 31)
+    np.testing.assert_allclose(field.eta(0.0, ts), WaveField(true).eta(0.0, ts), atol=1e-9)
+    phase_at_vehicle = -2 * math.pi / period * (ts - 300.0) + pred.sea.phase_rad[i]
+    at_buoy = WaveField(true).eta(-100.0, ts)
+    np.testing.assert_allclose(0.6 * np.cos(phase_at_vehicle - k * 100.0), at_buoy, atol=1e-9)
+
+
+def test_an_off_axis_buoy_and_an_oblique_sea_are_propagated_along_the_direction():
+    beta = math.radians(30)
+    true = SeaState.from_components([10.0, 6.25], [1.0, 0.5], [0.3, -1.1], [beta, beta],
+                                    depth_m=DEPTH)
+    buoy_xy = (-90.0, 40.0)
+    buoy = BuoySimulator(WaveField(true), *buoy_xy, noise_std_m=0.0)
+    t, eta = buoy.record(0.0, 400.0)
+    pred = predict_from_buoy(t, eta, buoy_xy, DEPTH,
+                             PredictorConfig(window_s=200.0, direction_rad=beta))
+    ts = np.linspace(400.0, 420.0, 41)
+    np.testing.assert_allclose(WaveField(pred.sea).eta(0.0, ts), WaveField(true).eta(0.0, ts),
+                               atol=1e-9)
+    wrong = predict_from_buoy(t, eta, buoy_xy, DEPTH, PredictorConfig(window_s=200.0))
+    assert np.abs(WaveField(wrong.sea).eta(0.0, ts) - WaveField(true).eta(0.0, ts)).max() > 0.3
+
+
+def test_a_long_crested_broadband_sea_is_predicted_inside_its_zone_and_not_beyond():
+    rng = np.random.default_rng(3)
+    periods = rng.uniform(5.0, 14.0, 60)  # off the window's grid: a real sea
+    heights = 0.4 * np.exp(-((periods - 9.0) / 2.5) ** 2) + 0.02
+    true = SeaState.from_components(periods, heights, rng.uniform(-np.pi, np.pi, 60),
+                                    depth_m=DEPTH)
+    D = 300.0
+    buoy = BuoySimulator(WaveField(true), -D, 0.0, noise_std_m=0.0)
+    t, eta = buoy.record(0.0, 600.0)
+    cfg = PredictorConfig(window_s=300.0, min_period_s=4.0, max_period_s=20.0)
+    pred = predict_from_buoy(t, eta, (-D, 0.0), DEPTH, cfg)
+    start, end = pred.zone_s
+    cg = group_velocity(pred.sea.period_s, DEPTH)
+    assert (start, end) == pytest.approx((600.0 - 300.0 + D / cg.min(), 600.0 + D / cg.max()))
+    assert pred.horizon_s == pytest.approx(D / cg.max()) and pred.horizon_s > 10.0
+
+    def rms_error(t0: float, t1: float) -> float:
+        ts = np.linspace(t0, t1, 200)
+        return float(np.sqrt(np.mean((WaveField(pred.sea).eta(0.0, ts)
+                                      - WaveField(true).eta(0.0, ts)) ** 2)))
+
+    hs_std = true.significant_height_m / 4
+    inside = rms_error(600.0, end)  # the next horizon_s seconds at the vehicle
+    far = rms_error(end + 60.0, end + 160.0)
+    assert inside < 0.2 * hs_std, (inside, hs_std)  # up to the window's resolution
+    assert far > 2 * inside
+
+
+def test_dropped_samples_are_fitted_around_not_interpolated():
+    true = SeaState.from_components([10.0], [1.0], [0.2], depth_m=DEPTH)
+    t, eta = BuoySimulator(WaveField(true), -50.0, 0.0, noise_std_m=0.0).record(0.0, 200.0)
+    eta[100:160] = np.nan  # a 24 s gap
+    pred = predict_from_buoy(t, eta, (-50.0, 0.0), DEPTH, PredictorConfig(window_s=200.0))
+    ts = np.linspace(200.0, 210.0, 11)
+    np.testing.assert_allclose(WaveField(pred.sea).eta(0.0, ts), WaveField(true).eta(0.0, ts),
+                               atol=1e-9)
+    assert pred.samples == t.size - 60 - 1  # the window is (t0 - W, t0]
+
+
+def test_bad_windows_are_input_errors():
+    with pytest.raises(InputError, match="max_period_s must not exceed"):
+        PredictorConfig(window_s=10.0, max_period_s=20.0)
+    with pytest.raises(InputError, match="too few"):
+        predict_from_buoy(np.arange(5.0), np.zeros(5), (0.0, 0.0), DEPTH)
+
+
+def test_the_zone_of_a_point_up_wave_is_the_mirror():
+    start, end = predictable_zone([8.0], DEPTH, -100.0, 200.0, 0.0)
+    assert end < 0 and start < end

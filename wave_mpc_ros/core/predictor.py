@@ -1,0 +1,169 @@
+"""Phase-resolved wave prediction at the vehicle from a buoy up-wave (ROS-free).
+
+A buoy at ``(x_b, y_b)`` records its heave ``eta_b(t_i)``. Over the window
+``[t0 - W, t0]`` the predictor fits
+
+    eta_b(t) = sum_j a_j cos(w_j (t - t0)) + b_j sin(w_j (t - t0)),   w_j = 2 pi j / W,
+
+by least squares, for the ``j`` whose periods lie in ``[min_period_s,
+max_period_s]``. Why least squares at the window's own DFT frequencies: on a
+complete, evenly sampled window the columns are orthogonal and the fit *is*
+the DFT (the paper's decomposition, :mod:`decompose`); it also takes a record
+with dropouts (a buoy's flagged samples) without interpolating, and a fixed
+grid makes the predictor a linear filter whose limit is stated: the window's
+resolution ``1/W``.
+
+Each fitted component becomes a :class:`SeaState` component travelling in
+``direction_rad`` (a heave-only buoy cannot measure it: the mean direction is
+given), referenced to ``t0`` and shifted so that its phase is right at the
+buoy; evaluated at any ``x`` on ``y = 0``, where the vehicle moves, the field
+is the prediction propagated with the finite-depth dispersion relation.
+
+Predictable zone (Wu 2004; Naaijen, Trulsen & Blondel-Couprie 2014): energy
+measured at the buoy during the window reaches a point ``D`` down-wave (along
+the direction) ``D / c_g`` later, ``c_g`` its group velocity; the prediction
+there is complete for ``t`` in ``[t0 - W + D / c_g,min, t0 + D / c_g,max]``
+over the fitted band. Ahead of ``t0 + D / c_g,max`` the fastest (longest)
+waves of the future have not reached the buoy yet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .constants import G
+from .errors import InputError
+from .waves import SeaState, WaveField, solve_dispersion
+
+FloatArray = NDArray[np.float64]
+
+
+def group_velocity(period_s: ArrayLike, depth_m: float, g: float = G) -> FloatArray:
+    """Group velocity c_g = d(omega)/dk [m/s] of linear waves of ``period_s`` at depth."""
+    omega = 2.0 * np.pi / np.asarray(period_s, dtype=float)
+    k = solve_dispersion(omega, depth_m, g)
+    kd = k * depth_m
+    # 2kd/sinh(2kd), written to stay finite in deep water
+    ratio = np.where(kd > 20.0, 0.0, 2.0 * kd / np.sinh(np.minimum(2.0 * kd, 80.0)))
+    return 0.5 * (omega / k) * (1.0 + ratio)
+
+
+@dataclass(frozen=True)
+class PredictorConfig:
+    """How the sea is fitted from the buoy's record (times in s, lengths in m)."""
+
+    window_s: float = 200.0
+    min_period_s: float = 3.0
+    max_period_s: float = 25.0
+    #: where the waves travel to [rad, 0 = +x]; one heave buoy cannot tell.
+    direction_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.window_s > 0 and math.isfinite(self.window_s)):
+            raise InputError(f"window must be > 0 s, got {self.window_s}", field="window_s")
+        if not 0 < self.min_period_s < self.max_period_s:
+            raise InputError("need 0 < min_period_s < max_period_s", field="min_period_s")
+        if self.max_period_s > self.window_s:
+            raise InputError("max_period_s must not exceed the window", field="max_period_s")
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """A fitted sea (phases at the vehicle's line y = 0, referenced to ``t0_s``), the
+    times [s] it is complete for at the vehicle, and the fit's residual std [m]."""
+
+    sea: SeaState
+    t0_s: float
+    zone_s: tuple[float, float]
+    residual_std_m: float
+    samples: int
+
+    @property
+    def horizon_s(self) -> float:
+        """How far ahead of ``t0_s`` the prediction holds (may be < 0: not at all)."""
+        return self.zone_s[1] - self.t0_s
+
+
+def predictable_zone(period_s: ArrayLike, depth_m: float, distance_m: float, window_s: float,
+                     t0_s: float, g: float = G) -> tuple[float, float]:
+    """[start, end] [s] of the predictable zone ``distance_m`` down-wave of the buoy
+    (see the module docstring); negative distances (the point is up-wave) give the
+    mirrored zone of waves that reach the point first."""
+    cg = group_velocity(period_s, depth_m, g)
+    d = float(distance_m)
+    lag = d / cg
+    return float(t0_s - window_s + lag.max()), float(t0_s + lag.min())
+
+
+def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, float],
+                      depth_m: float, config: PredictorConfig = PredictorConfig(), *,
+                      vehicle_xy: tuple[float, float] = (0.0, 0.0),
+                      t0_s: float | None = None, g: float = G) -> Prediction:
+    """Fit the window ending at ``t0_s`` (default: the last sample) of a buoy record
+    (``t_s``, ``eta_m``: (N,) [s], [m]; NaN = a dropped sample) and propagate it.
+
+    ``vehicle_xy`` only sets the distance of the predictable zone. Raises
+    :class:`InputError` when the window holds too few samples for its components.
+    """
+    t = np.asarray(t_s, dtype=float)
+    eta = np.asarray(eta_m, dtype=float)
+    if t.shape != eta.shape or t.ndim != 1:
+        raise InputError("buoy times and elevations must be 1-D arrays of one length")
+    t0 = float(t[-1]) if t0_s is None else float(t0_s)
+    W = config.window_s
+    keep = (t > t0 - W + 1e-9) & (t <= t0 + 1e-9) & np.isfinite(eta)  # (t0 - W, t0]
+    tw, yw = t[keep] - t0, eta[keep]
+    j = np.arange(max(1, math.ceil(W / config.max_period_s - 1e-9)),
+                  math.floor(W / config.min_period_s + 1e-9) + 1)
+    omega = 2.0 * np.pi * j / W
+    if tw.size < 2 * j.size + 1:
+        raise InputError(f"the window holds {tw.size} samples, too few for {j.size} "
+                         f"components (need {2 * j.size + 1})", field="window_s")
+    arg = np.outer(tw, omega)
+    A = np.hstack([np.cos(arg), np.sin(arg), np.ones((tw.size, 1))])  # + the mean level
+    coef, *_ = np.linalg.lstsq(A, yw, rcond=None)
+    a, b = coef[: j.size], coef[j.size: 2 * j.size]
+    residual = yw - A @ coef
+    amp = np.hypot(a, b)
+    # a cos(w s) + b sin(w s) = amp cos(-w s + phi_b) with phi_b = atan2(b, a)
+    phi_buoy = np.arctan2(b, a)
+    period = 2.0 * np.pi / omega
+    k = solve_dispersion(omega, depth_m, g)
+    beta = config.direction_rad
+    along = buoy_xy[0] * math.cos(beta) + buoy_xy[1] * math.sin(beta)
+    # at the buoy theta = k*along - w (t - t0) + phi must equal -w (t - t0) + phi_buoy
+    phase = np.angle(np.exp(1j * (phi_buoy - k * along)))
+    sea = SeaState.from_components(period, 2.0 * amp, phase, np.full(j.size, beta),
+                                   depth_m=depth_m, reference_time_s=t0,
+                                   name="predicted from the buoy")
+    distance = (vehicle_xy[0] - buoy_xy[0]) * math.cos(beta) + \
+        (vehicle_xy[1] - buoy_xy[1]) * math.sin(beta)
+    zone = predictable_zone(period, depth_m, distance, W, t0, g)
+    return Prediction(sea, t0, zone, float(np.std(residual)), int(tw.size))
+
+
+@dataclass
+class BuoySimulator:
+    """A wave buoy at ``(x_m, y_m)`` following the true sea's surface: its heave every
+    1/``rate_hz`` s (a Spotter: 2.5 Hz) with white noise ``noise_std_m``, seeded."""
+
+    field: WaveField
+    x_m: float
+    y_m: float
+    rate_hz: float = 2.5
+    noise_std_m: float = 0.01
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        self._rng = np.random.default_rng(self.seed)
+
+    def record(self, t_start_s: float, t_end_s: float) -> tuple[FloatArray, FloatArray]:
+        """(times (N,), heave (N,)) sampled in [t_start_s, t_end_s]."""
+        dt = 1.0 / self.rate_hz
+        t = t_start_s + dt * np.arange(math.floor((t_end_s - t_start_s) / dt + 1e-9) + 1)
+        eta = self.field.eta_xy(self.x_m, self.y_m, t)
+        return t, eta + self.noise_std_m * self._rng.standard_normal(t.size)
