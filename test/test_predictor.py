@@ -115,3 +115,25 @@ def test_bad_windows_are_input_errors():
 def test_the_zone_of_a_point_up_wave_is_the_mirror():
     start, end = predictable_zone([8.0], DEPTH, -100.0, 200.0, 0.0)
     assert end < 0 and start < end
+
+
+def test_fitted_frequencies_predict_a_sea_of_discrete_components_exactly(table2):
+    """Table II's periods (6-12 s, 25 s) are off any short window's grid; fitting the
+    frequencies resolves them once the window separates the peaks (11 and 12 s:
+    1/132 Hz apart, so several hundred seconds with the taper)."""
+    true = WaveField(table2)
+    buoy = BuoySimulator(true, -100.0, 0.0, noise_std_m=0.01, seed=5)
+    t, eta = buoy.record(-400.0, 0.0)
+    ts = np.linspace(0.0, 6.0, 31)
+    vx_true = true.kinematics(0.0, -15.0, ts).vx
+    errors = {}
+    for freq in ("grid", "fitted"):
+        cfg = PredictorConfig(window_s=400.0, min_period_s=4.0, max_period_s=30.0,
+                              frequencies=freq, components=8)
+        pred = predict_from_buoy(t, eta, (-100.0, 0.0), table2.depth_m, cfg)
+        vx = WaveField(pred.sea).kinematics(0.0, -15.0, ts).vx
+        errors[freq] = float(np.sqrt(np.mean((vx - vx_true) ** 2)))
+    assert errors["fitted"] < 0.05 * np.std(vx_true)  # 1 cm of buoy noise
+    assert errors["grid"] > 5 * errors["fitted"]
+    with pytest.raises(InputError, match="grid or fitted"):
+        PredictorConfig(frequencies="peaks")

@@ -12,6 +12,7 @@ and their covariances are kept beside it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,13 +88,16 @@ def simulate_with_sensors(
     seed: int = 0,
     initial_state: FloatArray | None = None,
     progress: Progress | None = None,
+    forecast: Callable[[float], SeaState] | None = None,
 ) -> EstimatedRun:
     """Run ``controller`` on ``plant`` through simulated sensors and ``estimator``.
 
     ``sea`` is what the controller and the estimator are told (default: the
     plant's true sea); ``suite`` the instruments (default: the estimator's);
     ``seed`` the sensors' noise and biases. The estimator starts at the true
-    initial state with its configured uncertainty.
+    initial state with its configured uncertainty. ``forecast(t)``, if given, is
+    the sea they are told at each step instead (e.g. a buoy's prediction,
+    :class:`predictor.BuoyForecaster`); a new object is passed on when it changes.
     """
     import time
 
@@ -122,6 +126,12 @@ def simulate_with_sensors(
     for k in range(n):
         tk, tk1 = float(t[k]), float(t[k + 1])
         start = time.perf_counter()
+        if forecast is not None:
+            now = forecast(tk)
+            if now is not told:
+                told = now
+                controller.set_sea(told)
+                estimator.set_sea(told)
         arrived, pending = arrivals(pending, tk)
         for m in arrived:
             estimator.feed(m)

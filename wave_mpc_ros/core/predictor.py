@@ -61,6 +61,11 @@ class PredictorConfig:
     max_period_s: float = 25.0
     #: where the waves travel to [rad, 0 = +x]; one heave buoy cannot tell.
     direction_rad: float = 0.0
+    #: ``grid``: the window's DFT frequencies (a broadband sea); ``fitted``: the
+    #: ``components`` strongest spectral peaks, their frequencies refined by least
+    #: squares (a sea of few discrete components, which the grid smears).
+    frequencies: str = "grid"
+    components: int = 16
 
     def __post_init__(self) -> None:
         if not (self.window_s > 0 and math.isfinite(self.window_s)):
@@ -69,6 +74,11 @@ class PredictorConfig:
             raise InputError("need 0 < min_period_s < max_period_s", field="min_period_s")
         if self.max_period_s > self.window_s:
             raise InputError("max_period_s must not exceed the window", field="max_period_s")
+        if self.frequencies not in ("grid", "fitted"):
+            raise InputError(f"frequencies must be grid or fitted, got {self.frequencies!r}",
+                             field="frequencies")
+        if self.components < 1:
+            raise InputError("components must be >= 1", field="components")
 
 
 @dataclass(frozen=True)
@@ -123,11 +133,10 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
     if tw.size < 2 * j.size + 1:
         raise InputError(f"the window holds {tw.size} samples, too few for {j.size} "
                          f"components (need {2 * j.size + 1})", field="window_s")
-    arg = np.outer(tw, omega)
-    A = np.hstack([np.cos(arg), np.sin(arg), np.ones((tw.size, 1))])  # + the mean level
-    coef, *_ = np.linalg.lstsq(A, yw, rcond=None)
-    a, b = coef[: j.size], coef[j.size: 2 * j.size]
-    residual = yw - A @ coef
+    if config.frequencies == "fitted":
+        omega = _fitted_frequencies(tw, yw, omega, config)
+    coef, residual = _amplitudes(tw, yw, omega)
+    a, b = coef[: omega.size], coef[omega.size: 2 * omega.size]
     amp = np.hypot(a, b)
     # a cos(w s) + b sin(w s) = amp cos(-w s + phi_b) with phi_b = atan2(b, a)
     phi_buoy = np.arctan2(b, a)
@@ -137,13 +146,47 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
     along = buoy_xy[0] * math.cos(beta) + buoy_xy[1] * math.sin(beta)
     # at the buoy theta = k*along - w (t - t0) + phi must equal -w (t - t0) + phi_buoy
     phase = np.angle(np.exp(1j * (phi_buoy - k * along)))
-    sea = SeaState.from_components(period, 2.0 * amp, phase, np.full(j.size, beta),
+    sea = SeaState.from_components(period, 2.0 * amp, phase, np.full(omega.size, beta),
                                    depth_m=depth_m, reference_time_s=t0,
                                    name="predicted from the buoy")
     distance = (vehicle_xy[0] - buoy_xy[0]) * math.cos(beta) + \
         (vehicle_xy[1] - buoy_xy[1]) * math.sin(beta)
     zone = predictable_zone(period, depth_m, distance, W, t0, g)
     return Prediction(sea, t0, zone, float(np.std(residual)), int(tw.size))
+
+
+def _amplitudes(tw: FloatArray, yw: FloatArray, omega: FloatArray
+                ) -> tuple[FloatArray, FloatArray]:
+    """Least-squares [a (n), b (n), mean] of ``yw`` at ``omega``, and the residual."""
+    arg = np.outer(tw, omega)
+    A = np.hstack([np.cos(arg), np.sin(arg), np.ones((tw.size, 1))])  # + the mean level
+    coef, *_ = np.linalg.lstsq(A, yw, rcond=None)
+    return coef, yw - A @ coef
+
+
+def _fitted_frequencies(tw: FloatArray, yw: FloatArray, grid: FloatArray,
+                        config: PredictorConfig) -> FloatArray:
+    """The ``components`` strongest peaks of a Hann-windowed, 8x zero-padded
+    periodogram inside the band, then all frequencies refined together by
+    least squares on the fit's residual (variable projection: the amplitudes are
+    the linear solve at each trial set)."""
+    from scipy.optimize import least_squares
+    from scipy.signal import find_peaks
+
+    dt = float(np.median(np.diff(tw))) if tw.size > 1 else 1.0
+    n = round((tw[-1] - tw[0]) / dt) + 1
+    even = np.interp(tw[0] + dt * np.arange(n), tw, yw)  # dropouts bridged for the search only
+    spec = np.abs(np.fft.rfft((even - even.mean()) * np.hanning(n), 8 * n))
+    freq = 2.0 * np.pi * np.fft.rfftfreq(8 * n, dt)
+    band = (freq >= grid.min() * 0.999) & (freq <= grid.max() * 1.001)
+    peaks, _ = find_peaks(np.where(band, spec, 0.0))
+    if peaks.size == 0:
+        return grid
+    top = peaks[np.argsort(spec[peaks])[::-1][: config.components]]
+    start = np.sort(freq[top])
+    res = least_squares(lambda w: _amplitudes(tw, yw, w)[1], start,
+                        bounds=(grid.min() * 0.9, grid.max() * 1.1), x_scale=1e-3)
+    return np.sort(res.x)
 
 
 @dataclass
@@ -167,3 +210,43 @@ class BuoySimulator:
         t = t_start_s + dt * np.arange(math.floor((t_end_s - t_start_s) / dt + 1e-9) + 1)
         eta = self.field.eta_xy(self.x_m, self.y_m, t)
         return t, eta + self.noise_std_m * self._rng.standard_normal(t.size)
+
+
+@dataclass
+class BuoyForecaster:
+    """The live chain's wave information: a buoy recording since ``W`` before the run
+    (deployed earlier), refitted every ``update_period_s`` on its latest window.
+
+    ``__call__(t)`` gives the predicted sea to use at time ``t`` (a new object at
+    each update; the buoy's record covers the window from the start);
+    ``predictions`` keeps every fit with its zone.
+    """
+
+    buoy: BuoySimulator
+    depth_m: float
+    config: PredictorConfig = PredictorConfig()
+    update_period_s: float = 1.0
+    vehicle_xy: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        self._t, self._eta = self.buoy.record(-self.config.window_s, 0.0)
+        self._last: Prediction | None = None
+        self.predictions: list[Prediction] = []
+
+    def __call__(self, t_s: float) -> SeaState:
+        due = self._last is None or t_s >= self._last.t0_s + self.update_period_s - 1e-9
+        if due:
+            t0 = math.floor(t_s / self.update_period_s + 1e-9) * self.update_period_s
+            if t0 > self._t[-1] + 1e-9:
+                t_new, eta_new = self.buoy.record(self._t[-1], t0)
+                self._t = np.concatenate([self._t, t_new[1:]])
+                self._eta = np.concatenate([self._eta, eta_new[1:]])
+            keep = self._t > t0 - self.config.window_s - 1.0
+            self._t, self._eta = self._t[keep], self._eta[keep]
+            self._last = predict_from_buoy(self._t, self._eta, (self.buoy.x_m, self.buoy.y_m),
+                                           self.depth_m, self.config,
+                                           vehicle_xy=self.vehicle_xy, t0_s=t0,
+                                           g=self.buoy.field.g)
+            self.predictions.append(self._last)
+        assert self._last is not None
+        return self._last.sea
