@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """Benchmark: the Table II scenario through the ROS 2 node stack in lockstep.
 
-Runs each scenario (default: pd, drift and mpc, 240 s of sim time) with
-`wave-mpc bringup` one after the other in this one invocation, and prints one
-table: wall time, real-time factor, per-step latency (odometry published ->
-command received, measured by the plant) median and p99, and peak memory
-(VmHWM) of every node process.
+Runs each scenario (default: drift, pd, mpc and mpc_sensors, 240 s of sim
+time) with `wave-mpc bringup` one after the other in this one invocation, and
+prints one table: wall time, real-time factor, per-step latency (the plant's
+sample published -> command received, measured by the plant) median and p99,
+and peak memory (VmHWM) of every node process. With sensors (``*_sensors``)
+the latency is the whole chain: sensor messages -> state_estimator_node ->
+odometry -> controller -> command, which must fit the 5 Hz tick (200 ms); the
+estimator's own compute per odometry is a column of its own.
 
     .venv/bin/python benchmarks/stack_lockstep.py [--scenarios pd mpc] [--duration 240]
 
@@ -31,7 +34,7 @@ from wave_mpc_ros.stack import SCENARIOS, plan
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenarios", nargs="+", default=["drift", "pd", "mpc"],
+    parser.add_argument("--scenarios", nargs="+", default=["drift", "pd", "mpc", "mpc_sensors"],
                         choices=sorted(SCENARIOS))
     parser.add_argument("--duration", type=float, default=240.0)
     args = parser.parse_args()
@@ -46,26 +49,32 @@ def main() -> int:
                                bag_name=scenario), quiet=True).run()
             total = time.perf_counter() - start
             s = run.plant_stats
-            rows.append((scenario, total, s, run.peak_rss_mb, run.first_solve_ms))
-    nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller"]
-    short = ["spectrum", "plant", "recorder", "controller"]
-    head = (f"{'scenario':<9} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
-            f"{'1st solve':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} "
-            + " ".join(f"{n:>10}" for n in short))
+            rows.append((scenario, total, s, run.peak_rss_mb, run.first_solve_ms,
+                         run.estimator))
+    nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller",
+             "state_estimator_node"]
+    short = ["spectrum", "plant", "recorder", "controller", "estimator"]
+    head = (f"{'scenario':<11} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
+            f"{'1st solve':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} {'est p50 ms':>10} "
+            f"{'est p99 ms':>10} " + " ".join(f"{n:>10}" for n in short))
     print(f"Lockstep stack on Table II, {args.duration:g} s sim time; peak RSS per node in MB; "
           f"{os.cpu_count()} cores")
     print(head)
     print("-" * len(head))
-    for scenario, total, s, rss, first in rows:
-        ctl = rss.get(SCENARIOS[scenario], float("nan"))
-        mem = [rss.get(n, float("nan")) for n in nodes[:3]] + [ctl]
-        print(f"{scenario:<9} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
+    nan = float("nan")
+    for scenario, total, s, rss, first, est in rows:
+        ctl = rss.get(SCENARIOS[scenario], nan)
+        mem = [rss.get(n, nan) for n in nodes[:3]] + [ctl, rss.get(nodes[4], nan)]
+        print(f"{scenario:<11} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
               f"{s['real_time_factor']:>7.1f} {first:>10.2f} "
-              f"{s['latency_ms_median']:>10.2f} "
-              f"{s['latency_ms_p99']:>10.2f} " + " ".join(f"{m:>10.0f}" for m in mem))
+              f"{s['latency_ms_median']:>10.2f} {s['latency_ms_p99']:>10.2f} "
+              f"{est.get('compute_ms_median', nan):>10.2f} {est.get('compute_ms_p99', nan):>10.2f} "
+              + " ".join(f"{m:>10.0f}" for m in mem))
     print("wall s: first odometry to last sample; incl. start: the whole bringup (process "
-          "start, discovery, shutdown, reading the bag); latency: odometry published -> "
-          "command received at the plant; 1st solve: the controller's solve time on the run's "
+          "start, discovery, shutdown, reading the bag); latency: the plant's sample "
+          "published -> command received at the plant (with sensors: through the estimator); "
+          "est: the estimator's compute per odometry (the step's updates + prediction); "
+          "1st solve: the controller's solve time on the run's "
           "first tick [ms] (its solver compiled and primed on the sea before).")
     return 0
 
