@@ -39,6 +39,10 @@ EXPECTED = {
          "/sensors/imu": "sensor_msgs/msg/Imu",
          "/sensors/position": "geometry_msgs/msg/PoseWithCovarianceStamped",
          "/thrusters/cmd": F64, "/wave/spectrum": F64, "/lockstep/step": F64}),
+    "buoy_node": ({"/buoy/displacement": "geometry_msgs/msg/PointStamped"},
+                  {"/wave/spectrum/truth": F64, "/clock": "rosgraph_msgs/msg/Clock"}),
+    "wave_predictor_node": ({"/wave/spectrum": F64},
+                            {"/buoy/displacement": "geometry_msgs/msg/PointStamped"}),
 }
 
 
@@ -138,6 +142,9 @@ def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, pr
     ("state_estimator_node", ["-p", "model_drag_error:=-1.0"], "model_drag_error"),
     ("state_estimator_node", ["-p", "sensors:=perfect"], "sensors: 'perfect' is not one of"),
     ("mpc_node", ["-p", "model_added_mass_error:=20.0"], "model_added_mass_error"),
+    ("wave_predictor_node", ["-p", "window_s:=20.0", "-p", "max_period_s:=30.0"],
+     "max_period_s must not exceed the window"),
+    ("buoy_node", ["-p", "rate_hz:=0.0"], "rate_hz"),
 ])
 def test_out_of_range_parameters_are_rejected(procs, name, args, message):
     proc = procs.node(name, *args)

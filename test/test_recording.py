@@ -253,6 +253,20 @@ def test_plan_with_sensors_starts_the_estimator_in_the_plants_mode(tmp_path):
         "wave_spectrum_node", "state_estimator_node", "pd_node", "plant_node"]
 
 
+def test_plan_starts_the_buoy_and_the_predictor_when_the_file_has_them():
+    p = stack.plan("realistic", record=False)
+    assert p.nodes == ["wave_spectrum_node", "buoy_node", "wave_predictor_node",
+                       "state_estimator_node", "mpc_node", "plant_node"]
+
+
+def test_plan_refuses_two_sources_of_the_forecast(tmp_path):
+    f = tmp_path / "mine.yaml"
+    f.write_text(yaml.safe_dump({"wave_predictor_node": {"ros__parameters": {}},
+                                 "mpc_node": {"ros__parameters": {}}}))
+    with pytest.raises(InputError, match="observed: false"):
+        stack.plan("mpc", f)
+
+
 def test_plan_refuses_an_estimator_without_sensors(tmp_path):
     f = tmp_path / "mine.yaml"
     f.write_text(yaml.safe_dump({"state_estimator_node": {"ros__parameters": {}}}))

@@ -143,11 +143,15 @@ def _subscriptions(probe, node: str) -> set[str]:
         return set()
 
 
-def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe):
-    """The ROS graph of a running chain: the truth (sim/) reaches the recorder only."""
+@pytest.mark.parametrize(("scenario", "controller"), [("mpc_sensors", "mpc_node"),
+                                                    ("realistic", "mpc_node")])
+def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe, scenario,
+                                                                 controller):
+    """The ROS graph of a running chain: the truth (sim/) reaches the recorder only, and
+    the true sea only the plant, the buoy (realistic) and the recorder."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", "pd_sensors",
-         "--mode", "realtime", "--duration", "20", "--bag-dir", str(tmp_path),
+        [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", scenario,
+         "--mode", "realtime", "--duration", "12", "--bag-dir", str(tmp_path),
          "--bag-name", "graph", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
         text=True)
     sensors = {"/sensors/dvl", "/sensors/pressure", "/sensors/imu", "/sensors/position"}
@@ -155,12 +159,20 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe
         # wait until the graph shows the whole chain, the truth's reader included (so
         # the check below looks at a graph that can show a sim/ subscription)
         assert wait_until(lambda: sensors <= _subscriptions(probe, "state_estimator_node")
-                          and "/odom" in _subscriptions(probe, "pd_node")
+                          and "/odom" in _subscriptions(probe, controller)
                           and "/sim/ground_truth" in _subscriptions(probe, "recorder_node"),
-                          60), proc.poll()
-        for node in ("state_estimator_node", "pd_node"):
+                          90), proc.poll()
+        readers = ["state_estimator_node", controller] + (
+            ["wave_predictor_node"] if scenario == "realistic" else [])
+        for node in readers:
             assert not {t for t in _subscriptions(probe, node) if t.startswith("/sim/")}, node
-        out, _ = proc.communicate(timeout=240)
+        truth = {i.node_name for i in probe.get_subscriptions_info_by_topic(
+            "/wave/spectrum/truth")}
+        assert truth <= {"plant_node", "buoy_node", "recorder_node"}, truth
+        if scenario == "realistic":
+            assert "/buoy/displacement" in _subscriptions(probe, "wave_predictor_node")
+            assert "buoy_node" in truth
+        out, _ = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:  # SIGINT: the bringup stops its nodes (a kill would orphan them)
             proc.send_signal(signal.SIGINT)
@@ -171,7 +183,7 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe
                 proc.wait()
     assert proc.returncode == 0, out
     run = run_from_bag(tmp_path / "graph")
-    assert run.state.shape == (101, 4)
+    assert run.state.shape == (61, 4)
     error = np.hypot(run.state[:, 0], run.state[:, 1] + 15.0)
     assert error.max() < 0.5, error.max()  # held station from the estimate, in real time
 

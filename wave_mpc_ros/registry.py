@@ -16,6 +16,9 @@ NODES: dict[str, tuple[str, str, str]] = {
                    "DriftNode"),
     "state_estimator_node": ("wave_mpc_ros.nodes.state_estimator_node",
                              "wave_mpc_ros.nodes.state_estimator_node", "StateEstimatorNode"),
+    "buoy_node": ("wave_mpc_ros.nodes.buoy_node", "wave_mpc_ros.nodes.buoy_node", "BuoyNode"),
+    "wave_predictor_node": ("wave_mpc_ros.nodes.wave_predictor_node",
+                            "wave_mpc_ros.nodes.wave_predictor_node", "WavePredictorNode"),
     "recorder_node": ("wave_mpc_ros.nodes.recorder_node", "wave_mpc_ros.nodes.recorder_node",
                       "RecorderNode"),
 }

@@ -27,8 +27,10 @@ from .registry import CONTROLLER_NODES
 #: Scenario -> the controller node its params file configures.
 SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
              "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node",
-             "mpc_sensors": "mpc_node", "pd_sensors": "pd_node"}
+             "mpc_sensors": "mpc_node", "pd_sensors": "pd_node", "realistic": "mpc_node"}
 ESTIMATOR = "state_estimator_node"
+#: Started when the params file configures them (the sea from a buoy up-wave).
+WAVE_INFORMATION = ("buoy_node", "wave_predictor_node")
 CONTROLLERS = CONTROLLER_NODES
 MODES = ("lockstep", "realtime")
 DEFAULT_BAG_DIR = Path("bags")
@@ -130,8 +132,13 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
     elif ESTIMATOR in data:
         raise InputError(f"configures {ESTIMATOR} but plant_node has sensors off "
                          "(set plant_node's sensors: realistic or ideal)", source=source)
-    nodes = (["recorder_node"] if record else []) + ["wave_spectrum_node", *estimator,
-                                                     controller, "plant_node"]
+    waves = [n for n in WAVE_INFORMATION if n in data]
+    if "wave_predictor_node" in waves and \
+            entry("wave_spectrum_node").get("observed", True) is not False:
+        raise InputError("wave_predictor_node publishes wave/spectrum: set "
+                         "wave_spectrum_node's observed: false", source=source)
+    nodes = (["recorder_node"] if record else []) + ["wave_spectrum_node", *waves,
+                                                     *estimator, controller, "plant_node"]
     if duration_s is not None:
         entry("plant_node")["duration_s"] = float(duration_s)
     bag = None

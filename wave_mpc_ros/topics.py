@@ -27,6 +27,8 @@ SENSORS = (DVL, PRESSURE, IMU, POSITION)
 #: A lockstep plant with sensors: each step's time and sensor message counts
 #: (:mod:`layouts`), the estimator's barrier; no state.
 STEP = "lockstep/step"
+#: A wave buoy's report: its horizontal position (x, y) and heave (z) [m], stamped.
+BUOY = "buoy/displacement"
 #: The plant's exact state when the controllers read the estimator's ``odom``.
 GROUND_TRUTH = "sim/ground_truth"
 #: Topics under this prefix are the simulator's truth: for metrics and recording
@@ -36,7 +38,7 @@ TRUTH_PREFIX = "sim/"
 #: The stack's streams: recorded from their first sample (a lockstep run waits
 #: for the recorder), so every sample sent is expected in the bag.
 STREAMS = (COMMAND, ODOM, CLOCK, WAVE_STATE, APPLIED_COMMAND, STATUS, PATH, DIAGNOSTICS,
-           SIM_MARKERS, CONTROLLER_MARKERS, *SENSORS, GROUND_TRUTH, STEP)
+           SIM_MARKERS, CONTROLLER_MARKERS, *SENSORS, GROUND_TRUTH, STEP, BUOY)
 
 
 def is_stream(name: str) -> bool:

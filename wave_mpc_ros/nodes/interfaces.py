@@ -24,6 +24,7 @@ topic                      type                                QoS (publisher)
 ``sensors/position``       geometry_msgs/PoseWithCovarianceStamped   reliable, keep all
 ``sim/ground_truth``       nav_msgs/Odometry                   reliable, volatile, keep all
 ``lockstep/step``          std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
+``buoy/displacement``      geometry_msgs/PointStamped          reliable, volatile, keep all
 =========================  ==================================  ===========================
 
 Controllers and the plant subscribe with depth 10 (they want the latest); the
@@ -50,6 +51,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import (
     Point,
+    PointStamped,
     PoseStamped,
     PoseWithCovarianceStamped,
     TwistWithCovarianceStamped,
@@ -81,6 +83,7 @@ TOPIC_SIM_MARKERS = topics.SIM_MARKERS
 TOPIC_CONTROLLER_MARKERS = topics.CONTROLLER_MARKERS
 TOPIC_GROUND_TRUTH = topics.GROUND_TRUTH
 TOPIC_STEP = topics.STEP
+TOPIC_BUOY = topics.BUOY
 #: sensor kind (core.sensors.KINDS) -> (topic, message type)
 SENSOR_TOPICS: dict[str, tuple[str, type]] = {
     "dvl": (topics.DVL, TwistWithCovarianceStamped),
@@ -271,6 +274,14 @@ def msg_to_measurement(kind: str, msg: object) -> Measurement:
     return Measurement(kind, stamp, stamp, value_a, var_a)
 
 
+def buoy_to_msg(stamp_s: float, x_m: float, y_m: float, heave_m: float) -> PointStamped:
+    """A buoy's report: where it floats (x, y in ``world``) and its heave (z up)."""
+    msg = PointStamped()
+    msg.header.stamp, msg.header.frame_id = seconds_to_time(stamp_s), WORLD_FRAME
+    msg.point.x, msg.point.y, msg.point.z = float(x_m), float(y_m), float(heave_m)
+    return msg
+
+
 # ------------------------------------------------------------------ diagnostics
 
 
@@ -390,5 +401,6 @@ def documented_topics() -> dict[str, tuple[type, QoSProfile]]:
         TOPIC_CONTROLLER_MARKERS: (MarkerArray, QOS_STREAM),
         TOPIC_GROUND_TRUTH: (Odometry, QOS_STREAM),
         TOPIC_STEP: (Float64MultiArray, QOS_STREAM),
+        TOPIC_BUOY: (PointStamped, QOS_STREAM),
         **{topic: (cls, QOS_STREAM) for topic, cls in SENSOR_TOPICS.values()},
     }

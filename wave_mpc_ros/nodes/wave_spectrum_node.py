@@ -8,7 +8,9 @@ through :func:`core.sources.load_sea`.
 Publishes the observed spectrum on ``wave/spectrum`` and, for simulation, the
 true one on ``wave/spectrum/truth`` (the plant's sea), both latched. With
 observation noise enabled every publish of ``wave/spectrum`` draws fresh
-Gaussian noise on H, T and phi (seeded), while the truth stays exact.
+Gaussian noise on H, T and phi (seeded), while the truth stays exact. With
+``observed: false`` only the truth is published (the forecast then comes from
+``wave_predictor_node``, which fits it from a buoy).
 Republishes on every parameter change and every ``publish_period_s`` of the
 node clock (sim time under ``use_sim_time``).
 """
@@ -26,7 +28,15 @@ from ..core.noise import perturb
 from ..core.sources import FORMATS, SeaSource, load_sea
 from ..core.waves import SeaState
 from . import interfaces as itf
-from .params import accept, declare_choice, declare_float, declare_int, declare_string, reject
+from .params import (
+    accept,
+    declare_bool,
+    declare_choice,
+    declare_float,
+    declare_int,
+    declare_string,
+    reject,
+)
 from .runtime import StackNode, main_for, resolve_file
 
 
@@ -59,9 +69,13 @@ class WaveSpectrumNode(StackNode):
                                      "std of the observation noise on phi [rad]",
                                      read_only=False)
         seed = declare_int(self, "noise_seed", 0, 0, 2**31 - 1, "seed of the noise generator")
+        self.observed = declare_bool(self, "observed", True,
+                                     "publish wave/spectrum too (false: only the truth, when "
+                                     "wave_predictor_node gives the forecast)")
         self.rng = np.random.default_rng(seed)
         self.sea = self._load(self.sea_file)
-        self.pub = self.create_publisher(Float64MultiArray, itf.TOPIC_SPECTRUM, itf.QOS_LATCHED)
+        self.pub = (self.create_publisher(Float64MultiArray, itf.TOPIC_SPECTRUM, itf.QOS_LATCHED)
+                    if self.observed else None)
         self.pub_truth = self.create_publisher(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH,
                                                itf.QOS_LATCHED)
         self.add_on_set_parameters_callback(self._on_set)
@@ -91,6 +105,8 @@ class WaveSpectrumNode(StackNode):
 
     def publish_sea(self) -> None:
         self.pub_truth.publish(itf.spectrum_to_msg(self.sea))
+        if self.pub is None:
+            return
         observed = (perturb(self.sea, self.rng, self.sigma_h, self.sigma_t, self.sigma_p)
                     if self.noisy else self.sea)
         self.pub.publish(itf.spectrum_to_msg(observed))

@@ -1,0 +1,78 @@
+# Scenario 'realistic': the whole chain off the oracle. The sea (Table II) is known
+# only to the plant and to a simulated Spotter buoy 100 m up-wave; wave_predictor_node
+# fits the buoy's record (400 s window, fitted frequencies) every second and publishes
+# the predicted sea at the vehicle on wave/spectrum; the plant publishes realistic
+# sensors, state_estimator_node makes odom, our MPC holds station from both. The run
+# starts at t = 400 s, so the buoy's record before it fills the first window.
+# ROS 2 params file, like config/mpc.yaml; metrics come from sim/ground_truth.
+/**:
+  ros__parameters:
+    use_sim_time: true
+
+wave_spectrum_node:
+  ros__parameters:
+    format: auto
+    sea_file: waves/table2.yaml
+    publish_period_s: 1.0
+    observed: false
+
+buoy_node:
+  ros__parameters:
+    x_m: -100.0
+    y_m: 0.0
+    rate_hz: 2.5
+    noise_std_m: 0.01
+    seed: 5
+    history_s: 400.0
+
+wave_predictor_node:
+  ros__parameters:
+    window_s: 400.0
+    min_period_s: 4.0
+    max_period_s: 30.0
+    direction_rad: 0.0
+    frequencies: fitted
+    components: 8
+    depth_m: 50.0
+    update_period_s: 1.0
+
+plant_node:
+  ros__parameters:
+    mode: lockstep
+    dt_s: 0.2
+    duration_s: 240.0
+    start_time_s: 400.0
+    physics: default
+    integrator: rk4
+    substeps: 4
+    initial_x_m: 0.0
+    initial_z_m: -15.0
+    command_timeout_s: 30.0
+    sensors: realistic
+    sensor_seed: 1
+
+state_estimator_node:
+  ros__parameters:
+    sensors: realistic
+    initial_x_m: 0.0
+    initial_z_m: -15.0
+    spectrum_wait_s: 120.0
+
+mpc_node:
+  ros__parameters:
+    rate_hz: 5.0
+    target_x_m: 0.0
+    target_z_m: -15.0
+    controller: fast
+    horizon_s: 6.0
+    input_weight: 0.0001
+    max_iterations: 10
+    time_budget_s: 0.1
+    rti: false
+    substeps: 4
+    spectrum_wait_s: 120.0
+
+recorder_node:
+  ros__parameters:
+    output_dir: bags
+    flush_period_s: 1.0

@@ -1,0 +1,150 @@
+"""wave_predictor_node: the sea at the vehicle, predicted from a buoy up-wave.
+
+Keeps the last ``window_s`` of ``buoy/displacement`` (each message: the buoy's
+position x, y and its heave z, stamped) and every ``update_period_s`` of sim
+time fits and propagates it (:func:`core.predictor.predict_from_buoy`; only
+once the record covers the whole window: a fit of part of it extrapolates), then
+publishes the result on ``wave/spectrum`` (latched), in the layout the
+controllers already read, with the update's time as the reference time. The
+MPC needs no change. ``/diagnostics`` says how far ahead the prediction holds
+at the vehicle (``horizon_s``: the predictable zone's end, from the group
+velocities, the window and the distance) and the fit's residual. Beyond that
+horizon the MPC still uses the fitted components (they are the best guess
+there, not the truth); a horizon longer than ``horizon_s`` plans partly on
+waves that have not reached the buoy yet.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Float64MultiArray
+
+from ..core.constants import TARGET_XZ
+from ..core.errors import InputError
+from ..core.predictor import Prediction, PredictorConfig, predict_from_buoy
+from . import interfaces as itf
+from .params import declare_choice, declare_float, declare_int
+from .runtime import StackNode, main_for
+
+
+class WavePredictorNode(StackNode):
+    def __init__(self) -> None:
+        super().__init__("wave_predictor_node")
+        self.config = PredictorConfig(
+            window_s=declare_float(self, "window_s", 400.0, 10.0, 1e5,
+                                   "fitted window of the buoy record [s]"),
+            min_period_s=declare_float(self, "min_period_s", 4.0, 0.5, 40.0,
+                                       "shortest period fitted [s]"),
+            max_period_s=declare_float(self, "max_period_s", 30.0, 0.5, 400.0,
+                                       "longest period fitted [s]"),
+            direction_rad=declare_float(self, "direction_rad", 0.0, -math.pi, math.pi,
+                                        "where the waves travel to [rad, 0 = +x]"),
+            frequencies=declare_choice(self, "frequencies", "fitted", ("fitted", "grid"),
+                                       "fitted peaks (few discrete components) or the "
+                                       "window's DFT grid (broadband)"),
+            components=declare_int(self, "components", 16, 1, 10_000,
+                                   "fitted: how many spectral peaks"))
+        self.depth = declare_float(self, "depth_m", 50.0, 0.1, 11_000.0, "water depth [m]")
+        self.period = declare_float(self, "update_period_s", 1.0, 0.01, 3600.0,
+                                    "sim time between fits [s]")
+        self.vehicle = (declare_float(self, "vehicle_x_m", TARGET_XZ[0], -1e5, 1e5,
+                                      "where the prediction is for (x) [m]"), 0.0)
+        self.t: list[float] = []
+        self.heave: list[float] = []
+        self.buoy_xy: tuple[float, float] | None = None
+        self.next_t: float | None = None
+        self.last: Prediction | None = None
+        self.pending: float | None = None  # an update time not fitted yet
+        self.pub = self.create_publisher(Float64MultiArray, itf.TOPIC_SPECTRUM, itf.QOS_LATCHED)
+        self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
+                                              itf.QOS_STREAM)
+        self.create_subscription(itf.PointStamped, itf.TOPIC_BUOY, self._on_buoy,
+                                 itf.QOS_STREAM)
+        self.create_subscription(ClockMsg, itf.TOPIC_CLOCK, self._on_clock, itf.QOS_STREAM)
+        self.create_timer(0.1, self._try_fit, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f"predicting from {itf.TOPIC_BUOY}: {self.config.window_s:g} s "
+                               f"window, {self.config.frequencies} frequencies")
+
+    def _on_buoy(self, msg: itf.PointStamped) -> None:
+        t = itf.time_to_seconds(msg.header.stamp)
+        if not all(math.isfinite(v) for v in (msg.point.x, msg.point.y, msg.point.z)):
+            return  # a flagged sample: the fit goes around it
+        if self.t and t <= self.t[-1]:
+            return
+        self.t.append(t)
+        self.heave.append(msg.point.z)
+        self.buoy_xy = (msg.point.x, msg.point.y)
+
+    def _on_clock(self, msg: ClockMsg) -> None:
+        now = itf.time_to_seconds(msg.clock)
+        if self.next_t is None:
+            self.next_t = math.floor(now / self.period + 1e-9) * self.period
+        if now + 1e-9 < self.next_t:
+            return
+        self.pending = math.floor(now / self.period + 1e-9) * self.period
+        self.next_t = self.pending + self.period
+        self._try_fit()
+
+    def _try_fit(self) -> None:
+        """Fit the pending update; a record that does not cover its window yet is
+        tried again (steady clock: a lockstep clock stands still until the
+        controllers, who wait for this spectrum, answer)."""
+        if self.pending is None or self.buoy_xy is None:
+            return
+        t0 = self.pending
+        keep = np.asarray(self.t) > t0 - self.config.window_s - 1.0
+        self.t = list(np.asarray(self.t)[keep])
+        self.heave = list(np.asarray(self.heave)[keep])
+        missing = self._missing(t0)
+        if missing:  # a fit of part of the window extrapolates: worse than none
+            self.get_logger().info(f"no prediction for t = {t0:.1f} s yet: {missing}",
+                                   throttle_duration_sec=5.0)
+            return
+        try:
+            pred = predict_from_buoy(self.t, self.heave, self.buoy_xy, self.depth, self.config,
+                                     vehicle_xy=self.vehicle, t0_s=t0)
+        except InputError as exc:
+            self.get_logger().info(f"no prediction yet: {exc}", throttle_duration_sec=10.0)
+            return
+        self.last, self.pending = pred, None
+        self.pub.publish(itf.spectrum_to_msg(pred.sea))
+        self._diagnostics(pred)
+
+    def _missing(self, t0: float) -> str:
+        """'' when the record covers the window ending at ``t0`` (to two samples)."""
+        if len(self.t) < 3:
+            return "no buoy record"
+        dt = float(np.median(np.diff(self.t)))
+        if self.t[-1] < t0 - 2 * dt:
+            return f"the buoy record ends at {self.t[-1]:.1f} s"
+        if self.t[0] > t0 - self.config.window_s + 2 * dt:
+            return (f"the buoy record starts at {self.t[0]:.1f} s "
+                    f"(window {self.config.window_s:g} s)")
+        return ""
+
+    def _diagnostics(self, pred: Prediction) -> None:
+        ok = pred.horizon_s > 0
+        values = {"t0_s": f"{pred.t0_s:.2f}", "horizon_s": f"{pred.horizon_s:.2f}",
+                  "zone_start_s": f"{pred.zone_s[0]:.2f}", "zone_end_s": f"{pred.zone_s[1]:.2f}",
+                  "components": str(pred.sea.n_components), "samples": str(pred.samples),
+                  "residual_std_m": f"{pred.residual_std_m:.4f}"}
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=DiagnosticStatus.OK if ok else DiagnosticStatus.WARN,
+            name=f"{self.get_name()}: wave prediction",
+            message=(f"predictable {pred.horizon_s:.1f} s ahead" if ok
+                     else "the vehicle is outside the predictable zone"),
+            hardware_id="buoy", values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self.pub_diag.publish(msg)
+
+
+main = main_for(WavePredictorNode)
+
+if __name__ == "__main__":
+    main()
