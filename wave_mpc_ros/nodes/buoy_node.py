@@ -49,10 +49,8 @@ class BuoyNode(StackNode):
     def _on_sea(self, msg: Float64MultiArray) -> None:
         if self.sim is not None:
             return  # the truth is fixed for a run
-        try:
-            sea = itf.msg_to_spectrum(msg, "truth")
-        except itf.MessageError as exc:
-            self.get_logger().error(f"rejected true spectrum: {exc}")
+        sea = self.true_sea(msg)
+        if sea is None:
             return
         self.sim = BuoySimulator(WaveField(sea), self.x, self.y, self.rate, self.noise,
                                  self.seed)

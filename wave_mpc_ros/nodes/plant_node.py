@@ -196,10 +196,8 @@ class PlantNode(StackNode):
     def _on_sea(self, msg: Float64MultiArray) -> None:
         if self.plant is not None:
             return  # the truth is fixed for a run
-        try:
-            sea = itf.msg_to_spectrum(msg, "truth")
-        except itf.MessageError as exc:
-            self.get_logger().error(f"rejected true spectrum: {exc}")
+        sea = self.true_sea(msg)
+        if sea is None:
             return
         if self.physics == "paper":
             self.plant = PaperPlant(sea, kinematics="robot")

@@ -25,6 +25,7 @@ from rclpy.task import Future
 
 from ..core.errors import InputError
 from ..core.paths import config_path
+from ..core.waves import SeaState
 from .params import ParameterError
 
 STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
@@ -68,6 +69,16 @@ class StackNode(Node):
                 hints.append(f"{name}" + (f" (did you mean {close[0]}?)" if close else ""))
             raise ParameterError(f"{self.get_name()} has no parameter {', '.join(hints)}; "
                                  "`wave-mpc describe NODE` lists them")
+
+    def true_sea(self, msg: object) -> SeaState | None:
+        """The true sea of a ``wave/spectrum/truth`` message, or None (logged) if bad."""
+        from . import interfaces as itf
+
+        try:
+            return itf.msg_to_spectrum(msg, "truth")
+        except itf.MessageError as exc:
+            self.get_logger().error(f"rejected true spectrum: {exc}")
+            return None
 
     def activity(self) -> int:
         """A counter that grows with every message handled (for the drain)."""
