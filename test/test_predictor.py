@@ -137,3 +137,27 @@ def test_fitted_frequencies_predict_a_sea_of_discrete_components_exactly(table2)
     assert errors["grid"] > 5 * errors["fitted"]
     with pytest.raises(InputError, match="grid or fitted"):
         PredictorConfig(frequencies="peaks")
+
+
+def test_a_short_crested_sea_keeps_its_energy_and_loses_coherence_across_the_waves(table2):
+    from wave_mpc_ros.core.spectra import short_crested
+
+    spread = np.radians(25.0)
+    sc = short_crested(table2, spread, n_directions=9, seed=1)
+    assert sc.n_components == 9 * table2.n_components
+    assert sc.significant_height_m == pytest.approx(table2.significant_height_m, rel=1e-12)
+    w = sc.height_m**2
+    d = sc.direction_rad
+    mean_dir = math.atan2(np.sum(w * np.sin(d)), np.sum(w * np.cos(d)))
+    assert mean_dir == pytest.approx(0.0, abs=1e-12)
+    t = np.arange(0.0, 3000.0, 0.5)
+
+    def coherence(sea):  # heave 60 m apart across the waves' direction
+        f = WaveField(sea)
+        return float(np.corrcoef(f.eta_xy(0.0, 0.0, t), f.eta_xy(0.0, 60.0, t))[0, 1])
+
+    assert coherence(table2) == pytest.approx(1.0, abs=1e-9)  # long-crested: the same wave
+    assert coherence(sc) < 0.8
+    assert short_crested(table2, 0.0).n_components == table2.n_components
+    with pytest.raises(InputError, match="spreading"):
+        short_crested(table2, -1.0)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .errors import InputError
 from .waves import SeaState
 
 FloatArray = NDArray[np.float64]
@@ -75,3 +76,39 @@ def jonswap_sea(hs_m: float, tp_s: float, *, gamma: float = 3.3, depth_m: float,
     return random_phase_sea(f, jonswap(f, hs_m, tp_s, gamma), depth_m=depth_m, seed=seed,
                             name=f"JONSWAP Hs {hs_m:g} m Tp {tp_s:g} s gamma {gamma:g} "
                                  f"(seed {seed})")
+
+
+def short_crested(sea: SeaState, spread_rad: ArrayLike, *, n_directions: int = 9,
+                  seed: int = 0) -> SeaState:
+    """A short-crested version of ``sea``: each component split into ``n_directions``
+    components of its period around its direction, with the energy of a normal
+    spreading of std ``spread_rad`` (n,) [rad] (NDBC's sqrt(2 (1 - r1)), Kuik 1988)
+    sampled at ``n_directions`` points over +-2.5 std, and independent seeded phases
+    (crests of one frequency from different directions). Energy per period, so Hs,
+    is preserved exactly; a component with zero spread is kept as it is.
+    """
+    spread = np.broadcast_to(np.asarray(spread_rad, dtype=float), sea.period_s.shape)
+    if np.any(~np.isfinite(spread) | (spread < 0)):
+        raise InputError("directional spreading must be finite and >= 0", field="spread_rad")
+    if n_directions < 1:
+        raise InputError("n_directions must be >= 1", field="n_directions")
+    x = np.linspace(-2.5, 2.5, n_directions) if n_directions > 1 else np.zeros(1)
+    w = np.exp(-0.5 * x**2)
+    w /= w.sum()
+    rng = np.random.default_rng(seed)
+    period, height, phase, direction = [], [], [], []
+    for i in range(sea.n_components):
+        if spread[i] == 0 or n_directions == 1:
+            parts = [(sea.direction_rad[i], 1.0, sea.phase_rad[i])]
+        else:
+            parts = [(sea.direction_rad[i] + spread[i] * xj, wj, p) for xj, wj, p in
+                     zip(x, w, rng.uniform(-np.pi, np.pi, n_directions), strict=True)]
+        for d, wj, p in parts:
+            period.append(sea.period_s[i])
+            height.append(sea.height_m[i] * math.sqrt(wj))
+            phase.append(p)
+            direction.append(d)
+    return SeaState.from_components(period, height, phase, direction, depth_m=sea.depth_m,
+                                    reference_time_s=sea.reference_time_s,
+                                    name=f"{sea.name} (short-crested, {n_directions} directions)",
+                                    source=sea.source)
