@@ -1,8 +1,9 @@
 """``wave-mpc bringup``: the whole stack, one OS process per node, for a pip install.
 
 Starts recorder_node, wave_spectrum_node, the scenario's controller node and
-plant_node with the scenario's params file (the same file the launch file
-uses), waits until the plant has run its duration, stops the others, and
+plant_node (and, where the scenario has them, buoy_node, wave_predictor_node
+and state_estimator_node: ``stack.plan``) with the scenario's params file (the
+same file the launch file uses), waits until the plant has run its duration, stops the others, and
 prints the metrics of the recorded run. Ctrl-C (or SIGTERM) stops every child
 and still finalises the bag. Node logs go to ``<bag>/logs/``.
 """

@@ -1,7 +1,9 @@
 """One description of a run of the node stack, for ``wave-mpc bringup`` and the launch file.
 
 A run is a scenario's params file (``config/<scenario>.yaml``, or the user's),
-the controller node that file configures, the four nodes in start order, and
+the controller node that file configures, the nodes in start order (the four
+of every run; the state estimator when the plant's ``sensors`` are on; the
+buoy and the wave predictor when the file configures them), and
 the few entries every recorded run needs merged in: the recorder's bag folder
 (``<bag_dir>/<scenario>_<UTC time>`` unless named), the plant and the
 controller waiting for the recorder (so the bag holds the first tick), and the
