@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -161,3 +162,23 @@ def test_a_short_crested_sea_keeps_its_energy_and_loses_coherence_across_the_wav
     assert short_crested(table2, 0.0).n_components == table2.n_components
     with pytest.raises(InputError, match="spreading"):
         short_crested(table2, -1.0)
+
+
+def test_a_directional_buoy_file_gives_a_short_crested_sea(tmp_path):
+    from conftest import REPO
+
+    from wave_mpc_ros.cli import main
+    from wave_mpc_ros.core.sources import SeaSource, load_sea
+
+    spec = str(REPO / "data" / "buoy" / "ndbc_41010" / "41010.data_spec")
+    mean, _ = load_sea(SeaSource(spec, depth_m=50.0))
+    short, report = load_sea(SeaSource(spec, depth_m=50.0, directions=5))
+    assert short.n_components == 5 * mean.n_components
+    assert short.significant_height_m == pytest.approx(mean.significant_height_m, rel=1e-12)
+    assert any("short-crested" in line for line in report.lines)
+    assert np.ptp(short.direction_rad) > np.ptp(mean.direction_rad)
+    lonely = tmp_path / "41010.data_spec"
+    lonely.write_text(Path(spec).read_text())
+    with pytest.raises(InputError, match="--directions needs the directional files"):
+        load_sea(SeaSource(str(lonely), depth_m=50.0, directions=5))
+    assert main(["sea", "--from", spec, "--depth", "50", "--directions", "3", "--show", "1"]) == 0

@@ -55,6 +55,16 @@ def _positive(value: str) -> float:
     return out
 
 
+def _count(value: str) -> int:
+    try:
+        out = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {value!r}") from None
+    if out < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value!r}")
+    return out
+
+
 def _finite(value: str) -> float:
     try:
         out = float(value)
@@ -218,7 +228,7 @@ def _sea_source(args: argparse.Namespace, spec: str) -> SeaSource:
     return SeaSource(spec, format=args.format, time=parse_time(args.time) if args.time else None,
                      components=components, depth_m=args.depth, seed=args.seed,
                      window_s=args.record_window, gap_policy=args.gap_policy,
-                     max_gap_s=args.max_gap,
+                     max_gap_s=args.max_gap, directions=args.directions,
                      resample=args.resample, preserve_energy=args.preserve_energy)
 
 
@@ -728,6 +738,9 @@ def _sea_options(p: argparse.ArgumentParser, window_alias: bool = True) -> None:
                         "'all')")
     p.add_argument("--depth", type=_positive, help="water depth [m] (NDBC files lack it)")
     p.add_argument("--seed", type=int, default=0, help="random phases for spectra")
+    p.add_argument("--directions", type=_count, default=1,
+                   help="a directional NDBC spectrum (.swdir/.swr1 beside it): spread each "
+                        "band over N directions, a short-crested sea (1 = mean direction)")
     p.add_argument("--record-window", *(["--window"] if window_alias else []),
                    dest="record_window", type=_positive, default=1200.0,
                    help="analysed window of a time-series record [s]")

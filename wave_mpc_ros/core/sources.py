@@ -37,7 +37,7 @@ from .decompose import DEFAULT_COMPONENTS, DEFAULT_WINDOW_S, Decomposition, deco
 from .errors import InputError
 from .limits import check_depth, check_hs, check_period
 from .seastate_io import load_sea_yaml
-from .spectra import jonswap, pierson_moskowitz, random_phase_sea
+from .spectra import jonswap, pierson_moskowitz, random_phase_sea, short_crested
 from .waves import SeaState
 
 FORMATS = ("auto", "yaml", "cdip-nc", "cdip-csv", "spotter", "csv", "ndbc-spec", "ndbc-stdmet",
@@ -53,6 +53,9 @@ class SeaSource:
     ``components``: how many DFT components to keep (time series); ``None``
     keeps all. ``depth_m``: water depth where the file does not give it.
     ``seed``: random phases for spectra (NDBC gives no phases).
+    ``directions``: a directional NDBC spectrum's bands spread over this many
+    directions each (a short-crested sea, :func:`spectra.short_crested`); 1 keeps
+    each band's mean direction.
     """
 
     spec: str
@@ -67,6 +70,7 @@ class SeaSource:
     resample: bool = False
     preserve_energy: bool = False
     x_heading_deg: float | None = None
+    directions: int = 1
 
 
 @dataclass
@@ -221,6 +225,16 @@ def _load_file(src: SeaSource, path: Path) -> tuple[SeaState, SeaReport]:
                                 "of each band used by the 2-D model")
         sea = spectral_sea(record, depth_m=float(src.depth_m), seed=src.seed,  # type: ignore[arg-type]
                            x_heading_deg=src.x_heading_deg)
+        if src.directions > 1:
+            if record.spread_deg is None:
+                raise InputError(f"--directions needs the directional files {swdir.name} and "
+                                 f"{swr1.name} beside the spectrum", source=path,
+                                 field="directions")
+            bands = np.nan_to_num(record.s_m2_hz) > 0  # the bands spectral_sea keeps
+            sea = short_crested(sea, np.radians(np.nan_to_num(record.spread_deg[bands])),
+                                n_directions=src.directions, seed=src.seed + 1)
+            report.lines.append(f"short-crested: each band over {src.directions} directions "
+                                f"(its spreading from {swr1.name})")
         report.hs_source_m = record.hs_m
         report.lines.append(f"record {record.time:%Y-%m-%d %H:%M} UTC (line {record.line}), "
                             f"{record.f_hz.size} bands, Hs 4 sqrt(m0) = {record.hs_m:.3f} m, "

@@ -59,6 +59,9 @@ class WaveSpectrumNode(StackNode):
                                       "random phases of spectral sources (NDBC gives none)")
         self.window_s = declare_float(self, "window_s", 1200.0, 10.0, 1e6,
                                       "analysed window of a time series [s]")
+        self.directions = declare_int(self, "directions", 1, 1, 360,
+                                      "directional NDBC spectra: directions per band (a "
+                                      "short-crested sea; 1 = each band's mean direction)")
         self.period = declare_float(self, "publish_period_s", 1.0, 0.01, 3600.0,
                                     "republish period of the node clock [s]", read_only=True)
         self.sigma_h = declare_float(self, "noise_height_m", 0.0, 0.0, 10.0,
@@ -93,7 +96,7 @@ class WaveSpectrumNode(StackNode):
                         else None,
                         components=self.components or None,
                         depth_m=self.depth_override or None, seed=self.phase_seed,
-                        window_s=self.window_s)
+                        window_s=self.window_s, directions=self.directions)
         sea, report = load_sea(src)
         for line in report.lines:
             self.get_logger().info(line)
