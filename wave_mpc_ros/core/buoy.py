@@ -472,7 +472,8 @@ def spectral_sea(record: SpectralRecord, *, depth_m: float, seed: int = 0,
 
     With directions attached, each component travels towards alpha1 + 180 deg;
     ``x_heading_deg`` is the compass heading of the model's +x axis (default: the
-    energy-weighted mean travel direction, so the dominant waves run along x).
+    energy-weighted mean travel direction, so the dominant waves run along x); the
+    model's directions are counterclockwise from +x (y to its left, REP-103).
     """
     check_density(record)
     s = np.nan_to_num(record.s_m2_hz)
@@ -492,7 +493,9 @@ def spectral_sea(record: SpectralRecord, *, depth_m: float, seed: int = 0,
             x_heading = math.atan2(np.sum(w * np.sin(towards)), np.sum(w * np.cos(towards)))
         else:
             x_heading = math.radians(x_heading_deg)
-        direction = towards - x_heading
+        # compass angles run clockwise, the model's counterclockwise (REP-103: y to the
+        # left of x, z up): a wave heading right of +x has a negative direction
+        direction = np.angle(np.exp(1j * (x_heading - towards)))
     when = record.time.strftime("%Y-%m-%d %H:%M UTC")
     return SeaState.from_components(
         1.0 / f[keep], 2.0 * amp[keep], phase[keep], direction[keep], depth_m=depth_m,
