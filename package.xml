@@ -32,6 +32,8 @@
        lz4, which mcap needs to write and read our LZ4 chunks, has no rosdep key:
        requirements.txt pins it (pip install lz4). -->
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- dask and distributed (wave-mpc campaign's engine) have no rosdep key in
+       ros/rosdistro's python.yaml: requirements.txt pins them (pip install). -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

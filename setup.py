@@ -33,7 +33,7 @@ setup(
     # Pinned versions live in requirements.txt; ROS packages come from the ROS
     # install (colcon) or the ros-* wheels (pip), so they are not listed here.
     install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
-                      "lz4", "numba", "h5py"],
+                      "lz4", "numba", "h5py", "dask", "distributed"],
     extras_require={"test": ["pytest", "ruff", "hypothesis", "colcon-common-extensions"],
                     "bench": ["casadi"]},
     zip_safe=True,

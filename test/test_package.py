@@ -19,6 +19,9 @@ ROSDEP_KEYS = {
     "mcap": "mcap-ros2-support", "mcap_ros2": "mcap-ros2-support",
     "pytest": "python3-pytest", "hypothesis": "python3-hypothesis",
 }
+#: Imports without a rosdep key (none in python.yaml): pinned in requirements.txt and
+#: named in a package.xml comment instead.
+PIP_ONLY = {"dask", "distributed"}
 
 
 def _imports(files: list[Path]) -> set[str]:
@@ -40,9 +43,14 @@ def _depends(*tags: str) -> set[str]:
 def test_every_runtime_import_is_an_exec_depend():
     files = [*ROOT.joinpath("wave_mpc_ros").rglob("*.py"), *ROOT.joinpath("launch").glob("*.py")]
     declared = _depends("exec_depend", "depend")
-    missing = {m: ROSDEP_KEYS.get(m, m) for m in _imports(files)
+    missing = {m: ROSDEP_KEYS.get(m, m) for m in _imports(files) - PIP_ONLY
                if ROSDEP_KEYS.get(m, m) not in declared}
     assert not missing, f"package.xml lacks exec_depend for {missing}"
+    pinned = {line.split("==")[0] for line in (ROOT / "requirements.txt").read_text().split()
+              if "==" in line}
+    xml = (ROOT / "package.xml").read_text()
+    for m in PIP_ONLY & _imports(files):
+        assert m in pinned and m in xml, f"{m}: pin it in requirements.txt, say so in package.xml"
 
 
 def test_every_test_import_is_a_test_depend():

@@ -445,6 +445,42 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_campaign(args: argparse.Namespace) -> int:
+    """One run per record of a buoy archive x controller, on Dask, into a resumable store."""
+    from .campaign import RunSpec, Store, archive_records, code_version, execute, summary
+    from .core.buoy import parse_time
+
+    if args.workers < 1:
+        raise InputError("must be >= 1", field="--workers")
+    _check_multiple(args.duration, 0.2, "--duration")
+    times = archive_records(args.sea, parse_time(args.start) if args.start else None,
+                            parse_time(args.end) if args.end else None)
+    version = code_version()
+    specs = [RunSpec(str(args.sea), t.strftime("%Y-%m-%dT%H:%M"), c, args.depth, args.seed,
+                     args.duration, args.tolerance, version)
+             for t in times for c in args.controllers]
+    store = Store(args.store)
+    bar = ProgressBar("campaign (runs)", enabled=not args.quiet)
+
+    def started(dashboard: str) -> None:
+        print(f"campaign: {len(specs)} runs ({len(times)} records x "
+              f"{len(args.controllers)} controllers) into {args.store}; dashboard: "
+              f"{dashboard or 'none (bokeh not installed)'}", file=sys.stderr, flush=True)
+
+    try:
+        report = execute(specs, store, workers=args.workers, scheduler=args.scheduler,
+                         progress=bar, on_start=started)
+        bar.close()
+        rows = [r for r in store.rows() if r["key"] in {s.key for s in specs}]
+    finally:
+        bar.close()
+        store.close()
+    print(f"{report.stored} runs computed, {report.already_done} already in the store, "
+          f"{report.wall_s:.1f} s wall")
+    print(summary(rows, args.tolerance, "station at 15 m depth"))
+    return 0
+
+
 def cmd_bringup(args: argparse.Namespace) -> int:
     """The whole node stack, one process per node, recorded; then its metrics."""
     from . import stack
@@ -682,6 +718,27 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--json", type=Path, metavar="FILE", help="write every run's numbers")
     off.add_argument("--quiet", action="store_true")
     off.set_defaults(func=cmd_off_oracle)
+
+    camp = sub.add_parser("campaign", help="operability over a buoy archive: one run per "
+                                           "record x controller, on Dask, resumable")
+    camp.add_argument("--sea", required=True, type=Path,
+                      help="an NDBC spectral archive (every record is a run)")
+    camp.add_argument("--depth", type=_positive, required=True, help="water depth [m]")
+    camp.add_argument("--from", dest="start", help="first record time (UTC, ISO)")
+    camp.add_argument("--to", dest="end", help="last record time (UTC, ISO)")
+    camp.add_argument("--controllers", nargs="+", default=["pd-tuned", "mpc"],
+                      choices=("drift", "pd", "pd-tuned", "mpc", "mpc-paper"))
+    camp.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
+    camp.add_argument("--tolerance", type=_positive, default=0.25,
+                      help="station-keeping tolerance [m]")
+    camp.add_argument("--seed", type=int, default=0, help="random phases of the spectra")
+    camp.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                      help="worker processes of the embedded cluster")
+    camp.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    camp.add_argument("--store", type=Path, default=Path("out/campaign.sqlite"),
+                      help="results (SQLite; a rerun resumes)")
+    camp.add_argument("--quiet", action="store_true")
+    camp.set_defaults(func=cmd_campaign)
 
     bring = sub.add_parser("bringup", help="run the whole ROS 2 node stack, recorded to a bag")
     bring.add_argument("--scenario", default="mpc", choices=tuple(SCENARIOS))

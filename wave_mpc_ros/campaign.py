@@ -1,0 +1,217 @@
+"""Operability campaigns: one closed-loop run per buoy record x controller, on Dask.
+
+Why Dask distributed (not Ray, not a home-made pool): it is pure Python (wheels
+for every platform, nothing to compile), its ``LocalCluster`` embeds a scheduler
+and worker processes with no set-up, the same ``Client`` takes the address of a
+cluster of many machines (``--scheduler tcp://host:8786``), and its futures API
+(``map`` / ``as_completed``) is all a campaign of independent runs needs; Ray's
+object store and actors would be unused weight.
+
+Why SQLite (not Parquet): a campaign writes one row per finished run, and a
+crash must lose at most the run in flight. SQLite commits each row atomically
+(WAL journal), and its primary key makes "every run exactly once" a property of
+the store: the key is a hash of the run's inputs, a result whose key is already
+stored is ignored, and a restarted campaign submits only the keys not yet there.
+Parquet files are written whole; appending row by row means a file per row.
+
+Each row carries its inputs (sea file, record time, controller, depth, seed,
+duration, tolerance, code version) as JSON, so any run can be redone alone
+(:func:`run_one`). Only the driver writes the store; workers compute.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .core.errors import InputError
+
+#: Columns of a result row besides the key and the inputs.
+RESULT_FIELDS = ("hs_m", "tp_s", "rms_m", "paper_metric_m", "max_error_m", "thrust_usage",
+                 "within_tolerance", "wall_s")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a campaign: a sea (``sea``, a file or spec; ``record_time`` ISO UTC
+    for an archive's record), a controller and the run's settings (SI units)."""
+
+    sea: str
+    record_time: str
+    controller: str
+    depth_m: float
+    seed: int
+    duration_s: float
+    tolerance_m: float
+    code_version: str
+
+    @property
+    def key(self) -> str:
+        return hashlib.sha1(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:20]
+
+
+def code_version() -> str:
+    """The package version and, in a git checkout, the commit."""
+    import subprocess
+
+    from . import __version__
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, timeout=5, cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"{__version__}+{commit}" if commit else str(__version__)
+
+
+def archive_records(path: str | Path, start: datetime | None = None,
+                    end: datetime | None = None) -> list[datetime]:
+    """The record times of an NDBC spectral archive inside [start, end] (UTC)."""
+    from .core.buoy import read_ndbc_spectrum
+
+    times = sorted({r.time for r in read_ndbc_spectrum(path)})
+    chosen = [t for t in times if (start is None or t >= start) and (end is None or t <= end)]
+    if not chosen:
+        raise InputError("no record in the requested time range", source=Path(path),
+                         field="--from/--to")
+    return chosen
+
+
+def run_one(spec: RunSpec) -> dict[str, float]:
+    """Run ``spec`` (240 s of our closed loop on the record's sea, truth-fed) and return
+    its result fields. Deterministic: the same spec gives the same numbers."""
+    from .core.buoy import parse_time
+    from .core.metrics import compute_metrics
+    from .core.plants import LwtPlant
+    from .core.scenario import make_controller
+    from .core.simulation import simulate
+    from .core.sources import SeaSource, load_sea
+
+    start = time.perf_counter()
+    sea, _ = load_sea(SeaSource(spec.sea, time=parse_time(spec.record_time)
+                                if spec.record_time else None,
+                                depth_m=spec.depth_m, seed=spec.seed))
+    result = simulate(make_controller(spec.controller), LwtPlant(sea),
+                      duration_s=spec.duration_s)
+    m = compute_metrics(result)
+    err = np.hypot(result.state[:, 0] - result.target_xz[0],
+                   result.state[:, 1] - result.target_xz[1])
+    return {"hs_m": sea.significant_height_m, "tp_s": sea.peak_period_s, "rms_m": m.rms_m,
+            "paper_metric_m": m.paper_metric_m, "max_error_m": m.max_error_m,
+            "thrust_usage": m.thrust_usage,
+            "within_tolerance": float(np.mean(err <= spec.tolerance_m)),
+            "wall_s": time.perf_counter() - start}
+
+
+class Store:
+    """The campaign's results, one SQLite row per run (see the module docstring)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.db = sqlite3.connect(self.path)
+        self.db.execute("PRAGMA journal_mode=WAL")
+        cols = ", ".join(f"{f} REAL" for f in RESULT_FIELDS)
+        self.db.execute(f"CREATE TABLE IF NOT EXISTS runs (key TEXT PRIMARY KEY, "
+                        f"controller TEXT, record_time TEXT, inputs TEXT, {cols}, "
+                        f"finished_utc TEXT)")
+        self.db.commit()
+
+    def keys(self) -> set[str]:
+        return {k for (k,) in self.db.execute("SELECT key FROM runs")}
+
+    def put(self, spec: RunSpec, result: dict[str, float]) -> bool:
+        """Store a run's result (committed at once); False if its key was there."""
+        cur = self.db.execute(
+            f"INSERT OR IGNORE INTO runs (key, controller, record_time, inputs, "
+            f"{', '.join(RESULT_FIELDS)}, finished_utc) VALUES "
+            f"({', '.join('?' * (5 + len(RESULT_FIELDS)))})",
+            (spec.key, spec.controller, spec.record_time, json.dumps(asdict(spec)),
+             *(float(result[f]) for f in RESULT_FIELDS),
+             datetime.now(UTC).isoformat(timespec="seconds")))
+        self.db.commit()
+        return cur.rowcount == 1
+
+    def rows(self) -> list[dict[str, Any]]:
+        cur = self.db.execute("SELECT * FROM runs ORDER BY record_time, controller")
+        names = [d[0] for d in cur.description]
+        return [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
+
+    def close(self) -> None:
+        self.db.close()
+
+
+@dataclass
+class CampaignReport:
+    submitted: int
+    already_done: int
+    stored: int
+    wall_s: float
+    dashboard: str
+
+
+def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
+            scheduler: str | None = None,
+            progress: Callable[[int, int], None] | None = None,
+            on_start: Callable[[str], None] | None = None) -> CampaignReport:
+    """Run every spec whose key is not in ``store`` on Dask: an embedded
+    ``LocalCluster`` of ``workers`` single-threaded processes, or the cluster at
+    ``scheduler``; results are stored as they finish."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    done = store.keys()
+    todo = [s for s in specs if s.key not in done]
+    start = time.perf_counter()
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0")
+        client = Client(cluster)
+    dashboard = client.dashboard_link or ""
+    if on_start is not None:
+        on_start(dashboard)
+    stored = 0
+    try:
+        by_key = {s.key: s for s in todo}
+        futures = client.map(run_one, todo, key=[f"run-{s.key}" for s in todo], pure=False)
+        total = len(specs)
+        for fut in as_completed(futures):
+            spec = by_key[fut.key.removeprefix("run-")]
+            stored += store.put(spec, fut.result())
+            if progress is not None:
+                progress(len(done) + stored, total)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return CampaignReport(len(todo), len(specs) - len(todo), stored,
+                          time.perf_counter() - start, dashboard)
+
+
+def summary(rows: Iterable[dict[str, Any]], tolerance_m: float, depth_note: str) -> str:
+    """'within 0.25 m at 15 m depth: pd-tuned 61 %, mpc 93 % of 45 records' style text:
+    the share of records each controller held within the tolerance the whole run
+    (and the mean time within it)."""
+    by: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        by.setdefault(r["controller"], []).append(r)
+    parts = []
+    for ctl, rs in sorted(by.items()):
+        held = sum(1 for r in rs if r["within_tolerance"] >= 1.0 - 1e-12)
+        mean_time = 100 * float(np.mean([r["within_tolerance"] for r in rs]))
+        parts.append(f"{ctl} {100 * held / len(rs):.0f} % ({mean_time:.0f} % of the time)")
+    n = max((len(v) for v in by.values()), default=0)
+    return (f"held within {tolerance_m:g} m for the whole run, {depth_note}: "
+            + ", ".join(parts) + f" of {n} records")
+
