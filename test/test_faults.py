@@ -249,7 +249,8 @@ def _stack(procs: Procs, tmp_path: Path, *, plant_args: tuple[str, ...] = (),
     return spectrum, recorder, pd, plant
 
 
-def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(procs, tmp_path):
+def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(procs, probe,
+                                                                            tmp_path):
     spectrum, recorder, pd, plant = _stack(procs, tmp_path)
     # Wait for control, not for a fixed time: a loaded machine starts nodes slowly.
     assert wait_until(lambda: "started: station keeping" in log_text(pd), 90), log_text(pd)
@@ -258,10 +259,19 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     pd.wait()
     time.sleep(2.0)
     assert plant.poll() is None and recorder.poll() is None
+    stamps: list[float] = []  # the restarted controller's ticks (sim time)
+    probe.create_subscription(Float64MultiArray, "/controller/status",
+                              lambda m: stamps.append(float(m.data[0])), itf.QOS_STREAM)
     again = procs.node("pd_node", "-p", "use_sim_time:=true")
     assert wait_until(lambda: "started: station keeping" in log_text(again), 90), \
         log_text(again)
-    time.sleep(3.0)
+
+    def commanding_for(seconds: float) -> bool:
+        rclpy.spin_once(probe, timeout_sec=0.05)
+        return len(stamps) > 1 and stamps[-1] - stamps[0] >= seconds
+
+    # its commands over 2 s of sim time, however slowly a loaded machine steps
+    assert wait_until(lambda: commanding_for(2.0), 120), stamps
     for p in (plant, recorder, spectrum):
         assert Procs.stop(p) == 0, log_text(p)
     run = run_from_bag(tmp_path / "run")
