@@ -288,7 +288,12 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     inside = (odom_t > times[np.argmax(np.diff(times))]) & (odom_t < times[np.argmax(
         np.diff(times)) + 1])
     assert inside.sum() >= gap / 0.2 - 2  # stepped every 0.2 s throughout
-    assert np.any(times > times[np.argmax(np.diff(times)) + 1] + 1.0)  # commanding again
+    # commanding again: the plant applied the restarted controller's thrust over more than a
+    # second of sim time (by the applied commands' stamps; a command's log time is only the
+    # recorder's clock when it took it, which lags on a loaded machine: seen 9.2-10.0 s)
+    restart = times[np.argmax(np.diff(times)) + 1]
+    thrust = run.t_s[:-1][np.any(run.command != 0, axis=1)]
+    assert np.any(thrust > restart + 1.0), (restart, thrust[-5:])
 
 
 def test_killing_the_recorder_loses_at_most_the_open_chunk(procs, tmp_path):
