@@ -200,3 +200,22 @@ def test_paper_axis_model_drag_and_position_sum():
     # The saved runs' constants (1.05 - 0.25|sin 2β|, issue #14).
     assert paper_drag_coefficient(1.0, 0.0) == pytest.approx(1.05)
     assert paper_drag_coefficient(1.0, 1.0) == pytest.approx(0.80)
+
+
+def test_compiled_plant_is_the_numpy_plant_over_a_whole_run():
+    """The campaign's compiled plant = LwtPlant (same model, same RK4) to rounding, on a
+    short-crested broadband sea under a PD loop that saturates now and then."""
+    from wave_mpc_ros.core.plants import CompiledLwtPlant, LwtPlant
+    from wave_mpc_ros.core.scenario import make_controller
+    from wave_mpc_ros.core.simulation import simulate
+    from wave_mpc_ros.core.sources import parse_parametric
+    from wave_mpc_ros.core.spectra import short_crested
+
+    sea = short_crested(parse_parametric("jonswap:hs=5,tp=9,depth=60,n=24,seed=3"),
+                        np.radians(30.0), n_directions=3, seed=1)
+    assert np.ptp(sea.direction_rad) > 0.5
+    runs = [simulate(make_controller("pd-tuned"), plant, duration_s=60.0)
+            for plant in (LwtPlant(sea), CompiledLwtPlant(sea))]
+    assert np.abs(runs[0].command).max() >= 1.0  # the thrusters saturate on this sea
+    np.testing.assert_allclose(runs[1].state, runs[0].state, rtol=0, atol=1e-9)
+    assert np.abs(runs[1].state - runs[0].state).max() > 0  # two computations, not one

@@ -1,4 +1,5 @@
-"""Operability campaigns: one closed-loop run per buoy record x controller, on Dask.
+"""Operability campaigns: one closed-loop run per buoy record (or Hs x Tp grid cell)
+x controller, on Dask (the execution layer of :mod:`engine`).
 
 Why Dask distributed (not Ray, not a home-made pool): it is pure Python (wheels
 for every platform, nothing to compile), its ``LocalCluster`` embeds a scheduler
@@ -23,7 +24,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import sqlite3
+import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
@@ -86,30 +89,65 @@ def archive_records(path: str | Path, start: datetime | None = None,
     return chosen
 
 
+def grid_sea(hs_m: float, tp_s: float, gamma: float, depth_m: float, seed: int) -> str:
+    """The parametric spec of one Hs x Tp grid cell (JONSWAP, 48 random-phase components)."""
+    return f"jonswap:hs={hs_m:g},tp={tp_s:g},gamma={gamma:g},depth={depth_m:g},n=48,seed={seed}"
+
+
+def _nominal(spec: str) -> tuple[float, float] | None:
+    """(Hs, Tp) a grid cell was asked for (its components' Hs differs by discretisation)."""
+    if not spec.startswith("jonswap:"):
+        return None
+    values = dict(item.split("=") for item in spec.partition(":")[2].split(","))
+    return float(values["hs"]), float(values["tp"])
+
+
 def run_one(spec: RunSpec) -> dict[str, float]:
-    """Run ``spec`` (240 s of our closed loop on the record's sea, truth-fed) and return
-    its result fields. Deterministic: the same spec gives the same numbers."""
+    """Run ``spec`` (``duration_s`` of the closed loop on the record's sea, truth-fed) and
+    return its result fields. Deterministic: the same spec gives the same numbers.
+    The plant is :class:`core.plants.CompiledLwtPlant` (the default physics, compiled)."""
     from .core.buoy import parse_time
     from .core.metrics import compute_metrics
-    from .core.plants import LwtPlant
+    from .core.plants import CompiledLwtPlant
     from .core.scenario import make_controller
     from .core.simulation import simulate
     from .core.sources import SeaSource, load_sea
 
     start = time.perf_counter()
+    started_unix = time.time()
     sea, _ = load_sea(SeaSource(spec.sea, time=parse_time(spec.record_time)
                                 if spec.record_time else None,
                                 depth_m=spec.depth_m, seed=spec.seed))
-    result = simulate(make_controller(spec.controller), LwtPlant(sea),
+    result = simulate(make_controller(spec.controller), CompiledLwtPlant(sea),
                       duration_s=spec.duration_s)
     m = compute_metrics(result)
     err = np.hypot(result.state[:, 0] - result.target_xz[0],
                    result.state[:, 1] - result.target_xz[1])
-    return {"hs_m": sea.significant_height_m, "tp_s": sea.peak_period_s, "rms_m": m.rms_m,
+    hs, tp = _nominal(spec.sea) or (sea.significant_height_m, sea.peak_period_s)
+    return {"hs_m": hs, "tp_s": tp, "rms_m": m.rms_m,
             "paper_metric_m": m.paper_metric_m, "max_error_m": m.max_error_m,
             "thrust_usage": m.thrust_usage,
             "within_tolerance": float(np.mean(err <= spec.tolerance_m)),
-            "wall_s": time.perf_counter() - start}
+            "wall_s": time.perf_counter() - start,
+            # when and where it ran (not stored): the engine's gaps between runs
+            "started_unix": started_unix, "ended_unix": time.time(), "pid": os.getpid()}
+
+
+#: Relative cost of a run per controller: the longest are submitted first, so the
+#: campaign's last runs are short ones and no worker idles long at the end.
+COST = {"mpc-paper": 100.0, "mpc": 4.0, "pd-tuned": 1.0, "pd": 1.0, "drift": 0.5}
+
+
+def submission_order(specs: Sequence[RunSpec]) -> list[RunSpec]:
+    """Longest runs first (:data:`COST`), otherwise in the given order."""
+    return sorted(specs, key=lambda s: -COST.get(s.controller, 1.0))
+
+
+def warm_worker() -> None:
+    """A worker's one-time set-up: the run's modules imported, the MPC's kernels loaded."""
+    from .core import fast_mpc, plants, scenario, simulation, sources  # noqa: F401
+
+    fast_mpc.warm_up()
 
 
 class Store:
@@ -163,43 +201,41 @@ def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
             scheduler: str | None = None,
             progress: Callable[[int, int], None] | None = None,
             on_start: Callable[[str], None] | None = None) -> CampaignReport:
-    """Run every spec whose key is not in ``store`` on Dask: an embedded
-    ``LocalCluster`` of ``workers`` single-threaded processes, or the cluster at
-    ``scheduler``; results are stored as they finish."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    """Run every spec whose key is not in ``store`` on the execution layer
+    (:func:`engine.run_jobs`); each result is committed to the store as it finishes."""
+    from .engine import run_jobs
 
     done = store.keys()
-    todo = [s for s in specs if s.key not in done]
+    todo = submission_order([s for s in specs if s.key not in done])
     start = time.perf_counter()
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0")
-        client = Client(cluster)
-    dashboard = client.dashboard_link or ""
-    if on_start is not None:
-        on_start(dashboard)
-    stored = 0
-    try:
-        by_key = {s.key: s for s in todo}
-        futures = client.map(run_one, todo, key=[f"run-{s.key}" for s in todo], pure=False)
-        total = len(specs)
-        for fut in as_completed(futures):
-            spec = by_key[fut.key.removeprefix("run-")]
-            stored += store.put(spec, fut.result())
-            if progress is not None:
-                progress(len(done) + stored, total)
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    return CampaignReport(len(todo), len(specs) - len(todo), stored,
-                          time.perf_counter() - start, dashboard)
+    stored = [0]
+    dashboard = [""]
+
+    def finished(i: int, result: dict[str, float]) -> None:
+        stored[0] += store.put(todo[i], result)
+        if progress is not None:
+            progress(len(done) + stored[0], len(specs))
+
+    def started(link: str) -> None:
+        dashboard[0] = link
+        if on_start is not None:
+            on_start(link)
+
+    if todo:
+        from .core import fast_mpc
+
+        if not fast_mpc.kernels_cached():  # compiled once here, not once per worker
+            print(fast_mpc.COMPILE_NOTICE, file=sys.stderr, flush=True)
+            fast_mpc.warm_up()
+        run_jobs(run_one, [(s,) for s in todo], workers=workers, scheduler=scheduler,
+                 keys=[f"run-{s.key}" for s in todo], on_result=finished, on_start=started,
+                 warm=warm_worker)
+    return CampaignReport(len(todo), len(specs) - len(todo), stored[0],
+                          time.perf_counter() - start, dashboard[0])
 
 
-def summary(rows: Iterable[dict[str, Any]], tolerance_m: float, depth_note: str) -> str:
+def summary(rows: Iterable[dict[str, Any]], tolerance_m: float, depth_note: str,
+            unit: str = "records") -> str:
     """'within 0.25 m at 15 m depth: pd-tuned 61 %, mpc 93 % of 45 records' style text:
     the share of records each controller held within the tolerance the whole run
     (and the mean time within it)."""
@@ -208,10 +244,10 @@ def summary(rows: Iterable[dict[str, Any]], tolerance_m: float, depth_note: str)
         by.setdefault(r["controller"], []).append(r)
     parts = []
     for ctl, rs in sorted(by.items()):
-        held = sum(1 for r in rs if r["within_tolerance"] >= 1.0 - 1e-12)
+        held = sum(1 for r in rs if r["max_error_m"] <= tolerance_m)
         mean_time = 100 * float(np.mean([r["within_tolerance"] for r in rs]))
         parts.append(f"{ctl} {100 * held / len(rs):.0f} % ({mean_time:.0f} % of the time)")
     n = max((len(v) for v in by.values()), default=0)
     return (f"held within {tolerance_m:g} m for the whole run, {depth_note}: "
-            + ", ".join(parts) + f" of {n} records")
+            + ", ".join(parts) + f" of {n} {unit}")
 

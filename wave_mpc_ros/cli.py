@@ -7,6 +7,7 @@ multiple of the step) ends with one line on stderr and exit code 2.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -304,7 +305,8 @@ def cmd_noise_study(args: argparse.Namespace) -> int:
     sea = _load_sea(args) if args.sea else None
     bar = ProgressBar("noise study (runs)", enabled=not args.quiet)
     study = noise_study(args.runs, controller=args.controller, paper_mode=paper_mode,
-                        noise=args.noise, workers=args.workers, seed=args.noise_seed, sea=sea,
+                        noise=args.noise, workers=args.workers, scheduler=args.scheduler,
+                        seed=args.noise_seed, sea=sea,
                         quirk=not args.no_quirk, on_done=lambda r, i, n: bar(i, n))
     print(format_noise_study(study))
     if args.json:
@@ -337,11 +339,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   f"{m.solve_ms_mean:.1f} ms/step{note}", file=sys.stderr, flush=True)
 
     rows = horizon_sweep(args.horizons, paper_mode=args.paper_mode, workers=args.workers,
-                         budget_s=args.budget, on_done=done)
+                         scheduler=args.scheduler, budget_s=args.budget, on_done=done)
     print(format_sweep(rows, args.horizons))
     if args.json:
-        import json
-
         data = [{"controller": r.controller, "horizon_s": r.horizon_s, "paper_mode": r.paper_mode,
                  "steps_done": r.steps_done, "steps_total": r.steps_total, "wall_s": r.wall_s,
                  "rms_m": r.metrics.rms_m, "paper_metric_m": r.metrics.paper_metric_m,
@@ -436,7 +436,8 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
     bar = ProgressBar("off the oracle (runs)", enabled=not args.quiet)
     try:
         rows = off_oracle_study(args.controller, seed=args.seed, duration_s=args.duration,
-                                workers=args.workers, on_done=lambda r, i, n: bar(i, n))
+                                workers=args.workers, scheduler=args.scheduler,
+                                on_done=lambda r, i, n: bar(i, n))
     finally:
         bar.close()
     print(format_study(rows))
@@ -446,24 +447,43 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
-    """One run per record of a buoy archive x controller, on Dask, into a resumable store."""
-    from .campaign import RunSpec, Store, archive_records, code_version, execute, summary
+    """One run per record of a buoy archive (or Hs x Tp grid cell) x controller x depth,
+    on Dask, into a resumable store; then the summary and the planner's figures."""
+    from . import plots
+    from .campaign import RunSpec, Store, archive_records, code_version, execute, grid_sea
+    from .campaign import summary as campaign_summary
     from .core.buoy import parse_time
 
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
     _check_multiple(args.duration, 0.2, "--duration")
-    times = archive_records(args.sea, parse_time(args.start) if args.start else None,
-                            parse_time(args.end) if args.end else None)
     version = code_version()
-    specs = [RunSpec(str(args.sea), t.strftime("%Y-%m-%dT%H:%M"), c, args.depth, args.seed,
-                     args.duration, args.tolerance, version)
-             for t in times for c in args.controllers]
+    if (args.sea is None) == (args.hs is None and args.tp is None):
+        raise InputError("give either --sea ARCHIVE or a grid (--hs ... --tp ...)",
+                         field="--sea/--hs/--tp")
+    if args.sea is not None:
+        times = archive_records(args.sea, parse_time(args.start) if args.start else None,
+                                parse_time(args.end) if args.end else None)
+        cases = [(str(args.sea), t.strftime("%Y-%m-%dT%H:%M"), d)
+                 for d in args.depth for t in times]
+        what = f"{len(times)} records"
+    else:
+        if not args.hs or not args.tp:
+            raise InputError("a grid needs both --hs and --tp", field="--hs/--tp")
+        from .core.sources import parse_parametric
+
+        cases = [(grid_sea(h, t, args.gamma, d, args.seed), "", d)
+                 for d in args.depth for t in args.tp for h in args.hs]
+        for sea, _, _ in cases:
+            parse_parametric(sea)  # a bad cell is a clear error now, not a worker's traceback
+        what = f"{len(args.hs)} Hs x {len(args.tp)} Tp grid"
+    specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version)
+             for sea, rt, d in cases for c in args.controllers]
     store = Store(args.store)
     bar = ProgressBar("campaign (runs)", enabled=not args.quiet)
 
     def started(dashboard: str) -> None:
-        print(f"campaign: {len(specs)} runs ({len(times)} records x "
+        print(f"campaign: {len(specs)} runs ({what} x {len(args.depth)} depth(s) x "
               f"{len(args.controllers)} controllers) into {args.store}; dashboard: "
               f"{dashboard or 'none (bokeh not installed)'}", file=sys.stderr, flush=True)
 
@@ -471,13 +491,27 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         report = execute(specs, store, workers=args.workers, scheduler=args.scheduler,
                          progress=bar, on_start=started)
         bar.close()
-        rows = [r for r in store.rows() if r["key"] in {s.key for s in specs}]
+        keys = {s.key for s in specs}
+        rows = [r for r in store.rows() if r["key"] in keys]
     finally:
         bar.close()
         store.close()
     print(f"{report.stored} runs computed, {report.already_done} already in the store, "
           f"{report.wall_s:.1f} s wall")
-    print(summary(rows, args.tolerance, "station at 15 m depth"))
+    for d in args.depth:
+        at = [r for r in rows if json.loads(r["inputs"])["depth_m"] == d]
+        print(campaign_summary(at, args.tolerance, f"station at 15 m, water depth {d:g} m",
+                               "records" if args.sea is not None else "grid cells"))
+        if args.plots is None or not at:
+            continue
+        tag = f"depth{d:g}"
+        out = [plots.operability_scatter(at, args.tolerance, args.plots / f"scatter_{tag}.png"),
+               plots.operability_envelope(at, args.tolerance,
+                                          args.plots / f"envelope_{tag}.png")]
+        if args.sea is not None:
+            out.append(plots.operability_timeline(at, args.tolerance,
+                                                  args.plots / f"timeline_{tag}.png"))
+        print("figures: " + ", ".join(str(p) for p in out))
     return 0
 
 
@@ -665,7 +699,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     ns = sub.add_parser("noise-study", help="Table IV: MPC with noisy wave observations")
     ns.add_argument("--runs", type=int, default=50)
-    ns.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ns.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                    help="worker processes of the embedded Dask cluster")
+    ns.add_argument("--scheduler", help="address of a running Dask scheduler instead")
     ns.add_argument("--controller", choices=("mpc-paper", "mpc"), default="mpc-paper")
     ns.add_argument("--noise", choices=("params", "kinematics", "blind"), default="params",
                     help="params: awgn on H, T, phi (the original code); kinematics: on the "
@@ -688,7 +724,9 @@ def build_parser() -> argparse.ArgumentParser:
     swp = sub.add_parser("sweep", help="Table III: the paper's MPC and ours over horizons")
     swp.add_argument("--horizons", type=_positive, nargs="+",
                      default=[0.2, 0.4, 0.8, 1.0, 1.6, 2.0, 3.0, 5.0, 10.0])
-    swp.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    swp.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                     help="worker processes of the embedded Dask cluster")
+    swp.add_argument("--scheduler", help="address of a running Dask scheduler instead")
     swp.add_argument("--budget", type=_positive, default=600.0,
                      help="wall-time budget per run [s]; capped runs are marked")
     swp.add_argument("--paper-mode", action="store_true",
@@ -714,29 +752,39 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
     off.add_argument("--seed", type=int, default=1, help="the sensors' noise and biases")
     off.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                     help="parallel runs")
+                     help="worker processes of the embedded Dask cluster")
+    off.add_argument("--scheduler", help="address of a running Dask scheduler instead")
     off.add_argument("--json", type=Path, metavar="FILE", help="write every run's numbers")
     off.add_argument("--quiet", action="store_true")
     off.set_defaults(func=cmd_off_oracle)
 
-    camp = sub.add_parser("campaign", help="operability over a buoy archive: one run per "
-                                           "record x controller, on Dask, resumable")
-    camp.add_argument("--sea", required=True, type=Path,
+    camp = sub.add_parser("campaign", help="operability over a buoy archive or an Hs x Tp "
+                                           "grid: one run per record/cell x controller, on "
+                                           "Dask, resumable")
+    camp.add_argument("--sea", type=Path,
                       help="an NDBC spectral archive (every record is a run)")
-    camp.add_argument("--depth", type=_positive, required=True, help="water depth [m]")
+    camp.add_argument("--hs", type=_positive, nargs="+",
+                      help="grid instead of --sea: significant heights [m] (JONSWAP)")
+    camp.add_argument("--tp", type=_positive, nargs="+", help="grid: peak periods [s]")
+    camp.add_argument("--gamma", type=float, default=3.3, help="grid: JONSWAP peak factor")
+    camp.add_argument("--depth", type=_positive, nargs="+", required=True,
+                      help="water depth(s) [m] (the station is at 15 m below the surface)")
     camp.add_argument("--from", dest="start", help="first record time (UTC, ISO)")
     camp.add_argument("--to", dest="end", help="last record time (UTC, ISO)")
     camp.add_argument("--controllers", nargs="+", default=["pd-tuned", "mpc"],
                       choices=("drift", "pd", "pd-tuned", "mpc", "mpc-paper"))
     camp.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
     camp.add_argument("--tolerance", type=_positive, default=0.25,
-                      help="station-keeping tolerance [m]")
+                      help="station-keeping tolerance [m]: a run holds if its error never "
+                           "exceeds it")
     camp.add_argument("--seed", type=int, default=0, help="random phases of the spectra")
     camp.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                       help="worker processes of the embedded cluster")
     camp.add_argument("--scheduler", help="address of a running Dask scheduler instead")
     camp.add_argument("--store", type=Path, default=Path("out/campaign.sqlite"),
                       help="results (SQLite; a rerun resumes)")
+    camp.add_argument("--plots", type=Path, default=Path("out/campaign"),
+                      help="folder for the scatter, envelope and time-line figures")
     camp.add_argument("--quiet", action="store_true")
     camp.set_defaults(func=cmd_campaign)
 

@@ -1,6 +1,7 @@
 """Experiments that regenerate the paper's tables: the horizon sweep (Table III).
 
-Each (controller, horizon) run is one job in a process pool. A run that
+Each (controller, horizon) run is one job on the execution layer (:mod:`engine`,
+Dask: embedded cluster or ``scheduler``). A run that
 exceeds the wall-time budget stops there and is reported as capped, with its
 metrics over the part it completed (marked, never mixed up with full runs).
 """
@@ -10,7 +11,6 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +21,7 @@ from .core.paper import PAPER_TABLE_III, table2_sea
 from .core.scenario import make_controller, make_plant, time_vector
 from .core.simulation import simulate
 from .core.waves import SeaState
+from .engine import run_jobs
 
 
 @dataclass
@@ -58,19 +59,12 @@ def run_one(controller: str, horizon_s: float, sea: SeaState | None, paper_mode:
 
 def horizon_sweep(horizons: Sequence[float], *, controllers: Sequence[str] = ("mpc-paper", "mpc"),
                   paper_mode: bool = False, workers: int = 2, budget_s: float = 600.0,
+                  scheduler: str | None = None,
                   on_done: Callable[[SweepRow, int, int], None] | None = None) -> list[SweepRow]:
-    """All (controller, horizon) runs in a process pool; rows in input order."""
-    jobs = [(c, h) for h in horizons for c in controllers]
-    rows: dict[tuple[str, float], SweepRow] = {}
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(run_one, c, h, None, paper_mode and c == "mpc-paper",
-                               budget_s): (c, h) for c, h in jobs}
-        for i, fut in enumerate(as_completed(futures), start=1):
-            row = fut.result()
-            rows[futures[fut]] = row
-            if on_done is not None:
-                on_done(row, i, len(jobs))
-    return [rows[j] for j in jobs]
+    """All (controller, horizon) runs on the execution layer; rows in input order."""
+    jobs = [(c, h, None, paper_mode and c == "mpc-paper", budget_s)
+            for h in horizons for c in controllers]
+    return run_jobs(run_one, jobs, workers=workers, scheduler=scheduler, on_done=on_done)
 
 
 def format_sweep(rows: Sequence[SweepRow], horizons: Sequence[float]) -> str:
@@ -232,20 +226,14 @@ def noise_run(label: str, controller: str, sea: SeaState | None, paper_mode: boo
 
 def noise_study(runs: int = 50, *, controller: str = "mpc-paper", paper_mode: bool = True,
                 noise: str = "params", workers: int = 2, seed: int = 1,
-                sea: SeaState | None = None, quirk: bool = True,
+                sea: SeaState | None = None, quirk: bool = True, scheduler: str | None = None,
                 on_done: Callable[[NoiseRun, int, int], None] | None = None) -> NoiseStudy:
     """Table IV: the clean MPC, ``runs`` noisy ones (seeds ``seed*1000 + i``), PD, drift."""
     jobs = [("mpc", None), *[("mpc+noise", seed * 1000 + i) for i in range(runs)],
             ("pd", None), ("drift", None)]
-    out: list[NoiseRun] = []
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = [pool.submit(noise_run, label, controller, sea, paper_mode, noise, s, quirk)
-                   for label, s in jobs]
-        for i, fut in enumerate(as_completed(futures), start=1):
-            run = fut.result()
-            out.append(run)
-            if on_done is not None:
-                on_done(run, i, len(jobs))
+    out = run_jobs(noise_run, [(label, controller, sea, paper_mode, noise, s, quirk)
+                               for label, s in jobs],
+                   workers=workers, scheduler=scheduler, on_done=on_done)
     out.sort(key=lambda r: (["mpc", "mpc+noise", "pd", "drift"].index(r.label), r.seed or 0))
     name = sea.name if sea is not None else "table2"
     return NoiseStudy(controller, paper_mode, noise, name, out)

@@ -3,7 +3,7 @@
 The controllers fed by the state estimator instead of the plant's exact state:
 ideal and realistic sensors against the truth-fed run, then model error (the
 MPCs' and the estimator's vehicle model wrong by the stated fractions, the
-plant unchanged). Metrics are the truth's. Runs go to a local process pool.
+plant unchanged). Metrics are the truth's. Runs go to the execution layer (:mod:`engine`, Dask).
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ import json
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from .core.scenario import make_controller
 from .core.sensors import SensorSuite
 from .core.simulation import simulate
 from .core.vehicle import TABLE_I
+from .engine import run_jobs
 
 #: Wall-time budget per step of the paper's MPC [s]: the 5 Hz tick.
 PAPER_MPC_BUDGET_S = 0.2
@@ -96,18 +96,11 @@ def cases(controllers: Sequence[str]) -> list[tuple[str, str, str]]:
 
 def off_oracle_study(controllers: Sequence[str] = ("mpc", "pd-tuned", "mpc-paper"), *,
                      seed: int = 1, duration_s: float = 240.0, workers: int = 2,
+                     scheduler: str | None = None,
                      on_done: Callable[[OffOracleRow, int, int], None] | None = None
                      ) -> list[OffOracleRow]:
-    jobs = cases(controllers)
-    rows: dict[tuple[str, str, str], OffOracleRow] = {}
-    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        futures = {pool.submit(run_case, c, s, e, seed, duration_s): (c, s, e)
-                   for c, s, e in jobs}
-        for i, fut in enumerate(as_completed(futures), start=1):
-            rows[futures[fut]] = row = fut.result()
-            if on_done is not None:
-                on_done(row, i, len(jobs))
-    return [rows[j] for j in jobs]
+    return run_jobs(run_case, [(c, s, e, seed, duration_s) for c, s, e in cases(controllers)],
+                    workers=workers, scheduler=scheduler, on_done=on_done)
 
 
 def format_study(rows: Sequence[OffOracleRow]) -> str:

@@ -159,3 +159,129 @@ def explained_variance(frac: np.ndarray, chosen: int, path: Path, title: str = "
     ax.set_title(title or "Explained variance of the decomposition", fontsize=9)
     ax.grid(alpha=0.3, which="both")
     return _save(fig, path)
+
+
+# --- Operability campaigns ------------------------------------------------------------
+
+def _bins(values: np.ndarray, width: float) -> np.ndarray:
+    """Bin edges: between the distinct values of a grid (few of them), else of ``width``."""
+    u = np.unique(np.round(values, 6))
+    if u.size <= 15:
+        mid = 0.5 * (u[1:] + u[:-1])
+        pad = 0.5 * (np.diff(u).min() if u.size > 1 else width)
+        return np.concatenate([[u[0] - pad], mid, [u[-1] + pad]])
+    lo, hi = np.floor(u[0] / width) * width, np.ceil(u[-1] / width + 1e-9) * width
+    return np.arange(lo, hi + 0.5 * width, width)
+
+
+def _held(rows: Sequence[dict], tolerance_m: float) -> np.ndarray:
+    return np.array([r["max_error_m"] <= tolerance_m for r in rows])
+
+
+def operability_scatter(rows: Sequence[dict], tolerance_m: float, path: Path,
+                        title: str = "") -> Path:
+    """Hs against Tp, each cell coloured by the share of its runs held within the
+    tolerance for the whole run (number of runs written in it); one panel per controller."""
+    ctls = sorted({r["controller"] for r in rows})
+    hs_all = np.array([r["hs_m"] for r in rows])
+    tp_all = np.array([r["tp_s"] for r in rows])
+    he, te = _bins(hs_all, 0.5), _bins(tp_all, 1.0)
+    fig, axes = plt.subplots(1, len(ctls), figsize=(4.6 * len(ctls) + 1, 4.2), sharey=True,
+                             squeeze=False)
+    mesh = None
+    for ax, ctl in zip(axes[0], ctls, strict=True):
+        rs = [r for r in rows if r["controller"] == ctl]
+        hs = np.array([r["hs_m"] for r in rs])
+        tp = np.array([r["tp_s"] for r in rs])
+        held = _held(rs, tolerance_m).astype(float)
+        n, _, _ = np.histogram2d(tp, hs, bins=(te, he))
+        k, _, _ = np.histogram2d(tp, hs, bins=(te, he), weights=held)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = np.where(n > 0, 100.0 * k / n, np.nan)
+        mesh = ax.pcolormesh(te, he, share.T, cmap="RdYlGn", vmin=0, vmax=100)
+        for i in range(n.shape[0]):
+            for j in range(n.shape[1]):
+                if n[i, j]:
+                    ax.text(0.5 * (te[i] + te[i + 1]), 0.5 * (he[j] + he[j + 1]),
+                            f"{int(n[i, j])}", ha="center", va="center", fontsize=6)
+        ax.set(title=f"{ctl}: {100 * held.mean():.0f} % of {len(rs)} runs held",
+               xlabel="peak period Tp [s]")
+        ax.grid(alpha=0.2)
+    axes[0][0].set_ylabel("significant height Hs [m]")
+    if mesh is not None:
+        fig.colorbar(mesh, ax=axes[0].tolist(), label=f"% of runs within {tolerance_m:g} m")
+    fig.suptitle(title or "Operability scatter (numbers: runs per cell)")
+    return _save(fig, path)
+
+
+def limiting_hs(rows: Sequence[dict], tolerance_m: float) -> dict[str, list[tuple]]:
+    """Per controller, per Tp bin: (Tp centre, limiting Hs, bounded). The limiting Hs
+    is the highest Hs up to which every run of the bin held; ``bounded`` False when no
+    run of the bin failed (the limit is then at least the highest Hs seen)."""
+    te = _bins(np.array([r["tp_s"] for r in rows]), 1.0)
+    out: dict[str, list[tuple]] = {}
+    for ctl in sorted({r["controller"] for r in rows}):
+        rs = [r for r in rows if r["controller"] == ctl]
+        tp = np.array([r["tp_s"] for r in rs])
+        idx = np.digitize(tp, te) - 1
+        line = []
+        for b in range(len(te) - 1):
+            cell = sorted((r for r, i in zip(rs, idx, strict=True) if i == b),
+                          key=lambda r: r["hs_m"])
+            if not cell:
+                continue
+            held = _held(cell, tolerance_m)
+            first_fail = int(np.argmin(held)) if not held.all() else len(cell)
+            limit = cell[first_fail - 1]["hs_m"] if first_fail > 0 else 0.0
+            line.append((0.5 * (te[b] + te[b + 1]), limit, first_fail < len(cell)))
+        out[ctl] = line
+    return out
+
+
+def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
+                         title: str = "") -> Path:
+    """The limiting Hs against Tp per controller (:func:`limiting_hs`); open triangles:
+    no run of that period failed, the limit is at least there."""
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for ctl, line in limiting_hs(rows, tolerance_m).items():
+        if not line:
+            continue
+        tp, hs, bounded = (np.array(v) for v in zip(*line, strict=True))
+        color = COLORS.get(ctl, "tab:cyan")
+        ax.plot(tp, hs, "-", color=color, lw=1.4, label=ctl)
+        ax.plot(tp[bounded], hs[bounded], "o", color=color)
+        ax.plot(tp[~bounded], hs[~bounded], "^", mfc="none", color=color)
+    ax.set(xlabel="peak period Tp [s]", ylabel="limiting Hs [m]",
+           title=title or f"Operability envelope: held within {tolerance_m:g} m "
+                          "(● limit found, △ no failure up to there)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return _save(fig, path)
+
+
+def operability_timeline(rows: Sequence[dict], tolerance_m: float, path: Path,
+                         title: str = "") -> Path:
+    """The archive's records in time: Hs on top, one strip per controller below, each
+    record green where the controller held within the tolerance, red where not."""
+    from datetime import datetime
+
+    ctls = sorted({r["controller"] for r in rows})
+    fig, axes = plt.subplots(2, 1, figsize=(11, 2.6 + 0.45 * len(ctls)), sharex=True,
+                             gridspec_kw={"height_ratios": [2.2, 0.5 * len(ctls)]})
+    ref = [r for r in rows if r["controller"] == ctls[0]]
+    t = [datetime.fromisoformat(r["record_time"]) for r in ref]
+    axes[0].plot(t, [r["hs_m"] for r in ref], "b", lw=0.8)
+    axes[0].set(ylabel="Hs [m]", title=title or f"Held within {tolerance_m:g} m, record by "
+                                                  "record (green held, red not)")
+    axes[0].grid(alpha=0.3)
+    for j, ctl in enumerate(ctls):
+        rs = [r for r in rows if r["controller"] == ctl]
+        tt = [datetime.fromisoformat(r["record_time"]) for r in rs]
+        held = _held(rs, tolerance_m)
+        colors = np.where(held, "tab:green", "tab:red")
+        axes[1].scatter(tt, np.full(len(rs), j), c=colors, marker="|", s=120, lw=1.2)
+    axes[1].set_yticks(range(len(ctls)), ctls)
+    axes[1].set_ylim(-0.6, len(ctls) - 0.4)
+    axes[1].set_xlabel("record time (UTC)")
+    fig.autofmt_xdate()
+    return _save(fig, path)

@@ -89,6 +89,39 @@ class LwtPlant(Plant):
         return rk45(rhs, t, np.asarray(state, dtype=float), dt)
 
 
+class CompiledLwtPlant(LwtPlant):
+    """:class:`LwtPlant` (RK4, no convective term) stepped by the MPC's compiled kernels.
+
+    The same model and integrator as :func:`vehicle.dynamics` under :func:`integrators.rk4`,
+    evaluated by :func:`fast_mpc.rollout` (numba): ~15x faster on a buoy sea, equal to
+    the numpy plant to rounding (a test bounds a whole run). For campaigns of many runs;
+    the nodes keep the numpy plant.
+    """
+
+    def __init__(self, sea: SeaState, vehicle: VehicleParams = TABLE_I, *,
+                 substeps: int = RK4_SUBSTEPS, froude_krylov: bool = False) -> None:
+        super().__init__(sea, vehicle, substeps=substeps, froude_krylov=froude_krylov)
+        from .fast_mpc import pack_field, pack_vehicle
+
+        self._W = pack_field(self.field)
+        self._V = pack_vehicle(vehicle, froude_krylov)
+        self._chain: tuple[FloatArray, FloatArray] | None = None
+        self._chain_dt = math.nan
+        self._no_offset = np.zeros((1, 4))
+
+    def step(self, t: float, state: FloatArray, command: FloatArray, dt: float) -> FloatArray:
+        from .fast_mpc import new_chain, rollout
+        from .vehicle import thrusters_to_axis_efforts
+
+        if self._chain is None or dt != self._chain_dt:
+            self._chain, self._chain_dt = new_chain(self._W, dt / self.substeps), dt
+        efforts = thrusters_to_axis_efforts(command, self.vehicle).reshape(1, 2)
+        states, _ = rollout(float(t), np.asarray(state, dtype=float), efforts, float(dt),
+                            self.substeps, self._W, self._V, False, self._no_offset,
+                            *self._chain)
+        return states[1].copy()
+
+
 def paper_drag_coefficient(vx: float, vz: float) -> float:
     """The original code's single C_d from the flow angle: 1.05 - 0.25*|sin(2*beta)|.
 
