@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from .core.errors import InputError
+from .core.sensors import KINDS as SENSOR_KINDS
 from .core.waves import SeaState
 
 SPECTRUM_FIELDS = ("period_s", "height_m", "phase_rad", "direction_rad")
@@ -63,7 +64,8 @@ APPLIED_LABEL = "applied_command:" + ",".join(APPLIED_FIELDS)
 STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
                  "effort_z", "error_x_m", "error_z_m")
 STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
-STEP_FIELDS = ("stamp_s", "zero_thrust_timeout", "dvl", "pressure", "imu", "position")
+#: then one message count per sensor kind, in core.sensors.KINDS' order
+STEP_FIELDS = ("stamp_s", "zero_thrust_timeout", *SENSOR_KINDS)
 STEP_LABEL = "lockstep_step:" + ",".join(STEP_FIELDS)
 
 Dim = tuple[str, int, int]  # (label, size, stride)

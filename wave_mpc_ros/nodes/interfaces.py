@@ -294,7 +294,7 @@ def step_to_msg(stamp_s: float, zero_thrust_timeout: bool,
                 counts: dict[str, int]) -> Float64MultiArray:
     """The lockstep barrier (:mod:`layouts`); ``counts``: kind -> messages published."""
     return _labelled([stamp_s, float(zero_thrust_timeout),
-                      *(float(counts[k]) for k in SENSOR_TOPICS)], layouts.STEP_LABEL)
+                      *(float(counts[k]) for k in layouts.SENSOR_KINDS)], layouts.STEP_LABEL)
 
 
 def msg_to_step(msg: Float64MultiArray) -> tuple[float, bool, dict[str, int]]:
@@ -303,7 +303,7 @@ def msg_to_step(msg: Float64MultiArray) -> tuple[float, bool, dict[str, int]]:
     if len(data) != len(layouts.STEP_FIELDS) or not all(np.isfinite(data)):
         raise MessageError(f"expected {len(layouts.STEP_FIELDS)} finite values "
                            f"({layouts.STEP_LABEL})")
-    return data[0], bool(data[1]), {k: int(v) for k, v in zip(SENSOR_TOPICS, data[2:],
+    return data[0], bool(data[1]), {k: int(v) for k, v in zip(layouts.SENSOR_KINDS, data[2:],
                                                               strict=True)}
 
 
