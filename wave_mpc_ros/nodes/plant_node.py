@@ -73,7 +73,7 @@ from .params import (
     declare_string,
     declare_strings,
 )
-from .runtime import StackNode, main_for
+from .runtime import Newcomers, StackNode, main_for
 
 START_WAIT_S = 30.0  # realtime: longest wait for the first command [s, wall]
 
@@ -139,8 +139,6 @@ class PlantNode(StackNode):
         self.plant: Plant | None = None
         self.waiting = False
         self.sent_wall = 0.0
-        self.last_republish = 0.0
-        self.sent_to: set[bytes] = set()
         self.latencies: list[float] = []
         self.timeouts = 0
         self.rejected = 0
@@ -155,6 +153,7 @@ class PlantNode(StackNode):
         self.pub_odom = self.create_publisher(
             Odometry, itf.TOPIC_ODOM if self.sensors == "off" else itf.TOPIC_GROUND_TRUTH,
             itf.QOS_STREAM)
+        self.newcomers = Newcomers(self, self.pub_odom)
         self.pub_sensors = {} if self.sensors == "off" else {
             kind: self.create_publisher(cls, topic, itf.QOS_STREAM)
             for kind, (topic, cls) in itf.SENSOR_TOPICS.items()}
@@ -313,12 +312,7 @@ class PlantNode(StackNode):
         self._publish_sample()
         self.waiting = True
         self.sent_wall = time.perf_counter()
-        self.last_republish = self.sent_wall
-        self.sent_to = self._odom_readers()
-
-    def _odom_readers(self) -> set[bytes]:
-        return {bytes(i.endpoint_gid) for i in
-                self.get_subscriptions_info_by_topic(self.pub_odom.topic_name)}
+        self.newcomers.sent(self.sent_wall)
 
     def _republish_for_newcomers(self, now: float) -> None:
         """Publish the waiting sample again, once a second, only if a reader joined
@@ -326,12 +320,7 @@ class PlantNode(StackNode):
         KEEP_ALL), and a repeat would put one stamp twice in the bag. With sensors the
         estimator keeps the odometry and answers newcomers; measurements are never
         sent twice."""
-        if now - self.last_republish <= 1.0 or self.pub_sensors:
-            return
-        self.last_republish = now
-        readers = self._odom_readers()
-        if readers - self.sent_to:
-            self.sent_to = readers
+        if not self.pub_sensors and self.newcomers.joined(now):
             self._publish_sample()
 
     def _lockstep_watchdog(self) -> None:

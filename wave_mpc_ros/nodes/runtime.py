@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import math
 import os
 import signal
 import sys
@@ -30,6 +31,39 @@ from .params import ParameterError
 
 STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
                   ParameterException, ParameterError, InputError)
+
+
+class Newcomers:
+    """Readers of one publisher that joined since its last message (a restarted node).
+
+    A reliable, KEEP_ALL message reaches every reader matched when it was sent; one
+    that (re)starts later missed it and, in lockstep, would wait for it forever.
+    ``sent()`` notes who got the message; ``joined(now)`` (checked at most every
+    ``period_s`` of ``now``'s clock) tells whether anyone new reads since, so the
+    node sends it again to them only, never to everyone (a repeat puts one stamp
+    twice in the bag).
+    """
+
+    def __init__(self, node: Node, publisher: Publisher, period_s: float = 1.0) -> None:
+        self.node, self.publisher, self.period_s = node, publisher, period_s
+        self.readers: set[bytes] = set()
+        self.checked = -math.inf
+
+    def _now_readers(self) -> set[bytes]:
+        return {bytes(i.endpoint_gid) for i in
+                self.node.get_subscriptions_info_by_topic(self.publisher.topic_name)}
+
+    def sent(self, now: float) -> None:
+        self.readers, self.checked = self._now_readers(), now
+
+    def joined(self, now: float) -> bool:
+        if now - self.checked < self.period_s:
+            return False
+        self.checked = now
+        readers = self._now_readers()
+        new = bool(readers - self.readers)
+        self.readers = readers
+        return new
 
 
 class StackNode(Node):

@@ -53,7 +53,7 @@ from .params import (
     declare_string,
     declare_strings,
 )
-from .runtime import StackNode, main_for
+from .runtime import Newcomers, StackNode, main_for
 
 
 class StateEstimatorNode(StackNode):
@@ -106,13 +106,13 @@ class StateEstimatorNode(StackNode):
         self.pending_wall = 0.0
         self.offset = {k: 0 for k in KINDS}  # counts lost to a restart or a timeout
         self.last_odom: Odometry | None = None
-        self.odom_readers: set[bytes] = set()
         self.compute_s: list[float] = []  # per odometry (lockstep: the step's updates too)
         self.feed_s: list[float] = []  # realtime: per measurement
         self.received = {k: 0 for k in KINDS}  # messages, rejected ones included
         self.rejected = 0
 
         self.pub_odom = self.create_publisher(Odometry, itf.TOPIC_ODOM, itf.QOS_STREAM)
+        self.newcomers = Newcomers(self, self.pub_odom)
         self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
                                               itf.QOS_STREAM)
         self.subs: dict[str, Subscription] = {}
@@ -263,25 +263,15 @@ class StateEstimatorNode(StackNode):
         self.compute_s.append(time.perf_counter() - start)
         self.pub_odom.publish(msg)
         self.last_t, self.last_odom = t, msg
-        self.odom_readers = self._readers()
-
-    def _readers(self) -> set[bytes]:
-        return {bytes(i.endpoint_gid) for i in
-                self.get_subscriptions_info_by_topic(self.pub_odom.topic_name)}
+        self.newcomers.sent(time.monotonic())
 
     def _republish_for_newcomers(self) -> None:
         """A controller that (re)starts while the plant waits for its command gets
         the odometry it waits for (once; everyone else already has it)."""
         if self.last_odom is None or self.command_since_odom:
             return
-        now = time.monotonic()
-        if now - getattr(self, "_last_check", 0.0) < 1.0:
-            return
-        self._last_check = now
-        readers = self._readers()
-        if readers - self.odom_readers:
+        if self.newcomers.joined(time.monotonic()):
             self.pub_odom.publish(self.last_odom)
-        self.odom_readers = readers
 
     # -- realtime -----------------------------------------------------------------
 
