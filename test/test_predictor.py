@@ -182,3 +182,20 @@ def test_a_directional_buoy_file_gives_a_short_crested_sea(tmp_path):
     with pytest.raises(InputError, match="--directions needs the directional files"):
         load_sea(SeaSource(str(lonely), depth_m=50.0, directions=5))
     assert main(["sea", "--from", spec, "--depth", "50", "--directions", "3", "--show", "1"]) == 0
+
+
+def test_buoy_record_keeps_time_order_and_says_what_is_missing():
+    from wave_mpc_ros.core.predictor import BuoyRecord
+
+    rec = BuoyRecord(window_s=10.0)
+    assert rec.missing(0.0) == "no buoy record"
+    assert rec.add(0.0, 0.1) and rec.add(0.4, 0.2)
+    assert not rec.add(0.4, 9.0) and not rec.add(0.2, 9.0)  # repeated / older stamp
+    assert not rec.add(0.8, float("nan"))  # a flagged sample
+    rec.extend(np.arange(1.2, 20.0, 0.4), np.zeros(47))
+    assert rec.missing(25.0).startswith("the buoy record ends at 19.6")
+    rec.trim(19.6)
+    assert rec.t[0] > 19.6 - 11.0 and rec.missing(19.6) == ""
+    late = BuoyRecord(window_s=10.0)
+    late.extend(np.arange(15.0, 20.0, 0.4), np.zeros(13))
+    assert "starts at 15.0 s (window 10 s)" in late.missing(19.8)

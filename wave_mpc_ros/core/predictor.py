@@ -189,6 +189,48 @@ def _fitted_frequencies(tw: FloatArray, yw: FloatArray, grid: FloatArray,
     return np.sort(res.x)
 
 
+class BuoyRecord:
+    """The buoy's heave record the fits use: samples in time order (a repeated or
+    older stamp, or a non-finite value, is not kept), trimmed to the window."""
+
+    def __init__(self, window_s: float) -> None:
+        self.window_s = window_s
+        self.t: list[float] = []
+        self.heave: list[float] = []
+
+    def add(self, t_s: float, heave_m: float) -> bool:
+        """Append one sample; False if it was not kept."""
+        if not (math.isfinite(t_s) and math.isfinite(heave_m)) or \
+                (self.t and t_s <= self.t[-1]):
+            return False
+        self.t.append(float(t_s))
+        self.heave.append(float(heave_m))
+        return True
+
+    def extend(self, t_s: ArrayLike, heave_m: ArrayLike) -> None:
+        for t, h in zip(np.asarray(t_s, float), np.asarray(heave_m, float), strict=True):
+            self.add(t, h)
+
+    def trim(self, t0_s: float) -> None:
+        """Forget what is older than the window ending at ``t0_s`` (one second kept spare)."""
+        first = next((i for i, t in enumerate(self.t) if t > t0_s - self.window_s - 1.0),
+                     len(self.t))
+        del self.t[:first], self.heave[:first]
+
+    def missing(self, t0_s: float) -> str:
+        """'' when the record covers the window ending at ``t0_s`` (to two samples), else
+        what is missing: a fit of part of the window extrapolates, worse than none."""
+        if len(self.t) < 3:
+            return "no buoy record"
+        dt = float(np.median(np.diff(self.t)))
+        if self.t[-1] < t0_s - 2 * dt:
+            return f"the buoy record ends at {self.t[-1]:.1f} s"
+        if self.t[0] > t0_s - self.window_s + 2 * dt:
+            return (f"the buoy record starts at {self.t[0]:.1f} s "
+                    f"(window {self.window_s:g} s)")
+        return ""
+
+
 @dataclass
 class BuoySimulator:
     """A wave buoy at ``(x_m, y_m)`` following the true sea's surface: its heave every
@@ -229,7 +271,8 @@ class BuoyForecaster:
     vehicle_xy: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
-        self._t, self._eta = self.buoy.record(-self.config.window_s, 0.0)
+        self.record = BuoyRecord(self.config.window_s)
+        self.record.extend(*self.buoy.record(-self.config.window_s, 0.0))
         self._last: Prediction | None = None
         self.predictions: list[Prediction] = []
 
@@ -237,13 +280,11 @@ class BuoyForecaster:
         due = self._last is None or t_s >= self._last.t0_s + self.update_period_s - 1e-9
         if due:
             t0 = math.floor(t_s / self.update_period_s + 1e-9) * self.update_period_s
-            if t0 > self._t[-1] + 1e-9:
-                t_new, eta_new = self.buoy.record(self._t[-1], t0)
-                self._t = np.concatenate([self._t, t_new[1:]])
-                self._eta = np.concatenate([self._eta, eta_new[1:]])
-            keep = self._t > t0 - self.config.window_s - 1.0
-            self._t, self._eta = self._t[keep], self._eta[keep]
-            self._last = predict_from_buoy(self._t, self._eta, (self.buoy.x_m, self.buoy.y_m),
+            rec = self.record
+            if t0 > rec.t[-1] + 1e-9:
+                rec.extend(*self.buoy.record(rec.t[-1], t0))  # its first sample is rec's last
+            rec.trim(t0)
+            self._last = predict_from_buoy(rec.t, rec.heave, (self.buoy.x_m, self.buoy.y_m),
                                            self.depth_m, self.config,
                                            vehicle_xy=self.vehicle_xy, t0_s=t0,
                                            g=self.buoy.field.g)

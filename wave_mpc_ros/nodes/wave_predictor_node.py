@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -26,7 +25,7 @@ from std_msgs.msg import Float64MultiArray
 
 from ..core.constants import TARGET_XZ
 from ..core.errors import InputError
-from ..core.predictor import Prediction, PredictorConfig, predict_from_buoy
+from ..core.predictor import BuoyRecord, Prediction, PredictorConfig, predict_from_buoy
 from . import interfaces as itf
 from .params import declare_choice, declare_float, declare_int
 from .runtime import StackNode, main_for
@@ -54,8 +53,7 @@ class WavePredictorNode(StackNode):
                                     "sim time between fits [s]")
         self.vehicle = (declare_float(self, "vehicle_x_m", TARGET_XZ[0], -1e5, 1e5,
                                       "where the prediction is for (x) [m]"), 0.0)
-        self.t: list[float] = []
-        self.heave: list[float] = []
+        self.record = BuoyRecord(self.config.window_s)
         self.buoy_xy: tuple[float, float] | None = None
         self.next_t: float | None = None
         self.last: Prediction | None = None
@@ -72,13 +70,10 @@ class WavePredictorNode(StackNode):
 
     def _on_buoy(self, msg: itf.PointStamped) -> None:
         t = itf.time_to_seconds(msg.header.stamp)
-        if not all(math.isfinite(v) for v in (msg.point.x, msg.point.y, msg.point.z)):
+        if not (math.isfinite(msg.point.x) and math.isfinite(msg.point.y)):
             return  # a flagged sample: the fit goes around it
-        if self.t and t <= self.t[-1]:
-            return
-        self.t.append(t)
-        self.heave.append(msg.point.z)
-        self.buoy_xy = (msg.point.x, msg.point.y)
+        if self.record.add(t, msg.point.z):
+            self.buoy_xy = (msg.point.x, msg.point.y)
 
     def _on_clock(self, msg: ClockMsg) -> None:
         now = itf.time_to_seconds(msg.clock)
@@ -97,35 +92,21 @@ class WavePredictorNode(StackNode):
         if self.pending is None or self.buoy_xy is None:
             return
         t0 = self.pending
-        keep = np.asarray(self.t) > t0 - self.config.window_s - 1.0
-        self.t = list(np.asarray(self.t)[keep])
-        self.heave = list(np.asarray(self.heave)[keep])
-        missing = self._missing(t0)
-        if missing:  # a fit of part of the window extrapolates: worse than none
+        self.record.trim(t0)
+        missing = self.record.missing(t0)
+        if missing:
             self.get_logger().info(f"no prediction for t = {t0:.1f} s yet: {missing}",
                                    throttle_duration_sec=5.0)
             return
         try:
-            pred = predict_from_buoy(self.t, self.heave, self.buoy_xy, self.depth, self.config,
-                                     vehicle_xy=self.vehicle, t0_s=t0)
+            pred = predict_from_buoy(self.record.t, self.record.heave, self.buoy_xy, self.depth,
+                                     self.config, vehicle_xy=self.vehicle, t0_s=t0)
         except InputError as exc:
             self.get_logger().info(f"no prediction yet: {exc}", throttle_duration_sec=10.0)
             return
         self.last, self.pending = pred, None
         self.pub.publish(itf.spectrum_to_msg(pred.sea))
         self._diagnostics(pred)
-
-    def _missing(self, t0: float) -> str:
-        """'' when the record covers the window ending at ``t0`` (to two samples)."""
-        if len(self.t) < 3:
-            return "no buoy record"
-        dt = float(np.median(np.diff(self.t)))
-        if self.t[-1] < t0 - 2 * dt:
-            return f"the buoy record ends at {self.t[-1]:.1f} s"
-        if self.t[0] > t0 - self.config.window_s + 2 * dt:
-            return (f"the buoy record starts at {self.t[0]:.1f} s "
-                    f"(window {self.config.window_s:g} s)")
-        return ""
 
     def _diagnostics(self, pred: Prediction) -> None:
         ok = pred.horizon_s > 0
