@@ -123,6 +123,7 @@ def test_the_chain_through_sensors_and_estimator_equals_the_core_loop_exactly(tm
     np.testing.assert_array_equal(run.state, ref.result.state)
     np.testing.assert_array_equal(truth, ref.result.state)
     np.testing.assert_array_equal(estimate, ref.estimate)
+    np.testing.assert_array_equal(run.meta["estimate"], ref.estimate)  # one decode, same
     assert np.abs(estimate - truth)[1:, 0].min() > 0  # the controller saw an estimate
     counts = {t: len(m) for t, m in decoded(bag, ["/sensors/imu", "/sensors/position"]).items()}
     assert counts == {"/sensors/imu": 400, "/sensors/position": 3}  # 1 Hz, the 4th in flight

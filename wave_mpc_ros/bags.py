@@ -523,7 +523,9 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
 
     Samples are the true states, one per stamp (a republished stamp counts
     once): ``sim/ground_truth`` when the bag has it (a run off the oracle, whose
-    ``odom`` is the estimator's), else ``odom``; ``meta['state_topic']`` says which.
+    ``odom`` is the estimator's), else ``odom``; ``meta['state_topic']`` says which,
+    and with ground truth ``meta['estimate']`` holds the estimator's ``odom`` (K, 4)
+    at the same stamps (NaN where it has none).
     Step k's command is the ``sim/applied_command`` stamped t_k
     (what the plant integrated); a bag without that topic (older bags, a real
     vehicle's) takes the k-th ``thrusters/cmd`` in order, and ``meta['pairing']``
@@ -574,14 +576,18 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
     ok = np.all(np.isfinite(commands), axis=1)
     if np.any(ok):
         efforts[ok] = thrusters_to_axis_efforts(commands[ok], TABLE_I)
+    meta: dict[str, Any] = {"bag": str(bag_file(path)), "pairing": pairing,
+                            "state_topic": names[state_topic]}
+    if state_topic == topics.GROUND_TRUTH:
+        est = odometry_by_stamp(msgs[topics.ODOM])
+        meta["estimate"] = np.array([est.get(s, np.full(4, np.nan)) for s in stamps])
     return SimResult(
         controller=controller, t_s=np.array(stamps) / 1e9, state=state,
         efforts=efforts, command=commands,
         kinematics=wave[:n, 1:5], eta_m=wave[:, 0],
         solve_time_s=rows[:, 0], cost=rows[:, 1], iterations=rows[:, 2],
         target_xz=target_xz, dt_s=float(np.median(np.diff(stamps))) * 1e-9 if n else 0.0,
-        meta={"bag": str(bag_file(path)), "pairing": pairing,
-              "state_topic": names[state_topic]},
+        meta=meta,
     )
 
 

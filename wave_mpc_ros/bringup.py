@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import topics
-from .bags import Completeness, bag_completeness, completeness, estimates_from_bag, run_from_bag
+from .bags import Completeness, bag_completeness, completeness, run_from_bag
 from .core.errors import InputError
 from .core.metrics import Metrics, compute_metrics, format_table
 from .entry import blas_environment
@@ -243,10 +243,10 @@ class Bringup:
             except InputError:
                 metrics = None
         estimator: dict[str, float] = {}
-        if estimator_stats.is_file() and metrics is not None:
+        if estimator_stats.is_file() and metrics is not None and "estimate" in series.meta:
             estimator = json.loads(estimator_stats.read_text())
-            _, est, true = estimates_from_bag(self.bag)
-            err = est - true
+            err = series.meta["estimate"] - series.state  # the truth's stamps
+            err = err[np.all(np.isfinite(err), axis=1)]
             estimator["rms_position_m"] = float(np.sqrt(np.mean(np.sum(err[:, :2]**2, axis=1))))
             estimator["rms_velocity_m_s"] = float(np.sqrt(np.mean(np.sum(err[:, 2:]**2, axis=1))))
         return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted, record,
