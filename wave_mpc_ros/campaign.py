@@ -199,10 +199,11 @@ class CampaignReport:
 
 def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
             scheduler: str | None = None,
-            progress: Callable[[int, int], None] | None = None,
+            progress: Callable[[float, float], None] | None = None,
             on_start: Callable[[str], None] | None = None) -> CampaignReport:
     """Run every spec whose key is not in ``store`` on the execution layer
-    (:func:`engine.run_jobs`); each result is committed to the store as it finishes."""
+    (:func:`engine.run_jobs`); each result is committed to the store as it finishes.
+    ``progress(done, total)``: this call's work so far (runs weighted by :data:`COST`)."""
     from .engine import run_jobs
 
     done = store.keys()
@@ -211,10 +212,16 @@ def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
     stored = [0]
     dashboard = [""]
 
+    # Progress in expected work, not in runs: the long runs go first, and a count
+    # of runs would promise an end far too late (what a resumed store had is not work).
+    work = [COST.get(s.controller, 1.0) for s in todo]
+    total_work, done_work = sum(work), [0.0]
+
     def finished(i: int, result: dict[str, float]) -> None:
         stored[0] += store.put(todo[i], result)
+        done_work[0] += work[i]
         if progress is not None:
-            progress(len(done) + stored[0], len(specs))
+            progress(done_work[0], total_work)
 
     def started(link: str) -> None:
         dashboard[0] = link

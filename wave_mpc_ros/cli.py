@@ -480,7 +480,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version)
              for sea, rt, d in cases for c in args.controllers]
     store = Store(args.store)
-    bar = ProgressBar("campaign (runs)", enabled=not args.quiet)
+    bar = ProgressBar("campaign (work to do)", enabled=not args.quiet)
 
     def started(dashboard: str) -> None:
         print(f"campaign: {len(specs)} runs ({what} x {len(args.depth)} depth(s) x "

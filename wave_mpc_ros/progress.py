@@ -57,7 +57,7 @@ class ProgressBar:
         """Stop the background beat (also stopped when the work completes)."""
         self._stop.set()
 
-    def __call__(self, done: int, total: int, *, beat: bool = False) -> None:
+    def __call__(self, done: float, total: float, *, beat: bool = False) -> None:
         if not self.enabled or total <= 0:
             return
         with self._lock:
