@@ -35,7 +35,7 @@ setup(
     install_requires=["numpy", "scipy", "pyyaml", "matplotlib", "mcap", "mcap-ros2-support",
                       "lz4", "numba", "h5py", "dask", "distributed"],
     extras_require={"test": ["pytest", "ruff", "hypothesis", "colcon-common-extensions"],
-                    "bench": ["casadi"]},
+                    "bench": ["casadi"], "dashboard": ["bokeh"]},
     zip_safe=True,
     maintainer="wave_mpc_ros developers",
     maintainer_email="maintainers@users.noreply.wavempcros.example",

@@ -4,6 +4,7 @@ exactly once, with the numbers of a campaign never killed; grids; bad input."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sqlite3
 import subprocess
@@ -55,11 +56,25 @@ def reference(tmp_path_factory):
     return rows, out, whole.parent
 
 
-def test_the_summary_and_the_planner_figures(reference):
+def test_the_summary_the_dashboard_and_the_planner_figures(reference):
     _, out, folder = reference
     assert "of 6 records" in out and "held within 0.25 m for the whole run" in out
+    try:
+        import bokeh  # noqa: F401  (the optional dashboard extra)
+        assert re.search(r"dashboard: http://[\d.]+:\d+/status", out), out
+    except ImportError:
+        assert "dashboard: none (bokeh not installed)" in out
     for name in ("scatter", "envelope", "timeline"):
         assert (folder / "fig" / f"{name}_depth128.png").stat().st_size > 10_000
+
+
+def test_any_run_is_redone_alone_from_its_row(reference):
+    rows, _, folder = reference
+    key = next(r[0] for r in rows if r[1] == "mpc")
+    r = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "campaign", "--store",
+                        str(folder / "whole.sqlite"), "--redo", key],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.rstrip().endswith("identical"), r.stdout + r.stderr
 
 
 def test_a_killed_campaign_resumes_and_runs_everything_exactly_once(tmp_path, reference):

@@ -454,8 +454,12 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     from .campaign import summary as campaign_summary
     from .core.buoy import parse_time
 
+    if args.redo:
+        return _redo_campaign_run(args.store, args.redo)
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
+    if not args.depth:
+        raise InputError("a campaign needs the water depth", field="--depth")
     _check_multiple(args.duration, 0.2, "--duration")
     version = code_version()
     if (args.sea is None) == (args.hs is None and args.tp is None):
@@ -513,6 +517,31 @@ def cmd_campaign(args: argparse.Namespace) -> int:
                                                   args.plots / f"timeline_{tag}.png"))
         print("figures: " + ", ".join(str(p) for p in out))
     return 0
+
+
+def _redo_campaign_run(store_path: Path, key: str) -> int:
+    """Run one stored run again, alone, from the inputs its row carries."""
+    from .campaign import RESULT_FIELDS, RunSpec, Store, run_one
+
+    if not store_path.is_file():
+        raise InputError("no such store", source=store_path, field="--store")
+    store = Store(store_path)
+    try:
+        row = next((r for r in store.rows() if r["key"] == key), None)
+    finally:
+        store.close()
+    if row is None:
+        raise InputError(f"no run with key {key!r} in the store", source=store_path,
+                         field="--redo")
+    spec = RunSpec(**json.loads(row["inputs"]))
+    print(f"redoing {key}: {row['inputs']}")
+    again = run_one(spec)
+    for f in RESULT_FIELDS:
+        if f != "wall_s":
+            print(f"  {f:<18} stored {row[f]:.10g}   now {again[f]:.10g}")
+    same = all(row[f] == again[f] for f in RESULT_FIELDS if f != "wall_s")
+    print("identical" if same else "DIFFERENT (another machine or code version?)")
+    return 0 if same else 1
 
 
 def cmd_bringup(args: argparse.Namespace) -> int:
@@ -767,7 +796,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="grid instead of --sea: significant heights [m] (JONSWAP)")
     camp.add_argument("--tp", type=_positive, nargs="+", help="grid: peak periods [s]")
     camp.add_argument("--gamma", type=float, default=3.3, help="grid: JONSWAP peak factor")
-    camp.add_argument("--depth", type=_positive, nargs="+", required=True,
+    camp.add_argument("--depth", type=_positive, nargs="+",
                       help="water depth(s) [m] (the station is at 15 m below the surface)")
     camp.add_argument("--from", dest="start", help="first record time (UTC, ISO)")
     camp.add_argument("--to", dest="end", help="last record time (UTC, ISO)")
@@ -785,6 +814,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="results (SQLite; a rerun resumes)")
     camp.add_argument("--plots", type=Path, default=Path("out/campaign"),
                       help="folder for the scatter, envelope and time-line figures")
+    camp.add_argument("--redo", metavar="KEY", help="run one stored run again, alone, from "
+                                                    "its row's inputs, and compare")
     camp.add_argument("--quiet", action="store_true")
     camp.set_defaults(func=cmd_campaign)
 
