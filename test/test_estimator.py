@@ -122,6 +122,29 @@ def test_realistic_sensors_estimate_to_centimetres(table2):
     assert rms[2] < 0.02 and rms[3] < 0.02
 
 
+def test_dynamic_pressure_std_is_that_of_the_components():
+    sea = SeaState.from_components([8.0, 12.0], [1.0, 2.0], [0.3, 1.0], depth_m=60.0)
+    field = WaveField(sea)
+    t = np.arange(0.0, 24.0 * 200, 0.05)  # a common period of both, many times over
+    p = field.dynamic_pressure(np.zeros_like(t), np.full_like(t, -15.0), t)
+    assert field.dynamic_pressure_std(-15.0) == pytest.approx(p.std(), rel=1e-3)
+
+
+def test_a_sea_the_filter_is_not_told_is_pressure_noise_not_depth(table2):
+    """Told a calm sea, the filter took the waves' dynamic pressure for depth changes;
+    with that pressure's std as unmodelled noise it keeps the depth from the DVL and IMU."""
+    calm = table2.with_(height_m=np.zeros(table2.n_components))
+    sigma = WaveField(table2).dynamic_pressure_std(-15.0)
+    assert 5000 < sigma < 9000  # Table II at 15 m: ~0.7 m of apparent depth
+    z_err = []
+    for std in (0.0, sigma):
+        ekf = StationEKF(SensorSuite(), config=EstimatorConfig(unmodelled_pressure_std_pa=std))
+        run = simulate_with_sensors(PDController(), LwtPlant(table2), ekf, sea=calm,
+                                    duration_s=30.0, seed=2)
+        z_err.append(float(np.std(run.estimate_error[25:, 1])))
+    assert z_err[1] < 0.3 * z_err[0], z_err
+
+
 @pytest.mark.parametrize("effort", [0.0, 0.1])
 def test_the_filter_is_consistent_nees_within_chi_square_bounds(effort):
     """Monte Carlo: a truth driven by exactly the process noise the filter assumes

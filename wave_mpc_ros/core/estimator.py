@@ -70,6 +70,13 @@ class EstimatorConfig:
     max_step_s: float = 0.05
     #: how far back [s] a late measurement may be applied (older ones are dropped).
     history_s: float = 2.0
+    #: std [Pa] of the waves' dynamic pressure at the vehicle that the sea the filter
+    #: is told does not explain, taken as pressure noise: 0 with the true sea; with
+    #: none (a calm one) the sea's own std (:func:`waves.dynamic_pressure_std`), or
+    #: the filter reads the waves as depth changes (Table II told calm, realistic
+    #: sensors, our MPC, 60 s: depth error std 0.62 m at 0 Pa, 0.11 m at the sea's
+    #: own 6840 Pa; station RMS 0.61 against 0.10 m).
+    unmodelled_pressure_std_pa: float = 0.0
 
 
 @dataclass
@@ -237,7 +244,7 @@ class StationEKF:
         # pressure: hydrostatic + the forecast's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
         bias_var = self.suite.pressure.bias_std[0] ** 2  # a constant offset, not a state
-        R = R + bias_var
+        R = R + bias_var + self.config.unmodelled_pressure_std_pa ** 2
 
         def p(x: float, z: float) -> float:
             dyn = 0.0 if self.wave_field is None else float(

@@ -348,6 +348,13 @@ class WaveField:
         return rho_kg_m3 * self.g * np.sum(self.amplitude * ratio * np.cos(self.theta(x, t)),
                                            axis=-1)
 
+    def dynamic_pressure_std(self, z: float, rho_kg_m3: float = RHO_SEA) -> float:
+        """Std [Pa] over time of :meth:`dynamic_pressure` at depth ``z`` (independent
+        components: sqrt(sum p_j^2 / 2) of their amplitudes p_j)."""
+        kz = self.k * float(z)
+        ratio = (np.exp(kz) + np.exp(-(kz + 2 * self.kd))) / (1.0 + np.exp(-2 * self.kd))
+        return float(rho_kg_m3 * self.g * np.sqrt(0.5 * np.sum((self.amplitude * ratio) ** 2)))
+
     def velocity_potential(self, x: ArrayLike, z: ArrayLike, t: ArrayLike) -> FloatArray:
         """Phi(x, z, t) [m^2/s] whose gradient is the particle velocity (for checks)."""
         x, z, t = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, z, t)))

@@ -79,6 +79,10 @@ class StateEstimatorNode(StackNode):
                              0.0, 1e4, "random walk of the disturbance acceleration [m^2/s^5]")
         history = declare_float(self, "history_s", defaults.history_s, 0.0, 60.0,
                                 "how late a measurement may come and still be applied [s]")
+        unmodelled = declare_float(
+            self, "unmodelled_pressure_std_pa", defaults.unmodelled_pressure_std_pa, 0.0, 1e6,
+            "std of the waves' dynamic pressure the told sea does not explain [Pa] (0 with "
+            "the true sea; with none, the sea's own)")
         self.step_wait = declare_float(
             self, "step_wait_s", 5.0, 0.0, 3600.0,
             "lockstep: longest wait for a step's measurements and command [s, wall]")
@@ -92,7 +96,8 @@ class StateEstimatorNode(StackNode):
             "publish the first odometry only once these nodes listen to it")
         model = declare_model(self)
         config = EstimatorConfig(accel_noise_psd=(accel, accel),
-                                 disturbance_walk_psd=(walk, walk), history_s=history)
+                                 disturbance_walk_psd=(walk, walk), history_s=history,
+                                 unmodelled_pressure_std_pa=unmodelled)
         self.ekf = StationEKF(SensorSuite.named(suite), vehicle=model, config=config)
         self.initial = np.array([x0, z0, 0.0, 0.0])
         self.started = False  # the filter is reset at the first tick
