@@ -41,6 +41,8 @@ from .stack import MODES, SCENARIOS
 #: Where `reproduce` looks for the original simulator's saved runs by default.
 DEFAULT_DATA_DIR = Path(os.environ.get("WAVE_MPC_SHARED_DATA", "../shared/data")) / \
     "wavesmpc-results"
+#: Where `realism` looks for the shared buoy files (the CDIP and NDBC 41010 records).
+DEFAULT_BUOY_DIR = Path(os.environ.get("WAVE_MPC_SHARED_DATA", "../shared/data")) / "buoy"
 SAVED_RUNS_HINT = ("the saved runs are support/workspaces/ of https://github.com/dan-fern/"
                    "WavesMPC (commit e5581de; not shipped here: that repository has no "
                    "licence): clone it and pass --data WavesMPC/support/workspaces")
@@ -446,6 +448,32 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_realism(args: argparse.Namespace) -> int:
+    """Our MPC and the tuned PD over wave-information levels, sensors and truth seas."""
+    from .realism import format_study, plot_distance, realism_study, write_json
+
+    if args.workers < 1:
+        raise InputError("must be >= 1", field="--workers")
+    _check_multiple(args.duration, 0.2, "--duration")
+    data = args.data
+    for sea in args.seas:
+        if sea != "table2" and not data.is_dir():
+            raise InputError("the buoy files of the broadband and short-crested seas are "
+                             "not here (give --data, or set WAVE_MPC_SHARED_DATA)",
+                             source=data, field="--data")
+    bar = ProgressBar("realism (runs)", enabled=not args.quiet)
+    try:
+        rows = realism_study(data, seas=args.seas, seed=args.seed, duration_s=args.duration,
+                             workers=args.workers, scheduler=args.scheduler,
+                             on_done=lambda r, i, n: bar(i, n))
+    finally:
+        bar.close()
+    print(format_study(rows))
+    print(f"per-run results: {write_json(rows, args.json)}")
+    print(f"figure: {plot_distance(rows, args.plots / 'realism_distance.png')}")
+    return 0
+
+
 def cmd_campaign(args: argparse.Namespace) -> int:
     """One run per record of a buoy archive (or Hs x Tp grid cell) x controller x depth,
     on Dask, into a resumable store; then the summary and the planner's figures."""
@@ -786,6 +814,25 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--json", type=Path, metavar="FILE", help="write every run's numbers")
     off.add_argument("--quiet", action="store_true")
     off.set_defaults(func=cmd_off_oracle)
+
+    real = sub.add_parser("realism", help="our MPC and the tuned PD over wave information "
+                                          "(oracle, a buoy at 50/100/200 m, none), sensors "
+                                          "and three truth seas, through the EKF")
+    real.add_argument("--seas", nargs="+", default=["table2", "broadband", "short-crested"],
+                      choices=("table2", "broadband", "short-crested"))
+    real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
+                      help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
+    real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
+    real.add_argument("--seed", type=int, default=1, help="the sensors' noise and biases")
+    real.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                      help="worker processes of the embedded Dask cluster")
+    real.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    real.add_argument("--json", type=Path, default=Path("out/realism.json"),
+                      help="every run's numbers")
+    real.add_argument("--plots", type=Path, default=Path("out"),
+                      help="folder for the figure of error against buoy distance")
+    real.add_argument("--quiet", action="store_true")
+    real.set_defaults(func=cmd_realism)
 
     camp = sub.add_parser("campaign", help="operability over a buoy archive or an Hs x Tp "
                                            "grid: one run per record/cell x controller, on "

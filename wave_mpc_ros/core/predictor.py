@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -135,7 +136,7 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
                          f"components (need {2 * j.size + 1})", field="window_s")
     if config.frequencies == "fitted":
         omega = _fitted_frequencies(tw, yw, omega, config)
-    coef, residual = _amplitudes(tw, yw, omega)
+    coef, residual = _amplitudes(tw, yw, omega, reuse=config.frequencies == "grid")
     a, b = coef[: omega.size], coef[omega.size: 2 * omega.size]
     amp = np.hypot(a, b)
     # a cos(w s) + b sin(w s) = amp cos(-w s + phi_b) with phi_b = atan2(b, a)
@@ -155,12 +156,31 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
     return Prediction(sea, t0, zone, float(np.std(residual)), int(tw.size))
 
 
-def _amplitudes(tw: FloatArray, yw: FloatArray, omega: FloatArray
-                ) -> tuple[FloatArray, FloatArray]:
-    """Least-squares [a (n), b (n), mean] of ``yw`` at ``omega``, and the residual."""
+def _design(tw: FloatArray, omega: FloatArray) -> FloatArray:
     arg = np.outer(tw, omega)
-    A = np.hstack([np.cos(arg), np.sin(arg), np.ones((tw.size, 1))])  # + the mean level
-    coef, *_ = np.linalg.lstsq(A, yw, rcond=None)
+    return np.hstack([np.cos(arg), np.sin(arg), np.ones((tw.size, 1))])  # + the mean level
+
+
+@lru_cache(maxsize=4)
+def _grid_solver(tw_bytes: bytes, omega_bytes: bytes) -> tuple[FloatArray, FloatArray]:
+    """(design matrix, its pseudo-inverse) of a window's sample offsets and the grid.
+    A buoy sampled on a fixed clock and refitted on whole seconds sees the same few
+    offset patterns again and again: one SVD each, then a product per fit."""
+    A = _design(np.frombuffer(tw_bytes), np.frombuffer(omega_bytes))
+    return A, np.linalg.pinv(A)
+
+
+def _amplitudes(tw: FloatArray, yw: FloatArray, omega: FloatArray, *, reuse: bool = False
+                ) -> tuple[FloatArray, FloatArray]:
+    """Least-squares [a (n), b (n), mean] of ``yw`` at ``omega``, and the residual.
+    ``reuse``: keep the solver for these sample offsets and frequencies (the grid)."""
+    if reuse:  # offsets to the nanosecond: the same clock gives the same key
+        A, pinv = _grid_solver(np.round(np.asarray(tw, float), 9).tobytes(),
+                               np.ascontiguousarray(omega, float).tobytes())
+        coef = pinv @ yw
+    else:
+        A = _design(tw, omega)
+        coef, *_ = np.linalg.lstsq(A, yw, rcond=None)
     return coef, yw - A @ coef
 
 

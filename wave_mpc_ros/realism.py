@@ -1,0 +1,262 @@
+"""The cost of not knowing the sea: our MPC and the tuned PD over information levels.
+
+Every run is 240 s of :func:`core.closed_loop.simulate_with_sensors` (sensors ->
+EKF -> controller; metrics of the true motion) on one of three truth seas, with
+the sea the controller and the estimator are told being
+
+* ``oracle``: the plant's own sea (the previous issue's chain);
+* ``buoy D m``: predicted from a simulated Spotter D m up-wave along the sea's
+  mean direction (:class:`core.predictor.BuoyForecaster`, refitted every second
+  on its last 400 s; the buoy recorded since before the run);
+* ``none``: a calm sea (the MPC plans without waves).
+
+Off the oracle the estimator takes the waves' dynamic pressure its sea may not
+explain as pressure noise of the true sea's own std (``unmodelled_pressure_std_pa``,
+as a crew would set it from the sea state the buoy reports): told a forecast that
+is 30 % off, a filter trusting it reads the error as depth (broadband sea, buoy at
+100 m: 0.37 m position error over 20 s with 0 Pa).
+
+Each row also carries the prediction's own error: predicted against true particle
+velocity at the station over the MPC's horizon after each update (RMS, and as a
+fraction of the true velocity's RMS). Runs go to the execution layer
+(:mod:`engine`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .core.atomic import write_text_atomic
+from .core.closed_loop import simulate_with_sensors
+from .core.constants import TARGET_XZ
+from .core.estimator import EstimatorConfig, StationEKF
+from .core.metrics import compute_metrics
+from .core.paper import table2_sea
+from .core.plants import CompiledLwtPlant
+from .core.predictor import BuoyForecaster, BuoySimulator, PredictorConfig
+from .core.scenario import make_controller
+from .core.sensors import SensorSuite
+from .core.waves import SeaState, WaveField
+from .engine import run_jobs
+
+DISTANCES_M = (50.0, 100.0, 200.0)
+INFORMATION = ("oracle", *(f"buoy {d:g} m" for d in DISTANCES_M), "none")
+SENSORS = ("ideal", "realistic")
+CONTROLLERS = ("mpc", "pd-tuned")
+#: The MPC's horizon (its default), over which the prediction's error is measured.
+HORIZON_S = 6.0
+
+
+@dataclass(frozen=True)
+class TruthSea:
+    """A truth sea of the study and how the predictor fits it."""
+
+    name: str
+    describe: str
+    frequencies: str  # the predictor's fit: "fitted" peaks or the window's "grid"
+    components: int
+
+
+SEAS = {
+    "table2": TruthSea("table2", "Table II: 8 discrete long-crested components, 50 m",
+                       "fitted", 8),
+    "broadband": TruthSea("broadband", "CDIP 067 record, 2020-12-25 12:00 UTC: 128 DFT "
+                          "components, long-crested, 262 m (the file's depth)", "grid", 0),
+    "short-crested": TruthSea("short-crested", "NDBC 41010 directional spectrum, "
+                              "2020-06-08 03:50 UTC: 46 bands x 5 directions, 200 m",
+                              "grid", 0),
+}
+
+
+def truth_sea(name: str, data_dir: Path) -> SeaState:
+    """The truth sea ``name`` of :data:`SEAS` (buoy files under ``data_dir``)."""
+    from .core.sources import SeaSource, load_sea
+
+    if name == "table2":
+        return table2_sea()
+    if name == "broadband":
+        sea, _ = load_sea(SeaSource(str(data_dir / "cdip_067_xyz" /
+                                        "067.20201225_1200.20201225_1600.nc")))
+        return sea.with_(direction_rad=np.zeros(sea.n_components))
+    sea, _ = load_sea(SeaSource(str(data_dir / "ndbc_41010_realtime2_directional" /
+                                    "41010.data_spec"), depth_m=200.0, directions=5))
+    return sea
+
+
+def mean_direction(sea: SeaState) -> float:
+    """Energy-weighted mean direction [rad] (where the waves travel to)."""
+    w = sea.height_m ** 2
+    return float(math.atan2(np.sum(w * np.sin(sea.direction_rad)),
+                            np.sum(w * np.cos(sea.direction_rad))))
+
+
+@dataclass
+class RealismRow:
+    sea: str
+    information: str
+    sensors: str
+    controller: str
+    rms_m: float
+    paper_metric_m: float
+    max_error_m: float
+    estimate_rms_position_m: float
+    prediction_rms_m_s: float  # predicted vs true particle velocity at the station
+    prediction_relative: float  # ... as a fraction of the true velocity's RMS
+    horizon_s: float  # the predictable zone ahead of each update (median)
+    wall_s: float
+    seed: int
+    duration_s: float
+
+
+def _prediction_error(true: WaveField, seas: Sequence[tuple[float, SeaState]]
+                      ) -> tuple[float, float]:
+    """RMS [m/s] of predicted - true (vx, vz) at the station over each update's horizon,
+    and its fraction of the true velocity's RMS over the same times."""
+    x, z = TARGET_XZ
+    err, ref = [], []
+    for t0, sea in seas:
+        field = WaveField(sea)
+        for t in t0 + np.arange(0.0, HORIZON_S + 1e-9, 0.2):
+            v_true = np.array(true.kinematics_at(x, z, t)[:2])
+            v_pred = np.array(field.kinematics_at(x, z, t)[:2])
+            err.append(np.sum((v_pred - v_true) ** 2))
+            ref.append(np.sum(v_true ** 2))
+    rms = math.sqrt(float(np.mean(err)))
+    return rms, rms / math.sqrt(float(np.mean(ref)))
+
+
+def run_case(sea_name: str, information: str, sensors: str, controller: str,
+             data_dir: str, seed: int = 1, duration_s: float = 240.0) -> RealismRow:
+    """One run of the study (see the module docstring)."""
+    spec = SEAS[sea_name]
+    sea = truth_sea(sea_name, Path(data_dir))
+    true_field = WaveField(sea)
+    suite = SensorSuite.ideal() if sensors == "ideal" else SensorSuite()
+    unmodelled = 0.0 if information == "oracle" else true_field.dynamic_pressure_std(TARGET_XZ[1])
+    ekf = StationEKF(suite, config=EstimatorConfig(unmodelled_pressure_std_pa=unmodelled))
+    forecast: Callable[[float], SeaState] | None = None
+    told = sea
+    forecaster = None
+    if information == "none":
+        told = sea.with_(height_m=np.zeros(sea.n_components), name="calm")
+    elif information.startswith("buoy"):
+        d = float(information.split()[1])
+        beta = mean_direction(sea)
+        buoy = BuoySimulator(true_field, -d * math.cos(beta), -d * math.sin(beta),
+                             rate_hz=2.5, noise_std_m=0.01, seed=5)
+        config = PredictorConfig(window_s=400.0, min_period_s=3.0, max_period_s=30.0,
+                                 direction_rad=beta, frequencies=spec.frequencies,
+                                 components=max(1, spec.components))
+        forecaster = BuoyForecaster(buoy, sea.depth_m, config, vehicle_xy=(TARGET_XZ[0], 0.0))
+        told = forecaster(0.0)
+        forecast = forecaster
+    start = time.perf_counter()
+    run = simulate_with_sensors(make_controller(controller), CompiledLwtPlant(sea), ekf,
+                                sea=told, duration_s=duration_s, seed=seed,
+                                forecast=forecast)
+    m = compute_metrics(run.result)
+    err = run.estimate_error
+    if forecaster is not None:
+        preds = forecaster.predictions
+        pred_rms, pred_rel = _prediction_error(true_field, [(p.t0_s, p.sea) for p in preds])
+        horizon = float(np.median([p.horizon_s for p in preds]))
+    elif information == "none":
+        pred_rms, pred_rel = _prediction_error(true_field, [(t, told) for t in
+                                                            np.arange(0.0, duration_s, 1.0)])
+        horizon = 0.0
+    else:
+        pred_rms, pred_rel, horizon = 0.0, 0.0, math.inf
+    return RealismRow(sea_name, information, sensors, controller, m.rms_m, m.paper_metric_m,
+                      m.max_error_m,
+                      float(np.sqrt(np.mean(np.sum(err[:, :2] ** 2, axis=1)))),
+                      pred_rms, pred_rel, horizon, time.perf_counter() - start, seed,
+                      duration_s)
+
+
+def cases(seas: Sequence[str] = tuple(SEAS)) -> list[tuple[str, str, str, str]]:
+    return [(s, i, n, c) for s in seas for i in INFORMATION for n in SENSORS
+            for c in CONTROLLERS]
+
+
+def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS), seed: int = 1,
+                  duration_s: float = 240.0, workers: int = 2, scheduler: str | None = None,
+                  on_done: Callable[[RealismRow, int, int], None] | None = None
+                  ) -> list[RealismRow]:
+    """Every case of :func:`cases` on the execution layer; rows in case order."""
+    jobs = [(*c, str(data_dir), seed, duration_s) for c in cases(seas)]
+    # the MPC's runs take longest: first, so no worker idles at the end
+    order = sorted(range(len(jobs)), key=lambda i: jobs[i][3] != "mpc")
+    rows = run_jobs(run_case, [jobs[i] for i in order], workers=workers,
+                    scheduler=scheduler, on_done=on_done)
+    by = dict(zip(order, rows, strict=True))
+    return [by[i] for i in range(len(jobs))]
+
+
+def format_study(rows: Sequence[RealismRow]) -> str:
+    by = {(r.sea, r.information, r.sensors, r.controller): r for r in rows}
+    lines = [f"Station keeping off the oracle: what the wave information is worth "
+             f"({rows[0].duration_s:g} s runs, metrics of the true motion)" if rows else ""]
+    for sea in dict.fromkeys(r.sea for r in rows):
+        lines += ["", f"{SEAS[sea].describe}",
+                  f"{'information':<14} {'sensors':<10} {'MPC RMS [m]':>11} {'vs oracle':>9} "
+                  f"{'PD RMS [m]':>10} {'MPC vs PD':>9} {'MPC paper':>9} {'PD paper':>9} "
+                  f"{'pred. err':>10} {'zone [s]':>8}"]
+        for info in INFORMATION:
+            for sensors in SENSORS:
+                mpc = by.get((sea, info, sensors, "mpc"))
+                pd = by.get((sea, info, sensors, "pd-tuned"))
+                ref = by.get((sea, "oracle", sensors, "mpc"))
+                if mpc is None or pd is None:
+                    continue
+                rel = f"{100 * (mpc.rms_m / ref.rms_m - 1):+.0f} %" if ref and \
+                    info != "oracle" else ""
+                zone = f"{mpc.horizon_s:.1f}" if info.startswith("buoy") else ""
+                lines.append(f"{info:<14} {sensors:<10} {mpc.rms_m:>11.4f} {rel:>9} "
+                             f"{pd.rms_m:>10.4f} {100 * (mpc.rms_m / pd.rms_m - 1):>+8.0f}% "
+                             f"{mpc.paper_metric_m:>9.3f} {pd.paper_metric_m:>9.3f} "
+                             f"{100 * mpc.prediction_relative:>9.1f}% {zone:>8}")
+    lines += ["", "RMS = standard RMS of the 2-D error; paper = the paper's metric; pred. err "
+              "= RMS of predicted - true particle velocity at the station over the next "
+              f"{HORIZON_S:g} s of each update, as % of the true velocity's RMS; zone = "
+              "how far ahead the buoy's prediction is complete (median over updates)."]
+    return "\n".join(lines)
+
+
+def write_json(rows: Sequence[RealismRow], path: Path) -> Path:
+    write_text_atomic(path, json.dumps([asdict(r) for r in rows], indent=1) + "\n")
+    return path
+
+
+def plot_distance(rows: Sequence[RealismRow], path: Path) -> Path:
+    """Standard RMS against buoy distance per sea (realistic sensors), oracle and no
+    information as dashed lines, one panel per sea."""
+    from . import plots
+
+    plt = plots.plt
+    seas = list(dict.fromkeys(r.sea for r in rows))
+    fig, axes = plt.subplots(1, len(seas), figsize=(4.6 * len(seas), 3.8), squeeze=False)
+    by = {(r.sea, r.information, r.sensors, r.controller): r for r in rows}
+    for ax, sea in zip(axes[0], seas, strict=True):
+        for ctl in CONTROLLERS:
+            color = plots.COLORS.get(ctl, "tab:cyan")
+            ys = [by[(sea, f"buoy {d:g} m", "realistic", ctl)].rms_m for d in DISTANCES_M
+                  if (sea, f"buoy {d:g} m", "realistic", ctl) in by]
+            if len(ys) == len(DISTANCES_M):
+                ax.plot(DISTANCES_M, ys, "o-", color=color, label=f"{ctl}: buoy")
+            for info, style in (("oracle", "--"), ("none", ":")):
+                r = by.get((sea, info, "realistic", ctl))
+                if r is not None:
+                    ax.axhline(r.rms_m, ls=style, color=color, lw=1, label=f"{ctl}: {info}")
+        ax.set(title=sea, xlabel="buoy distance up-wave [m]", ylabel="RMS 2-D [m]")
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("Station error against the buoy's distance (realistic sensors + EKF)")
+    return plots._save(fig, path)
