@@ -1,0 +1,53 @@
+"""wave-mpc realism: the study's cases, the prediction's error measure, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wave_mpc_ros import realism
+from wave_mpc_ros.core.waves import WaveField
+
+
+def test_every_case_once_and_the_issues_levels():
+    cases = realism.cases()
+    assert len(cases) == len(set(cases)) == 3 * 5 * 2 * 2
+    assert realism.INFORMATION == ("oracle", "buoy 50 m", "buoy 100 m", "buoy 200 m", "none")
+
+
+def test_prediction_error_is_zero_for_the_truth_and_one_for_calm(table2):
+    field = WaveField(table2)
+    calm = table2.with_(height_m=np.zeros(table2.n_components))
+    assert realism._prediction_error(field, [(10.0, table2)]) == (0.0, 0.0)
+    rms, rel = realism._prediction_error(field, [(10.0, calm), (37.0, calm)])
+    assert rms > 0.1 and rel == pytest.approx(1.0)
+    half = table2.with_(height_m=0.5 * table2.height_m)
+    assert realism._prediction_error(field, [(10.0, half)])[1] == pytest.approx(0.5)
+
+
+def test_mean_direction_of_a_short_crested_sea(table2):
+    sea = table2.with_(direction_rad=np.full(table2.n_components, 0.4))
+    assert realism.mean_direction(sea) == pytest.approx(0.4)
+
+
+def test_a_short_run_of_each_level_on_table2_and_its_table(table2):
+    rows = [realism.run_case("table2", info, "realistic", ctl, "/nonexistent", duration_s=2.0)
+            for info in ("oracle", "buoy 100 m", "none") for ctl in ("mpc", "pd-tuned")]
+    by = {(r.information, r.controller): r for r in rows}
+    assert by[("oracle", "mpc")].prediction_relative == 0.0
+    assert by[("none", "mpc")].prediction_relative == pytest.approx(1.0)
+    buoy = by[("buoy 100 m", "mpc")]
+    assert buoy.prediction_relative < 0.05 and 4.0 < buoy.horizon_s < 7.0  # 100 m / c_g
+    assert all(math.isfinite(r.rms_m) and r.rms_m > 0 for r in rows)
+    text = realism.format_study(rows)
+    assert "Table II" in text and "buoy 100 m" in text and "pred. err" in text
+
+
+def test_the_buoy_seas_need_the_shared_files(tmp_path, capsys):
+    from wave_mpc_ros.cli import main
+
+    assert main(["realism", "--seas", "broadband", "--data", str(tmp_path / "none"),
+                 "--json", str(tmp_path / "r.json"), "--quiet"]) == 2
+    assert "buoy files" in capsys.readouterr().err
