@@ -58,6 +58,9 @@ def pytest_configure(config: pytest.Config) -> None:
     if "ROS_DOMAIN_ID" not in os.environ:
         os.environ["ROS_DOMAIN_ID"] = str(claim_domain(range(1, 61)))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    # A node process that crashes (one buoy_node segfaulted on SIGINT once, with three
+    # suites on the 2 cores) leaves the Python stack of every thread in its log.
+    os.environ.setdefault("PYTHONFAULTHANDLER", "1")
 
 
 class Procs:

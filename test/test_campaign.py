@@ -3,6 +3,7 @@ exactly once, with the numbers of a campaign never killed; grids; bad input."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import signal
@@ -59,10 +60,9 @@ def reference(tmp_path_factory):
 def test_the_summary_the_dashboard_and_the_planner_figures(reference):
     _, out, folder = reference
     assert "of 6 records" in out and "held within 0.25 m for the whole run" in out
-    try:
-        import bokeh  # noqa: F401  (the optional dashboard extra)
+    if importlib.util.find_spec("bokeh") is not None:  # the optional dashboard extra
         assert re.search(r"dashboard: http://[\d.]+:\d+/status", out), out
-    except ImportError:
+    else:
         assert "dashboard: none (bokeh not installed)" in out
     for name in ("scatter", "envelope", "timeline"):
         assert (folder / "fig" / f"{name}_depth128.png").stat().st_size > 10_000

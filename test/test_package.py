@@ -17,7 +17,7 @@ ROSDEP_KEYS = {
     "numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib", "h5py": "python3-h5py", "numba": "python3-numba",
     "mcap": "mcap-ros2-support", "mcap_ros2": "mcap-ros2-support",
-    "pytest": "python3-pytest", "hypothesis": "python3-hypothesis",
+    "pytest": "python3-pytest", "hypothesis": "python3-hypothesis", "psutil": "python3-psutil",
 }
 #: Imports without a rosdep key (none in python.yaml): pinned in requirements.txt and
 #: named in a package.xml comment instead.

@@ -57,9 +57,9 @@ def client(workers: int = 2, scheduler: str | None = None) -> Iterator[Any]:
 
 def dashboard_of(c: Any) -> str:
     """The dashboard's address, or '' when the engine has none (bokeh not installed)."""
-    try:
-        import bokeh  # noqa: F401
-    except ImportError:
+    import importlib.util
+
+    if importlib.util.find_spec("bokeh") is None:  # optional (requirements-dashboard.txt)
         return ""
     return c.dashboard_link or ""
 
