@@ -215,8 +215,9 @@ def format_study(rows: Sequence[RealismRow]) -> str:
                 ref = by.get((sea, "oracle", sensors, "mpc"))
                 if mpc is None or pd is None:
                     continue
+                # an oracle held to under a millimetre (ideal sensors) has no useful ratio
                 rel = f"{100 * (mpc.rms_m / ref.rms_m - 1):+.0f} %" if ref and \
-                    info != "oracle" else ""
+                    info != "oracle" and ref.rms_m > 1e-3 else ""
                 zone = f"{mpc.horizon_s:.1f}" if info.startswith("buoy") else ""
                 lines.append(f"{info:<14} {sensors:<10} {mpc.rms_m:>11.4f} {rel:>9} "
                              f"{pd.rms_m:>10.4f} {100 * (mpc.rms_m / pd.rms_m - 1):>+8.0f}% "
