@@ -68,6 +68,17 @@ def test_the_summary_the_dashboard_and_the_planner_figures(reference):
         assert (folder / "fig" / f"{name}_depth128.png").stat().st_size > 10_000
 
 
+def test_a_report_of_the_store_without_runs(reference, tmp_path):
+    _, _, folder = reference
+    r = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "campaign", "--store",
+                        str(folder / "whole.sqlite"), "--report", "--plots", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("12 runs, code ") and "of 6 records" in r.stdout
+    assert "days with every record held" in r.stdout
+    assert (tmp_path / "timeline_depth128.png").is_file()
+
+
 def test_any_run_is_redone_alone_from_its_row(reference):
     rows, _, folder = reference
     key = next(r[0] for r in rows if r[1] == "mpc")
@@ -149,3 +160,17 @@ def test_a_grid_campaign_and_bad_requests(tmp_path):
                            capture_output=True, text=True, timeout=120)
         assert r.returncode != 0 and what in r.stderr, r.stderr
         assert "Traceback" not in r.stderr
+
+
+def test_summary_counts_runs_and_days_held():
+    from wave_mpc_ros.campaign import summary
+
+    rows = [{"controller": c, "record_time": t, "max_error_m": e}
+            for c, t, e in (("pd", "2024-05-01T00:20", 0.1), ("pd", "2024-05-01T00:50", 0.3),
+                            ("pd", "2024-05-02T00:20", 0.2), ("mpc", "2024-05-01T00:20", 0.01),
+                            ("mpc", "2024-05-01T00:50", 0.02), ("mpc", "2024-05-02T00:20", 0.25))]
+    text = summary(rows, 0.25, "at 15 m")
+    assert "mpc 100 % (2 of 2 days with every record held)" in text
+    assert "pd 66.67 % (1 of 2 days with every record held)" in text and "of 3 records" in text
+    grid = [{"controller": "pd", "record_time": "", "max_error_m": 0.1}]
+    assert summary(grid, 0.25, "x", "grid cells").endswith("pd 100 % of 1 grid cells")

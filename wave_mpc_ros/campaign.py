@@ -243,18 +243,24 @@ def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
 
 def summary(rows: Iterable[dict[str, Any]], tolerance_m: float, depth_note: str,
             unit: str = "records") -> str:
-    """'within 0.25 m at 15 m depth: pd-tuned 61 %, mpc 93 % of 45 records' style text:
-    the share of records each controller held within the tolerance the whole run
-    (and the mean time within it)."""
+    """'held within 0.25 m ...: pd-tuned 99.1 % (41 of 46 days), mpc 99.95 % ...' text:
+    the share of runs each controller held within the tolerance the whole run, and,
+    for an archive, the days on which it held every record."""
     by: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         by.setdefault(r["controller"], []).append(r)
     parts = []
     for ctl, rs in sorted(by.items()):
-        held = sum(1 for r in rs if r["max_error_m"] <= tolerance_m)
-        mean_time = 100 * float(np.mean([r["within_tolerance"] for r in rs]))
-        parts.append(f"{ctl} {100 * held / len(rs):.0f} % ({mean_time:.0f} % of the time)")
+        held = [r["max_error_m"] <= tolerance_m for r in rs]
+        share = 100 * sum(held) / len(rs)
+        text = f"{ctl} {share:.4g} %"
+        days: dict[str, bool] = {}
+        for r, h in zip(rs, held, strict=True):
+            if r["record_time"]:
+                days[r["record_time"][:10]] = days.get(r["record_time"][:10], True) and h
+        if days:
+            text += f" ({sum(days.values())} of {len(days)} days with every record held)"
+        parts.append(text)
     n = max((len(v) for v in by.values()), default=0)
     return (f"held within {tolerance_m:g} m for the whole run, {depth_note}: "
             + ", ".join(parts) + f" of {n} {unit}")
-

@@ -477,13 +477,13 @@ def cmd_realism(args: argparse.Namespace) -> int:
 def cmd_campaign(args: argparse.Namespace) -> int:
     """One run per record of a buoy archive (or Hs x Tp grid cell) x controller x depth,
     on Dask, into a resumable store; then the summary and the planner's figures."""
-    from . import plots
     from .campaign import RunSpec, Store, archive_records, code_version, execute, grid_sea
-    from .campaign import summary as campaign_summary
     from .core.buoy import parse_time
 
     if args.redo:
         return _redo_campaign_run(args.store, args.redo)
+    if args.report:
+        return _report_campaign(args.store, args.tolerance, args.plots)
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
     if not args.depth:
@@ -532,18 +532,48 @@ def cmd_campaign(args: argparse.Namespace) -> int:
           f"{report.wall_s:.1f} s wall")
     for d in args.depth:
         at = [r for r in rows if json.loads(r["inputs"])["depth_m"] == d]
-        print(campaign_summary(at, args.tolerance, f"station at 15 m, water depth {d:g} m",
-                               "records" if args.sea is not None else "grid cells"))
-        if args.plots is None or not at:
-            continue
-        tag = f"depth{d:g}"
-        out = [plots.operability_scatter(at, args.tolerance, args.plots / f"scatter_{tag}.png"),
-               plots.operability_envelope(at, args.tolerance,
-                                          args.plots / f"envelope_{tag}.png")]
-        if args.sea is not None:
-            out.append(plots.operability_timeline(at, args.tolerance,
-                                                  args.plots / f"timeline_{tag}.png"))
-        print("figures: " + ", ".join(str(p) for p in out))
+        if at:
+            _campaign_outputs(at, args.tolerance, d, args.plots)
+    return 0
+
+
+def _campaign_outputs(rows: list[dict], tolerance_m: float, depth_m: float,
+                      plots_dir: Path | None, head: str = "") -> None:
+    """Print the summary of one depth's rows; write its figures into ``plots_dir``."""
+    from . import plots
+    from .campaign import summary
+
+    archive = bool(rows[0]["record_time"])
+    print(head + summary(rows, tolerance_m, f"station at 15 m, water depth {depth_m:g} m",
+                         "records" if archive else "grid cells"))
+    if plots_dir is None:
+        return
+    tag = f"depth{depth_m:g}"
+    out = [plots.operability_scatter(rows, tolerance_m, plots_dir / f"scatter_{tag}.png"),
+           plots.operability_envelope(rows, tolerance_m, plots_dir / f"envelope_{tag}.png")]
+    if archive:
+        out.append(plots.operability_timeline(rows, tolerance_m,
+                                              plots_dir / f"timeline_{tag}.png"))
+    print("figures: " + ", ".join(str(p) for p in out))
+
+
+def _report_campaign(store_path: Path, tolerance_m: float, plots_dir: Path | None) -> int:
+    """Summary and figures of every row of a store (no runs), per depth and code version."""
+    from .campaign import Store
+
+    if not store_path.is_file():
+        raise InputError("no such store", source=store_path, field="--store")
+    store = Store(store_path)
+    try:
+        rows = store.rows()
+    finally:
+        store.close()
+    groups: dict[tuple[float, str], list[dict]] = {}
+    for r in rows:
+        inputs = json.loads(r["inputs"])
+        groups.setdefault((inputs["depth_m"], inputs["code_version"]), []).append(r)
+    for (depth, version), at in sorted(groups.items()):
+        _campaign_outputs(at, tolerance_m, depth, plots_dir, f"{len(at)} runs, code {version}: ")
     return 0
 
 
@@ -861,6 +891,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="results (SQLite; a rerun resumes)")
     camp.add_argument("--plots", type=Path, default=Path("out/campaign"),
                       help="folder for the scatter, envelope and time-line figures")
+    camp.add_argument("--report", action="store_true",
+                      help="no runs: the summary and figures of every row in --store "
+                           "(per depth and code version), at --tolerance")
     camp.add_argument("--redo", metavar="KEY", help="run one stored run again, alone, from "
                                                     "its row's inputs, and compare")
     camp.add_argument("--quiet", action="store_true")

@@ -204,7 +204,7 @@ def operability_scatter(rows: Sequence[dict], tolerance_m: float, path: Path,
                 if n[i, j]:
                     ax.text(0.5 * (te[i] + te[i + 1]), 0.5 * (he[j] + he[j + 1]),
                             f"{int(n[i, j])}", ha="center", va="center", fontsize=6)
-        ax.set(title=f"{ctl}: {100 * held.mean():.0f} % of {len(rs)} runs held",
+        ax.set(title=f"{ctl}: {int(held.sum())} of {len(rs)} runs held ({100 * held.mean():.1f} %)",
                xlabel="peak period Tp [s]")
         ax.grid(alpha=0.2)
     axes[0][0].set_ylabel("significant height Hs [m]")
@@ -278,8 +278,12 @@ def operability_timeline(rows: Sequence[dict], tolerance_m: float, path: Path,
         rs = [r for r in rows if r["controller"] == ctl]
         tt = [datetime.fromisoformat(r["record_time"]) for r in rs]
         held = _held(rs, tolerance_m)
-        colors = np.where(held, "tab:green", "tab:red")
-        axes[1].scatter(tt, np.full(len(rs), j), c=colors, marker="|", s=120, lw=1.2)
+        ok = [x for x, h in zip(tt, held, strict=True) if h]
+        bad = [x for x, h in zip(tt, held, strict=True) if not h]
+        axes[1].scatter(ok, np.full(len(ok), j), c="tab:green", marker="|", s=120, lw=1.2)
+        # failures on top and wider: one bad record among thousands must show
+        axes[1].scatter(bad, np.full(len(bad), j), c="tab:red", marker="|", s=260, lw=2.5,
+                        zorder=3)
     axes[1].set_yticks(range(len(ctls)), ctls)
     axes[1].set_ylim(-0.6, len(ctls) - 0.4)
     axes[1].set_xlabel("record time (UTC)")
