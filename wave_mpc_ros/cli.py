@@ -728,6 +728,13 @@ SEA_HELP = ("a sea: buoy file (CDIP .nc/.csv, Spotter _FLT.csv, CSV, NDBC .data_
             ".txt), sea YAML or jonswap:hs=..,tp=..,depth=.. (default: the shipped Table II)")
 
 
+def _engine_args(parser: argparse.ArgumentParser) -> None:
+    """--workers and --scheduler: where a multi-run command's runs go (:mod:`engine`)."""
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="worker processes of the embedded Dask cluster")
+    parser.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="wave-mpc", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -786,9 +793,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ns = sub.add_parser("noise-study", help="Table IV: MPC with noisy wave observations")
     ns.add_argument("--runs", type=int, default=50)
-    ns.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                    help="worker processes of the embedded Dask cluster")
-    ns.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    _engine_args(ns)
     ns.add_argument("--controller", choices=("mpc-paper", "mpc"), default="mpc-paper")
     ns.add_argument("--noise", choices=("params", "kinematics", "blind"), default="params",
                     help="params: awgn on H, T, phi (the original code); kinematics: on the "
@@ -811,9 +816,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp = sub.add_parser("sweep", help="Table III: the paper's MPC and ours over horizons")
     swp.add_argument("--horizons", type=_positive, nargs="+",
                      default=[0.2, 0.4, 0.8, 1.0, 1.6, 2.0, 3.0, 5.0, 10.0])
-    swp.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                     help="worker processes of the embedded Dask cluster")
-    swp.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    _engine_args(swp)
     swp.add_argument("--budget", type=_positive, default=600.0,
                      help="wall-time budget per run [s]; capped runs are marked")
     swp.add_argument("--paper-mode", action="store_true",
@@ -838,9 +841,7 @@ def build_parser() -> argparse.ArgumentParser:
                      choices=("mpc", "pd-tuned", "pd", "mpc-paper"))
     off.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
     off.add_argument("--seed", type=int, default=1, help="the sensors' noise and biases")
-    off.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                     help="worker processes of the embedded Dask cluster")
-    off.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    _engine_args(off)
     off.add_argument("--json", type=Path, metavar="FILE", help="write every run's numbers")
     off.add_argument("--quiet", action="store_true")
     off.set_defaults(func=cmd_off_oracle)
@@ -854,9 +855,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
     real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
     real.add_argument("--seed", type=int, default=1, help="the sensors' noise and biases")
-    real.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                      help="worker processes of the embedded Dask cluster")
-    real.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    _engine_args(real)
     real.add_argument("--json", type=Path, default=Path("out/realism.json"),
                       help="every run's numbers")
     real.add_argument("--plots", type=Path, default=Path("out"),
@@ -884,9 +883,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="station-keeping tolerance [m]: a run holds if its error never "
                            "exceeds it")
     camp.add_argument("--seed", type=int, default=0, help="random phases of the spectra")
-    camp.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                      help="worker processes of the embedded cluster")
-    camp.add_argument("--scheduler", help="address of a running Dask scheduler instead")
+    _engine_args(camp)
     camp.add_argument("--store", type=Path, default=Path("out/campaign.sqlite"),
                       help="results (SQLite; a rerun resumes)")
     camp.add_argument("--plots", type=Path, default=Path("out/campaign"),

@@ -1,6 +1,6 @@
 """The one execution layer of every multi-run command: Dask distributed.
 
-``sweep``, ``noise-study``, ``off-oracle`` and ``campaign`` hand their runs to
+``sweep``, ``noise-study``, ``off-oracle``, ``realism`` and ``campaign`` hand their runs to
 :func:`run_jobs`: an embedded ``LocalCluster`` of single-threaded worker
 processes by default (nothing to set up), or the running cluster at
 ``scheduler`` (``tcp://host:8786``, many machines). A worker that dies mid-run
