@@ -34,8 +34,8 @@ from wave_mpc_ros.campaign import (
     Store,
     archive_records,
     code_version,
+    cost_of,
     run_one,
-    submission_order,
     warm_worker,
 )
 from wave_mpc_ros.core.buoy import parse_time
@@ -78,6 +78,7 @@ def on_engine(specs: list[RunSpec], workers: int) -> tuple[float, float, list[di
     with tempfile.TemporaryDirectory() as tmp, ChildMemory() as mem:
         store = Store(Path(tmp) / "c.sqlite")
         results = run_jobs(run_one, [(s,) for s in specs], workers=workers,
+                           cost=[cost_of(s) for s in specs],
                            on_start=lambda _: up.__setitem__(0, time.perf_counter() - t0),
                            on_result=lambda i, r: store.put(specs[i], r), warm=warm_worker)
         wall = time.perf_counter() - t0
@@ -109,7 +110,7 @@ def main() -> int:
     version = code_version()
     specs = [RunSpec(str(ARCHIVE), t.strftime("%Y-%m-%dT%H:%M"), c, 128.0, 0, args.duration,
                      0.25, version) for t in times for c in ("pd-tuned", "mpc")]
-    specs = submission_order(specs)  # as a campaign submits them
+    specs.sort(key=lambda s: -cost_of(s))  # longest first, as the engine submits them
     run_one(specs[1])  # this process's kernels loaded before its timing
 
     rows = []

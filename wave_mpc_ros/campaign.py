@@ -133,14 +133,13 @@ def run_one(spec: RunSpec) -> dict[str, float]:
             "started_unix": started_unix, "ended_unix": time.time(), "pid": os.getpid()}
 
 
-#: Relative cost of a run per controller: the longest are submitted first, so the
-#: campaign's last runs are short ones and no worker idles long at the end.
+#: Relative cost of a run per controller (the engine submits the longest first).
 COST = {"mpc-paper": 100.0, "mpc": 4.0, "pd-tuned": 1.0, "pd": 1.0, "drift": 0.5}
 
 
-def submission_order(specs: Sequence[RunSpec]) -> list[RunSpec]:
-    """Longest runs first (:data:`COST`), otherwise in the given order."""
-    return sorted(specs, key=lambda s: -COST.get(s.controller, 1.0))
+def cost_of(spec: RunSpec) -> float:
+    """A run's expected cost relative to a PD run (:data:`COST`)."""
+    return COST.get(spec.controller, 1.0)
 
 
 def warm_worker() -> None:
@@ -207,14 +206,14 @@ def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
     from .engine import run_jobs
 
     done = store.keys()
-    todo = submission_order([s for s in specs if s.key not in done])
+    todo = [s for s in specs if s.key not in done]
     start = time.perf_counter()
     stored = [0]
     dashboard = [""]
 
     # Progress in expected work, not in runs: the long runs go first, and a count
     # of runs would promise an end far too late (what a resumed store had is not work).
-    work = [COST.get(s.controller, 1.0) for s in todo]
+    work = [cost_of(s) for s in todo]
     total_work, done_work = sum(work), [0.0]
 
     def finished(i: int, result: dict[str, float]) -> None:
@@ -236,7 +235,7 @@ def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
             fast_mpc.warm_up()
         run_jobs(run_one, [(s,) for s in todo], workers=workers, scheduler=scheduler,
                  keys=[f"run-{s.key}" for s in todo], on_result=finished, on_start=started,
-                 warm=warm_worker)
+                 warm=warm_worker, cost=work)
     return CampaignReport(len(todo), len(specs) - len(todo), stored[0],
                           time.perf_counter() - start, dashboard[0])
 

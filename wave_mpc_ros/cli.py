@@ -430,7 +430,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_off_oracle(args: argparse.Namespace) -> int:
     """Sensors -> EKF -> controllers, and model error (issue #9), on Table II."""
-    from .off_oracle import format_study, off_oracle_study, write_json
+    from .off_oracle import format_study, off_oracle_study
+    from .results import write_rows_json
 
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
@@ -444,13 +445,15 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
         bar.close()
     print(format_study(rows))
     if args.json:
-        print(f"per-run results: {write_json(rows, args.json)}")
+        print(f"per-run results: {write_rows_json(rows, args.json)}")
     return 0
 
 
 def cmd_realism(args: argparse.Namespace) -> int:
     """Our MPC and the tuned PD over wave-information levels, sensors and truth seas."""
-    from .realism import format_study, plot_distance, realism_study, write_json
+    from .plots import realism_distance
+    from .realism import format_study, realism_study
+    from .results import write_rows_json
 
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
@@ -469,8 +472,8 @@ def cmd_realism(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     print(format_study(rows))
-    print(f"per-run results: {write_json(rows, args.json)}")
-    print(f"figure: {plot_distance(rows, args.plots / 'realism_distance.png')}")
+    print(f"per-run results: {write_rows_json(rows, args.json)}")
+    print(f"figure: {realism_distance(rows, args.plots / 'realism_distance.png')}")
     return 0
 
 

@@ -69,14 +69,17 @@ def run_jobs(func: Callable[..., R], jobs: Sequence[tuple], *, workers: int = 2,
              on_result: Callable[[int, R], None] | None = None,
              on_done: Callable[[R, int, int], None] | None = None,
              on_start: Callable[[str], None] | None = None,
-             warm: Callable[[], object] | None = None) -> list[R]:
+             warm: Callable[[], object] | None = None,
+             cost: Sequence[float] | None = None) -> list[R]:
     """``func(*job)`` for every job on Dask (see the module docstring).
 
     ``on_result(index, result)`` is called in the driver as each run finishes
     (finishing order), ``on_done(result, finished, total)`` likewise (for progress);
     ``on_start(dashboard)`` once the engine is up and ``warm()`` (imports, compiled
     kernels: a worker's one-time cost, not a run's) has run on every worker. Returns the
-    results in the jobs' order. ``keys``: the engine's task names (unique).
+    results in the jobs' order. ``keys``: the engine's task names (unique). ``cost``:
+    each job's expected run time (any unit): the longest are submitted first, so the
+    last runs are short and no worker idles long at the end.
     """
     from dask.distributed import as_completed
 
@@ -88,9 +91,11 @@ def run_jobs(func: Callable[..., R], jobs: Sequence[tuple], *, workers: int = 2,
             c.run(warm)
         if on_start is not None:
             on_start(dashboard_of(c))
-        futures = [c.submit(func, *job, key=keys[i] if keys else None, pure=False)
-                   for i, job in enumerate(jobs)]
-        index = {f.key: i for i, f in enumerate(futures)}
+        order = sorted(range(len(jobs)), key=lambda i: -cost[i]) if cost is not None \
+            else range(len(jobs))  # stable: equal costs keep the jobs' order
+        futures = [c.submit(func, *jobs[i], key=keys[i] if keys else None, pure=False)
+                   for i in order]
+        index = {f.key: i for i, f in zip(order, futures, strict=True)}
         for fut in as_completed(futures):
             i = index[fut.key]
             results[i] = fut.result()

@@ -8,12 +8,10 @@ plant unchanged). Metrics are the truth's. Runs go to the execution layer (:mod:
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -148,10 +146,3 @@ def format_study(rows: Sequence[OffOracleRow]) -> str:
                  f"MPC stops each step at {PAPER_MPC_BUDGET_S:g} s (the 5 Hz tick); "
                  f"{os.cpu_count()} cores")
     return "\n".join(lines)
-
-
-def write_json(rows: Sequence[OffOracleRow], path: Path) -> Path:
-    from .core.atomic import write_text_atomic
-
-    write_text_atomic(path, json.dumps([asdict(r) for r in rows], indent=1))
-    return path

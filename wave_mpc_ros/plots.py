@@ -289,3 +289,30 @@ def operability_timeline(rows: Sequence[dict], tolerance_m: float, path: Path,
     axes[1].set_xlabel("record time (UTC)")
     fig.autofmt_xdate()
     return _save(fig, path)
+
+
+def realism_distance(rows: Sequence, path: Path) -> Path:
+    """Standard RMS against buoy distance per sea (realistic sensors), the oracle and no
+    information as dashed and dotted lines, one panel per sea (:mod:`realism` rows)."""
+    from .realism import CONTROLLERS, DISTANCES_M
+
+    seas = list(dict.fromkeys(r.sea for r in rows))
+    fig, axes = plt.subplots(1, len(seas), figsize=(4.6 * len(seas), 3.8), squeeze=False)
+    by = {(r.sea, r.information, r.sensors, r.controller): r for r in rows}
+    for ax, sea in zip(axes[0], seas, strict=True):
+        for ctl in CONTROLLERS:
+            color = COLORS.get(ctl, "tab:cyan")
+            ys = [by[(sea, f"buoy {d:g} m", "realistic", ctl)].rms_m for d in DISTANCES_M
+                  if (sea, f"buoy {d:g} m", "realistic", ctl) in by]
+            if len(ys) == len(DISTANCES_M):
+                ax.plot(DISTANCES_M, ys, "o-", color=color, label=f"{ctl}: buoy")
+            for info, style in (("oracle", "--"), ("none", ":")):
+                r = by.get((sea, info, "realistic", ctl))
+                if r is not None:
+                    ax.axhline(r.rms_m, ls=style, color=color, lw=1, label=f"{ctl}: {info}")
+        ax.set(title=sea, xlabel="buoy distance up-wave [m]", ylabel="RMS 2-D [m]")
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("Station error against the buoy's distance (realistic sensors + EKF)")
+    return _save(fig, path)

@@ -24,16 +24,14 @@ fraction of the true velocity's RMS). Runs go to the execution layer
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .core.atomic import write_text_atomic
 from .core.closed_loop import simulate_with_sensors
 from .core.constants import TARGET_XZ
 from .core.estimator import EstimatorConfig, StationEKF
@@ -191,12 +189,8 @@ def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS), seed: in
                   ) -> list[RealismRow]:
     """Every case of :func:`cases` on the execution layer; rows in case order."""
     jobs = [(*c, str(data_dir), seed, duration_s) for c in cases(seas)]
-    # the MPC's runs take longest: first, so no worker idles at the end
-    order = sorted(range(len(jobs)), key=lambda i: jobs[i][3] != "mpc")
-    rows = run_jobs(run_case, [jobs[i] for i in order], workers=workers,
-                    scheduler=scheduler, on_done=on_done)
-    by = dict(zip(order, rows, strict=True))
-    return [by[i] for i in range(len(jobs))]
+    return run_jobs(run_case, jobs, workers=workers, scheduler=scheduler, on_done=on_done,
+                    cost=[4.0 if job[3] == "mpc" else 1.0 for job in jobs])  # MPC first
 
 
 def format_study(rows: Sequence[RealismRow]) -> str:
@@ -228,36 +222,3 @@ def format_study(rows: Sequence[RealismRow]) -> str:
               f"{HORIZON_S:g} s of each update, as % of the true velocity's RMS; zone = "
               "how far ahead the buoy's prediction is complete (median over updates)."]
     return "\n".join(lines)
-
-
-def write_json(rows: Sequence[RealismRow], path: Path) -> Path:
-    write_text_atomic(path, json.dumps([asdict(r) for r in rows], indent=1) + "\n")
-    return path
-
-
-def plot_distance(rows: Sequence[RealismRow], path: Path) -> Path:
-    """Standard RMS against buoy distance per sea (realistic sensors), oracle and no
-    information as dashed lines, one panel per sea."""
-    from . import plots
-
-    plt = plots.plt
-    seas = list(dict.fromkeys(r.sea for r in rows))
-    fig, axes = plt.subplots(1, len(seas), figsize=(4.6 * len(seas), 3.8), squeeze=False)
-    by = {(r.sea, r.information, r.sensors, r.controller): r for r in rows}
-    for ax, sea in zip(axes[0], seas, strict=True):
-        for ctl in CONTROLLERS:
-            color = plots.COLORS.get(ctl, "tab:cyan")
-            ys = [by[(sea, f"buoy {d:g} m", "realistic", ctl)].rms_m for d in DISTANCES_M
-                  if (sea, f"buoy {d:g} m", "realistic", ctl) in by]
-            if len(ys) == len(DISTANCES_M):
-                ax.plot(DISTANCES_M, ys, "o-", color=color, label=f"{ctl}: buoy")
-            for info, style in (("oracle", "--"), ("none", ":")):
-                r = by.get((sea, info, "realistic", ctl))
-                if r is not None:
-                    ax.axhline(r.rms_m, ls=style, color=color, lw=1, label=f"{ctl}: {info}")
-        ax.set(title=sea, xlabel="buoy distance up-wave [m]", ylabel="RMS 2-D [m]")
-        ax.set_ylim(bottom=0)
-        ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7)
-    fig.suptitle("Station error against the buoy's distance (realistic sensors + EKF)")
-    return plots._save(fig, path)

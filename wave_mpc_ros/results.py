@@ -1,14 +1,16 @@
 """What the ``wave-mpc`` commands compute and write, apart from parsing and printing
 (``cli.py``): time-series files, the bound as a run, the comparison with the saved
-MATLAB runs, and the tuned PD's scenario file."""
+MATLAB runs, the tuned PD's scenario file, and a study's rows as JSON."""
 
 from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Callable
-from dataclasses import dataclass
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -19,6 +21,13 @@ from .core.paths import config_path
 from .core.scenario import Run, run_controller
 from .core.simulation import Progress, SimResult
 from .core.waves import SeaState
+
+
+def write_rows_json(rows: Sequence[Any], path: Path) -> Path:
+    """A study's rows (dataclasses) as a JSON list, written atomically; returns ``path``."""
+    write_text_atomic(path, json.dumps([asdict(r) for r in rows], indent=1) + "\n")
+    return path
+
 
 #: The original simulator's saved runs, per controller.
 SAVED_RUN_FILES = {"drift": "drift.mat", "pd": "PDX.mat", "mpc-paper": "MPC.mat"}
