@@ -113,11 +113,14 @@ def predictable_zone(period_s: ArrayLike, depth_m: float, distance_m: float, win
 def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, float],
                       depth_m: float, config: PredictorConfig = PredictorConfig(), *,
                       vehicle_xy: tuple[float, float] = (0.0, 0.0),
-                      t0_s: float | None = None, g: float = G) -> Prediction:
+                      t0_s: float | None = None, g: float = G, trend: bool = False
+                      ) -> Prediction:
     """Fit the window ending at ``t0_s`` (default: the last sample) of a buoy record
     (``t_s``, ``eta_m``: (N,) [s], [m]; NaN = a dropped sample) and propagate it.
 
-    ``vehicle_xy`` only sets the distance of the predictable zone. Raises
+    ``vehicle_xy`` only sets the distance of the predictable zone; ``trend`` fits a
+    linear drift of the record with the waves (a record integrated from a
+    velocity: taken out beforehand it would leak into every component). Raises
     :class:`InputError` when the window holds too few samples for its components.
     """
     t = np.asarray(t_s, dtype=float)
@@ -135,8 +138,9 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
         raise InputError(f"the window holds {tw.size} samples, too few for {j.size} "
                          f"components (need {2 * j.size + 1})", field="window_s")
     if config.frequencies == "fitted":
-        omega = _fitted_frequencies(tw, yw, omega, config)
-    coef, residual = _amplitudes(tw, yw, omega, reuse=config.frequencies == "grid")
+        omega = _fitted_frequencies(tw, yw, omega, config, trend)
+    coef, residual = _amplitudes(tw, yw, omega, reuse=config.frequencies == "grid",
+                                 trend=trend)
     a, b = coef[: omega.size], coef[omega.size: 2 * omega.size]
     amp = np.hypot(a, b)
     # a cos(w s) + b sin(w s) = amp cos(-w s + phi_b) with phi_b = atan2(b, a)
@@ -156,36 +160,40 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
     return Prediction(sea, t0, zone, float(np.std(residual)), int(tw.size))
 
 
-def _design(tw: FloatArray, omega: FloatArray) -> FloatArray:
+def _design(tw: FloatArray, omega: FloatArray, trend: bool = False) -> FloatArray:
     arg = np.outer(tw, omega)
-    return np.hstack([np.cos(arg), np.sin(arg), np.ones((tw.size, 1))])  # + the mean level
+    extra = [np.ones((tw.size, 1))]  # + the mean level (and a drift)
+    if trend:
+        extra.append(tw[:, None] / max(float(np.ptp(tw)), 1.0))
+    return np.hstack([np.cos(arg), np.sin(arg), *extra])
 
 
 @lru_cache(maxsize=4)
-def _grid_solver(tw_bytes: bytes, omega_bytes: bytes) -> tuple[FloatArray, FloatArray]:
+def _grid_solver(tw_bytes: bytes, omega_bytes: bytes, trend: bool = False
+                 ) -> tuple[FloatArray, FloatArray]:
     """(design matrix, its pseudo-inverse) of a window's sample offsets and the grid.
     A buoy sampled on a fixed clock and refitted on whole seconds sees the same few
     offset patterns again and again: one SVD each, then a product per fit."""
-    A = _design(np.frombuffer(tw_bytes), np.frombuffer(omega_bytes))
+    A = _design(np.frombuffer(tw_bytes), np.frombuffer(omega_bytes), trend)
     return A, np.linalg.pinv(A)
 
 
-def _amplitudes(tw: FloatArray, yw: FloatArray, omega: FloatArray, *, reuse: bool = False
-                ) -> tuple[FloatArray, FloatArray]:
+def _amplitudes(tw: FloatArray, yw: FloatArray, omega: FloatArray, *, reuse: bool = False,
+                trend: bool = False) -> tuple[FloatArray, FloatArray]:
     """Least-squares [a (n), b (n), mean] of ``yw`` at ``omega``, and the residual.
     ``reuse``: keep the solver for these sample offsets and frequencies (the grid)."""
     if reuse:  # offsets to the nanosecond: the same clock gives the same key
         A, pinv = _grid_solver(np.round(np.asarray(tw, float), 9).tobytes(),
-                               np.ascontiguousarray(omega, float).tobytes())
+                               np.ascontiguousarray(omega, float).tobytes(), trend)
         coef = pinv @ yw
     else:
-        A = _design(tw, omega)
+        A = _design(tw, omega, trend)
         coef, *_ = np.linalg.lstsq(A, yw, rcond=None)
     return coef, yw - A @ coef
 
 
 def _fitted_frequencies(tw: FloatArray, yw: FloatArray, grid: FloatArray,
-                        config: PredictorConfig) -> FloatArray:
+                        config: PredictorConfig, trend: bool = False) -> FloatArray:
     """The ``components`` strongest peaks of a Hann-windowed, 8x zero-padded
     periodogram inside the band, then all frequencies refined together by
     least squares on the fit's residual (variable projection: the amplitudes are
@@ -204,8 +212,14 @@ def _fitted_frequencies(tw: FloatArray, yw: FloatArray, grid: FloatArray,
         return grid
     top = peaks[np.argsort(spec[peaks])[::-1][: config.components]]
     start = np.sort(freq[top])
-    res = least_squares(lambda w: _amplitudes(tw, yw, w)[1], start,
-                        bounds=(grid.min() * 0.9, grid.max() * 1.1), x_scale=1e-3)
+    # each within half a DFT step of its peak: two frequencies closer than the window
+    # resolves make the solve singular (their amplitudes grow without bound)
+    half = np.pi / config.window_s
+    lo = np.maximum(start - half, grid.min() * 0.9)
+    hi = np.maximum(np.minimum(start + half, grid.max() * 1.1), lo + 1e-9)
+    res = least_squares(lambda w: _amplitudes(tw, yw, w, trend=trend)[1],
+                        np.clip(start, lo, hi),
+                        bounds=(lo, hi), x_scale=1e-3)
     return np.sort(res.x)
 
 
