@@ -89,6 +89,7 @@ def simulate_with_sensors(
     initial_state: FloatArray | None = None,
     progress: Progress | None = None,
     forecast: Callable[[float], SeaState] | None = None,
+    observe: Callable[[Measurement], None] | None = None,
 ) -> EstimatedRun:
     """Run ``controller`` on ``plant`` through simulated sensors and ``estimator``.
 
@@ -98,6 +99,8 @@ def simulate_with_sensors(
     initial state with its configured uncertainty. ``forecast(t)``, if given, is
     the sea they are told at each step instead (e.g. a buoy's prediction,
     :class:`predictor.BuoyForecaster`); a new object is passed on when it changes.
+    ``observe(m)``, if given, sees every measurement as the estimator gets it (the
+    own-sensing forecaster, :class:`own_sensing.OwnSensingForecaster`).
     """
     import time
 
@@ -135,6 +138,8 @@ def simulate_with_sensors(
         arrived, pending = arrivals(pending, tk)
         for m in arrived:
             estimator.feed(m)
+            if observe is not None:
+                observe(m)
         delivered += len(arrived)
         est, cov = estimator.estimate(tk)
         est_time[k] = time.perf_counter() - start
