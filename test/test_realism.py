@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,8 +14,9 @@ from wave_mpc_ros.core.waves import WaveField
 
 def test_every_case_once_and_the_issues_levels():
     cases = realism.cases()
-    assert len(cases) == len(set(cases)) == 3 * 5 * 2 * 2
-    assert realism.INFORMATION == ("oracle", "buoy 50 m", "buoy 100 m", "buoy 200 m", "none")
+    assert len(cases) == len(set(cases)) == 3 * 6 * 2 * 2
+    assert realism.INFORMATION == ("oracle", "buoy 50 m", "buoy 100 m", "buoy 200 m",
+                                   "own sensing", "none")
 
 
 def test_prediction_error_is_zero_for_the_truth_and_one_for_calm(table2):
@@ -34,15 +36,19 @@ def test_mean_direction_of_a_short_crested_sea(table2):
 
 def test_a_short_run_of_each_level_on_table2_and_its_table(table2):
     rows = [realism.run_case("table2", info, "realistic", ctl, "/nonexistent", duration_s=2.0)
-            for info in ("oracle", "buoy 100 m", "none") for ctl in ("mpc", "pd-tuned")]
+            for info in ("oracle", "buoy 100 m", "own sensing", "none")
+            for ctl in ("mpc", "pd-tuned")]
     by = {(r.information, r.controller): r for r in rows}
     assert by[("oracle", "mpc")].prediction_relative == 0.0
     assert by[("none", "mpc")].prediction_relative == pytest.approx(1.0)
     buoy = by[("buoy 100 m", "mpc")]
     assert buoy.prediction_relative < 0.05 and 4.0 < buoy.horizon_s < 7.0  # 100 m / c_g
+    # own sensing's first updates are the AR forecast (nothing to judge the fits by yet)
+    assert 0.0 < by[("own sensing", "mpc")].prediction_relative < 0.9
     assert all(math.isfinite(r.rms_m) and r.rms_m > 0 for r in rows)
     text = realism.format_study(rows)
-    assert "Table II" in text and "buoy 100 m" in text and "pred. err" in text
+    assert "Table II" in text and "buoy 100 m" in text and "own sensing" in text
+    assert "pred. err" in text
 
 
 def test_the_buoy_seas_need_the_shared_files(tmp_path, capsys):
@@ -51,3 +57,13 @@ def test_the_buoy_seas_need_the_shared_files(tmp_path, capsys):
     assert main(["realism", "--seas", "broadband", "--data", str(tmp_path / "none"),
                  "--json", str(tmp_path / "r.json"), "--quiet"]) == 2
     assert "buoy files" in capsys.readouterr().err
+
+
+def test_own_sensing_skill_table_on_table2(table2):
+    skill = realism.own_sensing_skill(Path("/nonexistent"), ["table2"], updates=3)
+    rows = {r.name: r for r in skill["table2"]}
+    assert rows["none"].velocity_relative == pytest.approx(1.0)
+    assert rows["harmonic, 8 fitted peaks"].velocity_relative < 0.05
+    assert math.isnan(rows["AR(20) at 2 Hz, 300 s"].velocity_relative)  # head only
+    text = realism.format_skill(skill, 3)
+    assert "auto (by hindcast)" in text and "Table II" in text

@@ -464,6 +464,13 @@ def cmd_realism(args: argparse.Namespace) -> int:
             raise InputError("the buoy files of the broadband and short-crested seas are "
                              "not here (give --data, or set WAVE_MPC_SHARED_DATA)",
                              source=data, field="--data")
+    if args.skill:
+        from .realism import format_skill, own_sensing_skill
+
+        skill = own_sensing_skill(data, args.seas, on_done=lambda name: None if args.quiet
+                                  else print(f"skill: {name} done", file=sys.stderr))
+        print(format_skill(skill, 60))
+        return 0
     bar = ProgressBar("realism (runs)", enabled=not args.quiet)
     try:
         rows = realism_study(data, seas=args.seas, seed=args.seed, duration_s=args.duration,
@@ -850,8 +857,9 @@ def build_parser() -> argparse.ArgumentParser:
     off.set_defaults(func=cmd_off_oracle)
 
     real = sub.add_parser("realism", help="our MPC and the tuned PD over wave information "
-                                          "(oracle, a buoy at 50/100/200 m, none), sensors "
-                                          "and three truth seas, through the EKF")
+                                          "(oracle, a buoy at 50/100/200 m, own sensing, "
+                                          "none), sensors and three truth seas, through the "
+                                          "EKF")
     real.add_argument("--seas", nargs="+", default=["table2", "broadband", "short-crested"],
                       choices=("table2", "broadband", "short-crested"))
     real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
@@ -861,6 +869,9 @@ def build_parser() -> argparse.ArgumentParser:
     _engine_args(real)
     real.add_argument("--json", type=Path, default=Path("out/realism.json"),
                       help="every run's numbers")
+    real.add_argument("--skill", action="store_true",
+                      help="instead: the own-sensing forecasters' skill on each sea (open "
+                           "loop, the evidence for the method's choice)")
     real.add_argument("--plots", type=Path, default=Path("out"),
                       help="folder for the figure of error against buoy distance")
     real.add_argument("--quiet", action="store_true")

@@ -8,6 +8,9 @@ the sea the controller and the estimator are told being
 * ``buoy D m``: predicted from a simulated Spotter D m up-wave along the sea's
   mean direction (:class:`core.predictor.BuoyForecaster`, refitted every second
   on its last 400 s; the buoy recorded since before the run);
+* ``own sensing``: no buoy; the sea fitted from the vehicle's own pressure and
+  DVL records and continued (:class:`core.own_sensing.OwnSensingForecaster`,
+  refitted every second; the vehicle held station for a window before the run);
 * ``none``: a calm sea (the MPC plans without waves).
 
 Off the oracle the estimator takes the waves' dynamic pressure its sea may not
@@ -27,7 +30,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +39,7 @@ from .core.closed_loop import simulate_with_sensors
 from .core.constants import TARGET_XZ
 from .core.estimator import EstimatorConfig, StationEKF
 from .core.metrics import compute_metrics
+from .core.own_sensing import OWN_CONFIG, OwnSensingForecaster, station_samples
 from .core.paper import table2_sea
 from .core.plants import CompiledLwtPlant
 from .core.predictor import BuoyForecaster, BuoySimulator, PredictorConfig
@@ -45,7 +49,8 @@ from .core.waves import SeaState, WaveField
 from .engine import run_jobs
 
 DISTANCES_M = (50.0, 100.0, 200.0)
-INFORMATION = ("oracle", *(f"buoy {d:g} m" for d in DISTANCES_M), "none")
+OWN = "own sensing"
+INFORMATION = ("oracle", *(f"buoy {d:g} m" for d in DISTANCES_M), OWN, "none")
 SENSORS = ("ideal", "realistic")
 CONTROLLERS = ("mpc", "pd-tuned")
 #: The MPC's horizon (its default), over which the prediction's error is measured.
@@ -140,8 +145,9 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
     unmodelled = 0.0 if information == "oracle" else true_field.dynamic_pressure_std(TARGET_XZ[1])
     ekf = StationEKF(suite, config=EstimatorConfig(unmodelled_pressure_std_pa=unmodelled))
     forecast: Callable[[float], SeaState] | None = None
+    observe = None
     told = sea
-    forecaster = None
+    forecaster: BuoyForecaster | OwnSensingForecaster | None = None
     if information == "none":
         told = sea.with_(height_m=np.zeros(sea.n_components), name="calm")
     elif information.startswith("buoy"):
@@ -155,16 +161,25 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
         forecaster = BuoyForecaster(buoy, sea.depth_m, config, vehicle_xy=(TARGET_XZ[0], 0.0))
         told = forecaster(0.0)
         forecast = forecaster
+    elif information == OWN:
+        config = replace(OWN_CONFIG, direction_rad=mean_direction(sea))
+        forecaster = OwnSensingForecaster(sea.depth_m, (TARGET_XZ[0], 0.0), config)
+        forecaster.preroll(station_samples(true_field, suite, -config.window_s - 2.0, 0.0,
+                                           TARGET_XZ, seed=seed + 1000))
+        told = forecaster(0.0)
+        forecast, observe = forecaster, forecaster.observe
     start = time.perf_counter()
     run = simulate_with_sensors(make_controller(controller), CompiledLwtPlant(sea), ekf,
                                 sea=told, duration_s=duration_s, seed=seed,
-                                forecast=forecast)
+                                forecast=forecast, observe=observe)
     m = compute_metrics(run.result)
     err = run.estimate_error
     if forecaster is not None:
         preds = forecaster.predictions
         pred_rms, pred_rel = _prediction_error(true_field, [(p.t0_s, p.sea) for p in preds])
-        horizon = float(np.median([p.horizon_s for p in preds]))
+        # own sensing: no zone from group velocities (distance 0); its reach is measured
+        horizon = float(np.median([p.horizon_s for p in preds])) if information != OWN \
+            else 0.0
     elif information == "none":
         pred_rms, pred_rel = _prediction_error(true_field, [(t, told) for t in
                                                             np.arange(0.0, duration_s, 1.0)])
@@ -221,4 +236,47 @@ def format_study(rows: Sequence[RealismRow]) -> str:
               "= RMS of predicted - true particle velocity at the station over the next "
               f"{HORIZON_S:g} s of each update, as % of the true velocity's RMS; zone = "
               "how far ahead the buoy's prediction is complete (median over updates)."]
+    return "\n".join(lines)
+
+
+def own_sensing_skill(data_dir: Path, seas: Sequence[str] = tuple(SEAS), updates: int = 60,
+                      on_done: Callable[[str], None] | None = None) -> dict[str, list]:
+    """The own-sensing forecasters' open-loop skill per truth sea
+    (:func:`core.own_sensing.forecast_skill`): the harmonic fit (fitted peaks and the
+    grid), the AR forecast as components, ``auto``, and the raw AR head forecast."""
+    from .core.own_sensing import forecast_skill
+
+    configs = {"harmonic, 8 fitted peaks": (OWN_CONFIG, "harmonic"),
+               "harmonic, DFT grid": (replace(OWN_CONFIG, frequencies="grid"), "harmonic"),
+               "AR(20) as components": (OWN_CONFIG, "ar"),
+               "auto (by hindcast)": (OWN_CONFIG, "auto")}
+    out = {}
+    for name in seas:
+        sea = truth_sea(name, data_dir)
+        out[name] = forecast_skill(sea, configs, ar_orders=(20,), updates=updates,
+                                   direction_rad=mean_direction(sea))
+        if on_done is not None:
+            on_done(name)
+    return out
+
+
+def format_skill(skill: dict[str, list], updates: int) -> str:
+    lines = ["Own sensing: forecast of the sea at the station from the vehicle's pressure and "
+             f"DVL (realistic sensors, held on station; {updates} updates, 1 s apart)"]
+    for name, rows in skill.items():
+        lead = rows[0].lead_s
+        marks = [i for i, t in enumerate(lead) if abs(t - round(t)) < 1e-9]
+        lines += ["", SEAS[name].describe,
+                  f"{'forecast':<26} {'velocity err':>12} {'head err':>9}   head err at "
+                  + " ".join(f"{lead[i]:>4.0f} s" for i in marks)]
+        for r in rows:
+            vel = f"{100 * r.velocity_relative:.0f} %" if math.isfinite(r.velocity_relative) \
+                else "-"
+            lines.append(f"{r.name:<26} {vel:>12} {100 * r.head_relative:>7.0f} %   "
+                         f"{'':12}" + " ".join(f"{100 * r.head_relative_by_lead[i]:>4.0f} %"
+                                                for i in marks))
+    lines += ["", "errors: RMS of forecast - truth over the next 6 s of each update, as % of "
+              "the truth's RMS (velocity: particle velocity at the station; head: the waves' "
+              "dynamic pressure there / rho g); none = a calm forecast (100 %); the raw AR "
+              "row forecasts the head only (no components, so no kinematics)."]
     return "\n".join(lines)
