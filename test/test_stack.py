@@ -145,11 +145,13 @@ def _subscriptions(probe, node: str) -> set[str]:
 
 
 @pytest.mark.parametrize(("scenario", "controller"), [("mpc_sensors", "mpc_node"),
-                                                    ("realistic", "mpc_node")])
+                                                    ("realistic", "mpc_node"),
+                                                    ("own_sensing", "mpc_node")])
 def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe, scenario,
                                                                  controller):
     """The ROS graph of a running chain: the truth (sim/) reaches the recorder only, and
-    the true sea only the plant, the buoy (realistic) and the recorder."""
+    the true sea only the plant, the buoy (realistic) and the recorder; with own sensing
+    the predictor reads the vehicle's sensors."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", scenario,
          "--mode", "realtime", "--duration", "12", "--bag-dir", str(tmp_path),
@@ -164,7 +166,7 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe
                           and "/sim/ground_truth" in _subscriptions(probe, "recorder_node"),
                           90), proc.poll()
         readers = ["state_estimator_node", controller] + (
-            ["wave_predictor_node"] if scenario == "realistic" else [])
+            ["wave_predictor_node"] if scenario != "mpc_sensors" else [])
         for node in readers:
             assert not {t for t in _subscriptions(probe, node) if t.startswith("/sim/")}, node
         truth = {i.node_name for i in probe.get_subscriptions_info_by_topic(
@@ -173,6 +175,10 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe
         if scenario == "realistic":
             assert "/buoy/displacement" in _subscriptions(probe, "wave_predictor_node")
             assert "buoy_node" in truth
+        if scenario == "own_sensing":
+            assert {"/sensors/pressure", "/sensors/dvl"} <= \
+                _subscriptions(probe, "wave_predictor_node")
+            assert "buoy_node" not in truth
         out, _ = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:  # SIGINT: the bringup stops its nodes (a kill would orphan them)

@@ -1,4 +1,5 @@
-"""wave_predictor_node: the sea at the vehicle, predicted from a buoy up-wave.
+"""wave_predictor_node: the sea at the vehicle, predicted from a buoy up-wave
+(``source: buoy``) or from the vehicle's own sensing (``source: own``).
 
 Keeps the last ``window_s`` of ``buoy/displacement`` (each message: the buoy's
 position x, y and its heave z, stamped) and every ``update_period_s`` of sim
@@ -12,11 +13,20 @@ velocities, the window and the distance) and the fit's residual. Beyond that
 horizon the MPC still uses the fitted components (they are the best guess
 there, not the truth); a horizon longer than ``horizon_s`` plans partly on
 waves that have not reached the buoy yet.
+
+``source: own`` (no buoy): keeps the vehicle's ``sensors/pressure`` and
+``sensors/dvl`` instead and fits the waves' dynamic pressure the vehicle feels
+(:mod:`core.own_sensing`; ``method``: harmonic, ar or auto, which picks by the
+last updates' hindcast). Until the record covers the window it publishes a calm
+sea (the stack must start; the vehicle learns the sea on station) and says so on
+``/diagnostics``; the forecast's reach is not computed there but measured
+(README, "Own sensing").
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
@@ -25,7 +35,9 @@ from std_msgs.msg import Float64MultiArray
 
 from ..core.constants import TARGET_XZ
 from ..core.errors import InputError
+from ..core.own_sensing import METHODS, OwnSensingForecaster
 from ..core.predictor import BuoyRecord, Prediction, PredictorConfig, predict_from_buoy
+from ..core.waves import SeaState
 from . import interfaces as itf
 from .params import declare_choice, declare_float, declare_int
 from .runtime import StackNode, main_for
@@ -53,6 +65,14 @@ class WavePredictorNode(StackNode):
                                     "sim time between fits [s]")
         self.vehicle = (declare_float(self, "vehicle_x_m", TARGET_XZ[0], -1e5, 1e5,
                                       "where the prediction is for (x) [m]"), 0.0)
+        self.source = declare_choice(self, "source", "buoy", ("buoy", "own"),
+                                     "buoy: buoy/displacement; own: the vehicle's "
+                                     "sensors/pressure and sensors/dvl")
+        method = declare_choice(self, "method", "auto", METHODS,
+                                "own: harmonic fit, AR forecast, or the better by hindcast")
+        self.own = OwnSensingForecaster(self.depth, self.vehicle, self.config, method) \
+            if self.source == "own" else None
+        self.calm_sent = False
         self.record = BuoyRecord(self.config.window_s)
         self.buoy_xy: tuple[float, float] | None = None
         self.next_t: float | None = None
@@ -61,11 +81,19 @@ class WavePredictorNode(StackNode):
         self.pub = self.create_publisher(Float64MultiArray, itf.TOPIC_SPECTRUM, itf.QOS_LATCHED)
         self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
                                               itf.QOS_STREAM)
-        self.create_subscription(itf.PointStamped, itf.TOPIC_BUOY, self._on_buoy,
-                                 itf.QOS_STREAM)
+        if self.own is None:
+            self.create_subscription(itf.PointStamped, itf.TOPIC_BUOY, self._on_buoy,
+                                     itf.QOS_STREAM)
+        else:
+            for kind in ("pressure", "dvl"):
+                topic, cls = itf.SENSOR_TOPICS[kind]
+                self.create_subscription(cls, topic,
+                                         lambda msg, kind=kind: self._on_sensor(kind, msg),
+                                         itf.QOS_STREAM)
         self.create_subscription(ClockMsg, itf.TOPIC_CLOCK, self._on_clock, itf.QOS_STREAM)
         self.create_timer(0.1, self._try_fit, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f"predicting from {itf.TOPIC_BUOY}: {self.config.window_s:g} s "
+        what = itf.TOPIC_BUOY if self.own is None else f"own sensing ({method})"
+        self.get_logger().info(f"predicting from {what}: {self.config.window_s:g} s "
                                f"window, {self.config.frequencies} frequencies")
 
     def _on_buoy(self, msg: itf.PointStamped) -> None:
@@ -74,6 +102,14 @@ class WavePredictorNode(StackNode):
             return  # a flagged sample: the fit goes around it
         if self.record.add(t, msg.point.z):
             self.buoy_xy = (msg.point.x, msg.point.y)
+
+    def _on_sensor(self, kind: str, msg: object) -> None:
+        assert self.own is not None
+        try:
+            self.own.observe(itf.msg_to_measurement(kind, msg))
+        except itf.MessageError as exc:
+            self.get_logger().warning(f"rejected {kind} message: {exc}",
+                                      throttle_duration_sec=5.0)
 
     def _on_clock(self, msg: ClockMsg) -> None:
         now = itf.time_to_seconds(msg.clock)
@@ -89,6 +125,9 @@ class WavePredictorNode(StackNode):
         """Fit the pending update; a record that does not cover its window yet is
         tried again (steady clock: a lockstep clock stands still until the
         controllers, who wait for this spectrum, answer)."""
+        if self.own is not None:
+            self._try_own()
+            return
         if self.pending is None or self.buoy_xy is None:
             return
         t0 = self.pending
@@ -98,22 +137,71 @@ class WavePredictorNode(StackNode):
             self.get_logger().info(f"no prediction for t = {t0:.1f} s yet: {missing}",
                                    throttle_duration_sec=5.0)
             return
+        start = time.perf_counter()
         try:
             pred = predict_from_buoy(self.record.t, self.record.heave, self.buoy_xy, self.depth,
                                      self.config, vehicle_xy=self.vehicle, t0_s=t0)
         except InputError as exc:
             self.get_logger().info(f"no prediction yet: {exc}", throttle_duration_sec=10.0)
             return
+        fit_ms = 1e3 * (time.perf_counter() - start)
         self.last, self.pending = pred, None
         self.pub.publish(itf.spectrum_to_msg(pred.sea))
-        self._diagnostics(pred)
+        self._diagnostics(pred, fit_ms)
 
-    def _diagnostics(self, pred: Prediction) -> None:
+    def _try_own(self) -> None:
+        """Own sensing: fit the pending update, or (record not covering the window
+        yet) publish a calm sea once, so the controllers start."""
+        assert self.own is not None
+        if self.pending is None:
+            return
+        t0 = self.pending
+        self.own.record.trim(t0)
+        missing = self.own.record.missing(t0)
+        if missing:
+            self.pending = None  # not retried: the record only grows with sim time
+            if not self.calm_sent:
+                self.calm_sent = True
+                calm = SeaState.from_components([10.0], [0.0], depth_m=self.depth,
+                                                reference_time_s=t0, name="calm")
+                self.pub.publish(itf.spectrum_to_msg(calm))
+            self._own_diagnostics(t0, missing, math.nan, "")
+            return
+        start = time.perf_counter()
+        try:
+            self.own(t0)
+        except InputError as exc:
+            self.pending = None
+            self._own_diagnostics(t0, str(exc), math.nan, "")
+            return
+        fit_ms = 1e3 * (time.perf_counter() - start)
+        pred = self.own.predictions[-1]
+        self.last, self.pending = pred, None
+        self.pub.publish(itf.spectrum_to_msg(pred.sea))
+        self._own_diagnostics(t0, "", fit_ms, self.own.chosen[-1], pred)
+
+    def _own_diagnostics(self, t0: float, missing: str, fit_ms: float, method: str,
+                         pred: Prediction | None = None) -> None:
+        values = {"t0_s": f"{t0:.2f}", "method": method, "fit_ms": f"{fit_ms:.3f}"}
+        if pred is not None:
+            values.update(components=str(pred.sea.n_components),
+                          residual_std_m=f"{pred.residual_std_m:.4f}")
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=DiagnosticStatus.WARN if missing else DiagnosticStatus.OK,
+            name=f"{self.get_name()}: wave prediction",
+            message=(f"calm until the record covers the window: {missing}" if missing
+                     else f"own sensing ({method})"),
+            hardware_id="vehicle", values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self.pub_diag.publish(msg)
+
+    def _diagnostics(self, pred: Prediction, fit_ms: float) -> None:
         ok = pred.horizon_s > 0
         values = {"t0_s": f"{pred.t0_s:.2f}", "horizon_s": f"{pred.horizon_s:.2f}",
                   "zone_start_s": f"{pred.zone_s[0]:.2f}", "zone_end_s": f"{pred.zone_s[1]:.2f}",
                   "components": str(pred.sea.n_components), "samples": str(pred.samples),
-                  "residual_std_m": f"{pred.residual_std_m:.4f}"}
+                  "residual_std_m": f"{pred.residual_std_m:.4f}", "fit_ms": f"{fit_ms:.3f}"}
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [DiagnosticStatus(
