@@ -8,7 +8,9 @@ sample published -> command received, measured by the plant) median and p99,
 and peak memory (VmHWM) of every node process. With sensors (``*_sensors``)
 the latency is the whole chain: sensor messages -> state_estimator_node ->
 odometry -> controller -> command, which must fit the 5 Hz tick (200 ms); the
-estimator's own compute per odometry is a column of its own.
+estimator's own compute per odometry is a column of its own; with the buoy's
+prediction (``realistic``) so is the predictor's fit per update (from its
+``/diagnostics`` in the bag), which runs beside the tick at 1 Hz.
 
     .venv/bin/python benchmarks/stack_lockstep.py [--scenarios pd mpc] [--duration 240]
 
@@ -24,12 +26,25 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _common import isolate
 
+from wave_mpc_ros.bags import decoded
 from wave_mpc_ros.bringup import Bringup
 from wave_mpc_ros.stack import SCENARIOS, plan
+
+
+def fit_ms(bag: Path) -> tuple[float, float]:
+    """(median, p99) [ms] of the wave predictor's fits, from its /diagnostics."""
+    ms = [float(kv.value) for _, msg in decoded(bag, ["/diagnostics"]).get("/diagnostics", [])
+          for status in msg.status if "wave prediction" in status.name
+          for kv in status.values if kv.key == "fit_ms"]
+    if not ms:
+        return float("nan"), float("nan")
+    return float(np.median(ms)), float(np.percentile(ms, 99))
 
 
 def main() -> int:
@@ -50,30 +65,33 @@ def main() -> int:
             total = time.perf_counter() - start
             s = run.plant_stats
             rows.append((scenario, total, s, run.peak_rss_mb, run.first_solve_ms,
-                         run.estimator))
+                         run.estimator, fit_ms(run.bag)))
     nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller",
-             "state_estimator_node"]
-    short = ["spectrum", "plant", "recorder", "controller", "estimator"]
+             "state_estimator_node", "wave_predictor_node", "buoy_node"]
+    short = ["spectrum", "plant", "recorder", "controller", "estimator", "predictor", "buoy"]
     head = (f"{'scenario':<11} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
             f"{'1st solve':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} {'est p50 ms':>10} "
-            f"{'est p99 ms':>10} " + " ".join(f"{n:>10}" for n in short))
+            f"{'est p99 ms':>10} {'fit p50 ms':>10} {'fit p99 ms':>10} "
+            + " ".join(f"{n:>10}" for n in short))
     print(f"Lockstep stack on Table II, {args.duration:g} s sim time; peak RSS per node in MB; "
           f"{os.cpu_count()} cores")
     print(head)
     print("-" * len(head))
     nan = float("nan")
-    for scenario, total, s, rss, first, est in rows:
+    for scenario, total, s, rss, first, est, fit in rows:
         ctl = rss.get(SCENARIOS[scenario], nan)
-        mem = [rss.get(n, nan) for n in nodes[:3]] + [ctl, rss.get(nodes[4], nan)]
+        mem = [rss.get(n, nan) for n in nodes[:3]] + [ctl] + [rss.get(n, nan) for n in nodes[4:]]
         print(f"{scenario:<11} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
               f"{s['real_time_factor']:>7.1f} {first:>10.2f} "
               f"{s['latency_ms_median']:>10.2f} {s['latency_ms_p99']:>10.2f} "
               f"{est.get('compute_ms_median', nan):>10.2f} {est.get('compute_ms_p99', nan):>10.2f} "
+              f"{fit[0]:>10.2f} {fit[1]:>10.2f} "
               + " ".join(f"{m:>10.0f}" for m in mem))
     print("wall s: first odometry to last sample; incl. start: the whole bringup (process "
           "start, discovery, shutdown, reading the bag); latency: the plant's sample "
           "published -> command received at the plant (with sensors: through the estimator); "
           "est: the estimator's compute per odometry (the step's updates + prediction); "
+          "fit: the wave predictor's fit per update (1 Hz, beside the tick); "
           "1st solve: the controller's solve time on the run's "
           "first tick [ms] (its solver compiled and primed on the sea before).")
     return 0

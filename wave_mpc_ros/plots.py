@@ -292,8 +292,9 @@ def operability_timeline(rows: Sequence[dict], tolerance_m: float, path: Path,
 
 
 def realism_distance(rows: Sequence, path: Path) -> Path:
-    """Standard RMS against buoy distance per sea (realistic sensors), the oracle and no
-    information as dashed and dotted lines, one panel per sea (:mod:`realism` rows)."""
+    """Standard RMS against buoy distance per sea (realistic sensors), the oracle, own
+    sensing and no information as dashed, dash-dotted and dotted lines, one panel per
+    sea (:mod:`realism` rows)."""
     from .realism import CONTROLLERS, DISTANCES_M
 
     seas = list(dict.fromkeys(r.sea for r in rows))
@@ -306,7 +307,7 @@ def realism_distance(rows: Sequence, path: Path) -> Path:
                   if (sea, f"buoy {d:g} m", "realistic", ctl) in by]
             if len(ys) == len(DISTANCES_M):
                 ax.plot(DISTANCES_M, ys, "o-", color=color, label=f"{ctl}: buoy")
-            for info, style in (("oracle", "--"), ("none", ":")):
+            for info, style in (("oracle", "--"), ("own sensing", "-."), ("none", ":")):
                 r = by.get((sea, info, "realistic", ctl))
                 if r is not None:
                     ax.axhline(r.rms_m, ls=style, color=color, lw=1, label=f"{ctl}: {info}")
