@@ -140,3 +140,31 @@ def test_paper_plant_first_step_uses_start_kinematics(table2):
                                plant.robot_field.kinematics_at(0.5, -14.0, 0.4))
     plant.reset()
     np.testing.assert_allclose(plant.kinematics(0.2, state), first)
+
+
+def test_the_first_solve_is_a_discontinuous_function_of_its_arithmetic(table2):
+    """README: the paper MPC's first solve (the original's code, to four decimals) flips
+    its heave input to the saved run's value under 1e-10 perturbations of each step."""
+    state = np.array([0.0, -15.0, 0.0, 0.0])
+
+    def first(roundoff):
+        ctl = make_controller("mpc-paper", paper_mode=True, roundoff=roundoff)
+        ctl.set_sea(table2)
+        return ctl.compute(0.2, state)
+
+    exact = first(None)
+    assert exact.iterations == 592
+    np.testing.assert_allclose(exact.efforts, [-0.2574, -0.0667], atol=1e-4)
+    assert first((1e-14, 0)).iterations == 592  # round-off itself moves nothing
+    flipped = first((1e-10, 0))
+    assert flipped.iterations == 536
+    assert flipped.efforts[1] == pytest.approx(-0.0769, abs=1e-4)  # MPC.mat's first u_z
+
+
+def test_reproduce_roundoff_bad_input(tmp_path, capsys):
+    from wave_mpc_ros.cli import main
+
+    assert main(["reproduce", "--roundoff", "2", "--data", str(tmp_path)]) == 2
+    assert "--roundoff" in capsys.readouterr().err
+    assert main(["reproduce", "--roundoff", "1e-10", "--data", str(tmp_path), "--quiet"]) == 2
+    assert "MPC.mat not found" in capsys.readouterr().err

@@ -67,3 +67,11 @@ def test_own_sensing_skill_table_on_table2(table2):
     assert math.isnan(rows["AR(20) at 2 Hz, 300 s"].velocity_relative)  # head only
     text = realism.format_skill(skill, 3)
     assert "auto (by hindcast)" in text and "Table II" in text
+
+
+def test_the_horizon_must_be_whole_control_steps(tmp_path, capsys):
+    from wave_mpc_ros.cli import main
+
+    assert main(["realism", "--seas", "table2", "--horizon", "3.7", "--json",
+                 str(tmp_path / "r.json"), "--quiet"]) == 2
+    assert "--horizon" in capsys.readouterr().err

@@ -392,6 +392,8 @@ def cmd_tune_pd(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Paper mode against the original simulator's saved runs."""
+    if args.roundoff is not None:
+        return _reproduce_perturbed(args)
     names = [n for n in SAVED_RUN_FILES if not (args.skip_mpc and n == "mpc-paper")]
     header = (f"{'run':<10} {'max |Δpos| [cm]':>16} {'mean [cm]':>10} {'paper metric':>13} "
               f"{'saved':>8} {'Δ':>7} {'RMS 2-D':>8} {'saved':>7}")
@@ -428,6 +430,43 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce_perturbed(args: argparse.Namespace) -> int:
+    """The paper MPC run with every integrator step perturbed by --roundoff, per seed."""
+    from .results import perturbed_paper_mpc
+
+    if not 0.0 < args.roundoff < 1.0:
+        raise InputError(f"must be in (0, 1), got {args.roundoff}", field="--roundoff")
+    if args.seeds < 1:
+        raise InputError("must be >= 1", field="--seeds")
+    if args.workers < 1:
+        raise InputError("must be >= 1", field="--workers")
+    bar = ProgressBar("perturbed paper MPC runs", enabled=not args.quiet)
+    try:
+        rows = perturbed_paper_mpc(args.data, args.roundoff, args.seeds, workers=args.workers,
+                                   scheduler=args.scheduler,
+                                   on_done=lambda r, i, n: bar(i, n))
+    except FileNotFoundError as exc:
+        raise InputError(f"{exc} not found in {args.data}; {SAVED_RUNS_HINT}",
+                         field="--data") from None
+    finally:
+        bar.close()
+    print(f"The paper's MPC run (paper mode), each integrator step's position and velocity "
+          f"x (1 + {args.roundoff:g} N(0,1))")
+    print(f"{'seed':>4} {'first u_x':>10} {'first u_z':>10} {'1st solve iters':>15} "
+          f"{'paper metric':>13} {'RMS 2-D':>8}")
+    for r in rows:
+        print(f"{r['seed']:>4} {r['u_x']:>10.4f} {r['u_z']:>10.4f} "
+              f"{r['first_iterations']:>15.0f} {r['paper_metric_m']:>13.3f} {r['rms_m']:>8.4f}")
+    pm = [r["paper_metric_m"] for r in rows]
+    from .core.paper import load_reference_run
+
+    ref = load_reference_run(args.data / SAVED_RUN_FILES["mpc-paper"])
+    print(f"paper metric over {len(rows)} seeds: {min(pm):.3f} to {max(pm):.3f}; the saved "
+          f"run: {ref.saved_paper_metric:.3f}, first input {ref.efforts[0, 0]:.4f} "
+          f"{ref.efforts[0, 1]:.4f}")
+    return 0
+
+
 def cmd_off_oracle(args: argparse.Namespace) -> int:
     """Sensors -> EKF -> controllers, and model error (issue #9), on Table II."""
     from .off_oracle import format_study, off_oracle_study
@@ -458,6 +497,8 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
     _check_multiple(args.duration, 0.2, "--duration")
+    if args.horizon is not None:
+        _check_multiple(args.horizon, 0.2, "--horizon")
     data = args.data
     for sea in args.seas:
         if sea != "table2" and not data.is_dir():
@@ -475,7 +516,7 @@ def cmd_realism(args: argparse.Namespace) -> int:
     try:
         rows = realism_study(data, seas=args.seas, seed=args.seed, duration_s=args.duration,
                              workers=args.workers, scheduler=args.scheduler,
-                             on_done=lambda r, i, n: bar(i, n))
+                             on_done=lambda r, i, n: bar(i, n), horizon_s=args.horizon)
     finally:
         bar.close()
     print(format_study(rows))
@@ -779,6 +820,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="folder with MPC.mat, PDX.mat, drift.mat (default: "
                           "$WAVE_MPC_SHARED_DATA/wavesmpc-results, else ../shared/data/...)")
     rep.add_argument("--skip-mpc", action="store_true", help="only drift and PD (fast)")
+    rep.add_argument("--roundoff", type=float, metavar="REL",
+                     help="instead: the MPC run with each integrator step perturbed by this "
+                          "relative amount, once per seed (how much the run depends on the "
+                          "arithmetic)")
+    rep.add_argument("--seeds", type=int, default=4, help="with --roundoff: how many runs")
+    _engine_args(rep)
     rep.add_argument("--quiet", action="store_true")
     rep.set_defaults(func=cmd_reproduce)
 
@@ -869,6 +916,9 @@ def build_parser() -> argparse.ArgumentParser:
     _engine_args(real)
     real.add_argument("--json", type=Path, default=Path("out/realism.json"),
                       help="every run's numbers")
+    real.add_argument("--horizon", type=_positive, metavar="S",
+                      help="our MPC's horizon [s] (default 6; e.g. the buoy's predictable "
+                           "zone, to see what planning beyond it costs)")
     real.add_argument("--skill", action="store_true",
                       help="instead: the own-sensing forecasters' skill on each sea (open "
                            "loop, the evidence for the method's choice)")

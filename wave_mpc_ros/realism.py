@@ -136,8 +136,10 @@ def _prediction_error(true: WaveField, seas: Sequence[tuple[float, SeaState]]
 
 
 def run_case(sea_name: str, information: str, sensors: str, controller: str,
-             data_dir: str, seed: int = 1, duration_s: float = 240.0) -> RealismRow:
-    """One run of the study (see the module docstring)."""
+             data_dir: str, seed: int = 1, duration_s: float = 240.0,
+             horizon_s: float | None = None) -> RealismRow:
+    """One run of the study (see the module docstring); ``horizon_s``: the MPC's
+    (default its own, :data:`HORIZON_S`)."""
     spec = SEAS[sea_name]
     sea = truth_sea(sea_name, Path(data_dir))
     true_field = WaveField(sea)
@@ -169,7 +171,9 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
         told = forecaster(0.0)
         forecast, observe = forecaster, forecaster.observe
     start = time.perf_counter()
-    run = simulate_with_sensors(make_controller(controller), CompiledLwtPlant(sea), ekf,
+    ctl = make_controller(controller, horizon_s=horizon_s) if controller == "mpc" \
+        else make_controller(controller)
+    run = simulate_with_sensors(ctl, CompiledLwtPlant(sea), ekf,
                                 sea=told, duration_s=duration_s, seed=seed,
                                 forecast=forecast, observe=observe)
     m = compute_metrics(run.result)
@@ -200,10 +204,10 @@ def cases(seas: Sequence[str] = tuple(SEAS)) -> list[tuple[str, str, str, str]]:
 
 def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS), seed: int = 1,
                   duration_s: float = 240.0, workers: int = 2, scheduler: str | None = None,
-                  on_done: Callable[[RealismRow, int, int], None] | None = None
-                  ) -> list[RealismRow]:
+                  on_done: Callable[[RealismRow, int, int], None] | None = None,
+                  horizon_s: float | None = None) -> list[RealismRow]:
     """Every case of :func:`cases` on the execution layer; rows in case order."""
-    jobs = [(*c, str(data_dir), seed, duration_s) for c in cases(seas)]
+    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s) for c in cases(seas)]
     return run_jobs(run_case, jobs, workers=workers, scheduler=scheduler, on_done=on_done,
                     cost=[4.0 if job[3] == "mpc" else 1.0 for job in jobs])  # MPC first
 

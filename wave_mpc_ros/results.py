@@ -105,6 +105,35 @@ def reproduce_saved(data_dir: Path, names: list[str],
     return out
 
 
+def _perturbed_paper_mpc(data_dir: str, roundoff: float, seed: int) -> dict[str, float]:
+    ref = load_reference_run(Path(data_dir) / SAVED_RUN_FILES["mpc-paper"])
+    run = run_controller("mpc-paper", ref.sea, paper_mode=True, roundoff=(roundoff, seed))
+    m = run.metrics
+    return {"seed": seed, "u_x": float(run.result.efforts[0, 0]),
+            "u_z": float(run.result.efforts[0, 1]),
+            "first_iterations": float(run.result.iterations[0]),
+            "paper_metric_m": m.paper_metric_m, "rms_m": m.rms_m}
+
+
+def perturbed_paper_mpc(data_dir: Path, roundoff: float, seeds: int, *, workers: int = 2,
+                        scheduler: str | None = None,
+                        on_done: Callable[[Any, int, int], None] | None = None
+                        ) -> list[dict[str, float]]:
+    """The paper's MPC run in paper mode ``seeds`` times, each integrator step's result
+    perturbed by a relative ``roundoff`` (seeded; :class:`core.controllers.PaperStepModel`):
+    its first input, the first solve's iterations and both metrics per seed. How far
+    arithmetic at that level moves the run (the saved run's first solve differs from
+    what the original's code computes with MATLAB's ode45: README)."""
+    from .engine import run_jobs
+
+    path = data_dir / SAVED_RUN_FILES["mpc-paper"]
+    if not path.is_file():
+        raise FileNotFoundError(SAVED_RUN_FILES["mpc-paper"])
+    jobs = [(str(data_dir), roundoff, seed) for seed in range(seeds)]
+    return run_jobs(_perturbed_paper_mpc, jobs, workers=workers, scheduler=scheduler,
+                    on_done=on_done)
+
+
 def tuned_pd_scenario(kp: tuple[float, float], kd: tuple[float, float], *, seed: int,
                       evaluations: int, rms_m: float, sea: SeaState) -> str:
     """The ``pd_tuned`` scenario file: the ``pd`` scenario with these gains, and how they

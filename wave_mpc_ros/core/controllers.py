@@ -208,13 +208,19 @@ class PaperStepModel:
 
     ``full_field`` (all components) is what the original used for the very first
     horizon step of the very first control step (see ``PaperMPC.first_step_quirk``).
+    ``roundoff`` > 0 multiplies each step's position and velocity by 1 + roundoff * N(0, 1)
+    (seeded): an instrument for how much the descent's result depends on the arithmetic
+    (``wave-mpc reproduce --roundoff``), never on in a normal run.
     """
 
-    def __init__(self, vehicle: VehicleParams = PAPER_CODE_VEHICLE) -> None:
+    def __init__(self, vehicle: VehicleParams = PAPER_CODE_VEHICLE, *, roundoff: float = 0.0,
+                 seed: int = 0) -> None:
         self.model = PaperAxisModel(vehicle)
         self.field: PaperWaveField | None = None
         self.full_field: PaperWaveField | None = None
         self.b_axis = self.model.b_axis
+        self.roundoff = roundoff
+        self._rng = np.random.default_rng(seed)
 
     def set_sea(self, sea: SeaState) -> None:
         self.field = PaperWaveField(sea, drop_deep=True)
@@ -230,6 +236,9 @@ class PaperStepModel:
         bu = self.b_axis[axis] * min(1.0, max(-1.0, effort))
         p1, v1, _ = self.model.step_axis(axis, p, v, bu, float(kin[axis]),
                                          float(kin[2 + axis]), cd, dt)
+        if self.roundoff:
+            p1 *= 1.0 + self.roundoff * self._rng.standard_normal()
+            v1 *= 1.0 + self.roundoff * self._rng.standard_normal()
         return p1, v1
 
 

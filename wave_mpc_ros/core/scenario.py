@@ -90,7 +90,10 @@ def make_controller(name: str, *, paper_mode: bool = False, horizon_s: float | N
         return FastMPC(model, horizon_s=horizon_s, dt_s=dt_s, **options)  # type: ignore[arg-type]
     if name == "mpc-paper":
         if paper_mode:
-            return PaperMPC(PaperStepModel(), horizon_s=horizon_s, dt_s=dt_s,
+            roundoff = options.pop("roundoff", None)  # (relative, seed): see PaperStepModel
+            step_model = PaperStepModel() if roundoff is None else PaperStepModel(
+                roundoff=float(roundoff[0]), seed=int(roundoff[1]))  # type: ignore[index]
+            return PaperMPC(step_model, horizon_s=horizon_s, dt_s=dt_s,
                             first_step_quirk=True, original_rules=True, **options)  # type: ignore[arg-type]
         return PaperMPC(LwtStepModel(model), horizon_s=horizon_s, dt_s=dt_s,
                         **options)  # type: ignore[arg-type]
