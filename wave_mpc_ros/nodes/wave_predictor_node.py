@@ -18,7 +18,8 @@ waves that have not reached the buoy yet.
 ``sensors/dvl`` instead and fits the waves' dynamic pressure the vehicle feels
 (:mod:`core.own_sensing`; ``method``: harmonic, ar or auto, which picks by the
 last updates' hindcast). Until the record covers the window it publishes a calm
-sea (the stack must start; the vehicle learns the sea on station) and says so on
+sea at every update (the stack must start, and a spectrum that stops coming is
+stale to the controllers; the vehicle learns the sea on station) and says so on
 ``/diagnostics``; the forecast's reach is not computed there but measured
 (README, "Own sensing").
 """
@@ -72,7 +73,6 @@ class WavePredictorNode(StackNode):
                                 "own: harmonic fit, AR forecast, or the better by hindcast")
         self.own = OwnSensingForecaster(self.depth, self.vehicle, self.config, method) \
             if self.source == "own" else None
-        self.calm_sent = False
         self.record = BuoyRecord(self.config.window_s)
         self.buoy_xy: tuple[float, float] | None = None
         self.next_t: float | None = None
@@ -151,7 +151,8 @@ class WavePredictorNode(StackNode):
 
     def _try_own(self) -> None:
         """Own sensing: fit the pending update, or (record not covering the window
-        yet) publish a calm sea once, so the controllers start."""
+        yet) publish a calm sea with this update's time: the controllers start, and
+        a spectrum that stops coming is stale to them (their PD fallback)."""
         assert self.own is not None
         if self.pending is None:
             return
@@ -160,11 +161,9 @@ class WavePredictorNode(StackNode):
         missing = self.own.record.missing(t0)
         if missing:
             self.pending = None  # not retried: the record only grows with sim time
-            if not self.calm_sent:
-                self.calm_sent = True
-                calm = SeaState.from_components([10.0], [0.0], depth_m=self.depth,
-                                                reference_time_s=t0, name="calm")
-                self.pub.publish(itf.spectrum_to_msg(calm))
+            calm = SeaState.from_components([10.0], [0.0], depth_m=self.depth,
+                                            reference_time_s=t0, name="calm")
+            self.pub.publish(itf.spectrum_to_msg(calm))
             self._own_diagnostics(t0, missing, math.nan, "")
             return
         start = time.perf_counter()
