@@ -516,7 +516,8 @@ def cmd_realism(args: argparse.Namespace) -> int:
     try:
         rows = realism_study(data, seas=args.seas, seed=args.seed, duration_s=args.duration,
                              workers=args.workers, scheduler=args.scheduler,
-                             on_done=lambda r, i, n: bar(i, n), horizon_s=args.horizon)
+                             on_done=lambda r, i, n: bar(i, n), horizon_s=args.horizon,
+                             window_s=args.window)
     finally:
         bar.close()
     print(format_study(rows))
@@ -919,6 +920,8 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--horizon", type=_positive, metavar="S",
                       help="our MPC's horizon [s] (default 6; e.g. the buoy's predictable "
                            "zone, to see what planning beyond it costs)")
+    real.add_argument("--window", type=_positive, default=400.0, metavar="S",
+                      help="the buoy predictor's fitted window [s]")
     real.add_argument("--skill", action="store_true",
                       help="instead: the own-sensing forecasters' skill on each sea (open "
                            "loop, the evidence for the method's choice)")

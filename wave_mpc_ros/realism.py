@@ -53,6 +53,8 @@ OWN = "own sensing"
 INFORMATION = ("oracle", *(f"buoy {d:g} m" for d in DISTANCES_M), OWN, "none")
 SENSORS = ("ideal", "realistic")
 CONTROLLERS = ("mpc", "pd-tuned")
+#: The buoy predictor's window [s].
+BUOY_WINDOW_S = 400.0
 #: The MPC's horizon (its default), over which the prediction's error is measured.
 HORIZON_S = 6.0
 
@@ -137,9 +139,9 @@ def _prediction_error(true: WaveField, seas: Sequence[tuple[float, SeaState]]
 
 def run_case(sea_name: str, information: str, sensors: str, controller: str,
              data_dir: str, seed: int = 1, duration_s: float = 240.0,
-             horizon_s: float | None = None) -> RealismRow:
+             horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S) -> RealismRow:
     """One run of the study (see the module docstring); ``horizon_s``: the MPC's
-    (default its own, :data:`HORIZON_S`)."""
+    (default its own, :data:`HORIZON_S`); ``window_s``: the buoy predictor's."""
     spec = SEAS[sea_name]
     sea = truth_sea(sea_name, Path(data_dir))
     true_field = WaveField(sea)
@@ -157,7 +159,7 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
         beta = mean_direction(sea)
         buoy = BuoySimulator(true_field, -d * math.cos(beta), -d * math.sin(beta),
                              rate_hz=2.5, noise_std_m=0.01, seed=5)
-        config = PredictorConfig(window_s=400.0, min_period_s=3.0, max_period_s=30.0,
+        config = PredictorConfig(window_s=window_s, min_period_s=3.0, max_period_s=30.0,
                                  direction_rad=beta, frequencies=spec.frequencies,
                                  components=max(1, spec.components))
         forecaster = BuoyForecaster(buoy, sea.depth_m, config, vehicle_xy=(TARGET_XZ[0], 0.0))
@@ -205,9 +207,10 @@ def cases(seas: Sequence[str] = tuple(SEAS)) -> list[tuple[str, str, str, str]]:
 def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS), seed: int = 1,
                   duration_s: float = 240.0, workers: int = 2, scheduler: str | None = None,
                   on_done: Callable[[RealismRow, int, int], None] | None = None,
-                  horizon_s: float | None = None) -> list[RealismRow]:
+                  horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S
+                  ) -> list[RealismRow]:
     """Every case of :func:`cases` on the execution layer; rows in case order."""
-    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s) for c in cases(seas)]
+    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s, window_s) for c in cases(seas)]
     return run_jobs(run_case, jobs, workers=workers, scheduler=scheduler, on_done=on_done,
                     cost=[4.0 if job[3] == "mpc" else 1.0 for job in jobs])  # MPC first
 
