@@ -185,15 +185,9 @@ class WavePredictorNode(StackNode):
         if pred is not None:
             values.update(components=str(pred.sea.n_components),
                           residual_std_m=f"{pred.residual_std_m:.4f}")
-        msg = DiagnosticArray()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.status = [DiagnosticStatus(
-            level=DiagnosticStatus.WARN if missing else DiagnosticStatus.OK,
-            name=f"{self.get_name()}: wave prediction",
-            message=(f"calm until the record covers the window: {missing}" if missing
-                     else f"own sensing ({method})"),
-            hardware_id="vehicle", values=[KeyValue(key=k, value=v) for k, v in values.items()])]
-        self.pub_diag.publish(msg)
+        self._publish_status(not missing, f"own sensing ({method})" if not missing else
+                             f"calm until the record covers the window: {missing}",
+                             "vehicle", values)
 
     def _diagnostics(self, pred: Prediction, fit_ms: float) -> None:
         ok = pred.horizon_s > 0
@@ -201,14 +195,18 @@ class WavePredictorNode(StackNode):
                   "zone_start_s": f"{pred.zone_s[0]:.2f}", "zone_end_s": f"{pred.zone_s[1]:.2f}",
                   "components": str(pred.sea.n_components), "samples": str(pred.samples),
                   "residual_std_m": f"{pred.residual_std_m:.4f}", "fit_ms": f"{fit_ms:.3f}"}
+        self._publish_status(ok, f"predictable {pred.horizon_s:.1f} s ahead" if ok
+                             else "the vehicle is outside the predictable zone", "buoy", values)
+
+    def _publish_status(self, ok: bool, message: str, hardware_id: str,
+                        values: dict[str, str]) -> None:
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [DiagnosticStatus(
             level=DiagnosticStatus.OK if ok else DiagnosticStatus.WARN,
-            name=f"{self.get_name()}: wave prediction",
-            message=(f"predictable {pred.horizon_s:.1f} s ahead" if ok
-                     else "the vehicle is outside the predictable zone"),
-            hardware_id="buoy", values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+            name=f"{self.get_name()}: wave prediction", message=message,
+            hardware_id=hardware_id,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
         self.pub_diag.publish(msg)
 
 
