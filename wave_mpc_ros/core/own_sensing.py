@@ -9,9 +9,9 @@ about 3 mm in the wave band); so over a window
     p_d(t_i) / (rho g) = (p_i - p_atm) / (rho g) + z_rel(t_i) + const,
 
 up to a constant (the unknown start depth and the sensor's offset) and a drift
-(a DVL bias), which the fit takes with the waves. That head record is fitted like a buoy's record
-(:func:`predictor.predict_from_buoy`: the vehicle is its own buoy, distance 0)
-and each component's amplitude divided by the depth attenuation
+(a DVL bias), which the fit takes with the waves. That head record is fitted
+like a buoy's (:func:`predictor.predict_from_buoy`: the vehicle is its own
+buoy, distance 0) and each component's amplitude divided by the depth attenuation
 ``cosh(k (z + d)) / cosh(k d)`` at the vehicle's mean depth, so the result is a
 surface sea whose kinematics at the vehicle are the fit's.
 
@@ -21,11 +21,14 @@ with the added-mass wave forcing, because quadratic drag on the particle
 velocity dominates it and its sign and size depend on the vehicle's own
 velocity; the pressure is linear in the sea.
 
-The forecast is harmonic: the fitted components continued in time. A few
-discrete components (Table II) are forecast as long as their fit holds; a
-broadband sea seen at one point is forecast for about a wave period (Fusco &
-Ringwood 2010), which :func:`forecast_skill` measures. The mean direction is
-given (a pressure record cannot tell it), as for a heave buoy.
+Two forecasts, chosen by evidence (:func:`forecast_skill`, README "Own
+sensing"): harmonic, the fitted components continued in time, which forecasts
+a sea of a few discrete components (Table II) as long as the fit holds but
+continues a broadband sea's past, not its future; and autoregressive
+(Yule-Walker), which forecasts one point of a broadband sea for about a wave
+period (Fusco & Ringwood 2010). :class:`OwnSensingForecaster`'s ``auto`` picks
+at each update the one whose recent forecasts matched the record. The mean
+direction is given (a pressure record cannot tell it), as for a heave buoy.
 """
 
 from __future__ import annotations
@@ -103,8 +106,8 @@ def predict_from_own_sensing(t_p: ArrayLike, p_pa: ArrayLike, t_v: ArrayLike,
     forecast, not a wrap-around). The zone is the window's own (distance 0): a
     point forecast's reach is measured (:func:`forecast_skill`), not computed.
     """
-    if method not in METHODS:
-        raise InputError(f"method must be one of {', '.join(METHODS)}, got {method!r}",
+    if method not in METHODS[:2]:
+        raise InputError(f"method must be one of {', '.join(METHODS[:2])}, got {method!r}",
                          field="method")
     tp, p = np.asarray(t_p, float), np.asarray(p_pa, float)
     t0 = float(tp[-1]) if t0_s is None else float(t0_s)
