@@ -295,7 +295,7 @@ def realism_distance(rows: Sequence, path: Path) -> Path:
     """Standard RMS against buoy distance per sea (realistic sensors), the oracle, own
     sensing and no information as dashed, dash-dotted and dotted lines, one panel per
     sea (:mod:`realism` rows)."""
-    from .realism import CONTROLLERS, DISTANCES_M
+    from .realism import CONTROLLERS, DISTANCES_M, OWN
 
     seas = list(dict.fromkeys(r.sea for r in rows))
     fig, axes = plt.subplots(1, len(seas), figsize=(4.6 * len(seas), 3.8), squeeze=False)
@@ -307,7 +307,7 @@ def realism_distance(rows: Sequence, path: Path) -> Path:
                   if (sea, f"buoy {d:g} m", "realistic", ctl) in by]
             if len(ys) == len(DISTANCES_M):
                 ax.plot(DISTANCES_M, ys, "o-", color=color, label=f"{ctl}: buoy")
-            for info, style in (("oracle", "--"), ("own sensing", "-."), ("none", ":")):
+            for info, style in (("oracle", "--"), (OWN, "-."), ("none", ":")):
                 r = by.get((sea, info, "realistic", ctl))
                 if r is not None:
                     ax.axhline(r.rms_m, ls=style, color=color, lw=1, label=f"{ctl}: {info}")

@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from .constants import RHO_SEA, G
 from .errors import InputError
 from .predictor import Prediction, PredictorConfig, predict_from_buoy
-from .sensors import P_ATM_PA, Measurement
+from .sensors import P_ATM_PA, Measurement, SensorSimulator, SensorSuite
 from .waves import SeaState, WaveField, solve_dispersion
 
 FloatArray = NDArray[np.float64]
@@ -65,6 +65,13 @@ HINDCAST_S = 6.0
 #: record; which of the two, :class:`OwnSensingForecaster` decides.
 OWN_CONFIG = PredictorConfig(window_s=400.0, min_period_s=4.0, max_period_s=30.0,
                              frequencies="fitted", components=8)
+
+
+def calm_sea(depth_m: float, reference_time_s: float = 0.0) -> SeaState:
+    """The sea told before there is a fit: one component of zero height."""
+    return SeaState.from_components([10.0], [0.0], depth_m=depth_m,
+                                    reference_time_s=reference_time_s,
+                                    name="calm (no own-sensing fit yet)")
 
 
 def attenuation(period_s: ArrayLike, z_m: float, depth_m: float, g: float = G) -> FloatArray:
@@ -177,16 +184,12 @@ class OwnSensingRecord:
                 return f"the {name} record starts at {first:.1f} s (window {self.window_s:g} s)"
         return ""
 
-    def fit(self, t0_s: float, vehicle_xy: tuple[float, float], depth_m: float,
-            config: PredictorConfig, *, method: str = "harmonic", g: float = G,
-            rho_kg_m3: float = RHO_SEA) -> Prediction:
-        """:func:`predict_from_own_sensing` of the window ending at ``t0_s``."""
+    def arrays(self, t0_s: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(pressure stamps, pressures up to ``t0_s``, DVL stamps, vz), in time order."""
         tp, p = np.array(sorted(self.pressure)).T
         tv, vz = np.array(sorted(self.dvl)).T
         upto = tp <= t0_s + 1e-9
-        return predict_from_own_sensing(tp[upto], p[upto], tv, vz, vehicle_xy, depth_m,
-                                        config, method=method, t0_s=t0_s, g=g,
-                                        rho_kg_m3=rho_kg_m3)
+        return tp[upto], p[upto], tv, vz
 
 
 @dataclass
@@ -219,8 +222,7 @@ class OwnSensingForecaster:
                              f"got {self.method!r}", field="method")
         self.record = OwnSensingRecord(self.config.window_s)
         self._last_t0: float | None = None
-        self._sea = SeaState.from_components([10.0], [0.0], depth_m=self.depth_m,
-                                             name="calm (no own-sensing fit yet)")
+        self._sea = calm_sea(self.depth_m)
         self._made: dict[str, list[Prediction]] = {m: [] for m in METHODS[:2]}
         self._score: dict[str, list[float]] = {m: [] for m in METHODS[:2]}
 
@@ -240,11 +242,13 @@ class OwnSensingForecaster:
         if self.record.missing(t0):
             return self._sea
         methods = METHODS[:2] if self.method == "auto" else (self.method,)
-        made = {m: self.record.fit(t0, self.vehicle_xy, self.depth_m, self.config, method=m,
-                                   g=self.g, rho_kg_m3=self.rho_kg_m3) for m in methods}
+        arrays = self.record.arrays(t0)  # sorted once for every fit of this update
+        made = {m: predict_from_own_sensing(*arrays, self.vehicle_xy, self.depth_m,
+                                            self.config, method=m, t0_s=t0, g=self.g,
+                                            rho_kg_m3=self.rho_kg_m3) for m in methods}
         pick = self.method
         if self.method == "auto":
-            self._hindcast(t0)
+            self._hindcast(t0, arrays)
             score = {m: sum(self._score[m][-10:]) for m in methods}
             pick = min(methods, key=lambda m: (score[m], m != "ar"))  # none yet: AR
             for m in methods:
@@ -255,10 +259,10 @@ class OwnSensingForecaster:
         self._sea = made[pick].sea
         return self._sea
 
-    def _hindcast(self, t0: float) -> None:
+    def _hindcast(self, t0: float,
+                  arrays: tuple[FloatArray, FloatArray, FloatArray, FloatArray]) -> None:
         """Score each method's forecast made HINDCAST_S ago against the head since."""
-        tp, p = np.array(sorted(self.record.pressure)).T
-        tv, vz = np.array(sorted(self.record.dvl)).T
+        tp, p, tv, vz = arrays
         keep = tp > t0 - self.config.window_s
         head, z_mean = dynamic_head(tp[keep], p[keep], tv, vz, rho_kg_m3=self.rho_kg_m3,
                                     g=self.g)
@@ -274,12 +278,10 @@ class OwnSensingForecaster:
             self._score[m].append(float(np.mean((err - err.mean()) ** 2)))
 
 
-def station_samples(field_: object, suite: object, t_start_s: float, t_end_s: float,
-                     xz: tuple[float, float], seed: int) -> list[Measurement]:
+def station_samples(field_: WaveField, suite: SensorSuite, t_start_s: float, t_end_s: float,
+                    xz: tuple[float, float], seed: int) -> list[Measurement]:
     """Pressure and DVL samples of a vehicle held exactly at ``xz`` in ``field_``."""
-    from .sensors import SensorSimulator
-
-    sim = SensorSimulator(suite, field_, seed=seed)  # type: ignore[arg-type]
+    sim = SensorSimulator(suite, field_, seed=seed)
     state = np.array([xz[0], xz[1], 0.0, 0.0])
     return [m for m in sim.sample(t_start_s, t_end_s, lambda t: (state, np.zeros(2)))
             if m.kind in ("pressure", "dvl")]
@@ -308,12 +310,9 @@ def forecast_skill(sea: SeaState, configs: dict[str, tuple[PredictorConfig, str]
     """Open-loop skill of own-sensing forecasts (realistic sensors, the vehicle held
     at ``xz``), one update per second for ``updates`` s after the windows fill:
     the forecasters of ``configs`` (name: (config, method), through
-    :class:`OwnSensingForecaster`) and
-    autoregressive forecasts of the dynamic head (order p at 2 Hz, least squares
-    over ``ar_window_s``; head only: an AR model gives no kinematics), and "none"
-    (a calm forecast) for scale."""
-    from .sensors import SensorSuite
-
+    :class:`OwnSensingForecaster`), the raw autoregressive forecasts of the dynamic
+    head (:func:`ar_forecast`, order p at 2 Hz over ``ar_window_s``; head only: it
+    gives no kinematics), and "none" (a calm forecast) for scale."""
     true = WaveField(sea)
     suite = SensorSuite()
     longest = max([c.window_s for c, _ in configs.values()] + [ar_window_s])

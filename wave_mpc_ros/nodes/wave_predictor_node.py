@@ -36,9 +36,8 @@ from std_msgs.msg import Float64MultiArray
 
 from ..core.constants import TARGET_XZ
 from ..core.errors import InputError
-from ..core.own_sensing import METHODS, OwnSensingForecaster
+from ..core.own_sensing import METHODS, OwnSensingForecaster, calm_sea
 from ..core.predictor import BuoyRecord, Prediction, PredictorConfig, predict_from_buoy
-from ..core.waves import SeaState
 from . import interfaces as itf
 from .params import declare_choice, declare_float, declare_int
 from .runtime import StackNode, main_for
@@ -161,9 +160,7 @@ class WavePredictorNode(StackNode):
         missing = self.own.record.missing(t0)
         if missing:
             self.pending = None  # not retried: the record only grows with sim time
-            calm = SeaState.from_components([10.0], [0.0], depth_m=self.depth,
-                                            reference_time_s=t0, name="calm")
-            self.pub.publish(itf.spectrum_to_msg(calm))
+            self.pub.publish(itf.spectrum_to_msg(calm_sea(self.depth, t0)))
             self._own_diagnostics(t0, missing, math.nan, "")
             return
         start = time.perf_counter()
