@@ -68,7 +68,7 @@ from .params import (
     declare_strings,
     reject,
 )
-from .runtime import StackNode
+from .runtime import StackNode, StartupWait
 
 
 class ControllerNode(StackNode):
@@ -95,11 +95,11 @@ class ControllerNode(StackNode):
                                      read_only=False) if self.needs_sea else math.inf)
         # A latched spectrum can reach a just-started node after its first odometry
         # (DDS matching); holding the first command keeps a lockstep run deterministic.
-        self.sea_wait = (declare_float(self, "spectrum_wait_s", 5.0, 0.0, 3600.0,
-                                       "at start-up, hold the first command up to this long "
-                                       "for a wave spectrum [s, wall] (0 = PD at once)",
-                                       read_only=True) if self.needs_sea else 0.0)
-        self.started_wall_s = time.monotonic()
+        self.sea_wait = StartupWait(
+            declare_float(self, "spectrum_wait_s", 5.0, 0.0, 3600.0,
+                          "at start-up, hold the first command up to this long for a wave "
+                          "spectrum [s, wall, from when the node is ready] (0 = PD at once)",
+                          read_only=True) if self.needs_sea else 0.0)
         max_offset = declare_float(self, "max_offset_m", 50.0, 0.1, 1e4,
                                    "odometry farther than this from the target is invalid",
                                    read_only=False)
@@ -246,7 +246,7 @@ class ControllerNode(StackNode):
                 return
             self.outputs_ok = True
         if (self.sup.ticks == 0 and self.needs_sea and self.controller.sea is None
-                and time.monotonic() - self.started_wall_s < self.sea_wait):
+                and self.sea_wait.waiting()):
             self.get_logger().info("waiting for a wave spectrum", throttle_duration_sec=5.0)
             return
         if self.pending:

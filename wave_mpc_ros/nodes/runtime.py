@@ -33,6 +33,23 @@ STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
                   ParameterException, ParameterError, InputError)
 
 
+class StartupWait:
+    """A start-up wait of up to ``limit_s`` of wall time, counted from the first time
+    the node asks (when it is otherwise ready), not from the node's start: a node
+    slow to start on a loaded machine (its solver compiled and primed) had spent
+    its 5 s on that, then ran the first ticks without the latched spectrum."""
+
+    def __init__(self, limit_s: float) -> None:
+        self.limit_s = limit_s
+        self.since: float | None = None
+
+    def waiting(self) -> bool:
+        now = time.monotonic()
+        if self.since is None:
+            self.since = now
+        return now - self.since < self.limit_s
+
+
 class Newcomers:
     """Readers of one publisher that joined since its last message (a restarted node).
 

@@ -53,7 +53,7 @@ from .params import (
     declare_string,
     declare_strings,
 )
-from .runtime import Newcomers, StackNode, main_for
+from .runtime import Newcomers, StackNode, StartupWait, main_for
 
 
 class StateEstimatorNode(StackNode):
@@ -86,9 +86,10 @@ class StateEstimatorNode(StackNode):
         self.step_wait = declare_float(
             self, "step_wait_s", 5.0, 0.0, 3600.0,
             "lockstep: longest wait for a step's measurements and command [s, wall]")
-        self.sea_wait = declare_float(self, "spectrum_wait_s", 5.0, 0.0, 3600.0,
-                                      "at start-up, hold the first odometry up to this long "
-                                      "for a wave spectrum [s, wall] (0 = calm at once)")
+        self.sea_wait = StartupWait(declare_float(
+            self, "spectrum_wait_s", 5.0, 0.0, 3600.0,
+            "at start-up, hold the first odometry up to this long for a wave spectrum "
+            "[s, wall, from when the node is ready] (0 = calm at once)"))
         self.stats_file = declare_string(self, "stats_file", "",
                                          "write the estimator's statistics (JSON) here at exit")
         self.wait_for = declare_strings(
@@ -101,7 +102,6 @@ class StateEstimatorNode(StackNode):
         self.ekf = StationEKF(SensorSuite.named(suite), vehicle=model, config=config)
         self.initial = np.array([x0, z0, 0.0, 0.0])
         self.started = False  # the filter is reset at the first tick
-        self.started_wall = time.monotonic()
         self.sea_data: tuple[float, ...] | None = None
         self.inbox: list[Measurement] = []
         self.last_t: float | None = None  # stamp of the last odometry published
@@ -225,7 +225,7 @@ class StateEstimatorNode(StackNode):
             self.get_logger().info(f"waiting for {', '.join(missing)}",
                                    throttle_duration_sec=5.0)
             return False
-        if self.sea_data is None and time.monotonic() - self.started_wall < self.sea_wait:
+        if self.sea_data is None and self.sea_wait.waiting():
             self.get_logger().info("waiting for a wave spectrum", throttle_duration_sec=5.0)
             return False
         return True
