@@ -95,6 +95,45 @@ def test_a_long_crested_broadband_sea_is_predicted_inside_its_zone_and_not_beyon
     assert far > 2 * inside
 
 
+def test_a_regularized_fit_does_not_wrap_the_window_around():
+    """The DFT grid's fit repeats every window: near the window's end, what reaches the
+    vehicle is partly the window's start. The ridge-penalised over-complete fit has
+    no period; measured on this sea: 0-6 s ahead 27 % error on the grid, 3 % regularized."""
+    rng = np.random.default_rng(4)
+    periods = rng.uniform(6.0, 16.0, 200)  # off any grid, no common period
+    heights = 0.2 * np.exp(-((periods - 11.0) / 3.0) ** 2) + 0.01
+    true = SeaState.from_components(periods, heights, rng.uniform(-np.pi, np.pi, 200),
+                                    depth_m=DEPTH)
+    D = 100.0
+    buoy = BuoySimulator(WaveField(true), -D, 0.0, noise_std_m=0.01, seed=2)
+    t, eta = buoy.record(0.0, 420.0)
+    ts = np.linspace(0.0, 6.0, 31)
+
+    def error(frequencies: str) -> float:
+        err, ref = [], []
+        for t0 in range(400, 420, 2):
+            keep = t <= t0 + 1e-9
+            cfg = PredictorConfig(window_s=400.0, min_period_s=3.0, max_period_s=30.0,
+                                  frequencies=frequencies)
+            pred = predict_from_buoy(t[keep], eta[keep], (-D, 0.0), DEPTH, cfg, t0_s=t0)
+            kp = WaveField(pred.sea).kinematics(0.0, -15.0, t0 + ts)
+            kt = WaveField(true).kinematics(0.0, -15.0, t0 + ts)
+            err.append((kp.vx - kt.vx) ** 2 + (kp.vz - kt.vz) ** 2)
+            ref.append(kt.vx ** 2 + kt.vz ** 2)
+        return float(np.sqrt(np.sum(err) / np.sum(ref)))
+
+    grid, regularized = error("grid"), error("regularized")
+    assert regularized < 0.06, regularized
+    assert grid > 3 * regularized, (grid, regularized)
+    # the same record on the same grid, penalised: no period, the window's end kept
+    with pytest.raises(InputError, match="oversample"):
+        PredictorConfig(frequencies="regularized", oversample=0)
+    with pytest.raises(InputError, match="ridge"):
+        PredictorConfig(frequencies="regularized", ridge=0.0)
+    with pytest.raises(InputError, match="frequencies must be one of"):
+        PredictorConfig(frequencies="dense")
+
+
 def test_dropped_samples_are_fitted_around_not_interpolated():
     true = SeaState.from_components([10.0], [1.0], [0.2], depth_m=DEPTH)
     t, eta = BuoySimulator(WaveField(true), -50.0, 0.0, noise_std_m=0.0).record(0.0, 200.0)
@@ -136,7 +175,7 @@ def test_fitted_frequencies_predict_a_sea_of_discrete_components_exactly(table2)
         errors[freq] = float(np.sqrt(np.mean((vx - vx_true) ** 2)))
     assert errors["fitted"] < 0.05 * np.std(vx_true)  # 1 cm of buoy noise
     assert errors["grid"] > 5 * errors["fitted"]
-    with pytest.raises(InputError, match="grid or fitted"):
+    with pytest.raises(InputError, match="one of grid, regularized, fitted"):
         PredictorConfig(frequencies="peaks")
 
 

@@ -75,3 +75,24 @@ def test_the_horizon_must_be_whole_control_steps(tmp_path, capsys):
     assert main(["realism", "--seas", "table2", "--horizon", "3.7", "--json",
                  str(tmp_path / "r.json"), "--quiet"]) == 2
     assert "--horizon" in capsys.readouterr().err
+
+
+def test_an_aperiodic_sea_keeps_the_spectrum_without_the_records_period(table2):
+    sea = realism.aperiodic(table2, parts=10, seed=1)
+    assert sea.n_components == 10 * table2.n_components
+    assert sea.significant_height_m == pytest.approx(table2.significant_height_m, rel=1e-12)
+    # split within half the neighbours' spacing: every part near its parent's frequency
+    f, f0 = 1.0 / sea.period_s, np.repeat(1.0 / table2.period_s, 10)
+    assert np.all(np.abs(f - f0) <= 0.5 * np.median(np.diff(np.sort(1.0 / table2.period_s))))
+    assert len(np.unique(np.round(f, 12))) == sea.n_components
+
+
+def test_buoy_skill_by_lead_and_its_table(capsys):
+    rows = realism.buoy_skill(Path("/nonexistent"), ["table2"], ("fitted", "grid"),
+                              distances_m=(100.0,), updates=3)
+    by = {r.fit: r for r in rows}
+    assert by["fitted"].lead_s[0] == 0.0 and by["fitted"].lead_s[-1] == realism.HORIZON_S
+    assert max(by["fitted"].relative) < 0.05  # Table II's peaks resolved in 400 s
+    assert min(by["grid"].relative) > 2 * max(by["fitted"].relative)
+    text = realism.format_buoy_skill(rows, 3)
+    assert "table2" in text and "fitted" in text and " 6 s" in text

@@ -512,12 +512,22 @@ def cmd_realism(args: argparse.Namespace) -> int:
                                   else print(f"skill: {name} done", file=sys.stderr))
         print(format_skill(skill, 60))
         return 0
+    if args.lead:
+        from .realism import buoy_skill, format_buoy_skill
+
+        fits = [args.fit] if args.fit else ["grid", "regularized"]
+        rows = buoy_skill(data, [s for s in args.seas if s != "table2"] or ["broadband"],
+                          fits, window_s=args.window,
+                          on_done=lambda name: None if args.quiet
+                          else print(f"lead: {name} done", file=sys.stderr))
+        print(format_buoy_skill(rows))
+        return 0
     bar = ProgressBar("realism (runs)", enabled=not args.quiet)
     try:
         rows = realism_study(data, seas=args.seas, seed=args.seed, duration_s=args.duration,
                              workers=args.workers, scheduler=args.scheduler,
                              on_done=lambda r, i, n: bar(i, n), horizon_s=args.horizon,
-                             window_s=args.window)
+                             window_s=args.window, fit=args.fit)
     finally:
         bar.close()
     print(format_study(rows))
@@ -922,6 +932,13 @@ def build_parser() -> argparse.ArgumentParser:
                            "zone, to see what planning beyond it costs)")
     real.add_argument("--window", type=_positive, default=400.0, metavar="S",
                       help="the buoy predictor's fitted window [s]")
+    real.add_argument("--fit", choices=("grid", "regularized", "fitted"),
+                      help="the buoy predictor's frequencies on every sea (default: fitted "
+                           "peaks on Table II, regularized on the others)")
+    real.add_argument("--lead", action="store_true",
+                      help="instead: the buoy prediction's error by lead time on the "
+                           "broadband and short-crested seas (open loop; the evidence for "
+                           "the fit)")
     real.add_argument("--skill", action="store_true",
                       help="instead: the own-sensing forecasters' skill on each sea (open "
                            "loop, the evidence for the method's choice)")

@@ -42,7 +42,7 @@ from .core.metrics import compute_metrics
 from .core.own_sensing import OWN_CONFIG, OwnSensingForecaster, station_samples
 from .core.paper import table2_sea
 from .core.plants import CompiledLwtPlant
-from .core.predictor import BuoyForecaster, BuoySimulator, PredictorConfig
+from .core.predictor import BuoyForecaster, BuoySimulator, PredictorConfig, predict_from_buoy
 from .core.scenario import make_controller
 from .core.sensors import SensorSuite
 from .core.waves import SeaState, WaveField
@@ -65,7 +65,7 @@ class TruthSea:
 
     name: str
     describe: str
-    frequencies: str  # the predictor's fit: "fitted" peaks or the window's "grid"
+    frequencies: str  # the buoy predictor's fit: "fitted" peaks or "regularized"
     components: int
 
 
@@ -73,11 +73,26 @@ SEAS = {
     "table2": TruthSea("table2", "Table II: 8 discrete long-crested components, 50 m",
                        "fitted", 8),
     "broadband": TruthSea("broadband", "CDIP 067 record, 2020-12-25 12:00 UTC: 128 DFT "
-                          "components, long-crested, 262 m (the file's depth)", "grid", 0),
+                          "components, long-crested, 262 m (the file's depth)", "regularized",
+                          0),
     "short-crested": TruthSea("short-crested", "NDBC 41010 directional spectrum, "
                               "2020-06-08 03:50 UTC: 46 bands x 5 directions, 200 m",
-                              "grid", 0),
+                              "regularized", 0),
 }
+
+
+def aperiodic(sea: SeaState, parts: int = 10, seed: int = 3) -> SeaState:
+    """``sea`` with every component split into ``parts`` of equal energy at random
+    frequencies within half its neighbours' spacing, random phases: the same spectrum
+    without the period of a DFT record (which repeats every record length)."""
+    rng = np.random.default_rng(seed)
+    f = 1.0 / np.asarray(sea.period_s)
+    df = float(np.median(np.diff(np.sort(f)))) if f.size > 1 else 0.0
+    fp = np.repeat(f, parts) + rng.uniform(-0.5 * df, 0.5 * df, f.size * parts)
+    return SeaState.from_components(1.0 / fp, np.repeat(sea.height_m, parts) / math.sqrt(parts),
+                                    rng.uniform(-np.pi, np.pi, fp.size),
+                                    np.repeat(sea.direction_rad, parts), depth_m=sea.depth_m,
+                                    name=f"{sea.name} (aperiodic, x{parts})")
 
 
 def truth_sea(name: str, data_dir: Path) -> SeaState:
@@ -139,9 +154,11 @@ def _prediction_error(true: WaveField, seas: Sequence[tuple[float, SeaState]]
 
 def run_case(sea_name: str, information: str, sensors: str, controller: str,
              data_dir: str, seed: int = 1, duration_s: float = 240.0,
-             horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S) -> RealismRow:
+             horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S,
+             fit: str | None = None) -> RealismRow:
     """One run of the study (see the module docstring); ``horizon_s``: the MPC's
-    (default its own, :data:`HORIZON_S`); ``window_s``: the buoy predictor's."""
+    (default its own, :data:`HORIZON_S`); ``window_s``: the buoy predictor's;
+    ``fit``: the buoy predictor's frequencies (default the sea's, :data:`SEAS`)."""
     spec = SEAS[sea_name]
     sea = truth_sea(sea_name, Path(data_dir))
     true_field = WaveField(sea)
@@ -160,7 +177,7 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
         buoy = BuoySimulator(true_field, -d * math.cos(beta), -d * math.sin(beta),
                              rate_hz=2.5, noise_std_m=0.01, seed=5)
         config = PredictorConfig(window_s=window_s, min_period_s=3.0, max_period_s=30.0,
-                                 direction_rad=beta, frequencies=spec.frequencies,
+                                 direction_rad=beta, frequencies=fit or spec.frequencies,
                                  components=max(1, spec.components))
         forecaster = BuoyForecaster(buoy, sea.depth_m, config, vehicle_xy=(TARGET_XZ[0], 0.0))
         told = forecaster(0.0)
@@ -207,10 +224,11 @@ def cases(seas: Sequence[str] = tuple(SEAS)) -> list[tuple[str, str, str, str]]:
 def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS), seed: int = 1,
                   duration_s: float = 240.0, workers: int = 2, scheduler: str | None = None,
                   on_done: Callable[[RealismRow, int, int], None] | None = None,
-                  horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S
-                  ) -> list[RealismRow]:
+                  horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S,
+                  fit: str | None = None) -> list[RealismRow]:
     """Every case of :func:`cases` on the execution layer; rows in case order."""
-    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s, window_s) for c in cases(seas)]
+    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s, window_s, fit)
+            for c in cases(seas)]
     return run_jobs(run_case, jobs, workers=workers, scheduler=scheduler, on_done=on_done,
                     cost=[4.0 if job[3] == "mpc" else 1.0 for job in jobs])  # MPC first
 
@@ -286,4 +304,72 @@ def format_skill(skill: dict[str, list], updates: int) -> str:
               "the truth's RMS (velocity: particle velocity at the station; head: the waves' "
               "dynamic pressure there / rho g); none = a calm forecast (100 %); the raw AR "
               "row forecasts the head only (no components, so no kinematics)."]
+    return "\n".join(lines)
+
+
+@dataclass
+class LeadSkill:
+    """The buoy prediction's particle-velocity error at the station by lead time."""
+
+    sea: str
+    fit: str
+    distance_m: float
+    lead_s: list[float]
+    relative: list[float]  # RMS error / RMS truth at each lead, over the updates
+
+
+def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband",),
+               fits: Sequence[str] = ("grid", "regularized"),
+               distances_m: Sequence[float] = DISTANCES_M, updates: int = 30,
+               window_s: float = BUOY_WINDOW_S,
+               on_done: Callable[[str], None] | None = None) -> list[LeadSkill]:
+    """Open loop, no vehicle: the study's buoy (2.5 Hz, 1 cm noise) predicts each sea
+    at the station, refitted every second; every sea also as :func:`aperiodic` when
+    its truth is a DFT record (``broadband``), to show what its period does."""
+    x, z = TARGET_XZ
+    leads = np.arange(0.0, HORIZON_S + 1e-9, 0.5)
+    out = []
+    truths = []
+    for name in seas:
+        truths.append((name, truth_sea(name, data_dir)))
+        if name == "broadband":
+            truths.append((f"{name} aperiodic", aperiodic(truths[-1][1])))
+    for label, sea in truths:
+        true = WaveField(sea)
+        beta = mean_direction(sea)
+        kt = true.kinematics(x, z, np.arange(updates)[:, None] + leads[None, :])
+        for fit in fits:
+            for d in distances_m:
+                buoy = BuoySimulator(true, -d * math.cos(beta), -d * math.sin(beta),
+                                     rate_hz=2.5, noise_std_m=0.01, seed=5)
+                t, eta = buoy.record(-window_s - 1.0, float(updates))
+                config = PredictorConfig(window_s=window_s, min_period_s=3.0,
+                                         max_period_s=30.0, direction_rad=beta,
+                                         frequencies=fit, components=8)
+                err = np.zeros(leads.size)
+                for i in range(updates):
+                    keep = t <= i + 1e-9
+                    p = predict_from_buoy(t[keep], eta[keep], (buoy.x_m, buoy.y_m),
+                                          sea.depth_m, config, vehicle_xy=(x, 0.0),
+                                          t0_s=float(i))
+                    kp = WaveField(p.sea).kinematics(x, z, i + leads)
+                    err += (kp.vx - kt.vx[i]) ** 2 + (kp.vz - kt.vz[i]) ** 2
+                ref = np.mean(kt.vx ** 2 + kt.vz ** 2, axis=0)
+                out.append(LeadSkill(label, fit, d, leads.tolist(),
+                                     np.sqrt(err / updates / ref).tolist()))
+        if on_done is not None:
+            on_done(label)
+    return out
+
+
+def format_buoy_skill(rows: Sequence[LeadSkill], updates: int = 30) -> str:
+    lead = rows[0].lead_s if rows else []
+    marks = [i for i, t in enumerate(lead) if abs(t - round(t)) < 1e-9]
+    lines = ["Buoy prediction at the station, open loop: particle velocity error by lead "
+             f"({updates} updates, 1 s apart; RMS of predicted - true as % of the true RMS)",
+             f"{'sea':<22} {'fit':<12} {'buoy':>6}  " +
+             " ".join(f"{lead[i]:>4.0f} s" for i in marks)]
+    for r in rows:
+        lines.append(f"{r.sea:<22} {r.fit:<12} {r.distance_m:>4.0f} m  " +
+                     " ".join(f"{100 * r.relative[i]:>4.0f} %" for i in marks))
     return "\n".join(lines)

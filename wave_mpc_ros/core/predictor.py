@@ -13,6 +13,17 @@ with dropouts (a buoy's flagged samples) without interpolating, and a fixed
 grid makes the predictor a linear filter whose limit is stated: the window's
 resolution ``1/W``.
 
+``frequencies="regularized"`` (a broadband sea) fits ``w_j = 2 pi j / (q W)``,
+``q = oversample`` times finer than the window resolves, with a ridge penalty
+(Tikhonov; ridge regression on an over-complete basis). Why: the DFT grid's fit
+is ``W``-periodic, so what it propagates to the vehicle near the window's end
+is partly the window's *start* wrapped around (the record's jump between its
+ends, dispersed). The penalised over-complete fit matches the record as well
+but has no period ``W``; it decays outside the window instead of repeating.
+Measured (``scripts/prediction_lead``, a non-periodic broadband sea 100 m
+up-wave): particle velocity error at the vehicle 11 % now and 48 % 6 s ahead on
+the grid, 2 % and 7 % regularized.
+
 Each fitted component becomes a :class:`SeaState` component travelling in
 ``direction_rad`` (a heave-only buoy cannot measure it: the mean direction is
 given), referenced to ``t0`` and shifted so that its phase is right at the
@@ -53,6 +64,10 @@ def group_velocity(period_s: ArrayLike, depth_m: float, g: float = G) -> FloatAr
     return 0.5 * (omega / k) * (1.0 + ratio)
 
 
+#: How a window's frequencies are chosen (see :class:`PredictorConfig`).
+FREQUENCIES = ("grid", "regularized", "fitted")
+
+
 @dataclass(frozen=True)
 class PredictorConfig:
     """How the sea is fitted from the buoy's record (times in s, lengths in m)."""
@@ -62,11 +77,15 @@ class PredictorConfig:
     max_period_s: float = 25.0
     #: where the waves travel to [rad, 0 = +x]; one heave buoy cannot tell.
     direction_rad: float = 0.0
-    #: ``grid``: the window's DFT frequencies (a broadband sea); ``fitted``: the
-    #: ``components`` strongest spectral peaks, their frequencies refined by least
-    #: squares (a sea of few discrete components, which the grid smears).
+    #: ``grid``: the window's DFT frequencies; ``regularized``: ``oversample`` times
+    #: finer, ridge-penalised (a broadband sea); ``fitted``: the ``components``
+    #: strongest spectral peaks, their frequencies refined by least squares (a sea
+    #: of few discrete components, which a grid smears).
     frequencies: str = "grid"
     components: int = 16
+    oversample: int = 2
+    #: the ridge penalty, relative to the mean diagonal of the normal equations
+    ridge: float = 1e-3
 
     def __post_init__(self) -> None:
         if not (self.window_s > 0 and math.isfinite(self.window_s)):
@@ -75,11 +94,16 @@ class PredictorConfig:
             raise InputError("need 0 < min_period_s < max_period_s", field="min_period_s")
         if self.max_period_s > self.window_s:
             raise InputError("max_period_s must not exceed the window", field="max_period_s")
-        if self.frequencies not in ("grid", "fitted"):
-            raise InputError(f"frequencies must be grid or fitted, got {self.frequencies!r}",
-                             field="frequencies")
+        if self.frequencies not in FREQUENCIES:
+            raise InputError(f"frequencies must be one of {', '.join(FREQUENCIES)}, got "
+                             f"{self.frequencies!r}", field="frequencies")
         if self.components < 1:
             raise InputError("components must be >= 1", field="components")
+        if not 1 <= self.oversample <= 16:
+            raise InputError(f"oversample must be in [1, 16], got {self.oversample}",
+                             field="oversample")
+        if not (0.0 < self.ridge < 1.0):
+            raise InputError(f"ridge must be in (0, 1), got {self.ridge}", field="ridge")
 
 
 @dataclass(frozen=True)
@@ -131,16 +155,19 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
     W = config.window_s
     keep = (t > t0 - W + 1e-9) & (t <= t0 + 1e-9) & np.isfinite(eta)  # (t0 - W, t0]
     tw, yw = t[keep] - t0, eta[keep]
-    j = np.arange(max(1, math.ceil(W / config.max_period_s - 1e-9)),
-                  math.floor(W / config.min_period_s + 1e-9) + 1)
-    omega = 2.0 * np.pi * j / W
-    if tw.size < 2 * j.size + 1:
-        raise InputError(f"the window holds {tw.size} samples, too few for {j.size} "
-                         f"components (need {2 * j.size + 1})", field="window_s")
+    q = config.oversample if config.frequencies == "regularized" else 1
+    j = np.arange(max(1, math.ceil(q * W / config.max_period_s - 1e-9)),
+                  math.floor(q * W / config.min_period_s + 1e-9) + 1)
+    omega = 2.0 * np.pi * j / (q * W)
+    need = 2 * math.ceil(j.size / q) + 1  # the penalty, not the samples, fixes the rest
+    if tw.size < need:
+        raise InputError(f"the window holds {tw.size} samples, too few for {j.size // q} "
+                         f"components (need {need})", field="window_s")
     if config.frequencies == "fitted":
         omega = _fitted_frequencies(tw, yw, omega, config, trend)
-    coef, residual = _amplitudes(tw, yw, omega, reuse=config.frequencies == "grid",
-                                 trend=trend)
+    ridge = config.ridge if config.frequencies == "regularized" else 0.0
+    coef, residual = _amplitudes(tw, yw, omega, reuse=config.frequencies != "fitted",
+                                 trend=trend, ridge=ridge)
     a, b = coef[: omega.size], coef[omega.size: 2 * omega.size]
     amp = np.hypot(a, b)
     # a cos(w s) + b sin(w s) = amp cos(-w s + phi_b) with phi_b = atan2(b, a)
@@ -169,22 +196,31 @@ def _design(tw: FloatArray, omega: FloatArray, trend: bool = False) -> FloatArra
 
 
 @lru_cache(maxsize=4)
-def _grid_solver(tw_bytes: bytes, omega_bytes: bytes, trend: bool = False
-                 ) -> tuple[FloatArray, FloatArray]:
+def _grid_solver(tw_bytes: bytes, omega_bytes: bytes, trend: bool = False,
+                 ridge: float = 0.0) -> tuple[FloatArray, FloatArray]:
     """(design matrix, its pseudo-inverse) of a window's sample offsets and the grid.
     A buoy sampled on a fixed clock and refitted on whole seconds sees the same few
-    offset patterns again and again: one SVD each, then a product per fit."""
+    offset patterns again and again: one SVD each, then a product per fit.
+    ``ridge`` > 0: the penalised solve instead, the harmonics' coefficients only
+    penalised (by ``ridge`` times the normal matrix's mean diagonal)."""
     A = _design(np.frombuffer(tw_bytes), np.frombuffer(omega_bytes), trend)
-    return A, np.linalg.pinv(A)
+    if ridge == 0.0:
+        return A, np.linalg.pinv(A)
+    normal = A.T @ A
+    n = 2 * (np.frombuffer(omega_bytes).size)
+    penalty = np.zeros(A.shape[1])
+    penalty[:n] = ridge * float(np.trace(normal)) / A.shape[1]
+    return A, np.linalg.solve(normal + np.diag(penalty), A.T)
 
 
 def _amplitudes(tw: FloatArray, yw: FloatArray, omega: FloatArray, *, reuse: bool = False,
-                trend: bool = False) -> tuple[FloatArray, FloatArray]:
-    """Least-squares [a (n), b (n), mean] of ``yw`` at ``omega``, and the residual.
-    ``reuse``: keep the solver for these sample offsets and frequencies (the grid)."""
-    if reuse:  # offsets to the nanosecond: the same clock gives the same key
+                trend: bool = False, ridge: float = 0.0) -> tuple[FloatArray, FloatArray]:
+    """Least-squares [a (n), b (n), mean] of ``yw`` at ``omega`` (``ridge``: penalised,
+    see :func:`_grid_solver`), and the residual. ``reuse``: keep the solver for these
+    sample offsets and frequencies (a grid)."""
+    if reuse or ridge:  # offsets to the nanosecond: the same clock gives the same key
         A, pinv = _grid_solver(np.round(np.asarray(tw, float), 9).tobytes(),
-                               np.ascontiguousarray(omega, float).tobytes(), trend)
+                               np.ascontiguousarray(omega, float).tobytes(), trend, ridge)
         coef = pinv @ yw
     else:
         A = _design(tw, omega, trend)

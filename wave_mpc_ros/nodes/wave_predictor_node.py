@@ -37,7 +37,13 @@ from std_msgs.msg import Float64MultiArray
 from ..core.constants import TARGET_XZ
 from ..core.errors import InputError
 from ..core.own_sensing import METHODS, OwnSensingForecaster, calm_sea
-from ..core.predictor import BuoyRecord, Prediction, PredictorConfig, predict_from_buoy
+from ..core.predictor import (
+    FREQUENCIES,
+    BuoyRecord,
+    Prediction,
+    PredictorConfig,
+    predict_from_buoy,
+)
 from . import interfaces as itf
 from .params import declare_choice, declare_float, declare_int
 from .runtime import StackNode, main_for
@@ -55,11 +61,17 @@ class WavePredictorNode(StackNode):
                                        "longest period fitted [s]"),
             direction_rad=declare_float(self, "direction_rad", 0.0, -math.pi, math.pi,
                                         "where the waves travel to [rad, 0 = +x]"),
-            frequencies=declare_choice(self, "frequencies", "fitted", ("fitted", "grid"),
-                                       "fitted peaks (few discrete components) or the "
-                                       "window's DFT grid (broadband)"),
+            frequencies=declare_choice(self, "frequencies", "fitted", FREQUENCIES,
+                                       "fitted peaks (few discrete components), the "
+                                       "window's DFT grid, or a finer grid, ridge-"
+                                       "penalised (regularized: broadband)"),
             components=declare_int(self, "components", 16, 1, 10_000,
-                                   "fitted: how many spectral peaks"))
+                                   "fitted: how many spectral peaks"),
+            oversample=declare_int(self, "oversample", 2, 1, 16,
+                                   "regularized: grid steps per DFT step of the window"),
+            ridge=declare_float(self, "ridge", 1e-3, 1e-9, 0.5,
+                                "regularized: penalty, relative to the normal "
+                                "equations' mean diagonal"))
         self.depth = declare_float(self, "depth_m", 50.0, 0.1, 11_000.0, "water depth [m]")
         self.period = declare_float(self, "update_period_s", 1.0, 0.01, 3600.0,
                                     "sim time between fits [s]")
