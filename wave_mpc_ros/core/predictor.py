@@ -20,9 +20,10 @@ is ``W``-periodic, so what it propagates to the vehicle near the window's end
 is partly the window's *start* wrapped around (the record's jump between its
 ends, dispersed). The penalised over-complete fit matches the record as well
 but has no period ``W``; it decays outside the window instead of repeating.
-Measured (``scripts/prediction_lead``, a non-periodic broadband sea 100 m
-up-wave): particle velocity error at the vehicle 11 % now and 48 % 6 s ahead on
-the grid, 2 % and 7 % regularized.
+Measured (``wave-mpc realism --lead``: CDIP 067's spectrum at random
+frequencies, no period, a buoy 100 m up-wave, 400 s window): particle velocity
+error at the vehicle 10 % now and 48 % 6 s ahead on the grid, 2 % and 8 %
+regularized.
 
 Each fitted component becomes a :class:`SeaState` component travelling in
 ``direction_rad`` (a heave-only buoy cannot measure it: the mean direction is
