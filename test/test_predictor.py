@@ -17,6 +17,7 @@ from wave_mpc_ros.core.predictor import (
     predict_from_buoy,
     predictable_zone,
 )
+from wave_mpc_ros.core.spectra import short_crested
 from wave_mpc_ros.core.waves import SeaState, WaveField, solve_dispersion
 
 DEPTH = 60.0
@@ -98,7 +99,7 @@ def test_a_long_crested_broadband_sea_is_predicted_inside_its_zone_and_not_beyon
 def test_a_regularized_fit_does_not_wrap_the_window_around():
     """The DFT grid's fit repeats every window: near the window's end, what reaches the
     vehicle is partly the window's start. The ridge-penalised over-complete fit has
-    no period; measured on this sea: 0-6 s ahead 27 % error on the grid, 3 % regularized."""
+    no period; measured on this sea: 0-6 s ahead 25 % error on the grid, 2.3 % regularized."""
     rng = np.random.default_rng(4)
     periods = rng.uniform(6.0, 16.0, 200)  # off any grid, no common period
     heights = 0.2 * np.exp(-((periods - 11.0) / 3.0) ** 2) + 0.01
@@ -125,13 +126,69 @@ def test_a_regularized_fit_does_not_wrap_the_window_around():
     grid, regularized = error("grid"), error("regularized")
     assert regularized < 0.06, regularized
     assert grid > 3 * regularized, (grid, regularized)
-    # the same record on the same grid, penalised: no period, the window's end kept
     with pytest.raises(InputError, match="oversample"):
         PredictorConfig(frequencies="regularized", oversample=0)
     with pytest.raises(InputError, match="ridge"):
         PredictorConfig(frequencies="regularized", ridge=0.0)
     with pytest.raises(InputError, match="frequencies must be one of"):
         PredictorConfig(frequencies="dense")
+
+
+def test_a_directional_buoy_finds_the_direction_itself():
+    """A Spotter's horizontal displacement tells each frequency's direction: an
+    oblique sea from an off-axis buoy is predicted without being told where it goes."""
+    true = SeaState.from_components([10.0, 8.0], [1.0, 0.4], [0.3, 1.2], [0.5, 0.7],
+                                    depth_m=DEPTH)
+    buoy = BuoySimulator(WaveField(true), -80.0, -40.0, noise_std_m=0.0)
+    t, x, y, eta = buoy.record_xyz(0.0, 400.0)
+    ts = np.linspace(400.0, 406.0, 31)
+    kt = WaveField(true).kinematics(0.0, -15.0, ts)
+    for frequencies in ("grid", "fitted"):
+        cfg = PredictorConfig(window_s=400.0, frequencies=frequencies, components=2,
+                              directional=True)  # direction_rad left at 0: not used
+        pred = predict_from_buoy(t, eta, (-80.0, -40.0), DEPTH, cfg, horizontal=(x, y))
+        kp = WaveField(pred.sea).kinematics(0.0, -15.0, ts)
+        np.testing.assert_allclose(kp.vx, kt.vx, atol=1e-6)
+        np.testing.assert_allclose(kp.vz, kt.vz, atol=1e-6)
+        np.testing.assert_allclose(kp.ax, kt.ax, atol=1e-6)
+    with pytest.raises(InputError, match="horizontal displacement"):
+        predict_from_buoy(t, eta, (-80.0, -40.0), DEPTH, PredictorConfig(directional=True))
+
+
+def test_a_directional_buoy_shrinks_what_it_cannot_tell():
+    """Crests from several directions reach the vehicle each with its own phase; one
+    point's three signals cannot tell them apart. The conditional mean under the
+    spreading the buoy measures keeps what they tell. Measured on this sea, 100 m,
+    0-6 s ahead: long-crested 3.4 % heave-only, 4.3 % directional; spread 40 deg
+    55 % and 34 %."""
+    rng = np.random.default_rng(4)
+    periods = rng.uniform(6.0, 16.0, 60)
+    heights = 0.3 * np.exp(-((periods - 11.0) / 3.0) ** 2) + 0.01
+    long = SeaState.from_components(periods, heights, rng.uniform(-np.pi, np.pi, 60),
+                                    depth_m=100.0)
+    ts = np.linspace(0.0, 6.0, 13)
+
+    def error(sea: SeaState, directional: bool) -> float:
+        field = WaveField(sea)
+        buoy = BuoySimulator(field, -100.0, 0.0, noise_std_m=0.01, seed=2)
+        t, x, y, eta = buoy.record_xyz(0.0, 520.0)
+        cfg = PredictorConfig(window_s=400.0, min_period_s=3.0, max_period_s=30.0,
+                              frequencies="regularized", directional=directional)
+        err = ref = 0.0
+        for t0 in range(400, 520, 4):
+            keep = t <= t0 + 1e-9
+            pred = predict_from_buoy(t[keep], eta[keep], (-100.0, 0.0), 100.0, cfg,
+                                     t0_s=t0, horizontal=(x[keep], y[keep]))
+            kp = WaveField(pred.sea).kinematics(0.0, -15.0, t0 + ts)
+            kt = field.kinematics(0.0, -15.0, t0 + ts)
+            err += float(np.sum((kp.vx - kt.vx) ** 2 + (kp.vz - kt.vz) ** 2))
+            ref += float(np.sum(kt.vx ** 2 + kt.vz ** 2))
+        return math.sqrt(err / ref)
+
+    assert error(long, True) < 0.06  # long-crested: r1 = 1, nearly what heave alone gives
+    spread = short_crested(long, math.radians(40.0), n_directions=5, seed=1)
+    heave_only, directional = error(spread, False), error(spread, True)
+    assert directional < 0.75 * heave_only and directional < 0.45, (heave_only, directional)
 
 
 def test_dropped_samples_are_fitted_around_not_interpolated():
@@ -238,3 +295,26 @@ def test_buoy_record_keeps_time_order_and_says_what_is_missing():
     late = BuoyRecord(window_s=10.0)
     late.extend(np.arange(15.0, 20.0, 0.4), np.zeros(13))
     assert "starts at 15.0 s (window 10 s)" in late.missing(19.8)
+    assert not late.add(20.2, 0.1, float("nan"), 0.0)  # a position flagged: not kept
+    assert late.add(20.2, 0.1, 3.0, -1.0) and len(late.x) == len(late.t)
+    late.trim(20.2)
+    assert len(late.x) == len(late.y) == len(late.heave) == len(late.t)
+
+
+def test_a_directional_forecaster_follows_the_buoys_record(table2):
+    """The live chain's forecaster with a Spotter's x, y: where the buoy floats is
+    its mooring plus the surface's displacement; Table II from 100 m stays exact."""
+    from wave_mpc_ros.core.predictor import BuoyForecaster
+
+    true = WaveField(table2)
+    buoy = BuoySimulator(true, -100.0, 0.0, noise_std_m=0.01, seed=5)
+    cfg = PredictorConfig(window_s=400.0, min_period_s=4.0, max_period_s=30.0,
+                          frequencies="fitted", components=8, directional=True)
+    forecaster = BuoyForecaster(buoy, table2.depth_m, cfg)
+    x0, _ = forecaster.record.moored_xy
+    assert abs(x0 + 100.0) < 0.05 and np.std(forecaster.record.x) > 0.3  # it moves
+    ts = np.linspace(3.0, 9.0, 31)
+    sea = forecaster(3.0)
+    kp, kt = WaveField(sea).kinematics(0.0, -15.0, ts), true.kinematics(0.0, -15.0, ts)
+    assert np.sqrt(np.mean((kp.vx - kt.vx) ** 2)) < 0.05 * np.std(kt.vx)
+    assert forecaster.predictions[-1].t0_s == 3.0

@@ -142,6 +142,33 @@ def test_direction_projects_the_inline_component():
     np.testing.assert_allclose(b.vz, a.vz, atol=1e-12)
 
 
+def test_surface_displacement_integrates_the_surface_velocity():
+    """A buoy's horizontal displacement: d/dt of it is the surface particle velocity
+    along each component's direction, its amplitude a coth(kd)."""
+    sea = SeaState.from_components([8.0, 12.0], [1.0, 0.5], [0.3, 1.0], [0.4, -0.7],
+                                   depth_m=30.0)
+    field = WaveField(sea)
+    t = np.linspace(0.0, 20.0, 4001)
+    dx, dy = field.surface_displacement_xy(3.0, 2.0, t)
+    h = 1e-4
+    vx = np.zeros_like(t)
+    vy = np.zeros_like(t)
+    for i in range(2):  # the surface velocity of each component, along its direction
+        one = WaveField(SeaState.from_components([sea.period_s[i]], [sea.height_m[i]],
+                                                 [sea.phase_rad[i]], [0.0], depth_m=30.0))
+        x_along = 3.0 * math.cos(sea.direction_rad[i]) + 2.0 * math.sin(sea.direction_rad[i])
+        u = one.kinematics(x_along, 0.0, t).vx
+        vx += u * math.cos(sea.direction_rad[i])
+        vy += u * math.sin(sea.direction_rad[i])
+    ddx = (field.surface_displacement_xy(3.0, 2.0, t + h)[0] - dx) / h
+    ddy = (field.surface_displacement_xy(3.0, 2.0, t + h)[1] - dy) / h
+    np.testing.assert_allclose(ddx, vx, atol=2e-4)
+    np.testing.assert_allclose(ddy, vy, atol=2e-4)
+    mono = WaveField(SeaState.from_components([8.0], [2.0], [0.0], depth_m=30.0))
+    amp = np.abs(mono.surface_displacement_xy(0.0, 0.0, t)[0]).max()
+    assert amp == pytest.approx(1.0 / math.tanh(mono.k[0] * 30.0), rel=1e-4)
+
+
 def test_reference_time_shifts_the_phases(mono_sea):
     shifted = mono_sea.with_(reference_time_s=7.0)
     t = np.linspace(0, 30, 50)

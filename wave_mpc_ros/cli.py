@@ -515,7 +515,7 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.lead:
         from .realism import buoy_skill, format_buoy_skill
 
-        fits = [args.fit] if args.fit else ["grid", "regularized"]
+        fits = [args.fit] if args.fit else ["grid", "regularized", "regularized, xyz"]
         rows = buoy_skill(data, [s for s in args.seas if s != "table2"] or ["broadband"],
                           fits, window_s=args.window,
                           on_done=lambda name: None if args.quiet
@@ -527,7 +527,8 @@ def cmd_realism(args: argparse.Namespace) -> int:
         rows = realism_study(data, seas=args.seas, seed=args.seed, duration_s=args.duration,
                              workers=args.workers, scheduler=args.scheduler,
                              on_done=lambda r, i, n: bar(i, n), horizon_s=args.horizon,
-                             window_s=args.window, fit=args.fit)
+                             window_s=args.window, fit=args.fit,
+                             heave_only=args.heave_only)
     finally:
         bar.close()
     print(format_study(rows))
@@ -935,6 +936,10 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--fit", choices=("grid", "regularized", "fitted"),
                       help="the buoy predictor's frequencies on every sea (default: fitted "
                            "peaks on Table II, regularized on the others)")
+    real.add_argument("--heave-only", action="store_true",
+                      help="the buoy predictor reads the buoy's heave only, on every sea "
+                           "(default: also its horizontal displacement on the short-crested "
+                           "sea)")
     real.add_argument("--lead", action="store_true",
                       help="instead: the buoy prediction's error by lead time on the "
                            "broadband and short-crested seas (open loop; the evidence for "

@@ -42,7 +42,12 @@ from .core.metrics import compute_metrics
 from .core.own_sensing import OWN_CONFIG, OwnSensingForecaster, station_samples
 from .core.paper import table2_sea
 from .core.plants import CompiledLwtPlant
-from .core.predictor import BuoyForecaster, BuoySimulator, PredictorConfig, predict_from_buoy
+from .core.predictor import (
+    BuoyForecaster,
+    BuoySimulator,
+    PredictorConfig,
+    predict_from_buoy,
+)
 from .core.scenario import make_controller
 from .core.sensors import SensorSuite
 from .core.waves import SeaState, WaveField
@@ -67,6 +72,8 @@ class TruthSea:
     describe: str
     frequencies: str  # the buoy predictor's fit: "fitted" peaks or "regularized"
     components: int
+    #: the buoy's horizontal displacement used too (``PredictorConfig.directional``)
+    directional: bool = False
 
 
 SEAS = {
@@ -77,7 +84,7 @@ SEAS = {
                           0),
     "short-crested": TruthSea("short-crested", "NDBC 41010 directional spectrum, "
                               "2020-06-08 03:50 UTC: 46 bands x 5 directions, 200 m",
-                              "regularized", 0),
+                              "regularized", 0, directional=True),
 }
 
 
@@ -155,10 +162,11 @@ def _prediction_error(true: WaveField, seas: Sequence[tuple[float, SeaState]]
 def run_case(sea_name: str, information: str, sensors: str, controller: str,
              data_dir: str, seed: int = 1, duration_s: float = 240.0,
              horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S,
-             fit: str | None = None) -> RealismRow:
+             fit: str | None = None, heave_only: bool = False) -> RealismRow:
     """One run of the study (see the module docstring); ``horizon_s``: the MPC's
     (default its own, :data:`HORIZON_S`); ``window_s``: the buoy predictor's;
-    ``fit``: the buoy predictor's frequencies (default the sea's, :data:`SEAS`)."""
+    ``fit``: the buoy predictor's frequencies (default the sea's, :data:`SEAS`);
+    ``heave_only``: the buoy's heave only, on every sea."""
     spec = SEAS[sea_name]
     sea = truth_sea(sea_name, Path(data_dir))
     true_field = WaveField(sea)
@@ -178,7 +186,8 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
                              rate_hz=2.5, noise_std_m=0.01, seed=5)
         config = PredictorConfig(window_s=window_s, min_period_s=3.0, max_period_s=30.0,
                                  direction_rad=beta, frequencies=fit or spec.frequencies,
-                                 components=max(1, spec.components))
+                                 components=max(1, spec.components),
+                                 directional=spec.directional and not heave_only)
         forecaster = BuoyForecaster(buoy, sea.depth_m, config, vehicle_xy=(TARGET_XZ[0], 0.0))
         told = forecaster(0.0)
         forecast = forecaster
@@ -225,9 +234,9 @@ def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS), seed: in
                   duration_s: float = 240.0, workers: int = 2, scheduler: str | None = None,
                   on_done: Callable[[RealismRow, int, int], None] | None = None,
                   horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S,
-                  fit: str | None = None) -> list[RealismRow]:
+                  fit: str | None = None, heave_only: bool = False) -> list[RealismRow]:
     """Every case of :func:`cases` on the execution layer; rows in case order."""
-    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s, window_s, fit)
+    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s, window_s, fit, heave_only)
             for c in cases(seas)]
     return run_jobs(run_case, jobs, workers=workers, scheduler=scheduler, on_done=on_done,
                     cost=[4.0 if job[3] == "mpc" else 1.0 for job in jobs])  # MPC first
@@ -318,14 +327,16 @@ class LeadSkill:
     relative: list[float]  # RMS error / RMS truth at each lead, over the updates
 
 
-def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband",),
-               fits: Sequence[str] = ("grid", "regularized"),
-               distances_m: Sequence[float] = DISTANCES_M, updates: int = 30,
+def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband", "short-crested"),
+               fits: Sequence[str] = ("grid", "regularized", "regularized, xyz"),
+               distances_m: Sequence[float] = DISTANCES_M, updates: int = 120,
                window_s: float = BUOY_WINDOW_S,
                on_done: Callable[[str], None] | None = None) -> list[LeadSkill]:
     """Open loop, no vehicle: the study's buoy (2.5 Hz, 1 cm noise) predicts each sea
     at the station, refitted every second; every sea also as :func:`aperiodic` when
-    its truth is a DFT record (``broadband``), to show what its period does."""
+    its truth is a DFT record (``broadband``), to show what its period does. A fit
+    ending in ``, xyz`` also reads the buoy's horizontal displacement
+    (``PredictorConfig.directional``)."""
     x, z = TARGET_XZ
     leads = np.arange(0.0, HORIZON_S + 1e-9, 0.5)
     out = []
@@ -342,16 +353,17 @@ def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband",),
             for d in distances_m:
                 buoy = BuoySimulator(true, -d * math.cos(beta), -d * math.sin(beta),
                                      rate_hz=2.5, noise_std_m=0.01, seed=5)
-                t, eta = buoy.record(-window_s - 1.0, float(updates))
+                t, bx, by, eta = buoy.record_xyz(-window_s - 1.0, float(updates))
                 config = PredictorConfig(window_s=window_s, min_period_s=3.0,
                                          max_period_s=30.0, direction_rad=beta,
-                                         frequencies=fit, components=8)
+                                         frequencies=fit.split(",")[0], components=8,
+                                         directional=fit.endswith(", xyz"))
                 err = np.zeros(leads.size)
                 for i in range(updates):
                     keep = t <= i + 1e-9
                     p = predict_from_buoy(t[keep], eta[keep], (buoy.x_m, buoy.y_m),
                                           sea.depth_m, config, vehicle_xy=(x, 0.0),
-                                          t0_s=float(i))
+                                          t0_s=float(i), horizontal=(bx[keep], by[keep]))
                     kp = WaveField(p.sea).kinematics(x, z, i + leads)
                     err += (kp.vx - kt.vx[i]) ** 2 + (kp.vz - kt.vz[i]) ** 2
                 ref = np.mean(kt.vx ** 2 + kt.vz ** 2, axis=0)
@@ -362,14 +374,14 @@ def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband",),
     return out
 
 
-def format_buoy_skill(rows: Sequence[LeadSkill], updates: int = 30) -> str:
+def format_buoy_skill(rows: Sequence[LeadSkill], updates: int = 120) -> str:
     lead = rows[0].lead_s if rows else []
     marks = [i for i, t in enumerate(lead) if abs(t - round(t)) < 1e-9]
     lines = ["Buoy prediction at the station, open loop: particle velocity error by lead "
              f"({updates} updates, 1 s apart; RMS of predicted - true as % of the true RMS)",
-             f"{'sea':<22} {'fit':<12} {'buoy':>6}  " +
+             f"{'sea':<22} {'fit':<17} {'buoy':>6}  " +
              " ".join(f"{lead[i]:>4.0f} s" for i in marks)]
     for r in rows:
-        lines.append(f"{r.sea:<22} {r.fit:<12} {r.distance_m:>4.0f} m  " +
+        lines.append(f"{r.sea:<22} {r.fit:<17} {r.distance_m:>4.0f} m  " +
                      " ".join(f"{100 * r.relative[i]:>4.0f} %" for i in marks))
     return "\n".join(lines)

@@ -22,14 +22,16 @@ ends, dispersed). The penalised over-complete fit matches the record as well
 but has no period ``W``; it decays outside the window instead of repeating.
 Measured (``wave-mpc realism --lead``: CDIP 067's spectrum at random
 frequencies, no period, a buoy 100 m up-wave, 400 s window): particle velocity
-error at the vehicle 10 % now and 48 % 6 s ahead on the grid, 2 % and 8 %
+error at the vehicle 15 % now and 40 % 6 s ahead on the grid, 2 % and 8 %
 regularized.
 
 Each fitted component becomes a :class:`SeaState` component travelling in
 ``direction_rad`` (a heave-only buoy cannot measure it: the mean direction is
 given), referenced to ``t0`` and shifted so that its phase is right at the
 buoy; evaluated at any ``x`` on ``y = 0``, where the vehicle moves, the field
-is the prediction propagated with the finite-depth dispersion relation.
+is the prediction propagated with the finite-depth dispersion relation. With
+``directional`` the buoy's horizontal displacement is fitted too, and each
+frequency's direction and spreading come from the record (:func:`_directional`).
 
 Predictable zone (Wu 2004; Naaijen, Trulsen & Blondel-Couprie 2014): energy
 measured at the buoy during the window reaches a point ``D`` down-wave (along
@@ -87,6 +89,10 @@ class PredictorConfig:
     oversample: int = 2
     #: the ridge penalty, relative to the mean diagonal of the normal equations
     ridge: float = 1e-3
+    #: use the buoy's horizontal displacement too (a Spotter's x, y): each
+    #: frequency's direction and spreading from the record (``direction_rad`` is
+    #: then not used) and the prediction the conditional mean under that spreading
+    directional: bool = False
 
     def __post_init__(self) -> None:
         if not (self.window_s > 0 and math.isfinite(self.window_s)):
@@ -138,23 +144,37 @@ def predictable_zone(period_s: ArrayLike, depth_m: float, distance_m: float, win
 def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, float],
                       depth_m: float, config: PredictorConfig = PredictorConfig(), *,
                       vehicle_xy: tuple[float, float] = (0.0, 0.0),
-                      t0_s: float | None = None, g: float = G, trend: bool = False
+                      t0_s: float | None = None, g: float = G, trend: bool = False,
+                      horizontal: tuple[ArrayLike, ArrayLike] | None = None
                       ) -> Prediction:
     """Fit the window ending at ``t0_s`` (default: the last sample) of a buoy record
     (``t_s``, ``eta_m``: (N,) [s], [m]; NaN = a dropped sample) and propagate it.
 
-    ``vehicle_xy`` only sets the distance of the predictable zone; ``trend`` fits a
-    linear drift of the record with the waves (a record integrated from a
-    velocity: taken out beforehand it would leak into every component). Raises
-    :class:`InputError` when the window holds too few samples for its components.
+    ``vehicle_xy`` sets the distance of the predictable zone (and, directional,
+    where the prediction is made); ``trend`` fits a linear drift of the record with
+    the waves (a record integrated from a velocity: taken out beforehand it would
+    leak into every component). ``horizontal``: the buoy's x, y positions (N,) [m]
+    at the same times, needed by ``config.directional`` (see
+    :func:`_directional`); ``buoy_xy`` is then where it is moored (their mean).
+    Raises :class:`InputError` when the window holds too few samples for its
+    components.
     """
     t = np.asarray(t_s, dtype=float)
     eta = np.asarray(eta_m, dtype=float)
     if t.shape != eta.shape or t.ndim != 1:
         raise InputError("buoy times and elevations must be 1-D arrays of one length")
+    channels = [eta]
+    if config.directional:
+        if horizontal is None:
+            raise InputError("a directional prediction needs the buoy's horizontal "
+                             "displacement", field="directional")
+        channels += [np.asarray(h, dtype=float) for h in horizontal]
+        if any(c.shape != t.shape for c in channels):
+            raise InputError("buoy times, elevations and positions must be of one length")
     t0 = float(t[-1]) if t0_s is None else float(t0_s)
     W = config.window_s
-    keep = (t > t0 - W + 1e-9) & (t <= t0 + 1e-9) & np.isfinite(eta)  # (t0 - W, t0]
+    finite = np.all([np.isfinite(c) for c in channels], axis=0)
+    keep = (t > t0 - W + 1e-9) & (t <= t0 + 1e-9) & finite  # (t0 - W, t0]
     tw, yw = t[keep] - t0, eta[keep]
     q = config.oversample if config.frequencies == "regularized" else 1
     j = np.arange(max(1, math.ceil(q * W / config.max_period_s - 1e-9)),
@@ -167,25 +187,116 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
     if config.frequencies == "fitted":
         omega = _fitted_frequencies(tw, yw, omega, config, trend)
     ridge = config.ridge if config.frequencies == "regularized" else 0.0
-    coef, residual = _amplitudes(tw, yw, omega, reuse=config.frequencies != "fitted",
+    ys = np.stack([c[keep] for c in channels], axis=1)  # (N, channels)
+    coef, residual = _amplitudes(tw, ys, omega, reuse=config.frequencies != "fitted",
                                  trend=trend, ridge=ridge)
-    a, b = coef[: omega.size], coef[omega.size: 2 * omega.size]
-    amp = np.hypot(a, b)
-    # a cos(w s) + b sin(w s) = amp cos(-w s + phi_b) with phi_b = atan2(b, a)
-    phi_buoy = np.arctan2(b, a)
+    n = omega.size
+    # a cos(w s) + b sin(w s) = Re(C exp(-i w s)) with C = a + i b, s = t - t0
+    C = coef[:n] + 1j * coef[n: 2 * n]  # (n, channels)
     period = 2.0 * np.pi / omega
     k = solve_dispersion(omega, depth_m, g)
-    beta = config.direction_rad
-    along = buoy_xy[0] * math.cos(beta) + buoy_xy[1] * math.sin(beta)
-    # at the buoy theta = k*along - w (t - t0) + phi must equal -w (t - t0) + phi_buoy
-    phase = np.angle(np.exp(1j * (phi_buoy - k * along)))
-    sea = SeaState.from_components(period, 2.0 * amp, phase, np.full(omega.size, beta),
-                                   depth_m=depth_m, reference_time_s=t0,
-                                   name="predicted from the buoy")
+    residual_std = float(np.std(residual[:, 0]))
+    if config.directional:
+        sea, beta = _directional(omega, k, C, depth_m, buoy_xy, vehicle_xy, t0,
+                                 noise_var=4.0 * residual_std ** 2 / max(tw.size, 1))
+    else:
+        beta = config.direction_rad
+        along = buoy_xy[0] * math.cos(beta) + buoy_xy[1] * math.sin(beta)
+        # at the buoy theta = k*along - w (t - t0) + phi must equal -w (t - t0) + arg C
+        phase = np.angle(C[:, 0] * np.exp(-1j * k * along))
+        sea = SeaState.from_components(period, 2.0 * np.abs(C[:, 0]), phase,
+                                       np.full(n, beta), depth_m=depth_m,
+                                       reference_time_s=t0, name="predicted from the buoy")
     distance = (vehicle_xy[0] - buoy_xy[0]) * math.cos(beta) + \
         (vehicle_xy[1] - buoy_xy[1]) * math.sin(beta)
     zone = predictable_zone(period, depth_m, distance, W, t0, g)
-    return Prediction(sea, t0, zone, float(np.std(residual)), int(tw.size))
+    return Prediction(sea, t0, zone, residual_std, int(tw.size))
+
+
+#: Directions of the spreading each frequency's prior is sampled at, in its std
+#: (as :func:`spectra.short_crested` spreads a band), and their weights.
+_SPREAD_X = np.linspace(-2.5, 2.5, 15)
+_SPREAD_W = np.exp(-0.5 * _SPREAD_X ** 2) / np.sum(np.exp(-0.5 * _SPREAD_X ** 2))
+#: Half the band [Hz] over which a buoy's directional moments are averaged
+#: (NDBC reports them in bands of 0.005-0.02 Hz).
+MOMENT_HALF_BAND_HZ = 0.005
+#: The x, y fits' error relative to the signal: on a finite window they do not
+#: follow the heave's fit exactly (noise-free long-crested record: X / (i coth Z)
+#: within 4-6 % on the strongest bins), and taken as exact they would pass that
+#: on to the amplitudes (broadband sea, 200 m: 8-9 % velocity error, 5-6 % with this).
+HORIZONTAL_ERROR = 0.15
+
+
+def _directional(omega: FloatArray, k: FloatArray, C: FloatArray, depth_m: float,
+                 buoy_xy: tuple[float, float], vehicle_xy: tuple[float, float],
+                 t0: float, noise_var: float) -> tuple[SeaState, float]:
+    """The sea at the vehicle given a directional buoy's heave and horizontal
+    displacement, each (n,) complex amplitudes at ``omega`` (``C``: (n, 3)).
+
+    Per frequency the buoy gives three numbers, a short-crested sea has more: the
+    crests from each direction reach the vehicle with their own phase. So (i) the
+    directional moments a1, b1, a2, b2 (Longuet-Higgins et al. 1963; what a Spotter
+    or NDBC reports, averaged over a band of frequencies) give a mean direction
+    (from a1, b1) and a spreading (of a wrapped normal, from r1 and r2; cf. Kuik et
+    al. 1988), the prior; (ii) the prediction is the conditional mean of the
+    directional amplitudes given the three numbers under that prior (Gaussian
+    sea), propagated each along its direction: it shrinks what the buoy cannot tell
+    and is exact for a long-crested sea (r1 = 1). At the vehicle (on y = 0) the
+    result is one forward and one backward component per frequency, which give
+    its elevation and both particle velocities exactly there.
+    Returns the sea and the energy-weighted mean direction [rad].
+    """
+    coth = 1.0 / np.tanh(np.minimum(k * depth_m, 20.0))
+    Z, X, Y = C[:, 0], C[:, 1], C[:, 2]
+    # a surface particle's horizontal displacement: X = i coth(kd) sum cos(th) A, Y: sin
+    band = np.abs(omega[:, None] - omega[None, :]) <= 2.0 * np.pi * MOMENT_HALF_BAND_HZ + 1e-12
+    power = band @ np.abs(Z) ** 2
+    safe = np.maximum(power, 1e-300)
+    a1 = band @ (np.imag(np.conj(Z) * X) / coth) / safe
+    b1 = band @ (np.imag(np.conj(Z) * Y) / coth) / safe
+    a2 = band @ ((np.abs(X) ** 2 - np.abs(Y) ** 2) / coth ** 2) / safe
+    b2 = band @ (2.0 * np.real(X * np.conj(Y)) / coth ** 2) / safe
+    mean = np.arctan2(b1, a1)
+    # the spreading of a wrapped normal from r1 = exp(-s^2 / 2) and r2 = exp(-2 s^2);
+    # noise and the window's leakage bias both low, r1's spread four times as much:
+    # the smaller of the two
+    r1 = np.clip(np.hypot(a1, b1), 1e-6, 1.0)
+    r2 = np.clip(np.hypot(a2, b2), 1e-6, 1.0)
+    spread = np.minimum(np.sqrt(-2.0 * np.log(r1)), np.sqrt(-0.5 * np.log(r2)))
+    theta = mean[:, None] + spread[:, None] * _SPREAD_X[None, :]  # (n, J)
+    prior = (power / band.sum(axis=1))[:, None] * _SPREAD_W[None, :]  # E|A_j|^2
+    H = np.stack([np.ones_like(theta), 1j * coth[:, None] * np.cos(theta),
+                  1j * coth[:, None] * np.sin(theta)], axis=1)  # (n, 3, J)
+    Hh = np.conj(np.swapaxes(H, 1, 2))  # (n, J, 3)
+    G = H @ (prior[:, :, None] * Hh)
+    # + the fit's noise: at least 1e-9 of the signal (a long-crested prior is rank 1),
+    # and for x, y HORIZONTAL_ERROR of it (see there)
+    signal = np.real(np.trace(G, axis1=1, axis2=2)) / 3.0
+    floor = np.maximum(noise_var, 1e-9 * signal)
+    horiz = np.maximum(floor, HORIZONTAL_ERROR ** 2 * signal)
+    G = G + 1e-300 * np.eye(3)
+    G[:, 0, 0] += floor
+    G[:, 1, 1] += horiz
+    G[:, 2, 2] += horiz
+    gain = prior[:, :, None] * Hh @ np.linalg.inv(G)  # (n, J, 3)
+    A = np.einsum("njc,nc->nj", gain, C)  # each direction's amplitude at the buoy
+    rx, ry = vehicle_xy[0] - buoy_xy[0], vehicle_xy[1] - buoy_xy[1]
+    at_vehicle = A * np.exp(1j * k[:, None] * (np.cos(theta) * rx + np.sin(theta) * ry))
+    g_eta = at_vehicle.sum(axis=1)
+    g_u = (np.cos(theta) * at_vehicle).sum(axis=1)  # what vx sees of each direction
+    forward, backward = 0.5 * (g_eta + g_u), 0.5 * (g_eta - g_u)
+    xv = vehicle_xy[0]
+    period = np.concatenate([2.0 * np.pi / omega] * 2)
+    height = 2.0 * np.abs(np.concatenate([forward, backward]))
+    phase = np.angle(np.concatenate([forward * np.exp(-1j * k * xv),
+                                     backward * np.exp(1j * k * xv)]))
+    direction = np.concatenate([np.zeros(omega.size), np.full(omega.size, np.pi)])
+    sea = SeaState.from_components(period, height, phase, direction, depth_m=depth_m,
+                                   reference_time_s=t0,
+                                   name="predicted from a directional buoy")
+    e = np.abs(Z) ** 2
+    beta = float(math.atan2(np.sum(e * np.sin(mean)), np.sum(e * np.cos(mean))))
+    return sea, beta
 
 
 def _design(tw: FloatArray, omega: FloatArray, trend: bool = False) -> FloatArray:
@@ -216,9 +327,9 @@ def _grid_solver(tw_bytes: bytes, omega_bytes: bytes, trend: bool = False,
 
 def _amplitudes(tw: FloatArray, yw: FloatArray, omega: FloatArray, *, reuse: bool = False,
                 trend: bool = False, ridge: float = 0.0) -> tuple[FloatArray, FloatArray]:
-    """Least-squares [a (n), b (n), mean] of ``yw`` at ``omega`` (``ridge``: penalised,
-    see :func:`_grid_solver`), and the residual. ``reuse``: keep the solver for these
-    sample offsets and frequencies (a grid)."""
+    """Least-squares [a (n), b (n), mean] of ``yw`` ((N,) or (N, channels)) at ``omega``
+    (``ridge``: penalised, see :func:`_grid_solver`), and the residual. ``reuse``:
+    keep the solver for these sample offsets and frequencies (a grid)."""
     if reuse or ridge:  # offsets to the nanosecond: the same clock gives the same key
         A, pinv = _grid_solver(np.round(np.asarray(tw, float), 9).tobytes(),
                                np.ascontiguousarray(omega, float).tobytes(), trend, ridge)
@@ -261,32 +372,46 @@ def _fitted_frequencies(tw: FloatArray, yw: FloatArray, grid: FloatArray,
 
 
 class BuoyRecord:
-    """The buoy's heave record the fits use: samples in time order (a repeated or
-    older stamp, or a non-finite value, is not kept), trimmed to the window."""
+    """The buoy's record the fits use: heave and where it floats (x, y), samples in
+    time order (a repeated or older stamp, or a non-finite value, is not kept),
+    trimmed to the window."""
 
     def __init__(self, window_s: float) -> None:
         self.window_s = window_s
         self.t: list[float] = []
         self.heave: list[float] = []
+        self.x: list[float] = []
+        self.y: list[float] = []
 
-    def add(self, t_s: float, heave_m: float) -> bool:
+    def add(self, t_s: float, heave_m: float, x_m: float = 0.0, y_m: float = 0.0) -> bool:
         """Append one sample; False if it was not kept."""
-        if not (math.isfinite(t_s) and math.isfinite(heave_m)) or \
+        if not all(math.isfinite(v) for v in (t_s, heave_m, x_m, y_m)) or \
                 (self.t and t_s <= self.t[-1]):
             return False
         self.t.append(float(t_s))
         self.heave.append(float(heave_m))
+        self.x.append(float(x_m))
+        self.y.append(float(y_m))
         return True
 
-    def extend(self, t_s: ArrayLike, heave_m: ArrayLike) -> None:
-        for t, h in zip(np.asarray(t_s, float), np.asarray(heave_m, float), strict=True):
-            self.add(t, h)
+    def extend(self, t_s: ArrayLike, heave_m: ArrayLike, x_m: ArrayLike | None = None,
+               y_m: ArrayLike | None = None) -> None:
+        t = np.asarray(t_s, float)
+        x = np.zeros(t.size) if x_m is None else np.asarray(x_m, float)
+        y = np.zeros(t.size) if y_m is None else np.asarray(y_m, float)
+        for ti, h, xi, yi in zip(t, np.asarray(heave_m, float), x, y, strict=True):
+            self.add(ti, h, xi, yi)
+
+    @property
+    def moored_xy(self) -> tuple[float, float]:
+        """Where the buoy is moored: the mean of where it floated over the record."""
+        return float(np.mean(self.x)), float(np.mean(self.y))
 
     def trim(self, t0_s: float) -> None:
         """Forget what is older than the window ending at ``t0_s`` (one second kept spare)."""
         first = next((i for i, t in enumerate(self.t) if t > t0_s - self.window_s - 1.0),
                      len(self.t))
-        del self.t[:first], self.heave[:first]
+        del self.t[:first], self.heave[:first], self.x[:first], self.y[:first]
 
     def missing(self, t0_s: float) -> str:
         """'' when the record covers the window ending at ``t0_s`` (to two samples), else
@@ -319,10 +444,24 @@ class BuoySimulator:
 
     def record(self, t_start_s: float, t_end_s: float) -> tuple[FloatArray, FloatArray]:
         """(times (N,), heave (N,)) sampled in [t_start_s, t_end_s]."""
-        dt = 1.0 / self.rate_hz
-        t = t_start_s + dt * np.arange(math.floor((t_end_s - t_start_s) / dt + 1e-9) + 1)
+        t = self._times(t_start_s, t_end_s)
         eta = self.field.eta_xy(self.x_m, self.y_m, t)
         return t, eta + self.noise_std_m * self._rng.standard_normal(t.size)
+
+    def record_xyz(self, t_start_s: float, t_end_s: float
+                   ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(times, x, y, heave), each (N,): where the buoy floats (its mooring plus
+        the surface's horizontal displacement, :meth:`WaveField.surface_displacement_xy`)
+        and its heave, each with the noise; a directional buoy's record."""
+        t = self._times(t_start_s, t_end_s)
+        eta = self.field.eta_xy(self.x_m, self.y_m, t)
+        dx, dy = self.field.surface_displacement_xy(self.x_m, self.y_m, t)
+        noise = self.noise_std_m * self._rng.standard_normal((3, t.size))
+        return t, self.x_m + dx + noise[0], self.y_m + dy + noise[1], eta + noise[2]
+
+    def _times(self, t_start_s: float, t_end_s: float) -> FloatArray:
+        dt = 1.0 / self.rate_hz
+        return t_start_s + dt * np.arange(math.floor((t_end_s - t_start_s) / dt + 1e-9) + 1)
 
 
 @dataclass
@@ -343,7 +482,7 @@ class BuoyForecaster:
 
     def __post_init__(self) -> None:
         self.record = BuoyRecord(self.config.window_s)
-        self.record.extend(*self.buoy.record(-self.config.window_s, 0.0))
+        self._extend(-self.config.window_s, 0.0)
         self._last: Prediction | None = None
         self.predictions: list[Prediction] = []
 
@@ -353,12 +492,20 @@ class BuoyForecaster:
             t0 = math.floor(t_s / self.update_period_s + 1e-9) * self.update_period_s
             rec = self.record
             if t0 > rec.t[-1] + 1e-9:
-                rec.extend(*self.buoy.record(rec.t[-1], t0))  # its first sample is rec's last
+                self._extend(rec.t[-1], t0)  # its first sample is rec's last
             rec.trim(t0)
             self._last = predict_from_buoy(rec.t, rec.heave, (self.buoy.x_m, self.buoy.y_m),
                                            self.depth_m, self.config,
                                            vehicle_xy=self.vehicle_xy, t0_s=t0,
-                                           g=self.buoy.field.g)
+                                           g=self.buoy.field.g,
+                                           horizontal=(rec.x, rec.y))
             self.predictions.append(self._last)
         assert self._last is not None
         return self._last.sea
+
+    def _extend(self, t_start_s: float, t_end_s: float) -> None:
+        if self.config.directional:
+            t, x, y, heave = self.buoy.record_xyz(t_start_s, t_end_s)
+            self.record.extend(t, heave, x, y)
+        else:
+            self.record.extend(*self.buoy.record(t_start_s, t_end_s))

@@ -281,6 +281,18 @@ class WaveField:
             self.phase
         return np.sum(self.amplitude * np.cos(th), axis=-1)
 
+    def surface_displacement_xy(self, x: ArrayLike, y: ArrayLike, t: ArrayLike
+                                ) -> tuple[FloatArray, FloatArray]:
+        """Horizontal displacement (x, y) [m] of the surface particle at rest at (x, y):
+        the time integral of the surface velocity a w coth(kd) cos(theta) along each
+        component's direction, -a coth(kd) sin(theta) (what a Spotter's x, y report)."""
+        x, y, t = (np.asarray(a, dtype=float)[..., None] for a in (x, y, t))
+        sin_dir = np.sin(self.sea.direction_rad)
+        th = self.kx * x + self.k * sin_dir * y - self.omega * t + self.phase
+        # coth(kd), finite in deep water
+        xi = -self.amplitude * (1.0 + self.e2d) / self.den * np.sin(th)
+        return np.sum(xi * self.cos_dir, axis=-1), np.sum(xi * sin_dir, axis=-1)
+
     def kinematics(self, x: ArrayLike, z: ArrayLike, t: ArrayLike,
                    convective: bool = False) -> Kinematics:
         """Particle velocity and acceleration at points (x, z, t); arrays broadcast.

@@ -2,26 +2,28 @@
 
 Follows the true sea (``wave/spectrum/truth``: the buoy and the plant are the
 only readers of the truth) at ``(x_m, y_m)`` and reports, every 1/``rate_hz``
-s of sim time, ``geometry_msgs/PointStamped`` on ``buoy/displacement``: its
-horizontal position (x, y, world frame) and its heave z [m, up] with white
-noise ``noise_std_m`` (seeded). Samples go out as the clock reaches them, each
-stamped with its own time; at the first tick it also sends the record of the
-``history_s`` before it (the buoy was deployed before the run; times before 0
-are not sent: start the plant at ``start_time_s`` >= ``history_s`` for a full
-window).
+s of sim time, ``geometry_msgs/PointStamped`` on ``buoy/displacement``: where
+it floats (x, y, world frame: its mooring plus, ``horizontal: true``, the
+surface's horizontal displacement, as a Spotter reports it) and its heave z
+[m, up], each with white noise ``noise_std_m`` (seeded). Samples go out as the
+clock reaches them, each stamped with its own time; at the first tick it also
+sends the record of the ``history_s`` before it (the buoy was deployed before
+the run; times before 0 are not sent: start the plant at ``start_time_s`` >=
+``history_s`` for a full window).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
 from ..core.predictor import BuoySimulator
 from ..core.waves import WaveField
 from . import interfaces as itf
-from .params import declare_float, declare_int
+from .params import declare_bool, declare_float, declare_int
 from .runtime import StackNode, main_for
 
 
@@ -33,10 +35,13 @@ class BuoyNode(StackNode):
         self.rate = declare_float(self, "rate_hz", 2.5, 0.1, 100.0,
                                   "sampling rate [Hz] (a Spotter: 2.5)")
         self.noise = declare_float(self, "noise_std_m", 0.01, 0.0, 10.0,
-                                   "std of the heave noise [m]")
+                                   "std of the noise on heave (and x, y) [m]")
         self.seed = declare_int(self, "seed", 0, 0, 2**31 - 1, "seed of the noise")
         self.history = declare_float(self, "history_s", 400.0, 0.0, 1e5,
                                      "record sent at the first tick [s]")
+        self.horizontal = declare_bool(self, "horizontal", True,
+                                       "report the horizontal displacement too (a "
+                                       "Spotter's x, y); false: the mooring only")
         self.sim: BuoySimulator | None = None
         self.sent_until: float | None = None
         self.sent = 0
@@ -65,9 +70,13 @@ class BuoyNode(StackNode):
             self.sent_until = first - dt
         if now < self.sent_until + dt - 1e-9:
             return
-        t, heave = self.sim.record(self.sent_until + dt, now)
-        for ti, hi in zip(t, heave, strict=True):
-            self.pub.publish(itf.buoy_to_msg(float(ti), self.x, self.y, float(hi)))
+        if self.horizontal:
+            t, x, y, heave = self.sim.record_xyz(self.sent_until + dt, now)
+        else:
+            t, heave = self.sim.record(self.sent_until + dt, now)
+            x, y = np.full(t.size, self.x), np.full(t.size, self.y)
+        for ti, xi, yi, hi in zip(t, x, y, heave, strict=True):
+            self.pub.publish(itf.buoy_to_msg(float(ti), float(xi), float(yi), float(hi)))
         self.sent += t.size
         self.sent_until = float(t[-1])
 

@@ -1,8 +1,9 @@
 """wave_predictor_node: the sea at the vehicle, predicted from a buoy up-wave
 (``source: buoy``) or from the vehicle's own sensing (``source: own``).
 
-Keeps the last ``window_s`` of ``buoy/displacement`` (each message: the buoy's
-position x, y and its heave z, stamped) and every ``update_period_s`` of sim
+Keeps the last ``window_s`` of ``buoy/displacement`` (each message: where the
+buoy floats, x, y, and its heave z, stamped; it is moored at the record's mean
+x, y) and every ``update_period_s`` of sim
 time fits and propagates it (:func:`core.predictor.predict_from_buoy`; only
 once the record covers the whole window: a fit of part of it extrapolates), then
 publishes the result on ``wave/spectrum`` (latched), in the layout the
@@ -45,7 +46,7 @@ from ..core.predictor import (
     predict_from_buoy,
 )
 from . import interfaces as itf
-from .params import declare_choice, declare_float, declare_int
+from .params import declare_bool, declare_choice, declare_float, declare_int
 from .runtime import StackNode, main_for
 
 
@@ -71,7 +72,11 @@ class WavePredictorNode(StackNode):
                                    "regularized: grid steps per DFT step of the window"),
             ridge=declare_float(self, "ridge", 1e-3, 1e-9, 0.5,
                                 "regularized: penalty, relative to the normal "
-                                "equations' mean diagonal"))
+                                "equations' mean diagonal"),
+            directional=declare_bool(self, "directional", False,
+                                     "use the buoy's horizontal displacement too: each "
+                                     "frequency's direction and spreading from the "
+                                     "record (direction_rad then unused)"))
         self.depth = declare_float(self, "depth_m", 50.0, 0.1, 11_000.0, "water depth [m]")
         self.period = declare_float(self, "update_period_s", 1.0, 0.01, 3600.0,
                                     "sim time between fits [s]")
@@ -85,7 +90,6 @@ class WavePredictorNode(StackNode):
         self.own = OwnSensingForecaster(self.depth, self.vehicle, self.config, method) \
             if self.source == "own" else None
         self.record = BuoyRecord(self.config.window_s)
-        self.buoy_xy: tuple[float, float] | None = None
         self.next_t: float | None = None
         self.last: Prediction | None = None
         self.pending: float | None = None  # an update time not fitted yet
@@ -109,10 +113,8 @@ class WavePredictorNode(StackNode):
 
     def _on_buoy(self, msg: itf.PointStamped) -> None:
         t = itf.time_to_seconds(msg.header.stamp)
-        if not (math.isfinite(msg.point.x) and math.isfinite(msg.point.y)):
-            return  # a flagged sample: the fit goes around it
-        if self.record.add(t, msg.point.z):
-            self.buoy_xy = (msg.point.x, msg.point.y)
+        # a flagged (non-finite) sample is not kept: the fit goes around it
+        self.record.add(t, msg.point.z, msg.point.x, msg.point.y)
 
     def _on_sensor(self, kind: str, msg: object) -> None:
         assert self.own is not None
@@ -139,7 +141,7 @@ class WavePredictorNode(StackNode):
         if self.own is not None:
             self._try_own()
             return
-        if self.pending is None or self.buoy_xy is None:
+        if self.pending is None:
             return
         t0 = self.pending
         self.record.trim(t0)
@@ -150,8 +152,10 @@ class WavePredictorNode(StackNode):
             return
         start = time.perf_counter()
         try:
-            pred = predict_from_buoy(self.record.t, self.record.heave, self.buoy_xy, self.depth,
-                                     self.config, vehicle_xy=self.vehicle, t0_s=t0)
+            rec = self.record
+            pred = predict_from_buoy(rec.t, rec.heave, rec.moored_xy, self.depth, self.config,
+                                     vehicle_xy=self.vehicle, t0_s=t0,
+                                     horizontal=(rec.x, rec.y))
         except InputError as exc:
             self.get_logger().info(f"no prediction yet: {exc}", throttle_duration_sec=10.0)
             return
