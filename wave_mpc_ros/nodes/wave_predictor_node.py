@@ -153,6 +153,12 @@ class WavePredictorNode(StackNode):
         start = time.perf_counter()
         try:
             rec = self.record
+            if self.config.directional and max(rec.x) == min(rec.x) and \
+                    max(rec.y) == min(rec.y):
+                self.get_logger().warning(
+                    "directional, but the buoy reports no horizontal displacement (its "
+                    "x, y never move: buoy_node horizontal: false?); the fit takes it as "
+                    "a sea without direction", throttle_duration_sec=30.0)
             pred = predict_from_buoy(rec.t, rec.heave, rec.moored_xy, self.depth, self.config,
                                      vehicle_xy=self.vehicle, t0_s=t0,
                                      horizontal=(rec.x, rec.y))
