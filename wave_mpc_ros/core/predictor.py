@@ -258,8 +258,8 @@ def _directional(omega: FloatArray, k: FloatArray, C: FloatArray, depth_m: float
     b2 = band @ (2.0 * np.real(X * np.conj(Y)) / coth ** 2) / safe
     mean = np.arctan2(b1, a1)
     # the spreading of a wrapped normal from r1 = exp(-s^2 / 2) and r2 = exp(-2 s^2);
-    # noise and the window's leakage bias both low, r1's spread four times as much:
-    # the smaller of the two
+    # noise and the window's leakage bias both low, and a bias d in r1 puts 2d in
+    # s^2, in r2 d/2: the smaller of the two spreads
     r1 = np.clip(np.hypot(a1, b1), 1e-6, 1.0)
     r2 = np.clip(np.hypot(a2, b2), 1e-6, 1.0)
     spread = np.minimum(np.sqrt(-2.0 * np.log(r1)), np.sqrt(-0.5 * np.log(r2)))
