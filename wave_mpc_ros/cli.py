@@ -515,9 +515,9 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.lead:
         from .realism import buoy_skill, format_buoy_skill
 
-        fits = [args.fit] if args.fit else ["grid", "regularized", "regularized, xyz"]
+        only = {"fits": [args.fit]} if args.fit else {}  # else buoy_skill's comparison
         rows = buoy_skill(data, [s for s in args.seas if s != "table2"] or ["broadband"],
-                          fits, window_s=args.window,
+                          window_s=args.window, **only,
                           on_done=lambda name: None if args.quiet
                           else print(f"lead: {name} done", file=sys.stderr))
         print(format_buoy_skill(rows))

@@ -117,6 +117,22 @@ def truth_sea(name: str, data_dir: Path) -> SeaState:
     return sea
 
 
+def study_buoy(field: WaveField, distance_m: float, beta_rad: float) -> BuoySimulator:
+    """The study's Spotter ``distance_m`` up-wave along ``beta_rad``: 2.5 Hz, 1 cm of
+    noise, seeded."""
+    return BuoySimulator(field, -distance_m * math.cos(beta_rad),
+                         -distance_m * math.sin(beta_rad), rate_hz=2.5, noise_std_m=0.01,
+                         seed=5)
+
+
+def buoy_config(window_s: float, beta_rad: float, frequencies: str, components: int,
+                directional: bool) -> PredictorConfig:
+    """The study's buoy predictor: periods 3-30 s over ``window_s``."""
+    return PredictorConfig(window_s=window_s, min_period_s=3.0, max_period_s=30.0,
+                           direction_rad=beta_rad, frequencies=frequencies,
+                           components=components, directional=directional)
+
+
 def mean_direction(sea: SeaState) -> float:
     """Energy-weighted mean direction [rad] (where the waves travel to)."""
     w = sea.height_m ** 2
@@ -182,12 +198,9 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
     elif information.startswith("buoy"):
         d = float(information.split()[1])
         beta = mean_direction(sea)
-        buoy = BuoySimulator(true_field, -d * math.cos(beta), -d * math.sin(beta),
-                             rate_hz=2.5, noise_std_m=0.01, seed=5)
-        config = PredictorConfig(window_s=window_s, min_period_s=3.0, max_period_s=30.0,
-                                 direction_rad=beta, frequencies=fit or spec.frequencies,
-                                 components=max(1, spec.components),
-                                 directional=spec.directional and not heave_only)
+        buoy = study_buoy(true_field, d, beta)
+        config = buoy_config(window_s, beta, fit or spec.frequencies,
+                             max(1, spec.components), spec.directional and not heave_only)
         forecaster = BuoyForecaster(buoy, sea.depth_m, config, vehicle_xy=(TARGET_XZ[0], 0.0))
         told = forecaster(0.0)
         forecast = forecaster
@@ -351,13 +364,10 @@ def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband", "short-creste
         kt = true.kinematics(x, z, np.arange(updates)[:, None] + leads[None, :])
         for fit in fits:
             for d in distances_m:
-                buoy = BuoySimulator(true, -d * math.cos(beta), -d * math.sin(beta),
-                                     rate_hz=2.5, noise_std_m=0.01, seed=5)
+                buoy = study_buoy(true, d, beta)
                 t, bx, by, eta = buoy.record_xyz(-window_s - 1.0, float(updates))
-                config = PredictorConfig(window_s=window_s, min_period_s=3.0,
-                                         max_period_s=30.0, direction_rad=beta,
-                                         frequencies=fit.split(",")[0], components=8,
-                                         directional=fit.endswith(", xyz"))
+                config = buoy_config(window_s, beta, fit.split(",")[0], 8,
+                                     fit.endswith(", xyz"))
                 err = np.zeros(leads.size)
                 for i in range(updates):
                     keep = t <= i + 1e-9

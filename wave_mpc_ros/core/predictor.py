@@ -52,6 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .constants import G
 from .errors import InputError
+from .spectra import normal_spreading
 from .waves import SeaState, WaveField, solve_dispersion
 
 FloatArray = NDArray[np.float64]
@@ -215,8 +216,7 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
 
 #: Directions of the spreading each frequency's prior is sampled at, in its std
 #: (as :func:`spectra.short_crested` spreads a band), and their weights.
-_SPREAD_X = np.linspace(-2.5, 2.5, 15)
-_SPREAD_W = np.exp(-0.5 * _SPREAD_X ** 2) / np.sum(np.exp(-0.5 * _SPREAD_X ** 2))
+_SPREAD_X, _SPREAD_W = normal_spreading(15)
 #: Half the band [Hz] over which a buoy's directional moments are averaged
 #: (NDBC reports them in bands of 0.005-0.02 Hz).
 MOMENT_HALF_BAND_HZ = 0.005

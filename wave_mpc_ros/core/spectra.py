@@ -78,6 +78,14 @@ def jonswap_sea(hs_m: float, tp_s: float, *, gamma: float = 3.3, depth_m: float,
                                  f"(seed {seed})")
 
 
+def normal_spreading(n_directions: int) -> tuple[FloatArray, FloatArray]:
+    """Where a normal spreading is sampled, in its std (``n_directions`` points over
+    +-2.5), and each point's share of the energy (summing to 1)."""
+    x = np.linspace(-2.5, 2.5, n_directions) if n_directions > 1 else np.zeros(1)
+    w = np.exp(-0.5 * x**2)
+    return x, w / w.sum()
+
+
 def short_crested(sea: SeaState, spread_rad: ArrayLike, *, n_directions: int = 9,
                   seed: int = 0) -> SeaState:
     """A short-crested version of ``sea``: each component split into ``n_directions``
@@ -92,9 +100,7 @@ def short_crested(sea: SeaState, spread_rad: ArrayLike, *, n_directions: int = 9
         raise InputError("directional spreading must be finite and >= 0", field="spread_rad")
     if n_directions < 1:
         raise InputError("n_directions must be >= 1", field="n_directions")
-    x = np.linspace(-2.5, 2.5, n_directions) if n_directions > 1 else np.zeros(1)
-    w = np.exp(-0.5 * x**2)
-    w /= w.sum()
+    x, w = normal_spreading(n_directions)
     rng = np.random.default_rng(seed)
     period, height, phase, direction = [], [], [], []
     for i in range(sea.n_components):
