@@ -319,6 +319,33 @@ def test_killing_the_recorder_loses_at_most_the_open_chunk(procs, tmp_path):
     assert np.all(np.diff(stamps) < 0.25)  # what was kept has no holes
 
 
+def test_a_child_that_does_not_stop_is_asked_where_it_hangs_then_killed(tmp_path):
+    from wave_mpc_ros.bringup import Child, stop_children
+
+    # a process that ignores SIGINT, as a node stuck in a call would (and answers for its
+    # stacks as every node does)
+    code = ("import faulthandler, signal, time, sys; signal.signal(signal.SIGINT, "
+            "signal.SIG_IGN); faulthandler.register(signal.SIGUSR1, all_threads=True); "
+            "print('ready', flush=True)\ndef stuck():\n    time.sleep(600)\nstuck()")
+    log = tmp_path / "stuck.log"
+    with open(log, "wb") as fh:
+        proc = subprocess.Popen([sys.executable, "-c", code], stdout=fh, stderr=subprocess.STDOUT)
+    well = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"])
+    try:
+        assert wait_until(lambda: "ready" in log.read_text(), 60)
+        children = [Child("stuck_node", proc, log), Child("fine_node", well, tmp_path / "x")]
+        stop_children(children, timeout_s=1.0)
+        assert proc.returncode == -signal.SIGKILL and children[0].killed
+        assert well.returncode == -signal.SIGINT and not children[1].killed
+        text = log.read_text()
+        assert "most recent call first" in text and "in stuck" in text, text
+    finally:
+        for p in (proc, well):
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+
 def test_sigterm_to_the_bringup_stops_every_child_and_finalises_the_bag(tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", "pd", "--mode",

@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 from conftest import Procs, log_text, wait_until
 
+from wave_mpc_ros.registry import STACKS_SIGNAL
+
 rclpy = pytest.importorskip("rclpy")
 
 from rcl_interfaces.msg import Parameter as ParameterMsg  # noqa: E402
@@ -78,6 +80,11 @@ def test_node_advertises_documented_topics_and_stops_on_sigint(procs: Procs, pro
     assert wait_until(lambda: pubs.items() <= _graph(probe, node, "pub").items(), 20), \
         f"{name} publishers: {_graph(probe, node, 'pub')}\n{log_text(proc)}"
     assert subs.items() <= _graph(probe, node, "sub").items()
+    # asked where it is (what the bringup asks before killing a node that does not stop),
+    # it writes its threads' stacks to its log and runs on
+    proc.send_signal(STACKS_SIGNAL)
+    assert wait_until(lambda: "most recent call first" in log_text(proc), 20), log_text(proc)
+    assert proc.poll() is None
     assert Procs.stop(proc) == 0, log_text(proc)
     assert "Traceback" not in log_text(proc)
 

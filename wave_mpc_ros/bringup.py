@@ -29,7 +29,7 @@ from .core.errors import InputError
 from .core.metrics import Metrics, compute_metrics, format_table
 from .entry import blas_environment
 from .progress import ProgressBar
-from .registry import NODES
+from .registry import NODES, STACKS_SIGNAL
 from .stack import ESTIMATOR, SCENARIOS, StackPlan, scenario_params  # noqa: F401 - re-exported
 
 NODE_MODULES = {name: module for name, (module, _, _) in NODES.items()}
@@ -44,6 +44,8 @@ class Child:
     proc: subprocess.Popen
     log: Path
     peak_rss_mb: float = float("nan")
+    #: Killed for not stopping within STOP_TIMEOUT_S of SIGINT.
+    killed: bool = False
 
 
 @dataclass
@@ -81,6 +83,30 @@ def _tail(path: Path, lines: int = 5) -> str:
         return "\n".join(path.read_text(errors="replace").strip().splitlines()[-lines:])
     except OSError:
         return ""
+
+
+def stop_children(children: list[Child], timeout_s: float = STOP_TIMEOUT_S) -> None:
+    """SIGINT to each running child; one not gone within ``timeout_s`` is asked for its
+    threads' stacks (into its log), then killed (``Child.killed``)."""
+    for c in children:
+        if c.proc.poll() is None:
+            c.peak_rss_mb = _peak_rss_mb(c.proc.pid)
+            c.proc.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout_s
+    stuck = []
+    for c in children:
+        try:
+            c.proc.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            stuck.append(c)
+    for c in stuck:  # where it hangs goes to its log before the kill
+        c.proc.send_signal(STACKS_SIGNAL)
+    if stuck:
+        time.sleep(1.0)
+    for c in stuck:
+        c.killed = c.proc.poll() is None
+        c.proc.kill()
+        c.proc.wait()
 
 
 class Bringup:
@@ -134,19 +160,6 @@ class Bringup:
 
     def _failed(self) -> Child | None:
         return next((c for c in self.children if c.proc.poll() not in (None, 0)), None)
-
-    def _stop(self, children: list[Child]) -> None:
-        for c in children:
-            if c.proc.poll() is None:
-                c.peak_rss_mb = _peak_rss_mb(c.proc.pid)
-                c.proc.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + STOP_TIMEOUT_S
-        for c in children:
-            try:
-                c.proc.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                c.proc.kill()
-                c.proc.wait()
 
     def _on_signal(self, signum: int, _frame: object) -> None:
         self.interrupted = True
@@ -202,8 +215,8 @@ class Bringup:
                         print(f"starting ({time.monotonic() - started:.0f} s): {waiting}",
                               file=sys.stderr, flush=True)
             time.sleep(0.5)  # let the recorder take the plant's last messages
-            self._stop([plant, *others])
-            self._stop([recorder])
+            stop_children([plant, *others])
+            stop_children([recorder])
         finally:
             for s, handler in old.items():
                 signal.signal(s, handler)
@@ -221,9 +234,14 @@ class Bringup:
             rss["plant_node"] = float(stats["peak_rss_mb"])
         failed = {n: c for n, c in codes.items() if c not in (0, None)}
         if failed and not self.interrupted:
-            name = next(iter(failed))
-            child = next(c for c in self.children if c.name == name)
+            by_name = {c.name: c for c in self.children}
+            # the one that failed by itself, before any the stop had to kill
+            name = min(failed, key=lambda n: by_name[n].killed)
+            child = by_name[name]
             line = _tail(child.log, 1)
+            if child.killed:  # its log ends with its threads' stacks
+                line = (f"it did not stop within {STOP_TIMEOUT_S:g} s of SIGINT and was killed; "
+                        f"where it was:\n{_tail(child.log, 16)}\n")
             if not self._recorded_any():  # the run never started: no empty bag left behind
                 shutil.rmtree(self.bag, ignore_errors=True)
                 raise InputError(f"{name} exited with code {failed[name]}: {line} "

@@ -4,6 +4,12 @@ Standard library only: ``setup.py`` reads it (``runpy``) to declare the console
 scripts, without importing the package or its dependencies.
 """
 
+import signal
+
+#: Asks a node process to write every thread's Python stack to its stderr (its log):
+#: the bringup sends it before killing a node that does not stop.
+STACKS_SIGNAL = signal.SIGUSR1
+
 #: node executable -> (module whose ``main`` runs it, module of its Node class, class)
 NODES: dict[str, tuple[str, str, str]] = {
     "wave_spectrum_node": ("wave_mpc_ros.nodes.wave_spectrum_node",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import faulthandler
 import math
 import os
 import signal
@@ -27,6 +28,7 @@ from rclpy.task import Future
 from ..core.errors import InputError
 from ..core.paths import config_path
 from ..core.waves import SeaState
+from ..registry import STACKS_SIGNAL
 from .params import ParameterError
 
 STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
@@ -86,10 +88,9 @@ class Newcomers:
 class StackNode(Node):
     """A node of the stack: ``close()`` runs on every exit path; ``done`` ends the spin.
 
-    A class with ``drains_on_stop = True`` (the recorder) takes SIGINT/SIGTERM
-    itself: it then keeps spinning until nothing more arrives (``activity()``
-    stops changing), so what publishers had delivered before the stop is still
-    handled, and only then closes.
+    A class with ``drains_on_stop = True`` (the recorder), on SIGINT/SIGTERM, keeps
+    spinning until nothing more arrives (``activity()`` stops changing), so what
+    publishers had delivered before the stop is still handled, and only then closes.
     """
 
     drains_on_stop = False
@@ -167,17 +168,26 @@ def resolve_file(value: str, subdir: str = "") -> Path:
 
 
 def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None) -> int:
-    """Run one node in this process until SIGINT/SIGTERM or ``node.finish()``; exit code."""
+    """Run one node in this process until SIGINT/SIGTERM or ``node.finish()``; exit code.
+
+    A stop signal during start-up interrupts it (not a draining node's: see
+    ``drains_on_stop``); once the node spins, the first stop signal ends the spin
+    between callbacks (then ``close()``), a second one interrupts whatever runs.
+    rclpy's own signal handling is off: it shuts the context down from its signal
+    thread while a callback may run, the suspect of a stop that hung once in CI (not
+    reproduced here); this way the shutdown runs on the main thread, in order.
+    """
     prog = Path(sys.argv[0]).stem  # 'plant_node' for the console script and for -m
-    drains = bool(getattr(factory, "drains_on_stop", False))
+    # A supervisor about to kill us for not stopping asks first where we are stuck.
+    faulthandler.register(STACKS_SIGNAL, all_threads=True)
     stop = threading.Event()
-    if drains:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: stop.set())
+    drains = bool(getattr(factory, "drains_on_stop", False))
+    # A first signal does not interrupt a node that drains (the recorder): stopped while
+    # starting, it still starts, drains and closes (its bag is written).
+    _on_stop_signals(stop if drains else None)
     try:
         rclpy.init(args=list(args) if args is not None else None,
-                   signal_handler_options=SignalHandlerOptions.NO if drains
-                   else SignalHandlerOptions.ALL)
+                   signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
@@ -186,10 +196,8 @@ def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None
         # Created inside the try: a SIGINT during start-up still shuts down cleanly.
         node = factory()
         node.check_overrides()
-        if drains:
-            _spin_then_drain(node, stop)
-        else:
-            rclpy.spin_until_future_complete(node, node.done)
+        _on_stop_signals(stop)
+        _spin(node, stop, drain=drains)
     except STARTUP_ERRORS as exc:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
@@ -203,19 +211,34 @@ def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None
     return node.exit_code if node is not None else 0  # stopped during start-up: a clean stop
 
 
-def _spin_then_drain(node: StackNode, stop: threading.Event, quiet_s: float = 0.5,
-                     limit_s: float = 10.0) -> None:
-    """Spin until ``node.done`` or a stop signal; then until ``quiet_s`` pass with no
-    message handled (at most ``limit_s``)."""
+def _on_stop_signals(stop: threading.Event | None) -> None:
+    """SIGINT/SIGTERM set ``stop`` (a second one, or any with None, raises KeyboardInterrupt)."""
+
+    def handler(signum: int, _frame: object) -> None:
+        if stop is None or stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, handler)
+
+
+def _spin(node: StackNode, stop: threading.Event, drain: bool, quiet_s: float = 0.5,
+          limit_s: float = 10.0) -> None:
+    """Spin until ``node.done`` or ``stop``; with ``drain``, then until ``quiet_s`` pass with
+    no message handled (at most ``limit_s``). Every wait is short so that a stop signal's
+    Python handler runs (it cannot while rcl waits)."""
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     while not stop.is_set() and not node.done.done():
         executor.spin_once(timeout_sec=0.1)
-    last, quiet_since, deadline = node.activity(), time.monotonic(), time.monotonic() + limit_s
-    while time.monotonic() - quiet_since < quiet_s and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-        if node.activity() != last:
-            last, quiet_since = node.activity(), time.monotonic()
+    if drain:
+        last, quiet_since = node.activity(), time.monotonic()
+        deadline = time.monotonic() + limit_s
+        while time.monotonic() - quiet_since < quiet_s and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+            if node.activity() != last:
+                last, quiet_since = node.activity(), time.monotonic()
     executor.remove_node(node)
 
 
