@@ -44,9 +44,12 @@ def test_a_capped_run_is_marked_and_keeps_its_partial_metrics():
 
 
 def test_sweep_table_has_both_controllers_and_the_paper_numbers():
-    rows = horizon_sweep([0.4, 0.8], workers=2, budget_s=20.0)  # caps the paper MPC only
+    # the paper's MPC capped (100-230 s a run uncapped); ours not: its few seconds a run
+    # must not meet a budget however loaded the machine is
+    paper = horizon_sweep([0.4, 0.8], controllers=("mpc-paper",), workers=2, budget_s=5.0)
+    rows = paper + horizon_sweep([0.4, 0.8], controllers=("mpc",), workers=2)
     assert [(r.controller, r.horizon_s) for r in rows] == [
-        ("mpc-paper", 0.4), ("mpc", 0.4), ("mpc-paper", 0.8), ("mpc", 0.8)]
+        ("mpc-paper", 0.4), ("mpc-paper", 0.8), ("mpc", 0.4), ("mpc", 0.8)]
     text = format_sweep(rows, [0.4, 0.8])
     lines = {line[:40].strip(): line[40:].split() for line in text.splitlines()}
     # the table shows our computed numbers in their cells, the paper's beside them
@@ -55,9 +58,8 @@ def test_sweep_table_has_both_controllers_and_the_paper_numbers():
     assert lines["our MPC: paper metric, m"] == [f"{r.metrics.paper_metric_m:.3g}"
                                                  for r in ours]
     assert len(lines["paper's MPC: compute ms/step"]) == 2
-    fast = [r for r in rows if r.controller == "mpc"]
-    assert all(not r.capped for r in fast)
-    assert all(r.capped for r in rows if r.controller == "mpc-paper")  # ~100-230 s each
+    assert not any(r.capped for r in ours)
+    assert all(r.capped for r in paper)
 
 
 def _captured_figure(monkeypatch):
