@@ -5,11 +5,19 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from wave_mpc_ros.core.paper import table2_sea
-from wave_mpc_ros.core.waves import SeaState
+from wave_mpc_ros.entry import blas_environment
+
+# One BLAS thread, as every entry point of the package runs (before numpy loads): on a
+# busy 2-core machine a second one only spins against the load (measured: a 42 s test
+# took 114 s beside two CPU hogs with one thread, 189 s with two).
+blas_environment()
+
+import numpy as np  # noqa: E402 - after the BLAS environment
+
+from wave_mpc_ros.core.paper import table2_sea  # noqa: E402
+from wave_mpc_ros.core.waves import SeaState  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 FIXTURES = REPO / "test" / "fixtures"
