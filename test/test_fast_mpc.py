@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import minimize
+from scipy.optimize import least_squares, minimize
 
 from wave_mpc_ros.core.bound import clairvoyant_bound
 from wave_mpc_ros.core.controllers import PDController
@@ -195,18 +195,26 @@ def test_converged_means_first_order_optimal_on_a_long_cold_window(table2):
 
 @pytest.mark.slow
 def test_long_cold_window_matches_an_independent_optimiser(table2):
-    """40 s from u = 0: Gauss-Newton against L-BFGS-B (a different method)."""
+    """40 s from u = 0: Gauss-Newton with our exact sensitivities against scipy's
+    trust-region reflective least squares on finite-difference Jacobians (a different
+    method on derivatives of its own); L-BFGS-B needed 13 000 iterations here and still
+    stopped 1e-5 short."""
     ocp = OCP(pack_field(WaveField(table2)), pack_vehicle(TABLE_I), dt_s=0.2, substeps=4,
               target=np.array([0.0, -15.0]), input_weight=1e-4)
     s0, n = np.array([0.0, -15.0, 0.0, 0.0]), 200
     _, info = ocp.solve(0.0, s0, np.zeros((n, 2)), max_iterations=200, rtol=1e-12)
     assert info.converged
-    ref = minimize(lambda v: ocp.cost(0.0, s0, v.reshape(n, 2)), np.zeros(2 * n),
-                   jac=lambda v: ocp.gradient(0.0, s0, v.reshape(n, 2)).ravel(),
-                   bounds=[(-1, 1)] * (2 * n), method="L-BFGS-B",
-                   options={"ftol": 1e-15, "gtol": 1e-10, "maxiter": 20_000})
-    assert info.cost <= ref.fun * (1 + 1e-6)
-    assert ref.fun <= info.cost * (1 + 1e-3)  # the same optimum, not merely a lower one
+
+    def residuals(v: np.ndarray) -> np.ndarray:  # J = |r|^2
+        S = ocp.rollout(0.0, s0, v.reshape(n, 2))[0]
+        return np.concatenate([(S[1:, :2] - ocp.target).ravel(), np.sqrt(ocp.R) * v])
+
+    ref = least_squares(residuals, np.zeros(2 * n), bounds=(-1, 1), method="trf",
+                        ftol=1e-10, xtol=1e-10, gtol=1e-10)
+    assert ref.success
+    reference = 2.0 * ref.cost  # scipy's cost is |r|^2 / 2
+    assert reference == pytest.approx(ocp.cost(0.0, s0, ref.x.reshape(n, 2)), rel=1e-12)
+    assert info.cost == pytest.approx(reference, rel=1e-8)  # the same optimum
 
 
 def test_solver_reaches_the_reference_optimum_with_active_bounds(ocp):
