@@ -192,6 +192,29 @@ def test_ode45_matches_matlab_output_layout_and_accuracy():
     assert ts[-1] == 1.0 and abs(ys[-1] - math.cos(1.0)) < 1e-2
 
 
+def test_compiled_ode45_is_the_python_ode45_bitwise():
+    """The paper plant's compiled ode45 step against the plain-Python ode45 and the
+    original's position sum, over random drag problems."""
+    from wave_mpc_ros.core.plants import _paper_axis_step
+
+    rng = np.random.default_rng(7)
+    steps = set()
+    for _ in range(200):
+        c_force, c_drag, vp, p0, v0 = rng.normal(0, [1.0, 50.0, 0.5, 3.0, 1.0])
+        c_drag = abs(c_drag)
+        def rhs(_t, v, c_force=c_force, c_drag=c_drag, vp=vp):
+            rel = v - vp
+            return 0.5 * (c_force - c_drag * abs(rel) * rel)
+
+        ts, vs = ode45_scalar(rhs, 0.0, v0, 0.2)
+        steps.add(len(ts))
+        p = p0
+        for i in range(len(ts) - 1):
+            p += vs[i + 1] * (ts[i + 1] - ts[i])
+        assert _paper_axis_step(c_force, c_drag, vp, p0, v0, 0.2) == (p, vs[-1], True)
+    assert len(steps) > 1  # not only ode45's 10 maximal steps
+
+
 def test_paper_axis_model_drag_and_position_sum():
     model = PaperAxisModel(PAPER_CODE_VEHICLE)
     # Still water, no thrust: a moving vehicle slows down, position advances by ~v dt.

@@ -4,15 +4,16 @@
 caller closes over a zero-order-hold input). ``ode45_scalar`` is a faithful
 re-implementation of MATLAB's ``ode45`` (Dormand-Prince 5(4), default tolerances,
 ``MaxStep = (tfinal - t0)/10``, ``Refine = 4`` output) for one scalar ODE, used
-by the paper-faithful mode, whose results depend on ode45's output points.
+by the paper-faithful mode, whose results depend on ode45's output points;
+``ode45_compiled`` is the same code compiled (numba), for a jitted right-hand side.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
@@ -47,14 +48,15 @@ def rk45(f: RHS, t0: float, y0: FloatArray, dt: float, rtol: float = 1e-3,
     return sol.y[:, -1]
 
 
-# Dormand-Prince tableau as used by MATLAB's ode45.
+# Dormand-Prince tableau as used by MATLAB's ode45 (row i: stage i's first i+1 weights;
+# tuples, which numba compiles in as constants and can cache).
 _A = (1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0)
 _B = (
-    (1 / 5,),
-    (3 / 40, 9 / 40),
-    (44 / 45, -56 / 15, 32 / 9),
-    (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
-    (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
+    (1 / 5, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (3 / 40, 9 / 40, 0.0, 0.0, 0.0, 0.0),
+    (44 / 45, -56 / 15, 32 / 9, 0.0, 0.0, 0.0),
+    (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0, 0.0),
+    (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0.0),
     (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84),
 )
 _E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
@@ -68,39 +70,37 @@ _BI = (
     (0.0, -11 / 7, 11 / 3, -55 / 28),
     (0.0, 3 / 2, -4.0, 5 / 2),
 )
-_EPS = np.finfo(float).eps
 
 
+@njit(cache=True)
 def _eps_at(t: float) -> float:
-    return math.ulp(t) if t != 0.0 else 5e-324
+    """MATLAB's eps(t): the spacing of doubles at |t| (the smallest subnormal at 0)."""
+    a = abs(t)
+    return np.nextafter(a, np.inf) - a if a != 0.0 else 5e-324
 
 
-def ode45_scalar(
-    f: Callable[[float, float], float], t0: float, y0: float, t1: float,
-    rtol: float = 1e-3, atol: float = 1e-6, refine: int = 4,
-) -> tuple[list[float], list[float]]:
-    """MATLAB ``[t, y] = ode45(f, [t0 t1], y0)`` for a scalar ODE, pure Python.
-
-    Returns the output times and values including the refined points, exactly
-    as ode45 returns them (``refine - 1`` interpolated points per step plus the
-    step end), so code that post-processes ode45's output can be reproduced.
-    """
+def _ode45(f, args, t0, y0, t1, rtol, atol, refine):  # untyped: numba and Python both run it
+    """ode45 for ``y' = f(t, y, args)``: (times (n,), values (n,), ok). One body for both modes:
+    compiled (:func:`ode45_compiled`, ``f`` a jitted function) and plain Python
+    (:func:`ode45_scalar`); every operation in the same order, so the two agree bitwise."""
     tdir = 1.0 if t1 >= t0 else -1.0
     htspan = abs(t1 - t0)
     hmax = 0.1 * htspan
     threshold = atol / rtol
     power = 1.0 / 5.0
     t, y = t0, y0
-    f0 = f(t, y)
+    f0 = f(t, y, args)
     hmin = 16.0 * _eps_at(t)
     absh = min(hmax, htspan)
     rh = abs(f0) / max(abs(y), threshold) / (0.8 * rtol**power)
     if absh * rh > 1.0:
         absh = 1.0 / rh
     absh = max(absh, hmin)
-    fs = [f0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    fs = np.zeros(7)
+    fs[0] = f0
     tout, yout = [t], [y]
-    fractions = [i / refine for i in range(1, refine)]
+    err = 0.0
+    tnew, ynew = t, y
     done = False
     while not done:
         hmin = 16.0 * _eps_at(t)
@@ -113,22 +113,22 @@ def ode45_scalar(
         nofailed = True
         while True:
             for stage in range(5):
-                row = _B[stage]
                 acc = 0.0
-                for j, b in enumerate(row):
-                    acc += fs[j] * b
-                fs[stage + 1] = f(t + h * _A[stage], y + h * acc)
+                for j in range(stage + 1):
+                    acc += fs[j] * _B[stage][j]
+                fs[stage + 1] = f(t + h * _A[stage], y + h * acc, args)
             tnew = t1 if done else t + h * _A[5]
             h = tnew - t
-            row = _B[5]
-            ynew = y + h * (fs[0] * row[0] + fs[2] * row[2] + fs[3] * row[3] + fs[4] * row[4]
-                            + fs[5] * row[5])
-            fs[6] = f(tnew, ynew)
-            errsum = sum(fs[j] * _E[j] for j in range(7))
+            ynew = y + h * (fs[0] * _B[5][0] + fs[2] * _B[5][2] + fs[3] * _B[5][3]
+                            + fs[4] * _B[5][4] + fs[5] * _B[5][5])
+            fs[6] = f(tnew, ynew, args)
+            errsum = 0.0
+            for j in range(7):
+                errsum += fs[j] * _E[j]
             err = absh * abs(errsum) / max(abs(y), abs(ynew), threshold)
             if err > rtol:
                 if absh <= hmin:
-                    raise RuntimeError(f"ode45: tolerance not met at t={t}")
+                    return np.array(tout), np.array(yout), False
                 if nofailed:
                     nofailed = False
                     absh = max(hmin, absh * max(0.1, 0.8 * (rtol / err) ** power))
@@ -138,16 +138,15 @@ def ode45_scalar(
                 done = False
             else:
                 break
-        for frac in fractions:
-            tref = t + (tnew - t) * frac
+        for i in range(1, refine):
+            tref = t + (tnew - t) * (i / refine)
             s = (tref - t) / h
             s2 = s * s
-            powers = (s, s2, s2 * s, s2 * s2)
+            s3, s4 = s2 * s, s2 * s2
             incr = 0.0
             for j in range(7):
-                bi = _BI[j]
-                incr += fs[j] * (bi[0] * powers[0] + bi[1] * powers[1] + bi[2] * powers[2]
-                                 + bi[3] * powers[3])
+                incr += fs[j] * (_BI[j][0] * s + _BI[j][1] * s2 + _BI[j][2] * s3
+                                 + _BI[j][3] * s4)
             tout.append(tref)
             yout.append(y + h * incr)
         tout.append(tnew)
@@ -159,4 +158,26 @@ def ode45_scalar(
             absh = absh / temp if temp > 0.2 else 5.0 * absh
         t, y = tnew, ynew
         fs[0] = fs[6]
-    return tout, yout
+    return np.array(tout), np.array(yout), True
+
+
+#: :func:`_ode45` compiled: ``f`` must be a jitted ``f(t, y, args) -> float``.
+ode45_compiled = njit(cache=True)(_ode45)
+
+
+def ode45_scalar(
+    f: Callable[[float, float], float], t0: float, y0: float, t1: float,
+    rtol: float = 1e-3, atol: float = 1e-6, refine: int = 4,
+) -> tuple[list[float], list[float]]:
+    """MATLAB ``[t, y] = ode45(f, [t0 t1], y0)`` for a scalar ODE, pure Python.
+
+    A faithful re-implementation (Dormand-Prince 5(4), ``MaxStep = (t1 - t0)/10``,
+    ``Refine = 4`` output). Returns the output times and values including the refined
+    points, exactly as ode45 returns them (``refine - 1`` interpolated points per step
+    plus the step end), so code that post-processes ode45's output can be reproduced.
+    """
+    tout, yout, ok = _ode45(lambda t, y, _: f(t, y), None, float(t0), float(y0), float(t1),
+                            float(rtol), float(atol), int(refine))
+    if not ok:
+        raise RuntimeError(f"ode45: tolerance not met at t={tout[-1]}")
+    return tout.tolist(), yout.tolist()

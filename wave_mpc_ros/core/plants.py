@@ -19,10 +19,11 @@ from abc import ABC, abstractmethod
 from typing import Literal
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .constants import RK4_SUBSTEPS, TARGET_XZ
-from .integrators import ode45_scalar, rk4, rk45
+from .integrators import ode45_compiled, rk4, rk45
 from .vehicle import (
     PAPER_CODE_VEHICLE,
     TABLE_I,
@@ -132,6 +133,30 @@ def paper_drag_coefficient(vx: float, vz: float) -> float:
     return 1.05 - 0.25 * abs(math.sin(2.0 * math.atan2(vz, vx)))
 
 
+@njit(cache=True)
+def _paper_axis_rhs(_t: float, v: float, args: tuple[float, float, float]) -> float:
+    """dv/dt of :class:`PaperAxisModel`; ``args`` = (c_force, c_drag, vp)."""
+    c_force, c_drag, vp = args
+    rel = v - vp
+    return 0.5 * (c_force - c_drag * abs(rel) * rel)
+
+
+# Not cached: numba cannot cache a function that passes another as a value (it compiles
+# in about 2 s, once per process; a call from Python is then a few microseconds, where
+# passing the right-hand side from Python cost more than the integration).
+@njit
+def _paper_axis_step(c_force: float, c_drag: float, vp: float, p0: float, v0: float,
+                     dt: float) -> tuple[float, float, bool]:
+    """ode45 over ``dt`` from ``v0``, then the original's odeDisplacement
+    ``p0 + sum v(t_{i+1}) (t_{i+1} - t_i)`` over its output points: (p, v, ok)."""
+    ts, vs, ok = ode45_compiled(_paper_axis_rhs, (c_force, c_drag, vp), 0.0, v0, dt,
+                                1e-3, 1e-6, 4)
+    p = p0
+    for i in range(len(ts) - 1):
+        p += vs[i + 1] * (ts[i + 1] - ts[i])
+    return p, vs[-1], ok
+
+
 class PaperAxisModel:
     """The original code's per-axis step (``x2dot``/``z2dot`` + ode45 + odeDisplacement).
 
@@ -155,6 +180,7 @@ class PaperAxisModel:
         self._b = (directions[0], directions[2])
         #: b.u per unit surge / heave effort under the paper's pattern (2(cos f + cos a), 2 cos v).
         self.b_axis = (float(np.abs(directions[0]).sum()), float(np.abs(directions[2]).sum()))
+        _paper_axis_step(0.0, 0.0, 0.0, 0.0, 0.0, 0.2)  # compile now, not in a (timed) step
 
     def axis_input(self, command: FloatArray) -> tuple[float, float]:
         """b.u per axis (dimensionless) from six commands (clipped to [-1, 1])."""
@@ -167,16 +193,10 @@ class PaperAxisModel:
         c_force = -self.added[axis] * ap / self.mass_total[axis] + self.thrust_gain * bu
         c_drag = 0.5 * self.vehicle.rho_kg_m3 * self.area[axis] * cd / self.mass_total[axis]
 
-        def rhs(_t: float, v: float) -> float:
-            rel = v - vp
-            return 0.5 * (c_force - c_drag * abs(rel) * rel)
-
-        ts, vs = ode45_scalar(rhs, 0.0, v0, dt)
-        p = p0
-        for i in range(len(ts) - 1):
-            p += vs[i + 1] * (ts[i + 1] - ts[i])
-        v1 = vs[-1]
-        return p, v1, rhs(dt, v1)
+        p, v1, ok = _paper_axis_step(c_force, c_drag, vp, p0, v0, dt)
+        if not ok:
+            raise RuntimeError(f"ode45: tolerance not met within a {dt} s step")
+        return p, v1, _paper_axis_rhs(dt, v1, (c_force, c_drag, vp))
 
     def step(self, p: tuple[float, float], v: tuple[float, float], command: FloatArray,
              kin: tuple[float, float, float, float], dt: float) -> FloatArray:
