@@ -330,13 +330,18 @@ def test_a_child_that_does_not_stop_is_asked_where_it_hangs_then_killed(tmp_path
     log = tmp_path / "stuck.log"
     with open(log, "wb") as fh:
         proc = subprocess.Popen([sys.executable, "-c", code], stdout=fh, stderr=subprocess.STDOUT)
-    well = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"])
+    well_log = tmp_path / "well.log"
+    with open(well_log, "wb") as fh:  # one that stops on SIGINT (once it is ready for it)
+        well = subprocess.Popen([sys.executable, "-c", "import signal, sys, time; "
+                                 "signal.signal(signal.SIGINT, lambda *_: sys.exit(0)); "
+                                 "print('ready', flush=True); time.sleep(600)"], stdout=fh)
     try:
-        assert wait_until(lambda: "ready" in log.read_text(), 60)
-        children = [Child("stuck_node", proc, log), Child("fine_node", well, tmp_path / "x")]
+        assert wait_until(lambda: "ready" in log.read_text()
+                          and "ready" in well_log.read_text(), 60)
+        children = [Child("stuck_node", proc, log), Child("fine_node", well, well_log)]
         stop_children(children, timeout_s=1.0)
         assert proc.returncode == -signal.SIGKILL and children[0].killed
-        assert well.returncode == -signal.SIGINT and not children[1].killed
+        assert well.returncode == 0 and not children[1].killed
         text = log.read_text()
         assert "most recent call first" in text and "in stuck" in text, text
     finally:
