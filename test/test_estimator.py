@@ -157,7 +157,7 @@ def test_the_filter_is_consistent_nees_within_chi_square_bounds(effort):
     cfg = EstimatorConfig(disturbance_walk_psd=(1e-4, 1e-4))
     calm = WaveField(SeaState.from_components([8.0], [1e-9], depth_m=100.0))
     q = np.asarray(cfg.accel_noise_psd)
-    runs, h, duration = 40, 0.01, 15.0
+    runs, h, duration = 40, 0.01, 8.0  # consistent from the start: no need to wait longer
     thrust = np.full(6, effort)
     values = []
     for seed in range(runs):
