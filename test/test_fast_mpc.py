@@ -197,8 +197,8 @@ def test_converged_means_first_order_optimal_on_a_long_cold_window(table2):
 def test_long_cold_window_matches_an_independent_optimiser(table2):
     """40 s from u = 0: Gauss-Newton with our exact sensitivities against scipy's
     trust-region reflective least squares on finite-difference Jacobians (a different
-    method on derivatives of its own); L-BFGS-B needed 13 000 iterations here and still
-    stopped 1e-5 short."""
+    method on derivatives of its own); L-BFGS-B needed 13 346 iterations here and still
+    stopped 1.1e-5 short."""
     ocp = OCP(pack_field(WaveField(table2)), pack_vehicle(TABLE_I), dt_s=0.2, substeps=4,
               target=np.array([0.0, -15.0]), input_weight=1e-4)
     s0, n = np.array([0.0, -15.0, 0.0, 0.0]), 200
