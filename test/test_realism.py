@@ -14,9 +14,56 @@ from wave_mpc_ros.core.waves import WaveField
 
 def test_every_case_once_and_the_issues_levels():
     cases = realism.cases()
-    assert len(cases) == len(set(cases)) == 3 * 6 * 2 * 2
-    assert realism.INFORMATION == ("oracle", "buoy 50 m", "buoy 100 m", "buoy 200 m",
-                                   "own sensing", "none")
+    assert len(cases) == len(set(cases)) == 3 * 7 * 2 * 2
+    assert realism.INFORMATION == ("oracle", "oracle*", "buoy 50 m", "buoy 100 m",
+                                   "buoy 200 m", "own sensing", "none")
+
+
+def _row(info: str, sensors: str, ctl: str, seed: int, rms: float) -> realism.RealismRow:
+    return realism.RealismRow("table2", info, sensors, ctl, rms, 10 * rms, 2 * rms, rms, 0.0,
+                              0.0, math.inf, 1.0, seed, 240.0)
+
+
+def test_the_table_gives_means_over_the_seeds_and_each_ratios_spread():
+    rows = [_row(info, "realistic", ctl, seed, rms)
+            for info, ctl, per_seed in (("oracle", "mpc", (0.02, 0.04)),
+                                        ("oracle", "pd-tuned", (0.05, 0.05)),
+                                        ("none", "mpc", (0.03, 0.05)),
+                                        ("none", "pd-tuned", (0.06, 0.05)))
+            for seed, rms in zip((1, 2), per_seed, strict=True)]
+    cells = realism.study_cells(rows)
+    mpc, pd = cells[("table2", "none", "realistic", "mpc")], cells[("table2", "none",
+                                                                     "realistic", "pd-tuned")]
+    assert mpc.rms_m == pytest.approx(0.04) and mpc.rms_by_seed == {1: 0.03, 2: 0.05}
+    assert realism.ratio_spread(mpc, pd) == pytest.approx((-0.5, 0.0))
+    text = realism.format_study(rows)
+    assert "seeds 1-2" in text and "per seed" in text
+    none = next(line for line in text.splitlines() if line.startswith("none"))
+    # mean 0.04 against the PD's 0.055: -27 %; seed 1 -50 %, seed 2 +0 %; oracle mean 0.03
+    assert "-27%" in none and "-50..+0%" in none and "+33 %" in none
+    one = realism.format_study([r for r in rows if r.seed == 1])
+    assert "per seed" not in one and "seeds" not in one
+
+
+def test_ideal_sensors_draw_nothing_so_their_seed_changes_nothing(table2):
+    ideal = [realism.run_case("table2", "oracle", "ideal", "pd-tuned", "/nonexistent", seed=s,
+                              duration_s=4.0).rms_m for s in (1, 2)]
+    real = [realism.run_case("table2", "oracle", "realistic", "pd-tuned", "/nonexistent",
+                             seed=s, duration_s=4.0).rms_m for s in (1, 2)]
+    assert ideal[0] == ideal[1] and real[0] != real[1]
+
+
+def test_bad_seeds_and_levels_are_refused(tmp_path, capsys):
+    from wave_mpc_ros.cli import main
+    from wave_mpc_ros.core.errors import InputError
+
+    assert main(["realism", "--seas", "table2", "--seeds", "0", "--json",
+                 str(tmp_path / "r.json"), "--quiet"]) == 2
+    assert "--seeds" in capsys.readouterr().err
+    with pytest.raises(InputError, match="distinct"):
+        realism.realism_study(Path("/nonexistent"), seas=["table2"], seeds=(1, 1))
+    with pytest.raises(InputError, match="information must be one of"):
+        realism.run_case("table2", "buoy 70 m", "ideal", "mpc", "/nonexistent")
 
 
 def test_prediction_error_is_zero_for_the_truth_and_one_for_calm(table2):
@@ -36,10 +83,13 @@ def test_mean_direction_of_a_short_crested_sea(table2):
 
 def test_a_short_run_of_each_level_on_table2_and_its_table(table2):
     rows = [realism.run_case("table2", info, "realistic", ctl, "/nonexistent", duration_s=2.0)
-            for info in ("oracle", "buoy 100 m", "own sensing", "none")
+            for info in ("oracle", "oracle*", "buoy 100 m", "own sensing", "none")
             for ctl in ("mpc", "pd-tuned")]
     by = {(r.information, r.controller): r for r in rows}
     assert by[("oracle", "mpc")].prediction_relative == 0.0
+    assert by[("oracle*", "mpc")].prediction_relative == 0.0
+    # the same truth, the estimator told to expect unmodelled pressure: another run
+    assert by[("oracle*", "mpc")].rms_m != by[("oracle", "mpc")].rms_m
     assert by[("none", "mpc")].prediction_relative == pytest.approx(1.0)
     buoy = by[("buoy 100 m", "mpc")]
     assert buoy.prediction_relative < 0.05 and 4.0 < buoy.horizon_s < 7.0  # 100 m / c_g

@@ -474,6 +474,8 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
+    if args.seeds < 1:
+        raise InputError(f"must be >= 1, got {args.seeds}", field="--seeds")
     _check_multiple(args.duration, 0.2, "--duration")
     bar = ProgressBar("off the oracle (runs)", enabled=not args.quiet)
     try:
@@ -496,6 +498,8 @@ def cmd_realism(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
+    if args.seeds < 1:
+        raise InputError(f"must be >= 1, got {args.seeds}", field="--seeds")
     _check_multiple(args.duration, 0.2, "--duration")
     if args.horizon is not None:
         _check_multiple(args.horizon, 0.2, "--horizon")
@@ -523,11 +527,19 @@ def cmd_realism(args: argparse.Namespace) -> int:
         print(format_buoy_skill(rows))
         return 0
     bar = ProgressBar("realism (runs)", enabled=not args.quiet)
+    done: list = []
+
+    def finished(row, i: int, n: int) -> None:
+        done.append(row)  # every finished run on disk at once: nothing lost on a crash
+        write_rows_json(done, args.json)
+        bar(i, n)
+
     try:
-        rows = realism_study(data, seas=args.seas, seed=args.seed, duration_s=args.duration,
-                             workers=args.workers, scheduler=args.scheduler,
-                             on_done=lambda r, i, n: bar(i, n), horizon_s=args.horizon,
-                             window_s=args.window, fit=args.fit,
+        rows = realism_study(data, seas=args.seas, seeds=range(args.seed,
+                                                                 args.seed + args.seeds),
+                             duration_s=args.duration, workers=args.workers,
+                             scheduler=args.scheduler, on_done=finished,
+                             horizon_s=args.horizon, window_s=args.window, fit=args.fit,
                              heave_only=args.heave_only)
     finally:
         bar.close()
@@ -924,7 +936,12 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
                       help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
     real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
-    real.add_argument("--seed", type=int, default=1, help="the sensors' noise and biases")
+    real.add_argument("--seed", type=int, default=1,
+                      help="the first sensor seed (the sensors' noise and biases)")
+    real.add_argument("--seeds", type=int, default=4, metavar="N",
+                      help="realistic sensors: run every case with N seeds from --seed and "
+                           "give the means (one 240 s run's RMS depends on its seed by tens "
+                           "of percent); ideal sensors run once")
     _engine_args(real)
     real.add_argument("--json", type=Path, default=Path("out/realism.json"),
                       help="every run's numbers")

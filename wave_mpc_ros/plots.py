@@ -292,14 +292,14 @@ def operability_timeline(rows: Sequence[dict], tolerance_m: float, path: Path,
 
 
 def realism_distance(rows: Sequence, path: Path) -> Path:
-    """Standard RMS against buoy distance per sea (realistic sensors), the oracle, own
-    sensing and no information as dashed, dash-dotted and dotted lines, one panel per
-    sea (:mod:`realism` rows)."""
-    from .realism import CONTROLLERS, DISTANCES_M, OWN
+    """Standard RMS against buoy distance per sea (realistic sensors; the mean over the
+    sensor seeds), the oracle, own sensing and no information as dashed, dash-dotted
+    and dotted lines, one panel per sea (:mod:`realism` rows)."""
+    from .realism import CONTROLLERS, DISTANCES_M, OWN, study_cells
 
     seas = list(dict.fromkeys(r.sea for r in rows))
     fig, axes = plt.subplots(1, len(seas), figsize=(4.6 * len(seas), 3.8), squeeze=False)
-    by = {(r.sea, r.information, r.sensors, r.controller): r for r in rows}
+    by = study_cells(rows)  # means over the sensor seeds
     for ax, sea in zip(axes[0], seas, strict=True):
         for ctl in CONTROLLERS:
             color = COLORS.get(ctl, "tab:cyan")

@@ -4,7 +4,11 @@ Every run is 240 s of :func:`core.closed_loop.simulate_with_sensors` (sensors ->
 EKF -> controller; metrics of the true motion) on one of three truth seas, with
 the sea the controller and the estimator are told being
 
-* ``oracle``: the plant's own sea (the previous issue's chain);
+* ``oracle``: the plant's own sea (the previous issue's chain: with the true sea
+  the estimator has no unmodelled pressure);
+* ``oracle*``: the plant's own sea, the estimator set as on every level below
+  (the same estimator as the predicted chains, for the issue's "same estimator
+  for both" comparison);
 * ``buoy D m``: predicted from a simulated Spotter D m up-wave along the sea's
   mean direction (:class:`core.predictor.BuoyForecaster`, refitted every second
   on its last 400 s; the buoy recorded since before the run);
@@ -23,6 +27,15 @@ Each row also carries the prediction's own error: predicted against true particl
 velocity at the station over the MPC's horizon after each update (RMS, and as a
 fraction of the true velocity's RMS). Runs go to the execution layer
 (:mod:`engine`).
+
+Why several sensor seeds: with realistic sensors the position estimate in x rests
+on 1 Hz acoustic fixes of 0.3 m and the DVL's 1 cm/s between them, so its error
+wanders with a correlation time of order sqrt(R / q) = sqrt(0.09 m^2 s /
+1.25e-5 m^2/s), about 85 s: a 240 s run holds only a few independent stretches of
+it, and one run's RMS depends on its seed by tens of percent (short-crested sea,
+oracle chain, seeds 1-4: MPC 53, 35, 45 and 26 % below the PD). Every realistic
+case therefore runs once per seed and the table gives the means and each ratio's
+spread over the seeds; ideal sensors draw nothing, so they run once.
 """
 
 from __future__ import annotations
@@ -37,6 +50,7 @@ import numpy as np
 
 from .core.closed_loop import simulate_with_sensors
 from .core.constants import TARGET_XZ
+from .core.errors import InputError
 from .core.estimator import EstimatorConfig, StationEKF
 from .core.metrics import compute_metrics
 from .core.own_sensing import OWN_CONFIG, OwnSensingForecaster, station_samples
@@ -55,7 +69,10 @@ from .engine import run_jobs
 
 DISTANCES_M = (50.0, 100.0, 200.0)
 OWN = "own sensing"
-INFORMATION = ("oracle", *(f"buoy {d:g} m" for d in DISTANCES_M), OWN, "none")
+#: The true sea told, the estimator set as on every level off the oracle (the sea's
+#: dynamic-pressure std as pressure noise): the same estimator as the predicted levels.
+ORACLE_SAME = "oracle*"
+INFORMATION = ("oracle", ORACLE_SAME, *(f"buoy {d:g} m" for d in DISTANCES_M), OWN, "none")
 SENSORS = ("ideal", "realistic")
 CONTROLLERS = ("mpc", "pd-tuned")
 #: The buoy predictor's window [s].
@@ -183,6 +200,9 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
     (default its own, :data:`HORIZON_S`); ``window_s``: the buoy predictor's;
     ``fit``: the buoy predictor's frequencies (default the sea's, :data:`SEAS`);
     ``heave_only``: the buoy's heave only, on every sea."""
+    if information not in INFORMATION:
+        raise InputError(f"information must be one of {', '.join(INFORMATION)}, "
+                         f"got {information!r}", field="information")
     spec = SEAS[sea_name]
     sea = truth_sea(sea_name, Path(data_dir))
     true_field = WaveField(sea)
@@ -243,27 +263,76 @@ def cases(seas: Sequence[str] = tuple(SEAS)) -> list[tuple[str, str, str, str]]:
             for c in CONTROLLERS]
 
 
-def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS), seed: int = 1,
-                  duration_s: float = 240.0, workers: int = 2, scheduler: str | None = None,
+def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS),
+                  seeds: Sequence[int] = (1,), duration_s: float = 240.0, workers: int = 2,
+                  scheduler: str | None = None,
                   on_done: Callable[[RealismRow, int, int], None] | None = None,
                   horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S,
                   fit: str | None = None, heave_only: bool = False) -> list[RealismRow]:
-    """Every case of :func:`cases` on the execution layer; rows in case order."""
+    """Every case of :func:`cases` on the execution layer, the realistic ones once per
+    sensor seed of ``seeds``, the ideal ones once (seed ``seeds[0]``: ideal sensors
+    draw nothing); rows in case order, seeds inner."""
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise InputError(f"seeds must be distinct and at least one, got {list(seeds)}",
+                         field="seeds")
     jobs = [(*c, str(data_dir), seed, duration_s, horizon_s, window_s, fit, heave_only)
-            for c in cases(seas)]
+            for c in cases(seas) for seed in (seeds if c[2] == "realistic" else seeds[:1])]
     return run_jobs(run_case, jobs, workers=workers, scheduler=scheduler, on_done=on_done,
                     cost=[4.0 if job[3] == "mpc" else 1.0 for job in jobs])  # MPC first
 
 
+@dataclass(frozen=True)
+class StudyCell:
+    """One case's runs over the sensor seeds: means, and the per-seed RMS [m]."""
+
+    sea: str
+    information: str
+    sensors: str
+    controller: str
+    rms_m: float
+    paper_metric_m: float
+    prediction_relative: float
+    horizon_s: float  # median over the seeds' medians
+    rms_by_seed: dict[int, float]
+
+
+def study_cells(rows: Sequence[RealismRow]) -> dict[tuple[str, str, str, str], StudyCell]:
+    """The study's rows grouped by case (sea, information, sensors, controller)."""
+    groups: dict[tuple[str, str, str, str], list[RealismRow]] = {}
+    for r in rows:
+        groups.setdefault((r.sea, r.information, r.sensors, r.controller), []).append(r)
+    return {key: StudyCell(*key, float(np.mean([r.rms_m for r in g])),
+                           float(np.mean([r.paper_metric_m for r in g])),
+                           float(np.mean([r.prediction_relative for r in g])),
+                           float(np.median([r.horizon_s for r in g])),
+                           {r.seed: r.rms_m for r in g})
+            for key, g in groups.items()}
+
+
+def ratio_spread(a: StudyCell, b: StudyCell) -> tuple[float, float]:
+    """Lowest and highest per-seed ``a.rms / b.rms - 1`` over the seeds both ran."""
+    ratios = [a.rms_by_seed[s] / b.rms_by_seed[s] - 1.0 for s in a.rms_by_seed
+              if s in b.rms_by_seed]
+    return min(ratios), max(ratios)
+
+
 def format_study(rows: Sequence[RealismRow]) -> str:
-    by = {(r.sea, r.information, r.sensors, r.controller): r for r in rows}
-    lines = [f"Station keeping off the oracle: what the wave information is worth "
-             f"({rows[0].duration_s:g} s runs, metrics of the true motion)" if rows else ""]
+    """The study's table: per case the means over the seeds; with several seeds the
+    MPC-vs-PD ratio's spread over them (lowest..highest, per seed)."""
+    by = study_cells(rows)
+    seeds = sorted({r.seed for r in rows if r.sensors == "realistic"})
+    many = len(seeds) > 1
+    head = (f"Station keeping off the oracle: what the wave information is worth "
+            f"({rows[0].duration_s:g} s runs, metrics of the true motion" if rows else "")
+    if many:
+        head += f"; realistic sensors: means over sensor seeds {seeds[0]}-{seeds[-1]}"
+    lines = [head + ")" if rows else ""]
     for sea in dict.fromkeys(r.sea for r in rows):
         lines += ["", f"{SEAS[sea].describe}",
                   f"{'information':<14} {'sensors':<10} {'MPC RMS [m]':>11} {'vs oracle':>9} "
-                  f"{'PD RMS [m]':>10} {'MPC vs PD':>9} {'MPC paper':>9} {'PD paper':>9} "
-                  f"{'pred. err':>10} {'zone [s]':>8}"]
+                  f"{'PD RMS [m]':>10} {'MPC vs PD':>9} "
+                  + (f"{'per seed':>11} " if many else "")
+                  + f"{'MPC paper':>9} {'PD paper':>9} {'pred. err':>10} {'zone [s]':>8}"]
         for info in INFORMATION:
             for sensors in SENSORS:
                 mpc = by.get((sea, info, sensors, "mpc"))
@@ -275,14 +344,24 @@ def format_study(rows: Sequence[RealismRow]) -> str:
                 rel = f"{100 * (mpc.rms_m / ref.rms_m - 1):+.0f} %" if ref and \
                     info != "oracle" and ref.rms_m > 1e-3 else ""
                 zone = f"{mpc.horizon_s:.1f}" if info.startswith("buoy") else ""
+                spread = ""
+                if many and len(mpc.rms_by_seed) > 1:
+                    lo, hi = ratio_spread(mpc, pd)
+                    spread = f"{100 * lo:+.0f}..{100 * hi:+.0f}%"
                 lines.append(f"{info:<14} {sensors:<10} {mpc.rms_m:>11.4f} {rel:>9} "
                              f"{pd.rms_m:>10.4f} {100 * (mpc.rms_m / pd.rms_m - 1):>+8.0f}% "
-                             f"{mpc.paper_metric_m:>9.3f} {pd.paper_metric_m:>9.3f} "
+                             + (f"{spread:>11} " if many else "")
+                             + f"{mpc.paper_metric_m:>9.3f} {pd.paper_metric_m:>9.3f} "
                              f"{100 * mpc.prediction_relative:>9.1f}% {zone:>8}")
     lines += ["", "RMS = standard RMS of the 2-D error; paper = the paper's metric; pred. err "
               "= RMS of predicted - true particle velocity at the station over the next "
               f"{HORIZON_S:g} s of each update, as % of the true velocity's RMS; zone = "
-              "how far ahead the buoy's prediction is complete (median over updates)."]
+              "how far ahead the buoy's prediction is complete (median over updates); "
+              f"{ORACLE_SAME} = told the true sea, the estimator set as off the oracle (the "
+              "sea's dynamic-pressure std as pressure noise)."]
+    if many:
+        lines.append("MPC vs PD = mean MPC RMS / mean PD RMS - 1; per seed = its lowest and "
+                     "highest value in single seeds; vs oracle = of the means.")
     return "\n".join(lines)
 
 
