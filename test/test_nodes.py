@@ -11,7 +11,7 @@ import os
 
 import numpy as np
 import pytest
-from conftest import Procs, log_text, wait_until
+from conftest import REPO, Procs, log_text, wait_until
 
 from wave_mpc_ros.registry import STACKS_SIGNAL
 
@@ -152,6 +152,11 @@ def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, pr
     ("wave_predictor_node", ["-p", "window_s:=20.0", "-p", "max_period_s:=30.0"],
      "max_period_s must not exceed the window"),
     ("buoy_node", ["-p", "rate_hz:=0.0"], "rate_hz"),
+    ("buoy_node", ["-p", "record:=/no/such/FLT.csv"], "/no/such/FLT.csv: no such file"),
+    ("buoy_node", ["-p", "record:=test/fixtures/ndbc_small.data_spec"],
+     "not a displacement record"),
+    ("buoy_node", ["-p", "record:=test/fixtures/spotter_small_FLT.csv", "-p",
+                   "record_start_s:=1e6"], "past the record's end"),
 ])
 def test_out_of_range_parameters_are_rejected(procs, name, args, message):
     proc = procs.node(name, *args)
@@ -263,6 +268,47 @@ def test_spectrum_node_takes_every_source(procs, probe, args, n):
         probe.destroy_subscription(sub)
     assert spectrum_from(got[-1]).n_components == n
     assert Procs.stop(proc) == 0
+
+
+def test_buoy_node_replays_a_spotter_record_on_the_clock(procs, probe):
+    from geometry_msgs.msg import PointStamped
+    from rosgraph_msgs.msg import Clock
+
+    from wave_mpc_ros.nodes import interfaces as itf
+
+    # the fixture read as the file says: GPS time, outz in mm, initialising rows (I) out
+    rows = [line.split(",") for line in
+            (REPO / "test" / "fixtures" / "spotter_small_FLT.csv"
+             ).read_text().splitlines()[1:]]
+    kept = [(float(r[1]), float(r[4]) / 1000.0) for r in rows if r[-1].strip() != "I"]
+    t_file = np.array([t for t, _ in kept]) - kept[0][0]
+    z_file = np.array([z for _, z in kept])
+    start = 2.0  # the record's second 2 shown at sim time 0
+    got: list = []
+    sub = probe.create_subscription(PointStamped, itf.TOPIC_BUOY, got.append, itf.QOS_STREAM)
+    clock = probe.create_publisher(Clock, itf.TOPIC_CLOCK, itf.QOS_STREAM)
+    proc, node = _unique(procs, "buoy_node", "-p",
+                         "record:=test/fixtures/spotter_small_FLT.csv", "-p",
+                         f"record_start_s:={start}", "-p", "history_s:=5.0", "-p", "x_m:=-80.0")
+    try:
+        assert wait_until(lambda: (rclpy.spin_once(probe, timeout_sec=0.05),
+                                   clock.get_subscription_count() >= 1
+                                   and sub.get_publisher_count() >= 1)[1], 20), log_text(proc)
+        for k in range(1, 26):  # sim time 5 s (the first tick: its 5 s of history), then on
+            clock.publish(Clock(clock=itf.seconds_to_time(4.6 + 0.4 * k)))
+        want = (t_file - start >= -1e-9) & (t_file - start <= 14.6 + 1e-9)
+        assert wait_until(lambda: (rclpy.spin_once(probe, timeout_sec=0.05),
+                                   len(got) >= want.sum())[1], 20), (len(got), want.sum())
+    finally:
+        probe.destroy_subscription(sub)
+        probe.destroy_publisher(clock)
+    stamps = np.array([itf.time_to_seconds(m.header.stamp) for m in got])
+    np.testing.assert_allclose(stamps, t_file[want] - start, atol=1e-6)
+    np.testing.assert_allclose([m.point.z for m in got], z_file[want], atol=1e-12)
+    assert {(m.point.x, m.point.y) for m in got} == {(-80.0, 0.0)}  # the mooring, heave only
+    assert "replaying" in log_text(proc) and "/wave/spectrum/truth" not in _graph(probe, node,
+                                                                                  "sub")
+    assert Procs.stop(proc) == 0, log_text(proc)
 
 
 def test_remapped_plant_and_controller_run_and_say_what_they_wait_for(procs, tmp_path):

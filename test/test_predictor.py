@@ -318,3 +318,32 @@ def test_a_directional_forecaster_follows_the_buoys_record(table2):
     kp, kt = WaveField(sea).kinematics(0.0, -15.0, ts), true.kinematics(0.0, -15.0, ts)
     assert np.sqrt(np.mean((kp.vx - kt.vx) ** 2)) < 0.05 * np.std(kt.vx)
     assert forecaster.predictions[-1].t0_s == 3.0
+
+
+def test_a_replayed_record_reports_its_samples_at_the_shifted_times():
+    from wave_mpc_ros.core.buoy import ElevationRecord
+    from wave_mpc_ros.core.predictor import RecordReplay
+
+    t = 100.0 + 0.4 * np.arange(20)  # a record's own clock: its first sample is its 0
+    eta = np.sin(t)
+    valid = np.ones(20, bool)
+    valid[7] = False  # a flagged sample: not reported
+    rec = ElevationRecord(t, eta, valid, None, "mem", "csv")
+    replay = RecordReplay(rec, -50.0, 3.0, start_s=2.0)
+    times, heave = replay.record(0.0, 2.0)
+    np.testing.assert_allclose(times, [0.0, 0.4, 1.2, 1.6, 2.0])  # record 2.0..4.0 s, 2.8 out
+    np.testing.assert_array_equal(heave, eta[[5, 6, 8, 9, 10]])
+    assert replay.end_s == pytest.approx(0.4 * 19 - 2.0)
+    assert replay.record(replay.end_s + 0.1, 1e3)[0].size == 0  # nothing after its end
+
+
+def test_a_replay_reads_only_displacement_records():
+    from wave_mpc_ros.core.sources import read_elevation
+
+    fixtures = Path(__file__).parent / "fixtures"
+    rec = read_elevation(fixtures / "spotter_small_FLT.csv")
+    assert rec.kind == "spotter" and rec.t_s[0] == 0.0 and 2.4 < rec.sample_rate_hz < 2.6
+    with pytest.raises(InputError, match="not a displacement record"):
+        read_elevation(fixtures / "ndbc_small.data_spec")
+    with pytest.raises(InputError, match="no such file"):
+        read_elevation(fixtures / "none_FLT.csv")

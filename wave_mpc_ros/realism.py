@@ -32,10 +32,13 @@ Why several sensor seeds: with realistic sensors the position estimate in x rest
 on 1 Hz acoustic fixes of 0.3 m and the DVL's 1 cm/s between them, so its error
 wanders with a correlation time of order sqrt(R / q) = sqrt(0.09 m^2 s /
 1.25e-5 m^2/s), about 85 s: a 240 s run holds only a few independent stretches of
-it, and one run's RMS depends on its seed by tens of percent (short-crested sea,
-oracle chain, seeds 1-4: MPC 53, 35, 45 and 26 % below the PD). Every realistic
-case therefore runs once per seed and the table gives the means and each ratio's
-spread over the seeds; ideal sensors draw nothing, so they run once.
+it; and the pressure sensor's bias, drawn once per run (1 mbar std), is a depth
+offset no controller can see. So one run's RMS depends on its seed by tens of
+percent (short-crested sea, oracle chain, seeds 1-4: MPC 53, 35, 45 and 26 % below
+the PD; seed 1: x estimate error 2.9 cm RMS, depth offset 0.3 cm; seed 4: 5.5 cm
+and 1.7 cm). Every realistic case therefore runs once per seed and the table gives
+the means and each ratio's spread over the seeds; ideal sensors draw nothing, so
+they run once.
 """
 
 from __future__ import annotations

@@ -50,6 +50,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .buoy import ElevationRecord
 from .constants import G
 from .errors import InputError
 from .spectra import normal_spreading
@@ -462,6 +463,37 @@ class BuoySimulator:
     def _times(self, t_start_s: float, t_end_s: float) -> FloatArray:
         dt = 1.0 / self.rate_hz
         return t_start_s + dt * np.arange(math.floor((t_end_s - t_start_s) / dt + 1e-9) + 1)
+
+
+@dataclass
+class RecordReplay:
+    """A real buoy's heave record (:func:`sources.read_elevation`) played back as a
+    buoy at ``(x_m, y_m)``: the sample taken ``start_s`` + t after the record's first
+    is reported at sim time t. Its flagged samples are not reported (a buoy's
+    dropouts, which the predictor takes as they come); nor is anything after the
+    record's end. Heave only: the files' horizontal axes are not mapped to the
+    stack's frame, so a replay is fitted with the mean direction given."""
+
+    rec: ElevationRecord
+    x_m: float
+    y_m: float
+    start_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.rec.t_s, float)
+        ok = np.asarray(self.rec.valid, bool) & np.isfinite(self.rec.eta_m)
+        self._t = t[ok] - t[0] - self.start_s
+        self._eta = np.asarray(self.rec.eta_m, float)[ok]
+
+    @property
+    def end_s(self) -> float:
+        """Sim time [s] of the record's last reported sample."""
+        return float(self._t[-1]) if self._t.size else -math.inf
+
+    def record(self, t_start_s: float, t_end_s: float) -> tuple[FloatArray, FloatArray]:
+        """(sim times (N,), heave (N,)) of the samples in [t_start_s, t_end_s]."""
+        keep = (self._t >= t_start_s - 1e-9) & (self._t <= t_end_s + 1e-9)
+        return self._t[keep], self._eta[keep]
 
 
 @dataclass

@@ -20,6 +20,7 @@ from typing import Literal
 import numpy as np
 
 from .buoy import (
+    ElevationRecord,
     attach_directions,
     check_elevations,
     parse_time,
@@ -127,6 +128,27 @@ def detect_format(path: Path) -> str:
             return "ndbc-spec"
     raise InputError("cannot tell the format from the name; give it explicitly "
                      f"(one of {', '.join(FORMATS[1:])})", source=path, field="format")
+
+
+#: The formats that are a displacement (heave) time series.
+ELEVATION_FORMATS = ("cdip-nc", "cdip-csv", "spotter", "csv")
+
+
+def read_elevation(path: str | Path, fmt: str = "auto") -> ElevationRecord:
+    """A buoy's heave record (CDIP NetCDF or CSV, Spotter ``*_FLT.csv``, plain CSV),
+    checked (:func:`buoy.check_elevations`); a spectral or sea file is refused."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("no such file", source=p)
+    fmt = detect_format(p) if fmt == "auto" else fmt
+    if fmt not in ELEVATION_FORMATS:
+        raise InputError(f"a {fmt} file is not a displacement record (give one of: CDIP "
+                         "NetCDF or CSV, a Spotter *_FLT.csv, a time,elevation CSV)",
+                         source=p)
+    rec = {"cdip-nc": read_cdip_netcdf, "cdip-csv": read_cdip_csv,
+           "spotter": read_spotter_flt, "csv": read_elevation_csv}[fmt](p)
+    check_elevations(rec)
+    return rec
 
 
 def parse_parametric(spec: str) -> SeaState:
@@ -248,10 +270,7 @@ def _load_file(src: SeaSource, path: Path) -> tuple[SeaState, SeaReport]:
                             f"WVHT {record.wvht_m:g} m, DPD {record.dpd_s:g} s, "
                             f"APD {record.apd_s:g} s, MWD {record.mwd_deg:g} deg -> JONSWAP")
         return sea, report
-    reader = {"cdip-nc": read_cdip_netcdf, "cdip-csv": read_cdip_csv,
-              "spotter": read_spotter_flt, "csv": read_elevation_csv}[fmt]
-    rec = reader(path)
-    check_elevations(rec)
+    rec = read_elevation(path, fmt)
     start = None
     if src.time is not None:
         if rec.epoch is None:

@@ -10,6 +10,16 @@ clock reaches them, each stamped with its own time; at the first tick it also
 sends the record of the ``history_s`` before it (the buoy was deployed before
 the run; times before 0 are not sent: start the plant at ``start_time_s`` >=
 ``history_s`` for a full window).
+
+``record``: instead of following the true sea, replay a real buoy's heave record
+(a CDIP NetCDF or CSV, a Spotter ``*_FLT.csv``, a time,elevation CSV;
+:class:`core.predictor.RecordReplay`): the sample taken ``record_start_s`` + t
+after the record's first goes out at sim time t, as the clock reaches it, at the
+mooring (x, y; heave only: the files' horizontal axes are not the stack's, so
+fit it with ``wave_predictor_node directional: false``), flagged samples left out,
+no noise added. The node then reads no truth. The plant's sea is not the
+replayed one: a replay exercises the predictor and the stack on a real record;
+the station-keeping metrics of such a run measure a prediction of another sea.
 """
 
 from __future__ import annotations
@@ -20,10 +30,12 @@ import numpy as np
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
-from ..core.predictor import BuoySimulator
+from ..core.errors import InputError
+from ..core.predictor import BuoySimulator, RecordReplay
+from ..core.sources import read_elevation
 from ..core.waves import WaveField
 from . import interfaces as itf
-from .params import declare_bool, declare_float, declare_int
+from .params import declare_bool, declare_float, declare_int, declare_string
 from .runtime import StackNode, main_for
 
 
@@ -42,14 +54,32 @@ class BuoyNode(StackNode):
         self.horizontal = declare_bool(self, "horizontal", True,
                                        "report the horizontal displacement too (a "
                                        "Spotter's x, y); false: the mooring only")
+        record = declare_string(self, "record", "",
+                                "replay this heave record instead of following the true "
+                                "sea (CDIP .nc/.csv, Spotter *_FLT.csv, time,elevation "
+                                "CSV); empty: simulate")
+        start = declare_float(self, "record_start_s", 0.0, 0.0, 1e7,
+                              "replay: the record's time [s after its first sample] "
+                              "shown at sim time 0")
         self.sim: BuoySimulator | None = None
+        self.replay: RecordReplay | None = None
         self.sent_until: float | None = None
         self.sent = 0
+        self._ended = False
         self.pub = self.create_publisher(itf.PointStamped, itf.TOPIC_BUOY, itf.QOS_STREAM)
-        self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH, self._on_sea,
-                                 itf.QOS_LATCHED)
+        if record:
+            self.replay = RecordReplay(read_elevation(record), self.x, self.y, start)
+            if self.replay.end_s < 0.0:
+                raise InputError(f"record_start_s {start:g} s is past the record's end",
+                                 source=record, field="record_start_s")
+            what = f"replaying {record} ({self.replay.rec.sample_rate_hz:.2f} Hz) from " \
+                   f"{start:g} s, until sim time {self.replay.end_s:.1f} s"
+        else:
+            self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH,
+                                     self._on_sea, itf.QOS_LATCHED)
+            what = f"{self.rate:g} Hz, following the true sea"
         self.create_subscription(ClockMsg, itf.TOPIC_CLOCK, self._on_clock, itf.QOS_STREAM)
-        self.get_logger().info(f"buoy at ({self.x:g}, {self.y:g}) m, {self.rate:g} Hz")
+        self.get_logger().info(f"buoy at ({self.x:g}, {self.y:g}) m, {what}")
 
     def _on_sea(self, msg: Float64MultiArray) -> None:
         if self.sim is not None:
@@ -61,6 +91,9 @@ class BuoyNode(StackNode):
                                  self.seed)
 
     def _on_clock(self, msg: ClockMsg) -> None:
+        if self.replay is not None:
+            self._replay_to(itf.time_to_seconds(msg.clock))
+            return
         if self.sim is None:
             return
         now = itf.time_to_seconds(msg.clock)
@@ -79,6 +112,24 @@ class BuoyNode(StackNode):
             self.pub.publish(itf.buoy_to_msg(float(ti), float(xi), float(yi), float(hi)))
         self.sent += t.size
         self.sent_until = float(t[-1])
+
+    def _replay_to(self, now: float) -> None:
+        """Send the record's samples up to ``now`` (at the first tick, ``history_s`` of
+        them; never a time before 0)."""
+        assert self.replay is not None
+        since = max(0.0, now - self.history) if self.sent_until is None else self.sent_until
+        t, heave = self.replay.record(since, now)
+        if self.sent_until is not None:
+            keep = t > self.sent_until + 1e-9
+            t, heave = t[keep], heave[keep]
+        for ti, hi in zip(t, heave, strict=True):
+            self.pub.publish(itf.buoy_to_msg(float(ti), self.x, self.y, float(hi)))
+        self.sent += t.size
+        self.sent_until = max(now, self.sent_until or 0.0)
+        if now > self.replay.end_s and not self._ended:
+            self._ended = True
+            self.get_logger().warning(f"the record ended at sim time "
+                                      f"{self.replay.end_s:.1f} s: nothing more to send")
 
 
 main = main_for(BuoyNode)
