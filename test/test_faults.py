@@ -90,6 +90,45 @@ def _wait_listening(h: Harness, node: str) -> None:
                               h.probe.get_subscriptions_info_by_topic("/odom")), 20)
 
 
+def test_the_first_command_waits_for_a_reader_besides_the_recorder(procs, harness, probe):
+    from visualization_msgs.msg import MarkerArray
+
+    # The harness's node plays the recorder (named in wait_for_nodes: it reads every
+    # output); no plant reads the commands yet.
+    extra = [probe.create_subscription(Float64MultiArray, "/controller/status",
+                                       lambda _m: None, itf.QOS_RELIABLE),
+             probe.create_subscription(MarkerArray, "/controller/markers", lambda _m: None,
+                                       itf.QOS_RELIABLE)]
+    proc = procs.node("pd_node", "-p", f"wait_for_nodes:=[{probe.get_name()}]")
+
+    def fresh_odometry_then(check):  # fresh odometry: a stale one is answered with zero
+        def poll() -> bool:
+            harness.odom(1.0)
+            time.sleep(0.15)
+            return check()
+        return poll
+
+    try:
+        _wait_listening(harness, "pd_node")
+        assert wait_until(fresh_odometry_then(
+            lambda: "a reader of /thrusters/cmd" in log_text(proc)), 20), log_text(proc)
+        assert not harness.cmds
+        plant = rclpy.create_node("late_plant")  # a plant that joins late: now it starts
+        sub = plant.create_subscription(Float64MultiArray, "/thrusters/cmd", lambda _m: None,
+                                        itf.QOS_RELIABLE)
+        try:
+            assert wait_until(fresh_odometry_then(lambda: bool(harness.cmds)), 20), \
+                log_text(proc)
+        finally:
+            plant.destroy_subscription(sub)
+            plant.destroy_node()
+    finally:
+        for e in extra:
+            probe.destroy_subscription(e)
+    assert np.abs(harness.cmds[0][1]).max() > 0.5  # PD's answer to the odometry 1 m off
+    assert Procs.stop(proc) == 0
+
+
 def test_bad_odometry_gives_zero_thrust_then_recovers(procs, harness):
     proc = procs.node("pd_node")
     _wait_listening(harness, "pd_node")

@@ -270,7 +270,8 @@ def test_spectrum_node_takes_every_source(procs, probe, args, n):
     assert Procs.stop(proc) == 0
 
 
-def test_buoy_node_replays_a_spotter_record_on_the_clock(procs, probe):
+def test_buoy_node_replays_a_spotter_record_on_the_clock_once_its_recorder_listens(
+        procs, probe):
     from geometry_msgs.msg import PointStamped
     from rosgraph_msgs.msg import Clock
 
@@ -287,21 +288,36 @@ def test_buoy_node_replays_a_spotter_record_on_the_clock(procs, probe):
     got: list = []
     sub = probe.create_subscription(PointStamped, itf.TOPIC_BUOY, got.append, itf.QOS_STREAM)
     clock = probe.create_publisher(Clock, itf.TOPIC_CLOCK, itf.QOS_STREAM)
+    late = rclpy.create_node("late_recorder")
     proc, node = _unique(procs, "buoy_node", "-p",
                          "record:=test/fixtures/spotter_small_FLT.csv", "-p",
-                         f"record_start_s:={start}", "-p", "history_s:=5.0", "-p", "x_m:=-80.0")
+                         f"record_start_s:={start}", "-p", "history_s:=5.0", "-p", "x_m:=-80.0",
+                         "-p", "wait_for_nodes:=[late_recorder]")
+
+    def tick(t: float) -> None:
+        clock.publish(Clock(clock=itf.seconds_to_time(t)))
+        rclpy.spin_once(probe, timeout_sec=0.05)
+
     try:
         assert wait_until(lambda: (rclpy.spin_once(probe, timeout_sec=0.05),
                                    clock.get_subscription_count() >= 1
                                    and sub.get_publisher_count() >= 1)[1], 20), log_text(proc)
-        for k in range(1, 26):  # sim time 5 s (the first tick: its 5 s of history), then on
-            clock.publish(Clock(clock=itf.seconds_to_time(4.6 + 0.4 * k)))
+        # the first tick (sim time 5 s: its 5 s of history) waits for the recorder
+        assert wait_until(lambda: (tick(5.0), "waiting for late_recorder" in
+                                   log_text(proc))[1], 20), log_text(proc)
+        assert not got
+        late.create_subscription(PointStamped, itf.TOPIC_BUOY, lambda _m: None,
+                                 itf.QOS_STREAM)
+        assert wait_until(lambda: (tick(5.0), bool(got))[1], 20), log_text(proc)
+        for k in range(2, 26):  # then on to 14.6 s
+            tick(4.6 + 0.4 * k)
         want = (t_file - start >= -1e-9) & (t_file - start <= 14.6 + 1e-9)
         assert wait_until(lambda: (rclpy.spin_once(probe, timeout_sec=0.05),
                                    len(got) >= want.sum())[1], 20), (len(got), want.sum())
     finally:
         probe.destroy_subscription(sub)
         probe.destroy_publisher(clock)
+        late.destroy_node()
     stamps = np.array([itf.time_to_seconds(m.header.stamp) for m in got])
     np.testing.assert_allclose(stamps, t_file[want] - start, atol=1e-6)
     np.testing.assert_allclose([m.point.z for m in got], z_file[want], atol=1e-12)

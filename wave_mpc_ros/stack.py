@@ -152,7 +152,8 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
             bag_name = f"{scenario}_{bag_stamp or datetime.now(UTC).strftime('%Y%m%d_%H%M%S')}"
         bag = Path(bag_dir) / bag_name
         entry("recorder_node").update({"output_dir": str(bag.parent), "bag_name": bag.name})
-        for node in (*estimator, controller, "plant_node"):
+        buoy = ["buoy_node"] if "buoy_node" in waves else []
+        for node in (*estimator, controller, "plant_node", *buoy):
             waits = list(entry(node).get("wait_for_nodes") or [])
             entry(node)["wait_for_nodes"] = waits + [n for n in ["recorder_node"]
                                                      if n not in waits]

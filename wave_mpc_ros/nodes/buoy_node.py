@@ -35,7 +35,13 @@ from ..core.predictor import BuoySimulator, RecordReplay
 from ..core.sources import read_elevation
 from ..core.waves import WaveField
 from . import interfaces as itf
-from .params import declare_bool, declare_float, declare_int, declare_string
+from .params import (
+    declare_bool,
+    declare_float,
+    declare_int,
+    declare_string,
+    declare_strings,
+)
 from .runtime import StackNode, main_for
 
 
@@ -61,6 +67,10 @@ class BuoyNode(StackNode):
         start = declare_float(self, "record_start_s", 0.0, 0.0, 1e7,
                               "replay: the record's time [s after its first sample] "
                               "shown at sim time 0")
+        self.wait_for = declare_strings(
+            self, "wait_for_nodes", [],
+            "send the first samples (and the record before them) only once these nodes "
+            "listen to buoy/displacement")
         self.sim: BuoySimulator | None = None
         self.replay: RecordReplay | None = None
         self.sent_until: float | None = None
@@ -91,6 +101,15 @@ class BuoyNode(StackNode):
                                  self.seed)
 
     def _on_clock(self, msg: ClockMsg) -> None:
+        if self.sent_until is None:
+            # The record before the first tick goes out once, at the first tick it
+            # can: a recorder not yet matched would lose it (1001 samples, seen once
+            # with both cores busy); later samples keep their own stamps.
+            missing = self.outputs_ready([self.pub], self.wait_for)
+            if missing:
+                self.get_logger().info(f"waiting for {', '.join(missing)}",
+                                       throttle_duration_sec=5.0)
+                return
         if self.replay is not None:
             self._replay_to(itf.time_to_seconds(msg.clock))
             return

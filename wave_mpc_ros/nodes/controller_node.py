@@ -240,6 +240,16 @@ class ControllerNode(StackNode):
             outputs = [self.pub_cmd, self.pub_status, self.pub_markers] + (
                 [self.pub_path] if self.pub_path else [])
             missing = self.outputs_ready(outputs, self.wait_for)
+            # The first command must reach a plant or a driver: the plant starts once
+            # *it* matches our publisher, which may be before our publisher matches it
+            # (each side's discovery); a command sent in between was lost and a
+            # lockstep plant applied zero thrust after its timeout (seen once, both
+            # cores busy). So wait until a reader of the commands other than
+            # ``wait_for_nodes`` (the recorder) is in the graph and matched.
+            readers = self.get_subscriptions_info_by_topic(self.pub_cmd.topic_name)
+            if not any(i.node_name not in self.wait_for for i in readers):
+                missing.append(f"a reader of {self.pub_cmd.topic_name} (a plant or a "
+                               "thruster driver)")
             if missing:
                 self.get_logger().info(f"waiting for {', '.join(missing)}",
                                        throttle_duration_sec=5.0)
