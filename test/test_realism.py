@@ -146,3 +146,15 @@ def test_buoy_skill_by_lead_and_its_table(capsys):
     assert min(by["grid"].relative) > 2 * max(by["fitted"].relative)
     text = realism.format_buoy_skill(rows, 3)
     assert "table2" in text and "fitted" in text and " 6 s" in text
+
+
+def test_the_distance_figure_draws_the_seed_means(tmp_path):
+    from wave_mpc_ros.plots import realism_distance
+
+    levels = ("oracle", "oracle*", "buoy 50 m", "buoy 100 m", "buoy 200 m", "own sensing",
+              "none")
+    rows = [_row(info, "realistic", ctl, seed, 0.01 * (i + 1) * seed)
+            for i, info in enumerate(levels) for ctl in ("mpc", "pd-tuned")
+            for seed in (1, 2)]
+    path = realism_distance(rows, tmp_path / "d.png")
+    assert path.is_file() and path.stat().st_size > 10_000

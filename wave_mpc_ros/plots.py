@@ -293,9 +293,10 @@ def operability_timeline(rows: Sequence[dict], tolerance_m: float, path: Path,
 
 def realism_distance(rows: Sequence, path: Path) -> Path:
     """Standard RMS against buoy distance per sea (realistic sensors; the mean over the
-    sensor seeds), the oracle, own sensing and no information as dashed, dash-dotted
-    and dotted lines, one panel per sea (:mod:`realism` rows)."""
-    from .realism import CONTROLLERS, DISTANCES_M, OWN, study_cells
+    sensor seeds), the oracle, the oracle with the predicted levels' estimator, own
+    sensing and no information as dashed, sparse-dotted, dash-dotted and dotted
+    lines, one panel per sea (:mod:`realism` rows)."""
+    from .realism import CONTROLLERS, DISTANCES_M, ORACLE_SAME, OWN, study_cells
 
     seas = list(dict.fromkeys(r.sea for r in rows))
     fig, axes = plt.subplots(1, len(seas), figsize=(4.6 * len(seas), 3.8), squeeze=False)
@@ -307,7 +308,8 @@ def realism_distance(rows: Sequence, path: Path) -> Path:
                   if (sea, f"buoy {d:g} m", "realistic", ctl) in by]
             if len(ys) == len(DISTANCES_M):
                 ax.plot(DISTANCES_M, ys, "o-", color=color, label=f"{ctl}: buoy")
-            for info, style in (("oracle", "--"), (OWN, "-."), ("none", ":")):
+            for info, style in (("oracle", "--"), (ORACLE_SAME, (0, (1, 3))), (OWN, "-."),
+                                ("none", ":")):
                 r = by.get((sea, info, "realistic", ctl))
                 if r is not None:
                     ax.axhline(r.rms_m, ls=style, color=color, lw=1, label=f"{ctl}: {info}")
@@ -315,5 +317,8 @@ def realism_distance(rows: Sequence, path: Path) -> Path:
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.suptitle("Station error against the buoy's distance (realistic sensors + EKF)")
+    seeds = sorted({r.seed for r in rows if r.sensors == "realistic"})
+    fig.suptitle("Station error against the buoy's distance (realistic sensors + EKF"
+                 + (f"; means over sensor seeds {seeds[0]}-{seeds[-1]})" if len(seeds) > 1
+                    else ")"))
     return _save(fig, path)
