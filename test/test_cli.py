@@ -191,3 +191,11 @@ def test_every_option_with_a_default_says_it_in_help():
                             and "%(default)" not in (a.help or ""):
                         missing.append(f"{name} {a.option_strings[0]}")
     assert not missing, missing
+
+
+def test_off_oracle_checks_its_arguments_before_any_run(capsys):
+    from wave_mpc_ros.cli import main
+
+    assert main(["off-oracle", "--duration", "0.3", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--duration" in err and "Traceback" not in err

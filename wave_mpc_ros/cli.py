@@ -474,8 +474,6 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
-    if args.seeds < 1:
-        raise InputError(f"must be >= 1, got {args.seeds}", field="--seeds")
     _check_multiple(args.duration, 0.2, "--duration")
     bar = ProgressBar("off the oracle (runs)", enabled=not args.quiet)
     try:
