@@ -130,8 +130,9 @@ def detect_format(path: Path) -> str:
                      f"(one of {', '.join(FORMATS[1:])})", source=path, field="format")
 
 
-#: The formats that are a displacement (heave) time series.
-ELEVATION_FORMATS = ("cdip-nc", "cdip-csv", "spotter", "csv")
+#: The formats that are a displacement (heave) time series, and their readers.
+ELEVATION_READERS = {"cdip-nc": read_cdip_netcdf, "cdip-csv": read_cdip_csv,
+                     "spotter": read_spotter_flt, "csv": read_elevation_csv}
 
 
 def read_elevation(path: str | Path, fmt: str = "auto") -> ElevationRecord:
@@ -141,12 +142,11 @@ def read_elevation(path: str | Path, fmt: str = "auto") -> ElevationRecord:
     if not p.is_file():
         raise InputError("no such file", source=p)
     fmt = detect_format(p) if fmt == "auto" else fmt
-    if fmt not in ELEVATION_FORMATS:
+    if fmt not in ELEVATION_READERS:
         raise InputError(f"a {fmt} file is not a displacement record (give one of: CDIP "
                          "NetCDF or CSV, a Spotter *_FLT.csv, a time,elevation CSV)",
                          source=p)
-    rec = {"cdip-nc": read_cdip_netcdf, "cdip-csv": read_cdip_csv,
-           "spotter": read_spotter_flt, "csv": read_elevation_csv}[fmt](p)
+    rec = ELEVATION_READERS[fmt](p)
     check_elevations(rec)
     return rec
 
