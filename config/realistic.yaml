@@ -57,6 +57,11 @@ state_estimator_node:
     initial_x_m: 0.0
     initial_z_m: -15.0
     spectrum_wait_s: 120.0
+    # the waves the predicted sea leaves out, measured over the last minute from the
+    # pressure and DVL records (0 Pa until 20 s of record: the prediction is made
+    # from a full buoy window before the run starts)
+    unmodelled_pressure_std_pa: 0.0
+    unmodelled_pressure_window_s: 60.0
 
 mpc_node:
   ros__parameters:

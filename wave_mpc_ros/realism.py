@@ -6,7 +6,7 @@ the sea the controller and the estimator are told being
 
 * ``oracle``: the plant's own sea (the previous issue's chain: with the true sea
   the estimator has no unmodelled pressure);
-* ``oracle*``: the plant's own sea, the estimator set as on every level below
+* ``oracle*``: the plant's own sea, the estimator set as on the buoy levels
   (the same estimator as the predicted chains, for the issue's "same estimator
   for both" comparison);
 * ``buoy D m``: predicted from a simulated Spotter D m up-wave along the sea's
@@ -17,11 +17,19 @@ the sea the controller and the estimator are told being
   refitted every second; the vehicle held station for a window before the run);
 * ``none``: a calm sea (the MPC plans without waves).
 
-Off the oracle the estimator takes the waves' dynamic pressure its sea may not
-explain as pressure noise of the true sea's own std (``unmodelled_pressure_std_pa``,
-as a crew would set it from the sea state the buoy reports): told a forecast that
-is 30 % off, a filter trusting it reads the error as depth (broadband sea, buoy at
-100 m: 0.37 m position error over 20 s with 0 Pa).
+Off the oracle the estimator takes the waves' dynamic pressure its sea does not
+explain as pressure noise, measured (:class:`core.estimator.UnmodelledPressure`:
+the vehicle's pressure and DVL records against what the told sea predicted, over
+the last :data:`UNMODELLED_WINDOW_S`, from records of the vehicle on station before
+the run on): told a forecast that is 30 % off, a filter trusting it reads the
+error as depth (broadband sea, buoy at 100 m: 0.37 m position error over 20 s
+with 0 Pa), and told a near-exact one, a filter distrusting it loses what the
+pressure says of its position (Table II, buoy 100 m, seeds 1-4: +11 % station RMS
+over the oracle chain with the sea's own std, 6840 Pa, fixed). Own sensing keeps
+the fixed std of the true sea (as a crew would set it from the sea state): its
+forecast switches between the harmonic and the AR model from one update to the
+next, faster than a 60 s measure follows (Table II, seed 2: 0.116 m measured
+against 0.095 m fixed).
 
 Each row also carries the prediction's own error: predicted against true particle
 velocity at the station over the MPC's horizon after each update (RMS, and as a
@@ -71,9 +79,13 @@ from .core.waves import SeaState, WaveField
 from .engine import run_jobs
 
 DISTANCES_M = (50.0, 100.0, 200.0)
+#: The window [s] over which the estimator measures the unmodelled pressure
+#: (:class:`core.estimator.UnmodelledPressure`) on every level but the oracle and own
+#: sensing; a few dozen wave periods.
+UNMODELLED_WINDOW_S = 60.0
 OWN = "own sensing"
-#: The true sea told, the estimator set as on every level off the oracle (the sea's
-#: dynamic-pressure std as pressure noise): the same estimator as the predicted levels.
+#: The true sea told, the estimator set as on the buoy levels (the unmodelled pressure
+#: measured): the same estimator as the predicted chains.
 ORACLE_SAME = "oracle*"
 INFORMATION = ("oracle", ORACLE_SAME, *(f"buoy {d:g} m" for d in DISTANCES_M), OWN, "none")
 SENSORS = ("ideal", "realistic")
@@ -176,6 +188,9 @@ class RealismRow:
     wall_s: float
     seed: int
     duration_s: float
+    #: the pressure noise [Pa] the estimator took for the waves its sea leaves out
+    #: (median over the run's measures; the fixed value where it is not measured)
+    unmodelled_pressure_pa: float = math.nan
 
 
 def _prediction_error(true: WaveField, seas: Sequence[tuple[float, SeaState]]
@@ -211,7 +226,9 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
     true_field = WaveField(sea)
     suite = SensorSuite.ideal() if sensors == "ideal" else SensorSuite()
     unmodelled = 0.0 if information == "oracle" else true_field.dynamic_pressure_std(TARGET_XZ[1])
-    ekf = StationEKF(suite, config=EstimatorConfig(unmodelled_pressure_std_pa=unmodelled))
+    window = 0.0 if information in ("oracle", OWN) else UNMODELLED_WINDOW_S
+    ekf = StationEKF(suite, config=EstimatorConfig(unmodelled_pressure_std_pa=unmodelled,
+                                                   unmodelled_pressure_window_s=window))
     forecast: Callable[[float], SeaState] | None = None
     observe = None
     told = sea
@@ -234,6 +251,9 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
                                            TARGET_XZ, seed=seed + 1000))
         told = forecaster(0.0)
         forecast, observe = forecaster, forecaster.observe
+    if window:  # the vehicle on station before the run, as the buoy and own sensing are
+        ekf.preroll_unmodelled(station_samples(true_field, suite, -window - 2.0, 0.0,
+                                               TARGET_XZ, seed=seed + 2000), told, TARGET_XZ)
     start = time.perf_counter()
     ctl = make_controller(controller, horizon_s=horizon_s) if controller == "mpc" \
         else make_controller(controller)
@@ -258,7 +278,15 @@ def run_case(sea_name: str, information: str, sensors: str, controller: str,
                       m.max_error_m,
                       float(np.sqrt(np.mean(np.sum(err[:, :2] ** 2, axis=1)))),
                       pred_rms, pred_rel, horizon, time.perf_counter() - start, seed,
-                      duration_s)
+                      duration_s, unmodelled_during(ekf, duration_s))
+
+
+def unmodelled_during(ekf: StationEKF, duration_s: float) -> float:
+    """The median unmodelled pressure std [Pa] the filter took over [0, duration_s]."""
+    if ekf.unmodelled is None:
+        return ekf.config.unmodelled_pressure_std_pa
+    used = [std for t, std in ekf.unmodelled.history if 0.0 <= t <= duration_s]
+    return float(np.median(used)) if used else ekf.unmodelled_pressure_std_pa
 
 
 def cases(seas: Sequence[str] = tuple(SEAS)) -> list[tuple[str, str, str, str]]:
@@ -297,6 +325,7 @@ class StudyCell:
     prediction_relative: float
     horizon_s: float  # median over the seeds' medians
     rms_by_seed: dict[int, float]
+    unmodelled_pressure_pa: float = math.nan  # mean over the seeds
 
 
 def study_cells(rows: Sequence[RealismRow]) -> dict[tuple[str, str, str, str], StudyCell]:
@@ -308,7 +337,8 @@ def study_cells(rows: Sequence[RealismRow]) -> dict[tuple[str, str, str, str], S
                            float(np.mean([r.paper_metric_m for r in g])),
                            float(np.mean([r.prediction_relative for r in g])),
                            float(np.median([r.horizon_s for r in g])),
-                           {r.seed: r.rms_m for r in g})
+                           {r.seed: r.rms_m for r in g},
+                           float(np.mean([r.unmodelled_pressure_pa for r in g])))
             for key, g in groups.items()}
 
 
@@ -335,7 +365,8 @@ def format_study(rows: Sequence[RealismRow]) -> str:
                   f"{'information':<14} {'sensors':<10} {'MPC RMS [m]':>11} {'vs oracle':>9} "
                   f"{'PD RMS [m]':>10} {'MPC vs PD':>9} "
                   + (f"{'per seed':>11} " if many else "")
-                  + f"{'MPC paper':>9} {'PD paper':>9} {'pred. err':>10} {'zone [s]':>8}"]
+                  + f"{'MPC paper':>9} {'PD paper':>9} {'pred. err':>10} {'zone [s]':>8} "
+                  f"{'R_p [Pa]':>8}"]
         for info in INFORMATION:
             for sensors in SENSORS:
                 mpc = by.get((sea, info, sensors, "mpc"))
@@ -355,13 +386,16 @@ def format_study(rows: Sequence[RealismRow]) -> str:
                              f"{pd.rms_m:>10.4f} {100 * (mpc.rms_m / pd.rms_m - 1):>+8.0f}% "
                              + (f"{spread:>11} " if many else "")
                              + f"{mpc.paper_metric_m:>9.3f} {pd.paper_metric_m:>9.3f} "
-                             f"{100 * mpc.prediction_relative:>9.1f}% {zone:>8}")
+                             f"{100 * mpc.prediction_relative:>9.1f}% {zone:>8} "
+                             f"{mpc.unmodelled_pressure_pa:>8.0f}")
     lines += ["", "RMS = standard RMS of the 2-D error; paper = the paper's metric; pred. err "
               "= RMS of predicted - true particle velocity at the station over the next "
               f"{HORIZON_S:g} s of each update, as % of the true velocity's RMS; zone = "
               "how far ahead the buoy's prediction is complete (median over updates); "
-              f"{ORACLE_SAME} = told the true sea, the estimator set as off the oracle (the "
-              "sea's dynamic-pressure std as pressure noise)."]
+              f"{ORACLE_SAME} = told the true sea, the estimator set as on the buoy levels; "
+              "R_p = the pressure noise the MPC's estimator took for the waves its sea "
+              "leaves out (measured over the last "
+              f"{UNMODELLED_WINDOW_S:g} s, median; own sensing: the sea's own std, fixed)."]
     if many:
         lines.append("MPC vs PD = mean MPC RMS / mean PD RMS - 1; per seed = its lowest and "
                      "highest value in single seeds; vs oracle = of the means.")

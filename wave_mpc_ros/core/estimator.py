@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from .constants import RHO_SEA, G
 from .fast_mpc import _anchor, _sum_kinematics, pack_field
+from .own_sensing import dynamic_head
 from .sensors import P_ATM_PA, Measurement, SensorSuite
 from .vehicle import TABLE_I, VehicleParams, thruster_forces
 from .waves import SeaState, WaveField
@@ -49,6 +50,9 @@ _GRAVITY_UP = np.array([0.0, G])
 #: squared): ideal sensors report exact values, but an update with R = 0 makes P
 #: singular and the next one ill-conditioned.
 R_FLOOR = {"dvl": 1e-8, "pressure": 1e-2, "imu": 1e-8, "usbl": 1e-8}
+#: The shortest record [s] the unmodelled pressure is measured from (two periods of
+#: the longest Table II component), and how often [s] it is measured again.
+UNMODELLED_MIN_SPAN_S, UNMODELLED_EVERY_S = 20.0, 1.0
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,77 @@ class EstimatorConfig:
     #: sensors, our MPC, 60 s: depth error std 0.62 m at 0 Pa, 0.11 m at the sea's
     #: own 6840 Pa; station RMS 0.61 against 0.10 m).
     unmodelled_pressure_std_pa: float = 0.0
+    #: > 0: the unmodelled pressure is measured instead (:class:`UnmodelledPressure`)
+    #: over the last this many seconds [s], ``unmodelled_pressure_std_pa`` holding
+    #: until the record spans :data:`UNMODELLED_MIN_SPAN_S`; 0: it is fixed.
+    unmodelled_pressure_window_s: float = 0.0
+
+
+class UnmodelledPressure:
+    """What the told sea leaves out of the waves' dynamic pressure at the vehicle,
+    measured from the vehicle's own records and not from the filter's state.
+
+    The pressure sensor and the DVL's vertical velocity give the dynamic pressure
+    the vehicle feels, as head, up to a constant (:func:`own_sensing.dynamic_head`:
+    the depth changes from the DVL, so the measure does not depend on the filter's
+    depth, which a pressure-trusting filter would bend towards the waves); the
+    filter's own prediction of it at each sample is the told sea's. The std of their
+    difference over the window (a linear trend removed: a DVL bias, the sensor's
+    offset), less the sensor's white noise, is the unmodelled pressure: near 0 with a
+    near-exact forecast, the sea's own std with none. Why not the pressure
+    innovations (the usual adaptive R): a filter told R is small explains the
+    unmodelled waves as depth and shrinks its own innovations. Why the plain std and
+    not a white-noise equivalent of the coloured error (variance times 1 + 2 sum of
+    its autocorrelation): measured on Table II, buoy 100 m, seed 2, that gave 664 Pa
+    and station RMS 0.0732 m against 66 Pa and 0.0647 m (the oracle chain: 0.0651
+    m); on the short-crested sea 0.0526 against 0.057 m. What the filter starts with
+    matters as much: 20 s at the sea's own std before the first measure cost Table
+    II 0.0734 m, a start at 0 Pa cost the short-crested sea 0.123 m; so a run gives
+    it the records from before its start (:meth:`StationEKF.preroll_unmodelled`).
+    """
+
+    def __init__(self, window_s: float, initial_std_pa: float, noise_var_pa2: float,
+                 rho_kg_m3: float, g: float, p_atm_pa: float) -> None:
+        self.window_s, self.noise_var = window_s, noise_var_pa2
+        self.rho, self.g, self.p_atm = rho_kg_m3, g, p_atm_pa
+        self.std_pa = initial_std_pa
+        self.pressure: dict[float, tuple[float, float]] = {}  # stamp: (p, dyn told) [Pa]
+        self.dvl: dict[float, float] = {}  # stamp: vz [m/s]
+        self.measured_at: float | None = None
+        self.history: list[tuple[float, float]] = []  # (t [s], std [Pa]) per measure
+
+    def observe(self, m: Measurement, dynamic_told_pa: float | None = None) -> None:
+        """A pressure sample with the filter's dynamic pressure for it, or a DVL one
+        (a re-applied sample replaces its first application)."""
+        v = float(m.value[0] if m.kind == "pressure" else m.value[1])
+        if not (math.isfinite(m.stamp_s) and math.isfinite(v)):
+            return
+        if m.kind == "pressure" and dynamic_told_pa is not None:
+            self.pressure[m.stamp_s] = (v, dynamic_told_pa)
+        elif m.kind == "dvl":
+            self.dvl[m.stamp_s] = v
+
+    def update(self, t_s: float) -> None:
+        """Measure it again (every :data:`UNMODELLED_EVERY_S`) over the window to ``t_s``."""
+        if self.measured_at is not None and t_s < self.measured_at + UNMODELLED_EVERY_S:
+            return
+        start = t_s - self.window_s
+        self.pressure = {k: v for k, v in self.pressure.items() if k > start}
+        self.dvl = {k: v for k, v in self.dvl.items() if k > start - 1.0}
+        if len(self.pressure) < 3 or len(self.dvl) < 2:
+            return
+        tp = np.array(sorted(self.pressure))
+        if tp[-1] - tp[0] < UNMODELLED_MIN_SPAN_S:
+            return
+        p, dyn = np.array([self.pressure[k] for k in tp]).T
+        tv = np.array(sorted(self.dvl))
+        head, _ = dynamic_head(tp, p, tv, np.array([self.dvl[k] for k in tv]),
+                               rho_kg_m3=self.rho, g=self.g, p_atm_pa=self.p_atm)
+        miss = head * self.rho * self.g - dyn
+        miss = miss - np.polyval(np.polyfit(tp - tp[0], miss, 1), tp - tp[0])
+        self.std_pa = math.sqrt(max(0.0, float(np.mean(miss ** 2)) - self.noise_var))
+        self.measured_at = t_s
+        self.history.append((t_s, self.std_pa))
 
 
 @dataclass
@@ -118,6 +193,16 @@ class StationEKF:
         self._events: list[Measurement] = []
         self._checkpoints: list[_Checkpoint] = []
         self._force_cache: tuple[int, FloatArray] | None = None
+        self.unmodelled: UnmodelledPressure | None = None
+        self._measure_unmodelled()
+
+    def _measure_unmodelled(self) -> None:
+        cfg = self.config
+        if cfg.unmodelled_pressure_window_s > 0:
+            self.unmodelled = UnmodelledPressure(
+                cfg.unmodelled_pressure_window_s, cfg.unmodelled_pressure_std_pa,
+                self.suite.pressure.noise_std[0] ** 2, self.rho_kg_m3,
+                G if self.wave_field is None else self.wave_field.g, self.p_atm_pa)
 
     # -- set-up -----------------------------------------------------------------
 
@@ -244,19 +329,50 @@ class StationEKF:
         # pressure: hydrostatic + the forecast's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
         bias_var = self.suite.pressure.bias_std[0] ** 2  # a constant offset, not a state
-        R = R + bias_var + self.config.unmodelled_pressure_std_pa ** 2
+        R = R + bias_var + self.unmodelled_pressure_std_pa ** 2
+
+        def dyn(x: float, z: float) -> float:
+            return 0.0 if self.wave_field is None else float(
+                self.wave_field.dynamic_pressure(x, z, m.stamp_s, self.rho_kg_m3))
 
         def p(x: float, z: float) -> float:
-            dyn = 0.0 if self.wave_field is None else float(
-                self.wave_field.dynamic_pressure(x, z, m.stamp_s, self.rho_kg_m3))
-            return self.p_atm_pa - self.rho_kg_m3 * g * z + dyn
+            return self.p_atm_pa - self.rho_kg_m3 * g * z + dyn(x, z)
 
         h = 1e-3
         H[0, 0] = (p(s[0] + h, s[1]) - p(s[0] - h, s[1])) / (2 * h)
         H[0, 1] = (p(s[0], s[1] + h) - p(s[0], s[1] - h)) / (2 * h)
-        return np.array([p(s[0], s[1])]), H, R
+        here = dyn(s[0], s[1])
+        if self.unmodelled is not None:
+            self.unmodelled.observe(m, here)
+        return np.array([self.p_atm_pa - self.rho_kg_m3 * g * s[1] + here]), H, R
+
+    def preroll_unmodelled(self, measurements: list[Measurement], sea: SeaState,
+                           xz: tuple[float, float]) -> None:
+        """Records from before the run (the vehicle held at ``xz`` under ``sea``, the
+        sea it is told at the start, hindcast), so the unmodelled pressure is measured
+        from the first update on; no-op when it is fixed."""
+        if self.unmodelled is None:
+            return
+        told = WaveField(sea)
+        for m in measurements:
+            if m.kind in ("pressure", "dvl"):
+                self.unmodelled.observe(m, float(told.dynamic_pressure(
+                    xz[0], xz[1], m.stamp_s, self.rho_kg_m3)) if m.kind == "pressure" else None)
+        if measurements:
+            self.unmodelled.update(max(m.stamp_s for m in measurements))
+
+    @property
+    def unmodelled_pressure_std_pa(self) -> float:
+        """The unmodelled pressure std [Pa] the filter assumes now (fixed or measured)."""
+        return self.config.unmodelled_pressure_std_pa if self.unmodelled is None else \
+            self.unmodelled.std_pa
 
     def _update(self, m: Measurement) -> None:
+        if self.unmodelled is not None:
+            if m.kind == "dvl":
+                self.unmodelled.observe(m)
+            elif m.kind == "pressure":
+                self.unmodelled.update(m.stamp_s)
         y_hat, H, R = self._model(m, self.s)
         S = H @ self.P @ H.T + R
         K = np.linalg.solve(S, H @ self.P).T

@@ -23,7 +23,8 @@ arrival time, and the estimate predicted to the node clock's now is published
 at ``rate_hz``.
 
 ``/diagnostics`` once a second: updates, dropped (older than ``history_s``),
-compute per odometry, position std. ``stats_file`` gets the same at exit.
+compute per odometry, position std, the unmodelled pressure std it assumes
+(measured with ``unmodelled_pressure_window_s``). ``stats_file`` gets the same at exit.
 """
 
 from __future__ import annotations
@@ -82,7 +83,13 @@ class StateEstimatorNode(StackNode):
         unmodelled = declare_float(
             self, "unmodelled_pressure_std_pa", defaults.unmodelled_pressure_std_pa, 0.0, 1e6,
             "std of the waves' dynamic pressure the told sea does not explain [Pa] (0 with "
-            "the true sea; with none, the sea's own)")
+            "the true sea; with none, the sea's own); with unmodelled_pressure_window_s, "
+            "the value until the first measure")
+        unmodelled_window = declare_float(
+            self, "unmodelled_pressure_window_s", defaults.unmodelled_pressure_window_s,
+            0.0, 3600.0,
+            "> 0: measure the unmodelled pressure over this window [s] from the pressure "
+            "and DVL records against the told sea (from 20 s of record on); 0: fixed")
         self.step_wait = declare_float(
             self, "step_wait_s", 5.0, 0.0, 3600.0,
             "lockstep: longest wait for a step's measurements and command [s, wall]")
@@ -98,7 +105,8 @@ class StateEstimatorNode(StackNode):
         model = declare_model(self)
         config = EstimatorConfig(accel_noise_psd=(accel, accel),
                                  disturbance_walk_psd=(walk, walk), history_s=history,
-                                 unmodelled_pressure_std_pa=unmodelled)
+                                 unmodelled_pressure_std_pa=unmodelled,
+                                 unmodelled_pressure_window_s=unmodelled_window)
         self.ekf = StationEKF(SensorSuite.named(suite), vehicle=model, config=config)
         self.initial = np.array([x0, z0, 0.0, 0.0])
         self.started = False  # the filter is reset at the first tick
@@ -316,6 +324,7 @@ class StateEstimatorNode(StackNode):
             "compute_ms_max": float(ms.max()) if ms.size else math.nan,
             "feed_ms_mean": float(feed.mean()) if feed.size else math.nan,
             "position_std_m": pos_std,
+            "unmodelled_pressure_std_pa": self.ekf.unmodelled_pressure_std_pa,
         }
 
     def _publish_diagnostics(self) -> None:
