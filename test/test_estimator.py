@@ -145,6 +145,66 @@ def test_a_sea_the_filter_is_not_told_is_pressure_noise_not_depth(table2):
     assert z_err[1] < 0.3 * z_err[0], z_err
 
 
+@pytest.mark.parametrize(("told_scale", "missing"), [(1.0, 0.0), (0.7, 0.3), (0.0, 1.0)])
+def test_the_unmodelled_pressure_measured_is_what_the_told_sea_leaves_out(table2, told_scale,
+                                                                          missing):
+    """A vehicle held on station (realistic sensors, offset and noise included) told
+    Table II with its heights scaled: the measured std is the dynamic pressure of the
+    heights left out, (1 - scale) of the sea's own std; near 0 told the true sea."""
+    sigma = WaveField(table2).dynamic_pressure_std(-15.0)
+    told = table2.with_(height_m=np.asarray(table2.height_m) * told_scale)
+    from wave_mpc_ros.core.own_sensing import station_samples
+
+    samples = station_samples(WaveField(table2), SensorSuite(), -62.0, 0.0, (0.0, -15.0),
+                              seed=3)
+    ekf = StationEKF(SensorSuite(), config=EstimatorConfig(
+        unmodelled_pressure_std_pa=1234.0, unmodelled_pressure_window_s=60.0))
+    assert ekf.unmodelled_pressure_std_pa == 1234.0  # until the first measure
+    ekf.preroll_unmodelled(samples, told, (0.0, -15.0))
+    got = ekf.unmodelled_pressure_std_pa
+    if missing == 0.0:
+        assert got < 0.02 * sigma, (got, sigma)  # the DVL's random walk, a few mm
+    else:
+        # 60 s hold a few periods of the sea: its std over a window is within 15 %
+        assert got == pytest.approx(missing * sigma, rel=0.15), (got, sigma)
+
+
+def test_the_unmodelled_pressure_waits_for_a_record_and_is_fixed_without_a_window(table2):
+    from wave_mpc_ros.core.own_sensing import station_samples
+
+    short = station_samples(WaveField(table2), SensorSuite(), -10.0, 0.0, (0.0, -15.0), seed=3)
+    calm = table2.with_(height_m=np.zeros(table2.n_components))
+    measured = StationEKF(SensorSuite(), config=EstimatorConfig(
+        unmodelled_pressure_std_pa=50.0, unmodelled_pressure_window_s=60.0))
+    measured.preroll_unmodelled(short, calm, (0.0, -15.0))
+    assert measured.unmodelled_pressure_std_pa == 50.0  # 10 s < 20 s of record
+    fixed = StationEKF(SensorSuite(), config=EstimatorConfig(unmodelled_pressure_std_pa=50.0))
+    fixed.preroll_unmodelled(short, calm, (0.0, -15.0))
+    assert fixed.unmodelled is None and fixed.unmodelled_pressure_std_pa == 50.0
+
+
+def test_told_a_calm_sea_the_measured_unmodelled_pressure_keeps_the_depth(table2):
+    """In the loop (told calm, no records before the start): the filter starts at 0 Pa
+    and reads the waves as depth until 20 s of record say otherwise; after that its
+    depth error is as small as with the sea's std fixed."""
+    calm = table2.with_(height_m=np.zeros(table2.n_components))
+    sigma = WaveField(table2).dynamic_pressure_std(-15.0)
+    z_err = []
+    for std, window in ((sigma, 0.0), (0.0, 30.0)):
+        ekf = StationEKF(SensorSuite(), config=EstimatorConfig(
+            unmodelled_pressure_std_pa=std, unmodelled_pressure_window_s=window))
+        run = simulate_with_sensors(PDController(), LwtPlant(table2), ekf, sea=calm,
+                                    duration_s=45.0, seed=2)
+        z_err.append(float(np.std(run.estimate_error[-25:, 1])))
+    # what it measured over the last 30 s: the true dynamic pressure where the vehicle was
+    t, (x, z) = run.result.t_s, run.result.state[:, :2].T
+    last = t > t[-1] - 30.0
+    true = WaveField(table2).dynamic_pressure(x[last], z[last], t[last])
+    true = true - np.polyval(np.polyfit(t[last], true, 1), t[last])
+    assert ekf.unmodelled_pressure_std_pa == pytest.approx(np.std(true), rel=0.1)
+    assert z_err[1] < 1.5 * z_err[0] + 0.01, z_err
+
+
 @pytest.mark.parametrize("effort", [0.0, 0.1])
 def test_the_filter_is_consistent_nees_within_chi_square_bounds(effort):
     """Monte Carlo: a truth driven by exactly the process noise the filter assumes

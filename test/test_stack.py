@@ -134,6 +134,18 @@ def test_the_chain_through_sensors_and_estimator_equals_the_core_loop_exactly(tm
     assert rerun(str(bag), make_controller("mpc")).max_abs_diff == 0.0
 
 
+def test_the_realistic_chain_measures_what_its_predicted_sea_leaves_out(tmp_path):
+    """The realistic scenario's estimator measures the unmodelled pressure once it has
+    20 s of record: Table II predicted from the buoy leaves little out (tens of Pa;
+    the sea's own std at 15 m is 6840 Pa)."""
+    bag, out = bringup(tmp_path, "realistic", 30.0)
+    line = next(x for x in out.splitlines() if x.startswith("estimator:"))
+    got = float(line.split("unmodelled pressure ")[1].split()[0])
+    assert 0.0 < got < 500.0, line
+    run = run_from_bag(bag)
+    assert run.state.shape == (151, 4) and np.all(np.isfinite(run.state))
+
+
 def _subscriptions(probe, node: str) -> set[str]:
     from rclpy._rclpy_pybind11 import NodeNameNonExistentError
 

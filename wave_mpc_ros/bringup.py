@@ -289,7 +289,9 @@ def format_result(res: BringupResult, controller: str) -> str:
             f"estimator: RMS error vs {topics.GROUND_TRUTH} {100 * e['rms_position_m']:.1f} cm "
             f"(position), {100 * e['rms_velocity_m_s']:.1f} cm/s (velocity); "
             f"{e['odometry']} odometry, {e['updates']} updates, compute per odometry median "
-            f"{e['compute_ms_median']:.2f} ms, p99 {e['compute_ms_p99']:.2f} ms")
+            f"{e['compute_ms_median']:.2f} ms, p99 {e['compute_ms_p99']:.2f} ms"
+            + (f"; unmodelled pressure {e['unmodelled_pressure_std_pa']:.0f} Pa at the end"
+               if "unmodelled_pressure_std_pa" in e else ""))
     rss = ", ".join(f"{n} {v:.0f} MB" for n, v in res.peak_rss_mb.items() if v == v)
     if rss:
         lines.append(f"peak memory: {rss}")
