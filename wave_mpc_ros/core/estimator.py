@@ -50,8 +50,8 @@ _GRAVITY_UP = np.array([0.0, G])
 #: squared): ideal sensors report exact values, but an update with R = 0 makes P
 #: singular and the next one ill-conditioned.
 R_FLOOR = {"dvl": 1e-8, "pressure": 1e-2, "imu": 1e-8, "usbl": 1e-8}
-#: The shortest record [s] the unmodelled pressure is measured from (two periods of
-#: the longest Table II component), and how often [s] it is measured again.
+#: The shortest record [s] the unmodelled pressure is measured from (about two wave
+#: periods of 10 s), and how often [s] it is measured again.
 UNMODELLED_MIN_SPAN_S, UNMODELLED_EVERY_S = 20.0, 1.0
 
 
@@ -193,11 +193,8 @@ class StationEKF:
         self._events: list[Measurement] = []
         self._checkpoints: list[_Checkpoint] = []
         self._force_cache: tuple[int, FloatArray] | None = None
-        self.unmodelled: UnmodelledPressure | None = None
-        self._measure_unmodelled()
-
-    def _measure_unmodelled(self) -> None:
         cfg = self.config
+        self.unmodelled: UnmodelledPressure | None = None
         if cfg.unmodelled_pressure_window_s > 0:
             self.unmodelled = UnmodelledPressure(
                 cfg.unmodelled_pressure_window_s, cfg.unmodelled_pressure_std_pa,
@@ -342,7 +339,7 @@ class StationEKF:
         H[0, 0] = (p(s[0] + h, s[1]) - p(s[0] - h, s[1])) / (2 * h)
         H[0, 1] = (p(s[0], s[1] + h) - p(s[0], s[1] - h)) / (2 * h)
         here = dyn(s[0], s[1])
-        if self.unmodelled is not None:
+        if self.unmodelled is not None:  # the told sea's share, for the measure
             self.unmodelled.observe(m, here)
         return np.array([self.p_atm_pa - self.rho_kg_m3 * g * s[1] + here]), H, R
 
