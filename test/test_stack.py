@@ -173,10 +173,21 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe
     try:
         # wait until the graph shows the whole chain, the truth's reader included (so
         # the check below looks at a graph that can show a sim/ subscription)
-        assert wait_until(lambda: sensors <= _subscriptions(probe, "state_estimator_node")
-                          and "/odom" in _subscriptions(probe, controller)
-                          and "/sim/ground_truth" in _subscriptions(probe, "recorder_node"),
-                          90), proc.poll()
+        seen: dict[str, set[str]] = {}
+
+        def whole_chain() -> bool:
+            for node in ("state_estimator_node", controller, "recorder_node"):
+                seen[node] = _subscriptions(probe, node)
+            return sensors <= seen["state_estimator_node"] and "/odom" in seen[controller] \
+                and "/sim/ground_truth" in seen["recorder_node"]
+
+        if not wait_until(whole_chain, 90):  # say what was missing, and what the run said
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=120)
+            pytest.fail(f"the graph never showed the whole chain: {seen}, nodes "
+                        f"{sorted(probe.get_node_names())}; the bringup (exit "
+                        f"{proc.returncode}) said:\n{out[-3000:]}")
         readers = ["state_estimator_node", controller] + (
             ["wave_predictor_node"] if scenario != "mpc_sensors" else [])
         for node in readers:

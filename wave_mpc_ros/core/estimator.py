@@ -103,7 +103,7 @@ class UnmodelledPressure:
     unmodelled waves as depth and shrinks its own innovations. Why the plain std and
     not a white-noise equivalent of the coloured error (variance times 1 + 2 sum of
     its autocorrelation): measured on Table II, buoy 100 m, seed 2, that gave 664 Pa
-    and station RMS 0.0732 m against 66 Pa and 0.0647 m (the oracle chain: 0.0651
+    and station RMS 0.0732 m against 71 Pa and 0.0658 m (the oracle chain: 0.0651
     m); on the short-crested sea 0.0526 against 0.057 m. What the filter starts with
     matters as much: 20 s at the sea's own std before the first measure cost Table
     II 0.0734 m, a start at 0 Pa cost the short-crested sea 0.123 m; so a run gives
