@@ -53,6 +53,33 @@ R_FLOOR = {"dvl": 1e-8, "pressure": 1e-2, "imu": 1e-8, "usbl": 1e-8}
 #: The shortest record [s] the unmodelled pressure is measured from (about two wave
 #: periods of 10 s), and how often [s] it is measured again.
 UNMODELLED_MIN_SPAN_S, UNMODELLED_EVERY_S = 20.0, 1.0
+#: The band [Hz] it is measured in: wave periods of 3 to 25 s. Below it the DVL's
+#: integrated noise (a random walk) outgrows any forecast error; above it, the
+#: pressure sensor's white noise.
+UNMODELLED_BAND_HZ = (1.0 / 25.0, 1.0 / 3.0)
+
+
+def band_pass(x: FloatArray, dt_s: float, band_hz: tuple[float, float]) -> FloatArray:
+    """``x`` (N, ...) sampled every ``dt_s`` along its first axis, with only the
+    frequencies in ``band_hz`` kept (an FFT mask)."""
+    f = np.fft.rfftfreq(x.shape[0], dt_s)
+    keep = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0) & (f < 0.5 / dt_s)
+    F = np.fft.rfft(x, axis=0)
+    F[~keep] = 0.0
+    return np.fft.irfft(F, x.shape[0], axis=0)
+
+
+def white_equivalent_factor(x: FloatArray) -> float:
+    """1 + 2 sum of the autocorrelation of ``x`` (N,) up to its first zero: how many
+    times its variance a white noise at the same rate must have to weigh as little in
+    a filter (the variance of a mean of correlated samples); 1 for white noise."""
+    n = x.size
+    c = np.fft.irfft(np.abs(np.fft.rfft(x - x.mean(), 2 * n)) ** 2)[:n]
+    if not c[0] > 0:
+        return 1.0
+    rho = c[1:] / c[0]
+    stop = int(np.argmax(rho <= 0.0)) if np.any(rho <= 0.0) else rho.size
+    return float(1.0 + 2.0 * np.sum(rho[:stop]))
 
 
 @dataclass(frozen=True)
@@ -89,36 +116,48 @@ class EstimatorConfig:
 
 class UnmodelledPressure:
     """What the told sea leaves out of the waves' dynamic pressure at the vehicle,
-    measured from the vehicle's own records and not from the filter's state.
+    measured from the vehicle's own records and not from the filter's state, as the
+    std [Pa] of a white pressure noise the filter should take for it.
 
     The pressure sensor and the DVL's vertical velocity give the dynamic pressure
     the vehicle feels, as head, up to a constant (:func:`own_sensing.dynamic_head`:
     the depth changes from the DVL, so the measure does not depend on the filter's
     depth, which a pressure-trusting filter would bend towards the waves); the
-    filter's own prediction of it at each sample is the told sea's. The std of their
-    difference over the window (a linear trend removed: a DVL bias, the sensor's
-    offset), less the sensor's white noise, is the unmodelled pressure: near 0 with a
-    near-exact forecast, the sea's own std with none. Why not the pressure
-    innovations (the usual adaptive R): a filter told R is small explains the
-    unmodelled waves as depth and shrinks its own innovations. Why the plain std and
-    not a white-noise equivalent of the coloured error (variance times 1 + 2 sum of
-    its autocorrelation): measured on Table II, buoy 100 m, seed 2, that gave 664 Pa
-    and station RMS 0.0732 m against 71 Pa and 0.0658 m (the oracle chain: 0.0651
-    m); on the short-crested sea 0.0526 against 0.057 m. What the filter starts with
-    matters as much: 20 s at the sea's own std before the first measure cost Table
-    II 0.0734 m, a start at 0 Pa cost the short-crested sea 0.123 m; so a run gives
-    it the records from before its start (:meth:`StationEKF.preroll_unmodelled`).
+    filter's own prediction of it at each sample is the told sea's. Their difference
+    over the window, in the wave band (:data:`UNMODELLED_BAND_HZ`), less what the
+    sensors' noise puts there (the pressure's white noise; the DVL's, integrated to a
+    random walk), is the forecast's error: ``band_std_pa``, near 0 with a near-exact
+    forecast, the sea's own std with none. That error is coloured (wave periods), the
+    filter's noise white, so the filter takes it as a white noise of
+    :func:`white_equivalent_factor` times its variance (``std_pa``).
+
+    Why each step, measured (``run_case``, buoy predictions, realistic sensors, one
+    seed): the plain std over the window (no band, no sensor share, white) was 71 Pa
+    on Table II, 70 of them the DVL's random walk (its expected share is 70 Pa), so it
+    could not be scaled for colour (316 Pa and 0.0720 m against 0.0658 m, the oracle
+    chain 0.0651 m); and as white it let the broadband sea's 144-166 Pa of coloured
+    forecast error into the depth (0.0562 m at 50 m against 0.0368 m now). Why not the
+    pressure innovations (the usual adaptive R): a filter told R is small explains
+    the unmodelled waves as depth and shrinks its own innovations. What the filter
+    starts with matters as much, so a run gives it the records from before its start
+    (:meth:`StationEKF.preroll_unmodelled`).
     """
 
     def __init__(self, window_s: float, initial_std_pa: float, noise_var_pa2: float,
-                 rho_kg_m3: float, g: float, p_atm_pa: float) -> None:
-        self.window_s, self.noise_var = window_s, noise_var_pa2
+                 rho_kg_m3: float, g: float, p_atm_pa: float,
+                 dvl_walk_m2_s: float = 0.0) -> None:
+        """``noise_var_pa2``: the pressure sensor's white noise variance [Pa^2];
+        ``dvl_walk_m2_s``: the DVL's vertical noise variance over its rate [m^2/s]
+        (the diffusion of its integral)."""
+        self.window_s, self.noise_var, self.walk = window_s, noise_var_pa2, dvl_walk_m2_s
         self.rho, self.g, self.p_atm = rho_kg_m3, g, p_atm_pa
         self.std_pa = initial_std_pa
+        self.band_std_pa = math.nan
         self.pressure: dict[float, tuple[float, float]] = {}  # stamp: (p, dyn told) [Pa]
         self.dvl: dict[float, float] = {}  # stamp: vz [m/s]
         self.measured_at: float | None = None
         self.history: list[tuple[float, float]] = []  # (t [s], std [Pa]) per measure
+        self._share: dict[tuple[int, float], float] = {}
 
     def observe(self, m: Measurement, dynamic_told_pa: float | None = None) -> None:
         """A pressure sample with the filter's dynamic pressure for it, or a DVL one
@@ -130,6 +169,26 @@ class UnmodelledPressure:
             self.pressure[m.stamp_s] = (v, dynamic_told_pa)
         elif m.kind == "dvl":
             self.dvl[m.stamp_s] = v
+
+    def sensor_share_pa2(self, n: int, dt_s: float) -> float:
+        """The variance [Pa^2] the sensors' noise is expected to put in the band of an
+        ``n``-sample record every ``dt_s``, its linear trend removed: exactly, from
+        the covariance of the pressure's white noise and the DVL's random walk
+        (D min(t_i, t_j)) through the detrend and the band (cached per record size;
+        about 50 ms for 600 samples)."""
+        key = (n, round(dt_s, 4))
+        if key not in self._share:
+            t = dt_s * np.arange(n)
+            cov = (self.rho * self.g) ** 2 * self.walk * np.minimum.outer(t, t)
+            cov[np.diag_indices(n)] += self.noise_var
+            q, _ = np.linalg.qr(np.column_stack([np.ones(n), t]))
+            cov = cov - q @ (q.T @ cov)  # detrended on both sides
+            cov = cov - (cov @ q) @ q.T
+            band = band_pass(cov, dt_s, UNMODELLED_BAND_HZ)
+            if len(self._share) > 16:
+                self._share.clear()
+            self._share[key] = float(np.trace(band)) / n
+        return self._share[key]
 
     def update(self, t_s: float) -> None:
         """Measure it again (every :data:`UNMODELLED_EVERY_S`) over the window to ``t_s``."""
@@ -147,9 +206,16 @@ class UnmodelledPressure:
         tv = np.array(sorted(self.dvl))
         head, _ = dynamic_head(tp, p, tv, np.array([self.dvl[k] for k in tv]),
                                rho_kg_m3=self.rho, g=self.g, p_atm_pa=self.p_atm)
-        miss = head * self.rho * self.g - dyn
-        miss = miss - np.polyval(np.polyfit(tp - tp[0], miss, 1), tp - tp[0])
-        self.std_pa = math.sqrt(max(0.0, float(np.mean(miss ** 2)) - self.noise_var))
+        # on a uniform grid at the record's mean rate (a dropped sample leaves a gap)
+        n = tp.size
+        dt = (tp[-1] - tp[0]) / (n - 1)
+        grid = tp[0] + dt * np.arange(n)
+        miss = np.interp(grid, tp, head * self.rho * self.g - dyn)
+        miss = miss - np.polyval(np.polyfit(grid - grid[0], miss, 1), grid - grid[0])
+        band = band_pass(miss, dt, UNMODELLED_BAND_HZ)
+        var = max(0.0, float(np.mean(band ** 2)) - self.sensor_share_pa2(n, dt))
+        self.band_std_pa = math.sqrt(var)
+        self.std_pa = math.sqrt(var * white_equivalent_factor(band)) if var > 0 else 0.0
         self.measured_at = t_s
         self.history.append((t_s, self.std_pa))
 
@@ -199,7 +265,8 @@ class StationEKF:
             self.unmodelled = UnmodelledPressure(
                 cfg.unmodelled_pressure_window_s, cfg.unmodelled_pressure_std_pa,
                 self.suite.pressure.noise_std[0] ** 2, self.rho_kg_m3,
-                G if self.wave_field is None else self.wave_field.g, self.p_atm_pa)
+                G if self.wave_field is None else self.wave_field.g, self.p_atm_pa,
+                self.suite.dvl.noise_std[1] ** 2 / self.suite.dvl.rate_hz)
 
     # -- set-up -----------------------------------------------------------------
 
