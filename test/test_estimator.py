@@ -149,24 +149,73 @@ def test_a_sea_the_filter_is_not_told_is_pressure_noise_not_depth(table2):
 def test_the_unmodelled_pressure_measured_is_what_the_told_sea_leaves_out(table2, told_scale,
                                                                           missing):
     """A vehicle held on station (realistic sensors, offset and noise included) told
-    Table II with its heights scaled: the measured std is the dynamic pressure of the
-    heights left out, (1 - scale) of the sea's own std; near 0 told the true sea."""
-    sigma = WaveField(table2).dynamic_pressure_std(-15.0)
-    told = table2.with_(height_m=np.asarray(table2.height_m) * told_scale)
+    Table II with its heights scaled: the measured std in the wave band is that of
+    the heights left out, (1 - scale) of the sea's own there; near 0 told the true
+    sea (the sensors' share taken out); the filter takes it as a white noise larger
+    by the error's colour."""
+    from wave_mpc_ros.core.estimator import UNMODELLED_BAND_HZ, band_pass
     from wave_mpc_ros.core.own_sensing import station_samples
 
     samples = station_samples(WaveField(table2), SensorSuite(), -62.0, 0.0, (0.0, -15.0),
                               seed=3)
+    told = table2.with_(height_m=np.asarray(table2.height_m) * told_scale)
     ekf = StationEKF(SensorSuite(), config=EstimatorConfig(
         unmodelled_pressure_std_pa=1234.0, unmodelled_pressure_window_s=60.0))
     assert ekf.unmodelled_pressure_std_pa == 1234.0  # until the first measure
     ekf.preroll_unmodelled(samples, told, (0.0, -15.0))
-    got = ekf.unmodelled_pressure_std_pa
+    got = ekf.unmodelled.band_std_pa
+    # the truth: the sea's dynamic pressure at the station over the same 60 s, in the band
+    t = np.arange(-60.0 + 0.1, 0.0, 0.1)
+    true = WaveField(table2).dynamic_pressure(np.zeros_like(t), np.full_like(t, -15.0), t)
+    true = true - np.polyval(np.polyfit(t, true, 1), t)
+    sigma = float(np.std(band_pass(true, 0.1, UNMODELLED_BAND_HZ)))
+    assert 3000 < sigma < 9000  # most of Table II's 6840 Pa is in the band
     if missing == 0.0:
-        assert got < 0.02 * sigma, (got, sigma)  # the DVL's random walk, a few mm
+        # what the sensors' share leaves of one record's noise (it varies by ~40 %)
+        assert got < 0.01 * sigma, (got, sigma)
     else:
-        # 60 s hold a few periods of the sea: its std over a window is within 15 %
-        assert got == pytest.approx(missing * sigma, rel=0.15), (got, sigma)
+        assert got == pytest.approx(missing * sigma, rel=0.1), (got, sigma)
+        # coloured by the waves' periods (6-25 s at 10 Hz): weighed as a larger white noise
+        assert ekf.unmodelled_pressure_std_pa > 3.0 * got
+
+
+def test_the_sensors_share_of_the_unmodelled_pressure_is_their_noise_through_the_band():
+    """Monte Carlo oracle: a DVL's white noise integrated (a random walk) plus the
+    pressure's white noise, detrended and band-passed like the measure, has the
+    variance ``sensor_share_pa2`` computes (to the draws' 3 % standard error)."""
+    from wave_mpc_ros.core.estimator import UNMODELLED_BAND_HZ, UnmodelledPressure, band_pass
+
+    rho, g, sv, rate, sp = 1025.0, 9.81, 0.01, 8.0, 20.0
+    meas = UnmodelledPressure(60.0, 0.0, sp ** 2, rho, g, 1e5, sv ** 2 / rate)
+    rng = np.random.default_rng(5)
+    n, dt = 600, 0.1
+    t = dt * np.arange(n)
+    tv = np.arange(int(60 * rate) + 1) / rate
+    got = []
+    for _ in range(300):
+        v = rng.normal(0.0, sv, tv.size)
+        z = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) / rate)])
+        x = np.interp(t, tv, z) * rho * g + rng.normal(0.0, sp, n)
+        x = x - np.polyval(np.polyfit(t, x, 1), t)
+        got.append(np.mean(band_pass(x, dt, UNMODELLED_BAND_HZ) ** 2))
+    assert np.mean(got) == pytest.approx(meas.sensor_share_pa2(n, dt), rel=0.08)
+    quiet = UnmodelledPressure(60.0, 0.0, sp ** 2, rho, g, 1e5, 0.0)  # white noise only:
+    kept = np.sum((np.fft.rfftfreq(n, dt) >= UNMODELLED_BAND_HZ[0])  # its share of the bins
+                  & (np.fft.rfftfreq(n, dt) <= UNMODELLED_BAND_HZ[1]))
+    assert quiet.sensor_share_pa2(n, dt) == pytest.approx(sp ** 2 * 2 * kept / n, rel=0.02)
+
+
+def test_the_white_equivalent_of_a_coloured_error():
+    """1 for white noise; for a sinusoid of period T sampled every dt, 1 + 2 sum of
+    cos(2 pi k dt / T) to its first zero, about 1 + T / (pi dt)."""
+    from wave_mpc_ros.core.estimator import white_equivalent_factor
+
+    rng = np.random.default_rng(2)
+    assert white_equivalent_factor(rng.normal(size=4000)) == pytest.approx(1.0, abs=0.1)
+    t = 0.1 * np.arange(6000)
+    assert white_equivalent_factor(np.sin(2 * np.pi * t / 8.0)) == pytest.approx(
+        1 + 8.0 / (np.pi * 0.1), rel=0.05)
+    assert white_equivalent_factor(np.zeros(10)) == 1.0
 
 
 def test_the_unmodelled_pressure_waits_for_a_record_and_is_fixed_without_a_window(table2):
@@ -187,6 +236,8 @@ def test_told_a_calm_sea_the_measured_unmodelled_pressure_keeps_the_depth(table2
     """In the loop (told calm, no records before the start): the filter starts at 0 Pa
     and reads the waves as depth until 20 s of record say otherwise; after that its
     depth error is as small as with the sea's std fixed."""
+    from wave_mpc_ros.core.estimator import UNMODELLED_BAND_HZ, band_pass
+
     calm = table2.with_(height_m=np.zeros(table2.n_components))
     sigma = WaveField(table2).dynamic_pressure_std(-15.0)
     z_err = []
@@ -196,12 +247,17 @@ def test_told_a_calm_sea_the_measured_unmodelled_pressure_keeps_the_depth(table2
         run = simulate_with_sensors(PDController(), LwtPlant(table2), ekf, sea=calm,
                                     duration_s=45.0, seed=2)
         z_err.append(float(np.std(run.estimate_error[-25:, 1])))
-    # what it measured over the last 30 s: the true dynamic pressure where the vehicle was
+    # what it measured over its last window: the true dynamic pressure where the
+    # vehicle was at the pressure samples (the same samples: a 25 s component leaks
+    # into the band by how the window falls)
+    meas = ekf.unmodelled
+    tp = np.array(sorted(k for k in meas.pressure if k <= meas.measured_at))
     t, (x, z) = run.result.t_s, run.result.state[:, :2].T
-    last = t > t[-1] - 30.0
-    true = WaveField(table2).dynamic_pressure(x[last], z[last], t[last])
-    true = true - np.polyval(np.polyfit(t[last], true, 1), t[last])
-    assert ekf.unmodelled_pressure_std_pa == pytest.approx(np.std(true), rel=0.1)
+    true = WaveField(table2).dynamic_pressure(np.interp(tp, t, x), np.interp(tp, t, z), tp)
+    true = true - np.polyval(np.polyfit(tp, true, 1), tp)
+    dt = (tp[-1] - tp[0]) / (tp.size - 1)
+    assert ekf.unmodelled.band_std_pa == pytest.approx(
+        np.std(band_pass(true, dt, UNMODELLED_BAND_HZ)), rel=0.1)
     assert z_err[1] < 1.5 * z_err[0] + 0.01, z_err
 
 

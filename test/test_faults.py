@@ -276,12 +276,18 @@ def test_plant_clamps_or_rejects_bad_commands_and_never_crashes(procs, harness, 
     Procs.stop(spectrum)
 
 
+PD_ARGS = ("-p", "use_sim_time:=true", "-p", "wait_for_nodes:=['recorder_node']")
+
+
 def _stack(procs: Procs, tmp_path: Path, *, plant_args: tuple[str, ...] = (),
            rec_args: tuple[str, ...] = ()) -> tuple:
     spectrum = procs.node("wave_spectrum_node", "-p", "use_sim_time:=true")
     recorder = procs.node("recorder_node", "-p", "use_sim_time:=true", "-p",
                           f"output_dir:={tmp_path}", "-p", "bag_name:=run", *rec_args)
-    pd = procs.node("pd_node", "-p", "use_sim_time:=true")
+    # The controller waits for the recorder too: commanding before the recorder has
+    # matched it left its first seconds out of the bag, so a kill test saw no gap
+    # (2 of 13 runs, both cores busy).
+    pd = procs.node("pd_node", *PD_ARGS)
     plant = procs.node("plant_node", "-p", "mode:=realtime", "-p", "command_timeout_s:=0.5",
                        "-p", "duration_s:=0.0", "-p", "wait_for_nodes:=['recorder_node']",
                        *plant_args)
@@ -301,7 +307,7 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     stamps: list[float] = []  # the restarted controller's ticks (sim time)
     probe.create_subscription(Float64MultiArray, "/controller/status",
                               lambda m: stamps.append(float(m.data[0])), itf.QOS_STREAM)
-    again = procs.node("pd_node", "-p", "use_sim_time:=true")
+    again = procs.node("pd_node", *PD_ARGS)
     assert wait_until(lambda: "started: station keeping" in log_text(again), 90), \
         log_text(again)
 
@@ -322,7 +328,7 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     # Sim time (the stamps) advanced through the controller's absence: a plant that
     # paused without commands would show a command gap of one step, not seconds.
     gap = np.diff(times).max()
-    assert gap > 1.5, gap
+    assert gap > 1.5, (gap, times[0], times[-1], run.t_s[0], run.t_s[-1])
     odom_t = run.t_s
     inside = (odom_t > times[np.argmax(np.diff(times))]) & (odom_t < times[np.argmax(
         np.diff(times)) + 1])

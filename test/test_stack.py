@@ -135,13 +135,14 @@ def test_the_chain_through_sensors_and_estimator_equals_the_core_loop_exactly(tm
 
 
 def test_the_realistic_chain_measures_what_its_predicted_sea_leaves_out(tmp_path):
-    """The realistic scenario's estimator measures the unmodelled pressure once it has
-    20 s of record: Table II predicted from the buoy leaves little out (tens of Pa;
-    the sea's own std at 15 m is 6840 Pa)."""
+    """The realistic scenario's estimator measures the unmodelled pressure once a
+    second from 20 s of record on: Table II predicted from the buoy leaves little out
+    (tens of Pa at most; the sea's own std at 15 m is 6840 Pa)."""
     bag, out = bringup(tmp_path, "realistic", 30.0)
     line = next(x for x in out.splitlines() if x.startswith("estimator:"))
     got = float(line.split("unmodelled pressure ")[1].split()[0])
-    assert 0.0 < got < 500.0, line
+    measures = int(line.split("(measured ")[1].split()[0])
+    assert 0.0 <= got < 500.0 and 5 <= measures <= 12, line
     run = run_from_bag(bag)
     assert run.state.shape == (151, 4) and np.all(np.isfinite(run.state))
 

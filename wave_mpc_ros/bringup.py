@@ -291,6 +291,7 @@ def format_result(res: BringupResult, controller: str) -> str:
             f"{e['odometry']} odometry, {e['updates']} updates, compute per odometry median "
             f"{e['compute_ms_median']:.2f} ms, p99 {e['compute_ms_p99']:.2f} ms"
             + (f"; unmodelled pressure {e['unmodelled_pressure_std_pa']:.0f} Pa at the end"
+               f" (measured {e.get('unmodelled_pressure_measures', 0)} times)"
                if "unmodelled_pressure_std_pa" in e else ""))
     rss = ", ".join(f"{n} {v:.0f} MB" for n, v in res.peak_rss_mb.items() if v == v)
     if rss:

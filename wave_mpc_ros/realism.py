@@ -81,7 +81,7 @@ from .engine import run_jobs
 DISTANCES_M = (50.0, 100.0, 200.0)
 #: The window [s] over which the estimator measures the unmodelled pressure
 #: (:class:`core.estimator.UnmodelledPressure`) on every level but the oracle and own
-#: sensing; a few dozen wave periods.
+#: sensing; about six wave periods of 10 s.
 UNMODELLED_WINDOW_S = 60.0
 OWN = "own sensing"
 #: The true sea told, the estimator set as on the buoy levels (the unmodelled pressure

@@ -325,6 +325,8 @@ class StateEstimatorNode(StackNode):
             "feed_ms_mean": float(feed.mean()) if feed.size else math.nan,
             "position_std_m": pos_std,
             "unmodelled_pressure_std_pa": self.ekf.unmodelled_pressure_std_pa,
+            "unmodelled_pressure_measures": 0 if self.ekf.unmodelled is None else len(
+                self.ekf.unmodelled.history),
         }
 
     def _publish_diagnostics(self) -> None:
