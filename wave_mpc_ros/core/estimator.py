@@ -133,10 +133,10 @@ class UnmodelledPressure:
 
     Why each step, measured (``run_case``, buoy predictions, realistic sensors, one
     seed): the plain std over the window (no band, no sensor share, white) was 71 Pa
-    on Table II, 70 of them the DVL's random walk (its expected share is 70 Pa), so it
-    could not be scaled for colour (316 Pa and 0.0720 m against 0.0658 m, the oracle
-    chain 0.0651 m); and as white it let the broadband sea's 144-166 Pa of coloured
-    forecast error into the depth (0.0562 m at 50 m against 0.0368 m now). Why not the
+    on Table II, 70 of them the DVL's random walk (its expected share), so scaled for
+    colour without that share it said 316 Pa (0.0720 m against 0.0651 m now and for
+    the oracle chain); and as white it let the broadband sea's 144-166 Pa of coloured
+    forecast error into the depth (0.0562 m at 50 m against 0.0371 m now). Why not the
     pressure innovations (the usual adaptive R): a filter told R is small explains
     the unmodelled waves as depth and shrinks its own innovations. What the filter
     starts with matters as much, so a run gives it the records from before its start
@@ -175,7 +175,7 @@ class UnmodelledPressure:
         ``n``-sample record every ``dt_s``, its linear trend removed: exactly, from
         the covariance of the pressure's white noise and the DVL's random walk
         (D min(t_i, t_j)) through the detrend and the band (cached per record size;
-        about 50 ms for 600 samples)."""
+        about 30 ms for 600 samples)."""
         key = (n, round(dt_s, 4))
         if key not in self._share:
             t = dt_s * np.arange(n)
