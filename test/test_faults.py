@@ -276,18 +276,12 @@ def test_plant_clamps_or_rejects_bad_commands_and_never_crashes(procs, harness, 
     Procs.stop(spectrum)
 
 
-PD_ARGS = ("-p", "use_sim_time:=true", "-p", "wait_for_nodes:=['recorder_node']")
-
-
 def _stack(procs: Procs, tmp_path: Path, *, plant_args: tuple[str, ...] = (),
            rec_args: tuple[str, ...] = ()) -> tuple:
     spectrum = procs.node("wave_spectrum_node", "-p", "use_sim_time:=true")
     recorder = procs.node("recorder_node", "-p", "use_sim_time:=true", "-p",
                           f"output_dir:={tmp_path}", "-p", "bag_name:=run", *rec_args)
-    # The controller waits for the recorder too: commanding before the recorder has
-    # matched it left its first seconds out of the bag, so a kill test saw no gap
-    # (2 of 13 runs, both cores busy).
-    pd = procs.node("pd_node", *PD_ARGS)
+    pd = procs.node("pd_node", "-p", "use_sim_time:=true")
     plant = procs.node("plant_node", "-p", "mode:=realtime", "-p", "command_timeout_s:=0.5",
                        "-p", "duration_s:=0.0", "-p", "wait_for_nodes:=['recorder_node']",
                        *plant_args)
@@ -307,7 +301,7 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     stamps: list[float] = []  # the restarted controller's ticks (sim time)
     probe.create_subscription(Float64MultiArray, "/controller/status",
                               lambda m: stamps.append(float(m.data[0])), itf.QOS_STREAM)
-    again = procs.node("pd_node", *PD_ARGS)
+    again = procs.node("pd_node", "-p", "use_sim_time:=true")
     assert wait_until(lambda: "started: station keeping" in log_text(again), 90), \
         log_text(again)
 
@@ -323,20 +317,22 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     gaps = np.diff(run.t_s)
     assert run.t_s.size > 40 and gaps.max() < 0.25  # the plant never stopped stepping
     assert "zero thrust" in log_text(plant)  # while no controller was there
-    cmds = decoded(tmp_path / "run", ["/thrusters/cmd"])["/thrusters/cmd"]
-    times = np.array([t for t, _ in cmds]) / 1e9
-    # Sim time (the stamps) advanced through the controller's absence: a plant that
-    # paused without commands would show a command gap of one step, not seconds.
-    gap = np.diff(times).max()
-    assert gap > 1.5, (gap, times[0], times[-1], run.t_s[0], run.t_s[-1])
-    odom_t = run.t_s
-    inside = (odom_t > times[np.argmax(np.diff(times))]) & (odom_t < times[np.argmax(
-        np.diff(times)) + 1])
+    # The controller's ticks by their own stamps (sim time): a command's log time is
+    # only the recorder's clock when it took it, which lags on a loaded machine (seen
+    # 9.2-10.0 s), and the gap by log times was once 0.2 s while the odometry stepped
+    # on and the plant logged zero thrust (2 of 13 runs at 4754ade).
+    status = decoded(tmp_path / "run", ["/controller/status"])["/controller/status"]
+    ticks = np.sort([float(m.data[0]) for _, m in status])
+    # Sim time advanced through the controller's absence: a plant that paused without
+    # commands would show a tick gap of one step, not seconds.
+    k = int(np.argmax(np.diff(ticks)))
+    gap = ticks[k + 1] - ticks[k]
+    assert gap > 1.5, (gap, ticks[0], ticks[-1], run.t_s[0], run.t_s[-1])
+    inside = (run.t_s > ticks[k]) & (run.t_s < ticks[k + 1])
     assert inside.sum() >= gap / 0.2 - 2  # stepped every 0.2 s throughout
-    # commanding again: the plant applied the restarted controller's thrust over more than a
-    # second of sim time (by the applied commands' stamps; a command's log time is only the
-    # recorder's clock when it took it, which lags on a loaded machine: seen 9.2-10.0 s)
-    restart = times[np.argmax(np.diff(times)) + 1]
+    # commanding again: the plant applied the restarted controller's thrust over more
+    # than a second of sim time after its first tick
+    restart = ticks[k + 1]
     thrust = run.t_s[:-1][np.any(run.command != 0, axis=1)]
     assert np.any(thrust > restart + 1.0), (restart, thrust[-5:])
 
