@@ -308,7 +308,10 @@ def test_buoy_node_replays_a_spotter_record_on_the_clock_once_its_recorder_liste
         assert not got
         late.create_subscription(PointStamped, itf.TOPIC_BUOY, lambda _m: None,
                                  itf.QOS_STREAM)
-        assert wait_until(lambda: (tick(5.0), bool(got))[1], 20), log_text(proc)
+        # and goes out with no further clock: a lockstep plant sends its first one once
+        # and waits for a command, which waits for a prediction from this record
+        assert wait_until(lambda: (rclpy.spin_once(probe, timeout_sec=0.05), bool(got))[1],
+                          20), log_text(proc)
         for k in range(2, 26):  # then on to 14.6 s
             tick(4.6 + 0.4 * k)
         want = (t_file - start >= -1e-9) & (t_file - start <= 14.6 + 1e-9)

@@ -143,6 +143,9 @@ def test_the_realistic_chain_measures_what_its_predicted_sea_leaves_out(tmp_path
     got = float(line.split("unmodelled pressure ")[1].split()[0])
     measures = int(line.split("(measured ")[1].split()[0])
     assert 0.0 <= got < 500.0 and 5 <= measures <= 12, line
+    # no step waited out the plant's command timeout (the buoy's record once waited for
+    # a second clock that a lockstep plant sends only after its first command)
+    assert "timeouts 0" in next(x for x in out.splitlines() if x.startswith("plant:")), out
     run = run_from_bag(bag)
     assert run.state.shape == (151, 4) and np.all(np.isfinite(run.state))
 

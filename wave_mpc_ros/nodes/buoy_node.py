@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
@@ -89,7 +90,20 @@ class BuoyNode(StackNode):
                                      self._on_sea, itf.QOS_LATCHED)
             what = f"{self.rate:g} Hz, following the true sea"
         self.create_subscription(ClockMsg, itf.TOPIC_CLOCK, self._on_clock, itf.QOS_STREAM)
+        # A lockstep plant sends its first clock once and waits for a command, which
+        # waits for a prediction from this record: so the first tick is retried on
+        # wall time until the record can go out (it waited 30 s for the plant's
+        # command timeout when the recorder matched after the first clock).
+        self._first_clock: ClockMsg | None = None
+        self._retry_timer = self.create_timer(
+            0.1, self._retry_first, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"buoy at ({self.x:g}, {self.y:g}) m, {what}")
+
+    def _retry_first(self) -> None:
+        if self.sent_until is not None:
+            self._retry_timer.cancel()
+        elif self._first_clock is not None:
+            self._on_clock(self._first_clock)
 
     def _on_sea(self, msg: Float64MultiArray) -> None:
         if self.sim is not None:
@@ -102,6 +116,7 @@ class BuoyNode(StackNode):
 
     def _on_clock(self, msg: ClockMsg) -> None:
         if self.sent_until is None:
+            self._first_clock = msg
             # The record before the first tick goes out once, at the first tick it
             # can: a recorder not yet matched would lose it (1001 samples, seen once
             # with both cores busy); later samples keep their own stamps.
