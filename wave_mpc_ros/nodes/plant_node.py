@@ -165,6 +165,7 @@ class PlantNode(StackNode):
                                                itf.QOS_STREAM)
                          if self.pub_sensors and self.mode == "lockstep" else None)
         self.pub_clock = self.create_publisher(ClockMsg, itf.TOPIC_CLOCK, itf.QOS_STREAM)
+        self.clock_newcomers = Newcomers(self, self.pub_clock)
         self.pub_wave = self.create_publisher(Float64MultiArray, itf.TOPIC_WAVE_STATE,
                                               itf.QOS_STREAM)
         self.pub_applied = self.create_publisher(Float64MultiArray, itf.TOPIC_APPLIED,
@@ -313,6 +314,7 @@ class PlantNode(StackNode):
         self.waiting = True
         self.sent_wall = time.perf_counter()
         self.newcomers.sent(self.sent_wall)
+        self.clock_newcomers.sent(self.sent_wall)
 
     def _republish_for_newcomers(self, now: float) -> None:
         """Publish the waiting sample again, once a second, only if a reader joined
@@ -346,6 +348,11 @@ class PlantNode(StackNode):
             self.zero_by_timeout = False
         else:
             self._republish_for_newcomers(now)
+            if self.clock_newcomers.joined(now):
+                # A reader of the clock alone that joined after this step went out (the
+                # buoy, whose record the first command waits for through the predictor)
+                # gets the clock again; the sample's other topics are not repeated.
+                self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(self.t)))
 
     def _peers_ready(self, need_controller: bool = False) -> bool:
         """Every node of ``wait_for_nodes`` listens, every listener is matched, and

@@ -80,6 +80,8 @@ class Newcomers:
             return False
         self.checked = now
         readers = self._now_readers()
+        if self.publisher.get_subscription_count() < len(readers):
+            return False  # one is in the graph but not matched yet: a repeat would miss it
         new = bool(readers - self.readers)
         self.readers = readers
         return new
