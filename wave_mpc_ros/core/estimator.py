@@ -175,7 +175,7 @@ class UnmodelledPressure:
         ``n``-sample record every ``dt_s``, its linear trend removed: exactly, from
         the covariance of the pressure's white noise and the DVL's random walk
         (D min(t_i, t_j)) through the detrend and the band (cached per record size;
-        about 30 ms for 600 samples)."""
+        about 10 ms for 600 samples on this machine, idle)."""
         key = (n, round(dt_s, 4))
         if key not in self._share:
             t = dt_s * np.arange(n)
