@@ -321,9 +321,13 @@ class PlantNode(StackNode):
         since it was sent (a restarted controller): everyone matched got it (reliable,
         KEEP_ALL), and a repeat would put one stamp twice in the bag. With sensors the
         estimator keeps the odometry and answers newcomers; measurements are never
-        sent twice."""
+        sent twice. A reader of the clock that joined (the buoy, whose record the first
+        command waits for through the predictor) gets the clock alone again."""
         if not self.pub_sensors and self.newcomers.joined(now):
             self._publish_sample()
+            self.clock_newcomers.sent(now)  # the sample carried the clock
+        elif self.clock_newcomers.joined(now):
+            self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(self.t)))
 
     def _lockstep_watchdog(self) -> None:
         if self.plant is None or self.done.done():
@@ -348,11 +352,6 @@ class PlantNode(StackNode):
             self.zero_by_timeout = False
         else:
             self._republish_for_newcomers(now)
-            if self.clock_newcomers.joined(now):
-                # A reader of the clock alone that joined after this step went out (the
-                # buoy, whose record the first command waits for through the predictor)
-                # gets the clock again; the sample's other topics are not repeated.
-                self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(self.t)))
 
     def _peers_ready(self, need_controller: bool = False) -> bool:
         """Every node of ``wait_for_nodes`` listens, every listener is matched, and
