@@ -23,7 +23,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from wave_mpc_ros.bags import bag_topics, decoded, repair_bag, run_from_bag  # noqa: E402
+from wave_mpc_ros.bags import bag_completeness, bag_topics, decoded, repair_bag, run_from_bag  # noqa: E402
 from wave_mpc_ros.core.paper import table2_sea  # noqa: E402
 from wave_mpc_ros.nodes import interfaces as itf  # noqa: E402
 
@@ -298,19 +298,25 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     pd.wait()
     time.sleep(2.0)
     assert plant.poll() is None and recorder.poll() is None
-    stamps: list[float] = []  # the restarted controller's ticks (sim time)
+    stamps: list[float] = []  # the restarted controller's ticks (sim time), as the probe hears
+    thrust: list[float] = []  # stamps of the plant's applied commands with any thrust
     probe.create_subscription(Float64MultiArray, "/controller/status",
                               lambda m: stamps.append(float(m.data[0])), itf.QOS_STREAM)
+    probe.create_subscription(Float64MultiArray, "/sim/applied_command",
+                              lambda m: thrust.extend(m.data[:1] if any(m.data[1:7]) else []),
+                              itf.QOS_STREAM)
     again = procs.node("pd_node", "-p", "use_sim_time:=true")
     assert wait_until(lambda: "started: station keeping" in log_text(again), 90), \
         log_text(again)
 
-    def commanding_for(seconds: float) -> bool:
+    def resumed() -> bool:
         rclpy.spin_once(probe, timeout_sec=0.05)
-        return len(stamps) > 1 and stamps[-1] - stamps[0] >= seconds
+        # its ticks over 2 s of sim time, and the plant applying its thrust more than 1 s
+        # after its first tick, however slowly a loaded machine steps
+        return (len(stamps) > 1 and stamps[-1] - stamps[0] >= 2.0
+                and bool(thrust) and thrust[-1] > stamps[0] + 1.0)
 
-    # its commands over 2 s of sim time, however slowly a loaded machine steps
-    assert wait_until(lambda: commanding_for(2.0), 120), stamps
+    assert wait_until(resumed, 120), (stamps, thrust[-5:])
     for p in (plant, recorder, spectrum):
         assert Procs.stop(p) == 0, log_text(p)
     run = run_from_bag(tmp_path / "run")
@@ -318,9 +324,7 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     assert run.t_s.size > 40 and gaps.max() < 0.25  # the plant never stopped stepping
     assert "zero thrust" in log_text(plant)  # while no controller was there
     # The controller's ticks by their own stamps (sim time): a command's log time is
-    # only the recorder's clock when it took it, which lags on a loaded machine (seen
-    # 9.2-10.0 s), and the gap by log times was once 0.2 s while the odometry stepped
-    # on and the plant logged zero thrust (2 of 13 runs at 4754ade).
+    # only the recorder's clock when it took it, which lags on a loaded machine.
     status = decoded(tmp_path / "run", ["/controller/status"])["/controller/status"]
     ticks = np.sort([float(m.data[0]) for _, m in status])
     # Sim time advanced through the controller's absence: a plant that paused without
@@ -330,11 +334,22 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     assert gap > 1.5, (gap, ticks[0], ticks[-1], run.t_s[0], run.t_s[-1])
     inside = (run.t_s > ticks[k]) & (run.t_s < ticks[k + 1])
     assert inside.sum() >= gap / 0.2 - 2  # stepped every 0.2 s throughout
-    # commanding again: the plant applied the restarted controller's thrust over more
-    # than a second of sim time after its first tick
-    restart = ticks[k + 1]
-    thrust = run.t_s[:-1][np.any(run.command != 0, axis=1)]
-    assert np.any(thrust > restart + 1.0), (restart, thrust[-5:])
+    # the bag holds the plant applying the restarted controller's thrust (its publisher
+    # ran throughout, so nothing of it is missing)
+    applied = run.t_s[:-1][np.any(run.command != 0, axis=1)]
+    assert np.any(applied > stamps[0] + 1.0), (stamps[0], applied[-5:])
+    # The recorder may hear the restarted controller late: DDS delivers a new volatile
+    # writer's samples only once matched (seen: its first 2.4 s missing under load). The
+    # bag must say so, per publisher, not lose the count to the restart.
+    said = bag_completeness(tmp_path / "run")
+    for topic in ("/controller/status", "/thrusters/cmd"):
+        assert said[topic]["publishers"] == 2 and said[topic]["lost"] == 0, said[topic]
+    heard_first = ticks[k + 1]  # the restarted controller's first tick in the bag
+    missed = sum(1 for t in stamps if t < heard_first - 1e-6)
+    assert said["/controller/status"]["sent_before_recording"] >= missed, (said, stamps[:3],
+                                                                         heard_first)
+    if said["/controller/status"]["sent_before_recording"]:
+        assert "went out before the recorder matched it" in log_text(recorder)
 
 
 def test_killing_the_recorder_loses_at_most_the_open_chunk(procs, tmp_path):

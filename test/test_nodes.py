@@ -8,6 +8,7 @@ on SIGINT; runtime parameter changes are validated.
 from __future__ import annotations
 
 import os
+import time
 
 import numpy as np
 import pytest
@@ -192,6 +193,35 @@ def test_runtime_parameter_changes_are_validated(procs, probe):
     ok, reason = _set(probe, "mpc_node", "target_x_m", 3.0)
     assert not ok and "read-only" in reason
     assert Procs.stop(proc) == 0
+
+
+def test_recorder_counts_what_a_publisher_sent_before_it_listened(procs, probe, tmp_path):
+    from std_msgs.msg import Float64MultiArray
+
+    from wave_mpc_ros.bags import bag_completeness, completeness
+    from wave_mpc_ros.nodes.interfaces import QOS_STREAM
+
+    pub = probe.create_publisher(Float64MultiArray, "/controller/status", QOS_STREAM)
+    try:
+        for i in range(5):  # no recorder yet: these are gone
+            pub.publish(Float64MultiArray(data=[float(i)] * 7))
+        proc, _ = _unique(procs, "recorder_node", "-p", f"output_dir:={tmp_path}", "-p",
+                          "bag_name:=late")
+        assert wait_until(lambda: pub.get_subscription_count() >= 1, 20), log_text(proc)
+        for i in range(5, 10):
+            pub.publish(Float64MultiArray(data=[float(i)] * 7))
+            time.sleep(0.1)
+        assert wait_until(lambda: "went out before the recorder matched it" in log_text(proc),
+                          20), log_text(proc)
+        assert Procs.stop(proc) == 0, log_text(proc)
+    finally:
+        probe.destroy_publisher(pub)
+    said = bag_completeness(tmp_path / "late")["/controller/status"]
+    assert said["lost"] == 0 and said["publishers"] == 1
+    assert said["sent_before_recording"] >= 5
+    assert said["recorded"] + said["sent_before_recording"] == 10
+    check = completeness(tmp_path / "late")
+    assert not check.complete and "sent before the recorder listened" in check.format()
 
 
 def test_recorder_closes_its_bag_on_sigterm(procs, probe, tmp_path):

@@ -19,6 +19,7 @@ from wave_mpc_ros import layouts, stack, topics
 from wave_mpc_ros.bags import (
     BagWriter,
     SequenceTally,
+    TopicTally,
     bag_files,
     bag_topics,
     completeness,
@@ -71,6 +72,28 @@ def test_tally_gives_up_on_interleaved_publishers_and_missing_numbers():
     u = SequenceTally()
     u.add(None)
     assert u.summary()["lost"] is None
+
+
+def test_topic_tally_checks_each_publisher_and_a_restarted_one():
+    t = TopicTally()
+    # two controllers interleaved, then the first restarted: heard from its 13th sample
+    seen = [t.add(seq, gid) for seq, gid in ((1, b"a"), (1, b"b"), (2, b"a"), (4, b"b"),
+                                              (13, b"c"), (14, b"c"))]
+    assert seen == [(0, 0), (0, 0), (0, 0), (2, 0), (0, 12), (0, 0)]
+    assert t.count == 6
+    assert t.summary() == {"recorded": 6, "sent_before_recording": 12, "lost": 2,
+                           "publishers": 3}
+
+
+def test_topic_tally_without_ids_gives_up_once_several_publishers_are_seen():
+    t = TopicTally()
+    for seq in (1, 2, 3):
+        t.add(seq)
+    assert t.summary()["lost"] == 0
+    t.shared = True
+    t.add(7)  # another publisher's number, or a loss: cannot be told
+    assert t.summary() == {"recorded": 4, "sent_before_recording": None, "lost": None,
+                           "publishers": 1}
 
 
 def _statement_bag(tmp_path: Path, statement: dict) -> Path:

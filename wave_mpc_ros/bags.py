@@ -22,7 +22,7 @@ import struct
 import sys
 from collections import defaultdict
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from functools import cache
 from pathlib import Path
@@ -200,6 +200,47 @@ class SequenceTally:
         return {"recorded": self.count,
                 "sent_before_recording": (self.first - 1) if ok else None,  # type: ignore[operator]
                 "lost": self.lost if ok else None}
+
+
+@dataclass
+class TopicTally:
+    """One topic's recording, told per publisher (DDS writer GID).
+
+    Each publisher numbers its own samples, so a second controller on a topic, or
+    one restarted, is checked as well: what it sent before the recorder matched it
+    counts as sent before recording. Without GIDs (``None``) the samples of all
+    publishers share one :class:`SequenceTally`, which gives up on interleaving.
+    """
+
+    publishers: dict[bytes | None, SequenceTally] = field(default_factory=dict)
+    shared: bool = False  # several publishers seen: samples without a GID cannot be told
+
+    @property
+    def count(self) -> int:
+        return sum(t.count for t in self.publishers.values())
+
+    def add(self, sequence: int | None, publisher: bytes | None = None) -> tuple[int, int]:
+        """Count one message of ``publisher``; returns (samples lost just before it,
+        samples its publisher sent before the recorder heard it: non-zero only on a
+        publisher's first recorded sample)."""
+        tally = self.publishers.get(publisher)
+        new = tally is None
+        if tally is None:
+            tally = self.publishers[publisher] = SequenceTally()
+        if publisher is None and self.shared:
+            tally.checked = False
+        lost = tally.add(sequence)
+        before = (tally.first or 1) - 1 if new and tally.checked else 0
+        return lost, before
+
+    def summary(self) -> dict[str, int | None]:
+        parts = [t.summary() for t in self.publishers.values()]
+        ok = bool(parts) and all(p["lost"] is not None for p in parts)
+        return {"recorded": self.count,
+                "sent_before_recording": sum(p["sent_before_recording"] or 0 for p in parts)
+                if ok else None,
+                "lost": sum(p["lost"] or 0 for p in parts) if ok else None,
+                "publishers": len(parts)}
 
 
 COMPLETENESS_KEY = "completeness"

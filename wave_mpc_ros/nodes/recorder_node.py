@@ -7,9 +7,12 @@ QoS every publisher can serve: reliable and transient-local only when all
 publishers offer it, so latched topics are recorded from their first message.
 Streams are subscribed KEEP_ALL, so a slow recorder holds its publishers back
 (DDS flow control) instead of losing samples. Each message's publication
-sequence number is checked: a gap is logged at once as an error, and the bag's
-``metadata.yaml`` states per topic how many samples were recorded, sent before
-the recorder listened, and lost (``custom_data: completeness``). Log times are the
+sequence number is checked per publisher (its GID): a gap is logged at once as
+an error, a publisher first heard after its first sample (one started mid-run,
+such as a restarted controller, which DDS delivers only once matched) as a
+warning, and the bag's ``metadata.yaml`` states per topic how many samples were
+recorded, sent before the recorder listened, and lost, summed over publishers
+(``custom_data: completeness``). Log times are the
 node clock (sim time under ``use_sim_time``). Finished chunks are flushed every
 ``flush_period_s`` of wall time; SIGINT/SIGTERM close the bag cleanly (footer,
 summary, ``metadata.yaml``).
@@ -28,7 +31,7 @@ from .. import topics as stack_topics
 from ..bags import (
     DEFAULT_CHUNK_BYTES,
     BagWriter,
-    SequenceTally,
+    TopicTally,
     default_bag_name,
     qos_profiles_yaml,
 )
@@ -44,6 +47,13 @@ def message_class(type_name: str) -> type | None:
         return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
     except (ValueError, ImportError, AttributeError):
         return None
+
+
+def publisher_id(info: MessageInfo) -> bytes | None:
+    """The sending writer's GID, or None when the rmw gives none (all zero)."""
+    gid = info.get("publisher_gid")
+    data = bytes(gid.get("data", b"")) if isinstance(gid, dict) else b""
+    return data if any(data) else None
 
 
 def _keep_all(qos: QoSProfile) -> QoSProfile:
@@ -78,7 +88,7 @@ class RecorderNode(StackNode):
         except (FileExistsError, OSError) as exc:
             raise ParameterError(f"parameter bag_name: {exc}") from None
         self.subscribed: set[str] = set()
-        self.tallies: dict[str, SequenceTally] = {}
+        self.tallies: dict[str, TopicTally] = {}
         self.unknown: set[str] = set()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery, self._discover, clock=steady)
@@ -138,21 +148,29 @@ class RecorderNode(StackNode):
                 self.get_logger().warning(f"not recording {topic}: {exc}")
                 continue
             self.create_subscription(cls, topic, self._recorder_for(topic), qos, raw=True)
-            if len(infos) > 1:  # interleaved sequence numbers tell nothing of loss
-                self.tallies[topic].checked = False
+            self.tallies[topic].shared = len(infos) > 1
             self.subscribed.add(topic)
 
     def _recorder_for(self, topic: str):
-        tally = self.tallies.setdefault(topic, SequenceTally())
+        tally = self.tallies.setdefault(topic, TopicTally())
+        stream = stack_topics.is_stream(topic)  # a latched topic owes only its last sample
 
         def record(data: bytes, info: MessageInfo) -> None:
             if self.writer.closed:
                 return
             self.writer.write(topic, data, self.get_clock().now().nanoseconds)
-            lost = tally.add(info.get("publication_sequence_number"))
+            sequence = info.get("publication_sequence_number")
+            lost, before = tally.add(sequence, publisher_id(info))
             if lost:
                 self.get_logger().error(f"{topic}: {lost} sample(s) lost before this one "
-                                        f"(publisher sequence {tally.last})")
+                                        f"(publisher sequence {sequence})")
+            if before and stream:
+                # DDS delivers a volatile writer's samples only once it is matched; a
+                # publisher that appears mid-run (a restarted controller) can be heard
+                # late by the recorder on a loaded machine (seen: 2.4 s)
+                self.get_logger().warning(
+                    f"{topic}: a publisher's first {before} sample(s) went out before the "
+                    "recorder matched it: not in the bag (metadata.yaml counts them)")
 
         return record
 
