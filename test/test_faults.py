@@ -311,9 +311,10 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
 
     def resumed() -> bool:
         rclpy.spin_once(probe, timeout_sec=0.05)
-        # its ticks over 2 s of sim time, and the plant applying its thrust more than 1 s
-        # after its first tick, however slowly a loaded machine steps
-        return (len(stamps) > 1 and stamps[-1] - stamps[0] >= 2.0
+        # its ticks over 6 s of sim time (the recorder may hear it seconds after the
+        # plant and the probe do, see below), and the plant applying its thrust more
+        # than 1 s after its first tick, however slowly a loaded machine steps
+        return (len(stamps) > 1 and stamps[-1] - stamps[0] >= 6.0
                 and bool(thrust) and thrust[-1] > stamps[0] + 1.0)
 
     assert wait_until(resumed, 120), (stamps, thrust[-5:])
@@ -339,7 +340,7 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     applied = run.t_s[:-1][np.any(run.command != 0, axis=1)]
     assert np.any(applied > stamps[0] + 1.0), (stamps[0], applied[-5:])
     # The recorder may hear the restarted controller late: DDS delivers a new volatile
-    # writer's samples only once matched (seen: its first 2.4 s missing under load). The
+    # writer's samples only once matched (seen: its first 2.5 s missing under load). The
     # bag must say so, per publisher, not lose the count to the restart.
     said = bag_completeness(tmp_path / "run")
     for topic in ("/controller/status", "/thrusters/cmd"):

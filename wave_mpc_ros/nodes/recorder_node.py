@@ -167,7 +167,7 @@ class RecorderNode(StackNode):
             if before and stream:
                 # DDS delivers a volatile writer's samples only once it is matched; a
                 # publisher that appears mid-run (a restarted controller) can be heard
-                # late by the recorder on a loaded machine (seen: 2.4 s)
+                # late by the recorder on a loaded machine (seen: 2.5 s)
                 self.get_logger().warning(
                     f"{topic}: a publisher's first {before} sample(s) went out before the "
                     "recorder matched it: not in the bag (metadata.yaml counts them)")
