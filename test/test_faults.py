@@ -300,24 +300,30 @@ def test_killing_the_controller_keeps_the_stack_running_and_a_restart_resumes(pr
     assert plant.poll() is None and recorder.poll() is None
     stamps: list[float] = []  # the restarted controller's ticks (sim time), as the probe hears
     thrust: list[float] = []  # stamps of the plant's applied commands with any thrust
-    probe.create_subscription(Float64MultiArray, "/controller/status",
-                              lambda m: stamps.append(float(m.data[0])), itf.QOS_STREAM)
-    probe.create_subscription(Float64MultiArray, "/sim/applied_command",
-                              lambda m: thrust.extend(m.data[:1] if any(m.data[1:7]) else []),
-                              itf.QOS_STREAM)
-    again = procs.node("pd_node", "-p", "use_sim_time:=true")
-    assert wait_until(lambda: "started: station keeping" in log_text(again), 90), \
-        log_text(again)
+    # (KEEP_ALL readers left on the session's probe would buffer every later run)
+    subs = [probe.create_subscription(Float64MultiArray, "/controller/status",
+                                      lambda m: stamps.append(float(m.data[0])),
+                                      itf.QOS_STREAM),
+            probe.create_subscription(Float64MultiArray, "/sim/applied_command",
+                                      lambda m: thrust.extend(m.data[:1] if any(m.data[1:7])
+                                                              else []), itf.QOS_STREAM)]
+    try:
+        again = procs.node("pd_node", "-p", "use_sim_time:=true")
+        assert wait_until(lambda: "started: station keeping" in log_text(again), 90), \
+            log_text(again)
 
-    def resumed() -> bool:
-        rclpy.spin_once(probe, timeout_sec=0.05)
-        # its ticks over 6 s of sim time (the recorder may hear it seconds after the
-        # plant and the probe do, see below), and the plant applying its thrust more
-        # than 1 s after its first tick, however slowly a loaded machine steps
-        return (len(stamps) > 1 and stamps[-1] - stamps[0] >= 6.0
-                and bool(thrust) and thrust[-1] > stamps[0] + 1.0)
+        def resumed() -> bool:
+            rclpy.spin_once(probe, timeout_sec=0.05)
+            # its ticks over 6 s of sim time (the recorder may hear it seconds after the
+            # plant and the probe do, see below), and the plant applying its thrust more
+            # than 1 s after its first tick, however slowly a loaded machine steps
+            return (len(stamps) > 1 and stamps[-1] - stamps[0] >= 6.0
+                    and bool(thrust) and thrust[-1] > stamps[0] + 1.0)
 
-    assert wait_until(resumed, 120), (stamps, thrust[-5:])
+        assert wait_until(resumed, 120), (stamps, thrust[-5:])
+    finally:
+        for sub in subs:
+            probe.destroy_subscription(sub)
     for p in (plant, recorder, spectrum):
         assert Procs.stop(p) == 0, log_text(p)
     run = run_from_bag(tmp_path / "run")

@@ -110,6 +110,7 @@ def test_completeness_flags_loss_and_a_late_recorder_on_streams_only(tmp_path):
         "/controller/status": {"recorded": 12, "sent_before_recording": 1, "lost": 0},
         "/wave/spectrum": {"recorded": 3, "sent_before_recording": 5, "lost": 0},
         "/rosout": {"recorded": 9, "sent_before_recording": None, "lost": None},
+        "/diagnostics": {"recorded": 7, "sent_before_recording": 1, "lost": 0},
     })
     c = completeness(bag)
     assert not c.complete
@@ -117,6 +118,8 @@ def test_completeness_flags_loss_and_a_late_recorder_on_streams_only(tmp_path):
     assert c.rows["/controller/status"] == (12, 13)
     assert c.rows["/wave/spectrum"] == (3, 3)  # latched: joining late loses nothing owed
     assert c.rows["/rosout"] == (9, None)
+    # a node's start-up report before the recorder heard it is not owed
+    assert c.rows["/diagnostics"] == (7, 7)
     assert len(c.problems) == 2 and "2 lost" in c.problems[0] + c.problems[1]
     assert "INCOMPLETE" in c.format()
 

@@ -697,7 +697,7 @@ def completeness(path: str | os.PathLike[str],
     problems = []
     for topic, s in statement.items():
         recorded, lost, before = s.get("recorded", 0), s.get("lost"), s.get("sent_before_recording")
-        if not topics.is_stream(topic):
+        if not topics.owed_from_first(topic):
             before = 0 if before is not None else None
         expected = None if lost is None or before is None else recorded + lost + before
         if published and topic in published:

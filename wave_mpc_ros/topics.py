@@ -41,9 +41,25 @@ STREAMS = (COMMAND, ODOM, CLOCK, WAVE_STATE, APPLIED_COMMAND, STATUS, PATH, DIAG
            SIM_MARKERS, CONTROLLER_MARKERS, *SENSORS, GROUND_TRUTH, STEP, BUOY)
 
 
+#: Streams of state reports that every node sends from its own start-up, not held
+#: for the recorder: a publisher heard late by the recorder leaves out start-up
+#: reports, not the run's (seen: one of 78 diagnostics, both cores busy). Gaps count.
+REPORTS = (DIAGNOSTICS,)
+
+
+def _matches(name: str, names: tuple[str, ...]) -> bool:
+    return any(name == s if s.startswith("/") else name.endswith("/" + s) for s in names)
+
+
 def is_stream(name: str) -> bool:
     """Whether a recorded (qualified) topic is one of :data:`STREAMS`, in any namespace."""
-    return any(name == s if s.startswith("/") else name.endswith("/" + s) for s in STREAMS)
+    return _matches(name, STREAMS)
+
+
+def owed_from_first(name: str) -> bool:
+    """Whether a bag owes a recorded topic's every sample from each publisher's first:
+    a stream, not one of :data:`REPORTS` (nor latched: only the last sample is owed)."""
+    return is_stream(name) and not _matches(name, REPORTS)
 
 
 def qualified(topic: str, namespace: str = "") -> str:

@@ -153,7 +153,7 @@ class RecorderNode(StackNode):
 
     def _recorder_for(self, topic: str):
         tally = self.tallies.setdefault(topic, TopicTally())
-        stream = stack_topics.is_stream(topic)  # a latched topic owes only its last sample
+        owed = stack_topics.owed_from_first(topic)
 
         def record(data: bytes, info: MessageInfo) -> None:
             if self.writer.closed:
@@ -164,7 +164,7 @@ class RecorderNode(StackNode):
             if lost:
                 self.get_logger().error(f"{topic}: {lost} sample(s) lost before this one "
                                         f"(publisher sequence {sequence})")
-            if before and stream:
+            if before and owed:
                 # DDS delivers a volatile writer's samples only once it is matched; a
                 # publisher that appears mid-run (a restarted controller) can be heard
                 # late by the recorder on a loaded machine (seen: 2.5 s)
