@@ -139,3 +139,23 @@ def probe():
     yield node
     node.destroy_node()
     rclpy.try_shutdown()
+
+
+@pytest.fixture
+def graph_probe():
+    """A node of a DDS participant new for this test (its own rclpy context), for
+    graph queries and publishing; not spun.
+
+    The session's probe has met every participant of the session, SIGKILLed ones
+    too, and twice in loaded CI runs it did not learn of a new bringup's nodes in
+    90 s (its graph held two recorder_nodes and nothing else); a recorder started by
+    a test heard nothing from it in 20 s while its publisher had matched. A
+    participant as new as the nodes under test has no such history.
+    """
+    rclpy = pytest.importorskip("rclpy")
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node(f"test_graph_{os.getpid()}_{time.monotonic_ns()}", context=context)
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)

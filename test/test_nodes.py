@@ -195,31 +195,41 @@ def test_runtime_parameter_changes_are_validated(procs, probe):
     assert Procs.stop(proc) == 0
 
 
-def test_recorder_counts_what_a_publisher_sent_before_it_listened(procs, probe, tmp_path):
+def test_recorder_counts_what_a_publisher_sent_before_it_listened(procs, graph_probe,
+                                                                  tmp_path):
+    from rclpy.duration import Duration
     from std_msgs.msg import Float64MultiArray
 
     from wave_mpc_ros.bags import bag_completeness, completeness
     from wave_mpc_ros.nodes.interfaces import QOS_STREAM
 
-    pub = probe.create_publisher(Float64MultiArray, "/controller/status", QOS_STREAM)
+    pub = graph_probe.create_publisher(Float64MultiArray, "/controller/status", QOS_STREAM)
     try:
         for i in range(5):  # no recorder yet: these are gone
             pub.publish(Float64MultiArray(data=[float(i)] * 7))
         proc, _ = _unique(procs, "recorder_node", "-p", f"output_dir:={tmp_path}", "-p",
                           "bag_name:=late")
         assert wait_until(lambda: pub.get_subscription_count() >= 1, 20), log_text(proc)
-        for i in range(5, 10):
-            pub.publish(Float64MultiArray(data=[float(i)] * 7))
+        sent = [5]
+
+        def heard() -> bool:  # publish on until the recorder has heard us (its side of
+            pub.publish(Float64MultiArray(data=[float(sent[0])] * 7))  # the match may lag)
+            sent[0] += 1
             time.sleep(0.1)
-        assert wait_until(lambda: "went out before the recorder matched it" in log_text(proc),
-                          20), log_text(proc)
+            return "went out before the recorder matched it" in log_text(proc)
+
+        assert wait_until(heard, 60), log_text(proc)
+        for i in range(3):  # and a few it must record
+            pub.publish(Float64MultiArray(data=[float(sent[0] + i)] * 7))
+        sent[0] += 3
+        assert pub.wait_for_all_acked(Duration(seconds=30))  # in the recorder's DDS queue
         assert Procs.stop(proc) == 0, log_text(proc)
     finally:
-        probe.destroy_publisher(pub)
+        graph_probe.destroy_publisher(pub)
     said = bag_completeness(tmp_path / "late")["/controller/status"]
     assert said["lost"] == 0 and said["publishers"] == 1
-    assert said["sent_before_recording"] >= 5
-    assert said["recorded"] + said["sent_before_recording"] == 10
+    assert said["sent_before_recording"] >= 5 and said["recorded"] >= 3
+    assert said["recorded"] + said["sent_before_recording"] == sent[0]
     check = completeness(tmp_path / "late")
     assert not check.complete and "sent before the recorder listened" in check.format()
 

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -153,7 +154,7 @@ def test_the_realistic_chain_measures_what_its_predicted_sea_leaves_out(tmp_path
 def _subscriptions(probe, node: str) -> set[str]:
     from rclpy._rclpy_pybind11 import NodeNameNonExistentError
 
-    rclpy.spin_once(probe, timeout_sec=0.05)
+    time.sleep(0.05)  # a graph query needs no spin: rmw keeps the graph up to date
     try:
         return {t for t, _ in probe.get_subscriber_names_and_types_by_node(node, "/")}
     except NodeNameNonExistentError:  # not discovered yet
@@ -163,8 +164,8 @@ def _subscriptions(probe, node: str) -> set[str]:
 @pytest.mark.parametrize(("scenario", "controller"), [("mpc_sensors", "mpc_node"),
                                                     ("realistic", "mpc_node"),
                                                     ("own_sensing", "mpc_node")])
-def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe, scenario,
-                                                                 controller):
+def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, graph_probe,
+                                                                 scenario, controller):
     """The ROS graph of a running chain: the truth (sim/) reaches the recorder only, and
     the true sea only the plant, the buoy (realistic) and the recorder; with own sensing
     the predictor reads the vehicle's sensors."""
@@ -181,7 +182,7 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe
 
         def whole_chain() -> bool:
             for node in ("state_estimator_node", controller, "recorder_node"):
-                seen[node] = _subscriptions(probe, node)
+                seen[node] = _subscriptions(graph_probe, node)
             return sensors <= seen["state_estimator_node"] and "/odom" in seen[controller] \
                 and "/sim/ground_truth" in seen["recorder_node"]
 
@@ -190,21 +191,21 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, probe
                 proc.send_signal(signal.SIGINT)
             out, _ = proc.communicate(timeout=120)
             pytest.fail(f"the graph never showed the whole chain: {seen}, nodes "
-                        f"{sorted(probe.get_node_names())}; the bringup (exit "
+                        f"{sorted(graph_probe.get_node_names())}; the bringup (exit "
                         f"{proc.returncode}) said:\n{out[-3000:]}")
         readers = ["state_estimator_node", controller] + (
             ["wave_predictor_node"] if scenario != "mpc_sensors" else [])
         for node in readers:
-            assert not {t for t in _subscriptions(probe, node) if t.startswith("/sim/")}, node
-        truth = {i.node_name for i in probe.get_subscriptions_info_by_topic(
+            assert not {t for t in _subscriptions(graph_probe, node) if t.startswith("/sim/")}, node
+        truth = {i.node_name for i in graph_probe.get_subscriptions_info_by_topic(
             "/wave/spectrum/truth")}
         assert truth <= {"plant_node", "buoy_node", "recorder_node"}, truth
         if scenario == "realistic":
-            assert "/buoy/displacement" in _subscriptions(probe, "wave_predictor_node")
+            assert "/buoy/displacement" in _subscriptions(graph_probe, "wave_predictor_node")
             assert "buoy_node" in truth
         if scenario == "own_sensing":
             assert {"/sensors/pressure", "/sensors/dvl"} <= \
-                _subscriptions(probe, "wave_predictor_node")
+                _subscriptions(graph_probe, "wave_predictor_node")
             assert "buoy_node" not in truth
         out, _ = proc.communicate(timeout=300)
     finally:
