@@ -8,9 +8,9 @@ publishers offer it, so latched topics are recorded from their first message.
 Streams are subscribed KEEP_ALL, so a slow recorder holds its publishers back
 (DDS flow control) instead of losing samples. Each message's publication
 sequence number is checked per publisher (its GID): a gap is logged at once as
-an error, a publisher first heard after its first sample (one started mid-run,
-such as a restarted controller, which DDS delivers only once matched) as a
-warning, and the bag's ``metadata.yaml`` states per topic how many samples were
+an error, a stream's publisher first heard after its first sample (one started
+mid-run, such as a restarted controller, which DDS delivers only once matched)
+as a warning, and the bag's ``metadata.yaml`` states per topic how many samples were
 recorded, sent before the recorder listened, and lost, summed over publishers
 (``custom_data: completeness``). Log times are the
 node clock (sim time under ``use_sim_time``). Finished chunks are flushed every
