@@ -225,7 +225,7 @@ class TopicTally:
         publisher's first recorded sample)."""
         tally = self.publishers.get(publisher)
         new = tally is None
-        if tally is None:
+        if new:  # (not setdefault: no tally built per message)
             tally = self.publishers[publisher] = SequenceTally()
         if publisher is None and self.shared:
             tally.checked = False
