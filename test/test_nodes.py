@@ -234,6 +234,60 @@ def test_recorder_counts_what_a_publisher_sent_before_it_listened(procs, graph_p
     assert not check.complete and "sent before the recorder listened" in check.format()
 
 
+def test_recorder_keeps_every_latched_sample_through_a_burst(procs, graph_probe, tmp_path):
+    # CI lost 1 of 14 truth spectra, republished as a buoy's 1000-sample record went
+    # out: a depth-1 latched writer replaced the sample before it repaired it. Two
+    # recorders, so that each falls behind (at depth 1 they lost 1-6 samples of 40)
+    from rclpy._rclpy_pybind11 import RCLError
+    from rclpy.duration import Duration
+    from std_msgs.msg import Float64MultiArray
+
+    from wave_mpc_ros.bags import bag_completeness
+    from wave_mpc_ros.nodes import interfaces as itf
+
+    latched = graph_probe.create_publisher(Float64MultiArray, "/wave/spectrum/truth",
+                                           itf.QOS_LATCHED)
+    stream = graph_probe.create_publisher(itf.PointStamped, "/buoy/displacement",
+                                          itf.QOS_STREAM)
+
+    def send(pub, msg) -> None:  # a full KEEP_ALL history refuses after 100 ms: wait
+        end = time.monotonic() + 60
+        while True:
+            try:
+                return pub.publish(msg)
+            except RCLError:
+                assert time.monotonic() < end, "the recorders took nothing for 60 s"
+                time.sleep(0.05)
+
+    spectrum = Float64MultiArray(data=[0.0] * 2000)
+    n, names = 40, ("burst_a", "burst_b")
+    try:
+        recs = [_unique(procs, "recorder_node", "-p", f"output_dir:={tmp_path}", "-p",
+                        f"bag_name:={name}")[0] for name in names]
+        assert wait_until(lambda: latched.get_subscription_count() >= 2
+                          and stream.get_subscription_count() >= 2, 30), log_text(recs[0])
+        for k in range(n):
+            send(latched, spectrum)
+            if k % 3 == 0:
+                for _ in range(1000):
+                    send(stream, itf.PointStamped())
+            time.sleep(0.1)
+        assert latched.wait_for_all_acked(Duration(seconds=60))
+        assert stream.wait_for_all_acked(Duration(seconds=60))
+        for proc in recs:
+            assert Procs.stop(proc) == 0, log_text(proc)
+    finally:
+        graph_probe.destroy_publisher(latched)
+        graph_probe.destroy_publisher(stream)
+    for name, proc in zip(names, recs, strict=True):
+        said = bag_completeness(tmp_path / name)
+        truth = said["/wave/spectrum/truth"]
+        assert truth["lost"] == 0, (name, said, log_text(proc))
+        assert truth["recorded"] + truth["sent_before_recording"] == n
+        assert truth["recorded"] >= 10  # latched: the last ten reach even a late listener
+        assert said["/buoy/displacement"]["lost"] == 0
+
+
 def test_recorder_closes_its_bag_on_sigterm(procs, probe, tmp_path):
     import signal
 

@@ -87,7 +87,7 @@ class BuoyNode(StackNode):
                    f"{start:g} s, until sim time {self.replay.end_s:.1f} s"
         else:
             self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH,
-                                     self._on_sea, itf.QOS_LATCHED)
+                                     self._on_sea, itf.QOS_LATEST)
             what = f"{self.rate:g} Hz, following the true sea"
         self.create_subscription(ClockMsg, itf.TOPIC_CLOCK, self._on_clock, itf.QOS_STREAM)
         # A lockstep plant sends its first clock once and waits for a command, which

@@ -131,7 +131,7 @@ class ControllerNode(StackNode):
         self.create_subscription(Odometry, itf.TOPIC_ODOM, self._on_odom, itf.QOS_RELIABLE)
         if self.needs_sea:
             self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
-                                     itf.QOS_LATCHED)
+                                     itf.QOS_LATEST)
         self.add_on_set_parameters_callback(self._on_set)
         self.create_timer(self.period, self._tick)
         self.create_timer(1.0, self._publish_diagnostics)

@@ -6,8 +6,8 @@ Topic names live in :mod:`wave_mpc_ros.topics`, array layouts in
 =========================  ==================================  ===========================
 topic                      type                                QoS (publisher)
 =========================  ==================================  ===========================
-``wave/spectrum``          std_msgs/Float64MultiArray          reliable, transient-local, 1
-``wave/spectrum/truth``    std_msgs/Float64MultiArray          reliable, transient-local, 1
+``wave/spectrum``          std_msgs/Float64MultiArray          reliable, transient-local, 10
+``wave/spectrum/truth``    std_msgs/Float64MultiArray          reliable, transient-local, 10
 ``thrusters/cmd``          std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
 ``odom``                   nav_msgs/Odometry                   reliable, volatile, keep all
 ``/clock``                 rosgraph_msgs/Clock                 reliable, volatile, keep all
@@ -98,10 +98,18 @@ UNMEASURED_VAR = 1e6
 WORLD_FRAME = "world"
 BODY_FRAME = "base_link"
 
-#: Latched: late joiners get the last spectrum.
-QOS_LATCHED = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+#: Publishers of latched topics (the spectra): late joiners get the last ones. The
+#: writer keeps ten, not one: a reliable writer repairs a sample a reader missed only
+#: while it still holds it, and a depth-1 writer's next republish replaced it first
+#: (seen: the recorder lost 1 of 14 truth spectra in CI, sent as a buoy's record of
+#: 1000 samples arrived; test_nodes' burst test fails at depth 1, both cores busy).
+QOS_LATCHED = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Subscriptions of the stack's nodes to latched topics: they plan with the newest only.
+QOS_LATEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Subscriptions to commands and odometry: reliable, the latest ten kept.
 QOS_RELIABLE = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                           reliability=ReliabilityPolicy.RELIABLE,

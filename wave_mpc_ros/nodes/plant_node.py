@@ -179,7 +179,7 @@ class PlantNode(StackNode):
                                       itf.SURFACE_POINTS)
         self.published = {pub.topic_name: 0 for pub in self.outputs}
         self.sub_sea = self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH,
-                                                self._on_sea, itf.QOS_LATCHED)
+                                                self._on_sea, itf.QOS_LATEST)
         self.sub_cmd = self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND,
                                                 self._on_command, itf.QOS_RELIABLE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)

@@ -136,7 +136,7 @@ class StateEstimatorNode(StackNode):
         self.sub_cmd = self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND,
                                                 self._on_command, itf.QOS_STREAM)
         self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
-                                 itf.QOS_LATCHED)
+                                 itf.QOS_LATEST)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.mode == "lockstep":
             self.create_subscription(Float64MultiArray, itf.TOPIC_STEP, self._on_step,
