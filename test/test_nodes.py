@@ -235,9 +235,9 @@ def test_recorder_counts_what_a_publisher_sent_before_it_listened(procs, graph_p
 
 
 def test_recorder_keeps_every_latched_sample_through_a_burst(procs, graph_probe, tmp_path):
-    # CI lost 1 of 14 truth spectra, republished as a buoy's 1000-sample record went
+    # CI lost 1 of 14 truth spectra, republished as a buoy's record of 1000 samples went
     # out: a depth-1 latched writer replaced the sample before it repaired it. Two
-    # recorders, so that each falls behind (at depth 1 they lost 1-6 samples of 40)
+    # recorders, so that each falls behind (at depth 1: 3 of 3 failed, both cores busy)
     from rclpy._rclpy_pybind11 import RCLError
     from rclpy.duration import Duration
     from std_msgs.msg import Float64MultiArray
