@@ -237,8 +237,7 @@ def test_recorder_counts_what_a_publisher_sent_before_it_listened(procs, graph_p
 def test_recorder_keeps_every_latched_sample_through_a_burst(procs, graph_probe, tmp_path):
     # CI lost 1 of 14 truth spectra, republished as a buoy's record of 1000 samples went
     # out: a depth-1 latched writer replaced the sample before it repaired it. Two
-    # recorders, so that each falls behind. Both cores busy, this failed 3 of 3 at
-    # depth 1, and at depth 10 without publish_latched's wait 2 of 6 (two loops of it)
+    # recorders, so that each falls behind (at depth 1: 3 of 3 failed, both cores busy)
     from rclpy._rclpy_pybind11 import RCLError
     from rclpy.duration import Duration
     from std_msgs.msg import Float64MultiArray
@@ -268,7 +267,7 @@ def test_recorder_keeps_every_latched_sample_through_a_burst(procs, graph_probe,
         assert wait_until(lambda: latched.get_subscription_count() >= 2
                           and stream.get_subscription_count() >= 2, 30), log_text(recs[0])
         for k in range(n):
-            itf.publish_latched(latched, spectrum)  # as the spectrum and predictor nodes
+            send(latched, spectrum)
             if k % 3 == 0:
                 for _ in range(1000):
                     send(stream, itf.PointStamped())

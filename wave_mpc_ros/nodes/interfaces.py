@@ -57,8 +57,6 @@ from geometry_msgs.msg import (
     TwistWithCovarianceStamped,
 )
 from nav_msgs.msg import Odometry, Path
-from rclpy.duration import Duration
-from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu
@@ -104,19 +102,14 @@ BODY_FRAME = "base_link"
 #: writer keeps ten, not one: a reliable writer repairs a sample a reader missed only
 #: while it still holds it, and a depth-1 writer's next republish replaced it first
 #: (seen: the recorder lost 1 of 14 truth spectra in CI, sent as a buoy's record of
-#: 1000 samples arrived). Publish with :func:`publish_latched`, which also waits.
+#: 1000 samples arrived; test_nodes' burst test fails at depth 1, both cores busy).
 QOS_LATCHED = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: A latched writer waits up to this long [s] for its readers to acknowledge what it
-#: sent before it sends the next (:func:`publish_latched`): flow control, bounded
-#: so that a reader that died (matched until its lease ends) only slows it.
-LATCHED_ACK_WAIT_S = 0.5
 #: Subscriptions of the stack's nodes to latched topics: they plan with the newest only.
 QOS_LATEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
 #: Subscriptions to commands and odometry: reliable, the latest ten kept.
 QOS_RELIABLE = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
                           reliability=ReliabilityPolicy.RELIABLE,
@@ -126,25 +119,10 @@ QOS_RELIABLE = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
 #: slow reader. A writer keeps each sample until every reader acknowledged it and
 #: a KEEP_ALL reader keeps it until it is taken; when a reader's history is full
 #: DDS stops acknowledging and the writer waits (flow control), it never
-#: overwrites. A KEEP_LAST depth-10 recorder lost samples on a busy machine. The wait
-#: is Fast DDS's blocking time (0.1 s): then the publish fails (measured: the 10 000th
-#: to a reader that takes nothing), and the lockstep plant retries it.
+#: overwrites. A KEEP_LAST depth-10 recorder lost samples on a busy machine.
 QOS_STREAM = QoSProfile(depth=10, history=HistoryPolicy.KEEP_ALL,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-
-
-def publish_latched(pub: Publisher, msg: object) -> bool:
-    """Publish on a latched topic (``QOS_LATCHED``), first waiting up to
-    :data:`LATCHED_ACK_WAIT_S` for every reader to acknowledge what went before.
-
-    The writer's history is bounded, and a sample a busy reader missed is repaired
-    only while the writer still holds it: CI lost a truth spectrum at depth 1, and
-    under two test suites a writer republishing every 0.1 s lost 3 of 40 to a
-    recorder at depth 10 without this wait. Returns whether they all had."""
-    acked = pub.wait_for_all_acked(Duration(seconds=LATCHED_ACK_WAIT_S))
-    pub.publish(msg)
-    return acked
 
 
 def seconds_to_time(t_s: float) -> Time:

@@ -111,16 +111,6 @@ class StackNode(Node):
     def close(self) -> None:
         """Release resources (files); must not need a live ROS context."""
 
-    def publish_latched(self, pub: Publisher, msg: object) -> None:
-        """:func:`interfaces.publish_latched`, with a warning when a reader lags."""
-        from . import interfaces as itf
-
-        if not itf.publish_latched(pub, msg):
-            self.get_logger().warning(
-                f"{pub.topic_name}: a reader had not acknowledged the last sample in "
-                f"{itf.LATCHED_ACK_WAIT_S:g} s; published the next (a reader that stays "
-                f"{itf.QOS_LATCHED.depth} behind loses one)", throttle_duration_sec=10.0)
-
     def check_overrides(self) -> None:
         """Reject a parameter given to this node that it does not declare (a typo
         such as ``horizon:=3`` for ``horizon_s`` would otherwise be ignored)."""

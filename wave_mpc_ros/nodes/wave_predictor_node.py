@@ -167,7 +167,7 @@ class WavePredictorNode(StackNode):
             return
         fit_ms = 1e3 * (time.perf_counter() - start)
         self.last, self.pending = pred, None
-        self.publish_latched(self.pub, itf.spectrum_to_msg(pred.sea))
+        self.pub.publish(itf.spectrum_to_msg(pred.sea))
         self._diagnostics(pred, fit_ms)
 
     def _try_own(self) -> None:
@@ -182,7 +182,7 @@ class WavePredictorNode(StackNode):
         missing = self.own.record.missing(t0)
         if missing:
             self.pending = None  # not retried: the record only grows with sim time
-            self.publish_latched(self.pub, itf.spectrum_to_msg(calm_sea(self.depth, t0)))
+            self.pub.publish(itf.spectrum_to_msg(calm_sea(self.depth, t0)))
             self._own_diagnostics(t0, missing, math.nan, "")
             return
         start = time.perf_counter()
@@ -195,7 +195,7 @@ class WavePredictorNode(StackNode):
         fit_ms = 1e3 * (time.perf_counter() - start)
         pred = self.own.predictions[-1]
         self.last, self.pending = pred, None
-        self.publish_latched(self.pub, itf.spectrum_to_msg(pred.sea))
+        self.pub.publish(itf.spectrum_to_msg(pred.sea))
         self._own_diagnostics(t0, "", fit_ms, self.own.chosen[-1], pred)
 
     def _own_diagnostics(self, t0: float, missing: str, fit_ms: float, method: str,

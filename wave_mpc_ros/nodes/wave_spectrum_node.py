@@ -107,12 +107,12 @@ class WaveSpectrumNode(StackNode):
         return self.sigma_h > 0 or self.sigma_t > 0 or self.sigma_p > 0
 
     def publish_sea(self) -> None:
-        self.publish_latched(self.pub_truth, itf.spectrum_to_msg(self.sea))
+        self.pub_truth.publish(itf.spectrum_to_msg(self.sea))
         if self.pub is None:
             return
         observed = (perturb(self.sea, self.rng, self.sigma_h, self.sigma_t, self.sigma_p)
                     if self.noisy else self.sea)
-        self.publish_latched(self.pub, itf.spectrum_to_msg(observed))
+        self.pub.publish(itf.spectrum_to_msg(observed))
 
     def _on_set(self, params: list[Parameter]) -> object:
         changes = {p.name: p.value for p in params}
