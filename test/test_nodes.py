@@ -237,7 +237,8 @@ def test_recorder_counts_what_a_publisher_sent_before_it_listened(procs, graph_p
 def test_recorder_keeps_every_latched_sample_through_a_burst(procs, graph_probe, tmp_path):
     # CI lost 1 of 14 truth spectra, republished as a buoy's record of 1000 samples went
     # out: a depth-1 latched writer replaced the sample before it repaired it. Two
-    # recorders, so that each falls behind (at depth 1: 3 of 3 failed, both cores busy)
+    # recorders, so that each falls behind. Both cores busy, this failed 3 of 3 at
+    # depth 1, and 2 of 6 at depth 10 with two loops of it side by side
     from rclpy._rclpy_pybind11 import RCLError
     from rclpy.duration import Duration
     from std_msgs.msg import Float64MultiArray
@@ -274,8 +275,8 @@ def test_recorder_keeps_every_latched_sample_through_a_burst(procs, graph_probe,
             time.sleep(0.1)
         assert latched.wait_for_all_acked(Duration(seconds=60))
         assert stream.wait_for_all_acked(Duration(seconds=60))
-        for proc in recs:
-            assert Procs.stop(proc) == 0, log_text(proc)
+        for proc in recs:  # each drains its backlog first (SIGKILLed at 10 s once)
+            assert Procs.stop(proc, timeout=60) == 0, log_text(proc)
     finally:
         graph_probe.destroy_publisher(latched)
         graph_probe.destroy_publisher(stream)
@@ -283,8 +284,8 @@ def test_recorder_keeps_every_latched_sample_through_a_burst(procs, graph_probe,
         said = bag_completeness(tmp_path / name)
         truth = said["/wave/spectrum/truth"]
         assert truth["lost"] == 0, (name, said, log_text(proc))
-        assert truth["recorded"] + truth["sent_before_recording"] == n
-        assert truth["recorded"] >= 10  # latched: the last ten reach even a late listener
+        # latched, the writer holding 100: even a recorder that matched late gets all
+        assert truth["recorded"] == n and truth["sent_before_recording"] == 0, said
         assert said["/buoy/displacement"]["lost"] == 0
 
 

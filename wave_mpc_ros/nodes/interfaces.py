@@ -6,8 +6,8 @@ Topic names live in :mod:`wave_mpc_ros.topics`, array layouts in
 =========================  ==================================  ===========================
 topic                      type                                QoS (publisher)
 =========================  ==================================  ===========================
-``wave/spectrum``          std_msgs/Float64MultiArray          reliable, transient-local, 10
-``wave/spectrum/truth``    std_msgs/Float64MultiArray          reliable, transient-local, 10
+``wave/spectrum``          std_msgs/Float64MultiArray          reliable, transient-local, 100
+``wave/spectrum/truth``    std_msgs/Float64MultiArray          reliable, transient-local, 100
 ``thrusters/cmd``          std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
 ``odom``                   nav_msgs/Odometry                   reliable, volatile, keep all
 ``/clock``                 rosgraph_msgs/Clock                 reliable, volatile, keep all
@@ -99,11 +99,12 @@ WORLD_FRAME = "world"
 BODY_FRAME = "base_link"
 
 #: Publishers of latched topics (the spectra): late joiners get the last ones. The
-#: writer keeps ten, not one: a reliable writer repairs a sample a reader missed only
-#: while it still holds it, and a depth-1 writer's next republish replaced it first
-#: (seen: the recorder lost 1 of 14 truth spectra in CI, sent as a buoy's record of
-#: 1000 samples arrived; test_nodes' burst test fails at depth 1, both cores busy).
-QOS_LATCHED = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+#: writer keeps a hundred, not one: a reliable writer repairs a sample a reader missed
+#: only while it still holds it, and a depth-1 writer's next republish replaced it
+#: first (seen: the recorder lost 1 of 14 truth spectra in CI, sent as a buoy's record
+#: of 1000 samples arrived; at depth 10, 1-3 of 40 republished every 0.1 s, with two
+#: test suites side by side). 100 s of republishes at 1 Hz, 10 s of a 10x lockstep run.
+QOS_LATCHED = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Subscriptions of the stack's nodes to latched topics: they plan with the newest only.
@@ -119,7 +120,9 @@ QOS_RELIABLE = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
 #: slow reader. A writer keeps each sample until every reader acknowledged it and
 #: a KEEP_ALL reader keeps it until it is taken; when a reader's history is full
 #: DDS stops acknowledging and the writer waits (flow control), it never
-#: overwrites. A KEEP_LAST depth-10 recorder lost samples on a busy machine.
+#: overwrites. A KEEP_LAST depth-10 recorder lost samples on a busy machine. The wait
+#: is Fast DDS's blocking time (0.1 s): then the publish fails (measured: the 10 000th
+#: to a reader that takes nothing), and the lockstep plant retries it.
 QOS_STREAM = QoSProfile(depth=10, history=HistoryPolicy.KEEP_ALL,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
