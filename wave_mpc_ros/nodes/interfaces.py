@@ -102,7 +102,7 @@ BODY_FRAME = "base_link"
 #: writer keeps a hundred, not one: a reliable writer repairs a sample a reader missed
 #: only while it still holds it, and a depth-1 writer's next republish replaced it
 #: first (seen: the recorder lost 1 of 14 truth spectra in CI, sent as a buoy's record
-#: of 1000 samples arrived; at depth 10, 1-3 of 40 republished every 0.1 s, with two
+#: of 1000 samples arrived; at depth 10, 1-6 of 40 republished every 0.1 s, with two
 #: test suites side by side). 100 s of republishes at 1 Hz, 10 s of a 10x lockstep run.
 QOS_LATCHED = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                          reliability=ReliabilityPolicy.RELIABLE,
