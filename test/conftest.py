@@ -148,9 +148,9 @@ def graph_probe():
 
     The session's probe has met every participant of the session, SIGKILLed ones
     too, and twice in loaded CI runs it did not learn of a new bringup's nodes in
-    90 s (of the bringup its graph held two recorder_nodes, no other node); a recorder started by
-    a test heard nothing from it in 20 s while its publisher had matched. A
-    participant as new as the nodes under test has no such history.
+    90 s (of the bringup its graph held two recorder_nodes, no other node); a
+    recorder started by a test heard nothing from it in 20 s while its publisher
+    had matched. A participant as new as the nodes under test has no such history.
     """
     rclpy = pytest.importorskip("rclpy")
     context = rclpy.Context()

@@ -27,8 +27,9 @@ topic                      type                                QoS (publisher)
 ``buoy/displacement``      geometry_msgs/PointStamped          reliable, volatile, keep all
 =========================  ==================================  ===========================
 
-Controllers and the plant subscribe with depth 10 (they want the latest); the
-recorder subscribes to every stream with KEEP_ALL (it wants every sample).
+Controllers and the plant subscribe with depth 10 (they want the latest), and
+with depth 1 to the spectra (:data:`QOS_LATEST`); the recorder subscribes to
+every topic with KEEP_ALL (it wants every sample).
 
 Odometry: frame ``world`` (REP-103, z up), child ``base_link``; the vehicle keeps
 its heading, so the twist (child frame) equals the world velocity.
