@@ -6,13 +6,13 @@
   ros__parameters:
     use_sim_time: true
 
-wave_spectrum_node:
+/**/wave_spectrum_node:
   ros__parameters:
     format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
 
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: lockstep
     dt_s: 0.2
@@ -24,13 +24,13 @@ plant_node:
     initial_z_m: -15.0
     command_timeout_s: 30.0
 
-drift_node:
+/**/drift_node:
   ros__parameters:
     rate_hz: 5.0
     target_x_m: 0.0
     target_z_m: -15.0
 
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output_dir: bags
     flush_period_s: 1.0

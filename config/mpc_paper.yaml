@@ -6,13 +6,13 @@
   ros__parameters:
     use_sim_time: true
 
-wave_spectrum_node:
+/**/wave_spectrum_node:
   ros__parameters:
     format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
 
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: lockstep
     dt_s: 0.2
@@ -24,7 +24,7 @@ plant_node:
     initial_z_m: -15.0
     command_timeout_s: 30.0
 
-mpc_node:
+/**/mpc_node:
   ros__parameters:
     rate_hz: 5.0
     target_x_m: 0.0
@@ -36,7 +36,7 @@ mpc_node:
     max_iterations: 10000
     input_weight: 0.0
 
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output_dir: bags
     flush_period_s: 1.0

@@ -7,13 +7,13 @@
   ros__parameters:
     use_sim_time: true
 
-wave_spectrum_node:
+/**/wave_spectrum_node:
   ros__parameters:
     format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
 
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: lockstep
     dt_s: 0.2
@@ -27,7 +27,7 @@ plant_node:
     sensors: realistic
     sensor_seed: 1
 
-mpc_node:
+/**/mpc_node:
   ros__parameters:
     rate_hz: 5.0
     target_x_m: 0.0
@@ -40,7 +40,7 @@ mpc_node:
     rti: false
     substeps: 4
 
-state_estimator_node:
+/**/state_estimator_node:
   ros__parameters:
     sensors: realistic
     initial_x_m: 0.0
@@ -49,7 +49,7 @@ state_estimator_node:
     disturbance_walk_psd: 1.0
     history_s: 2.0
 
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output_dir: bags
     flush_period_s: 1.0

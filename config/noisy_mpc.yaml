@@ -6,7 +6,7 @@
   ros__parameters:
     use_sim_time: true
 
-wave_spectrum_node:
+/**/wave_spectrum_node:
   ros__parameters:
     format: auto
     sea_file: waves/table2.yaml
@@ -18,7 +18,7 @@ wave_spectrum_node:
     noise_phase_rad: 0.056
     noise_seed: 1
 
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: lockstep
     dt_s: 0.2
@@ -30,7 +30,7 @@ plant_node:
     initial_z_m: -15.0
     command_timeout_s: 30.0
 
-mpc_node:
+/**/mpc_node:
   ros__parameters:
     rate_hz: 5.0
     target_x_m: 0.0
@@ -43,7 +43,7 @@ mpc_node:
     rti: false
     substeps: 4
 
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output_dir: bags
     flush_period_s: 1.0

@@ -6,12 +6,12 @@
 /**:
   ros__parameters:
     use_sim_time: true
-wave_spectrum_node:
+/**/wave_spectrum_node:
   ros__parameters:
     format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: lockstep
     dt_s: 0.2
@@ -24,7 +24,7 @@ plant_node:
     command_timeout_s: 30.0
     sensors: realistic
     sensor_seed: 1
-pd_node:
+/**/pd_node:
   ros__parameters:
     rate_hz: 5.0
     target_x_m: 0.0
@@ -34,7 +34,7 @@ pd_node:
     kd_x: 3.241244
     kd_z: 24.464766
     derivative: difference
-state_estimator_node:
+/**/state_estimator_node:
   ros__parameters:
     sensors: realistic
     initial_x_m: 0.0
@@ -42,7 +42,7 @@ state_estimator_node:
     accel_noise_psd: 0.002
     disturbance_walk_psd: 1.0
     history_s: 2.0
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output_dir: bags
     flush_period_s: 1.0

@@ -7,12 +7,12 @@
 /**:
   ros__parameters:
     use_sim_time: true
-wave_spectrum_node:
+/**/wave_spectrum_node:
   ros__parameters:
     format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: lockstep
     dt_s: 0.2
@@ -23,7 +23,7 @@ plant_node:
     initial_x_m: 0.0
     initial_z_m: -15.0
     command_timeout_s: 30.0
-pd_node:
+/**/pd_node:
   ros__parameters:
     rate_hz: 5.0
     target_x_m: 0.0
@@ -33,7 +33,7 @@ pd_node:
     kd_x: 3.241244
     kd_z: 24.464766
     derivative: difference
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output_dir: bags
     flush_period_s: 1.0

@@ -9,14 +9,14 @@
   ros__parameters:
     use_sim_time: true
 
-wave_spectrum_node:
+/**/wave_spectrum_node:
   ros__parameters:
     format: auto
     sea_file: waves/table2.yaml
     publish_period_s: 1.0
     observed: false
 
-buoy_node:
+/**/buoy_node:
   ros__parameters:
     x_m: -100.0
     y_m: 0.0
@@ -25,7 +25,7 @@ buoy_node:
     seed: 5
     history_s: 400.0
 
-wave_predictor_node:
+/**/wave_predictor_node:
   ros__parameters:
     window_s: 400.0
     min_period_s: 4.0
@@ -36,7 +36,7 @@ wave_predictor_node:
     depth_m: 50.0
     update_period_s: 1.0
 
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: lockstep
     dt_s: 0.2
@@ -51,7 +51,7 @@ plant_node:
     sensors: realistic
     sensor_seed: 1
 
-state_estimator_node:
+/**/state_estimator_node:
   ros__parameters:
     sensors: realistic
     initial_x_m: 0.0
@@ -63,7 +63,7 @@ state_estimator_node:
     unmodelled_pressure_std_pa: 0.0
     unmodelled_pressure_window_s: 60.0
 
-mpc_node:
+/**/mpc_node:
   ros__parameters:
     rate_hz: 5.0
     target_x_m: 0.0
@@ -77,7 +77,7 @@ mpc_node:
     substeps: 4
     spectrum_wait_s: 120.0
 
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output_dir: bags
     flush_period_s: 1.0

@@ -3,6 +3,7 @@
     ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=mpc
     ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=pd mode:=realtime duration:=60
     ros2 launch wave_mpc_ros station_keeping.launch.py params_file:=/my/params.yaml
+    ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=pd namespace:=rov2
 
 The same run as ``wave-mpc bringup --scenario <scenario>``: both take it from
 one description (``wave_mpc_ros.stack.plan``): the scenario's params file from
@@ -13,6 +14,11 @@ configures, recorder_node first and waited for by the plant and the controller,
 params file in ``<bag>/logs/params.yaml``. Everything shuts down when the plant
 has run its duration; the recorder then takes what is still in flight and
 closes the bag. ``record:=false`` leaves the recorder out.
+
+``namespace:=rov1`` (or a ``PushRosNamespace`` around this file, or both: they
+join) runs the whole stack in that namespace with its own ``/clock``
+(remapped to ``<namespace>/clock``) and bag ``<namespace>_<scenario>_<UTC time>``,
+so several vehicles share one domain.
 """
 
 import tempfile
@@ -33,16 +39,23 @@ def _nodes(context, *args, **kwargs):
         return LaunchConfiguration(name).perform(context)
 
     duration = arg("duration")
+    # A namespace pushed around this file (PushRosNamespace) and our own argument join.
+    pushed = context.launch_configurations.get("ros_namespace", "") or ""
+    own = arg("namespace").strip("/")
+    namespace = f"{pushed.rstrip('/')}/{own}" if own else pushed
     try:
         run = plan(arg("scenario"), Path(arg("params_file")) if arg("params_file") else None,
                    mode=arg("mode"), duration_s=float(duration) if duration else None,
                    record=arg("record").lower() in ("true", "1", "yes"),
-                   bag_dir=Path(arg("bag_dir")), bag_name=arg("bag_name"))
+                   bag_dir=Path(arg("bag_dir")), bag_name=arg("bag_name"),
+                   namespace=namespace)
     except ValueError as exc:  # InputError is a ValueError: one line, no traceback
         raise RuntimeError(str(exc)) from None
     logs = run.bag / "logs" if run.bag else Path(tempfile.mkdtemp(prefix="wave_mpc_"))
     params = str(run.write_params(logs / "params.yaml"))
+    # An absolute namespace: launch_ros does not prefix the pushed one a second time.
     nodes = {name: Node(package="wave_mpc_ros", executable=name, name=name,
+                        namespace=run.namespace or "/", remappings=run.remaps,
                         parameters=[params], output="screen") for name in run.nodes}
     return [
         *nodes.values(),
@@ -66,6 +79,9 @@ def generate_launch_description():
                               description="record the run to an MCAP bag"),
         DeclareLaunchArgument("bag_dir", default_value="bags",
                               description="folder the bag folder goes in"),
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="run the stack in this namespace (e.g. rov1): its "
+                                          "own clock, bag and commands"),
         DeclareLaunchArgument("bag_name", default_value="",
                               description="bag folder name (default: <scenario>_<UTC time>)"),
         OpaqueFunction(function=_nodes),

@@ -6,6 +6,7 @@ ROS-free except for CDR serialisation of test messages (rclpy.serialization).
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -81,8 +82,11 @@ def test_topic_tally_checks_each_publisher_and_a_restarted_one():
                                               (13, b"c"), (14, b"c"))]
     assert seen == [(0, 0), (0, 0), (0, 0), (2, 0), (0, 12), (0, 0)]
     assert t.count == 6
+    t.names[b"a"] = "/rov1/mpc_node"
     assert t.summary() == {"recorded": 6, "sent_before_recording": 12, "lost": 2,
-                           "publishers": 3}
+                           "publishers": 3,
+                           "by_publisher": {"/rov1/mpc_node": 2, "(publisher 62)": 2,
+                                            "(publisher 63)": 2}}
 
 
 def test_topic_tally_without_ids_gives_up_once_several_publishers_are_seen():
@@ -93,7 +97,7 @@ def test_topic_tally_without_ids_gives_up_once_several_publishers_are_seen():
     t.shared = True
     t.add(7)  # another publisher's number, or a loss: cannot be told
     assert t.summary() == {"recorded": 4, "sent_before_recording": None, "lost": None,
-                           "publishers": 1}
+                           "publishers": 1, "by_publisher": {"(no publisher id)": 4}}
 
 
 def _statement_bag(tmp_path: Path, statement: dict) -> Path:
@@ -255,8 +259,51 @@ def test_plan_is_what_both_front_ends_start(tmp_path):
     assert entry["pd_node"]["wait_for_nodes"] == ["recorder_node"]
     assert entry["recorder_node"] == {**entry["recorder_node"], "output_dir": str(tmp_path),
                                       "bag_name": "pd_X"}
+    assert entry["plant_node"]["command_publishers"] == ["pd_node"]
+    assert entry["plant_node"]["armed_at_start"] is True
     written = yaml.safe_load(p.write_params(tmp_path / "params.yaml").read_text())
-    assert written == p.params
+    # every node's entry applies in any namespace (a bare key matches the root only)
+    assert written == {("/**/" + k if k != "/**" else k): v for k, v in p.params.items()}
+    assert p.namespace == "" and p.remaps == []
+    assert p.ros_args(Path("f.yaml")) == ["--ros-args", "--params-file", "f.yaml"]
+
+
+def test_plan_in_a_namespace_has_its_own_clock_bag_and_entries(tmp_path):
+    p = stack.plan("pd", bag_dir=tmp_path, bag_stamp="X", namespace="rov1/")
+    assert p.namespace == "/rov1" and p.bag == tmp_path / "rov1_pd_X"
+    assert p.remaps == [("/clock", "/rov1/clock")]
+    assert p.ros_args(Path("f.yaml")) == ["--ros-args", "-r", "__ns:=/rov1", "-r",
+                                          "/clock:=/rov1/clock", "--params-file", "f.yaml"]
+    # waits name nodes relative to the namespace: the nodes resolve them in /rov1
+    assert p.params["plant_node"]["ros__parameters"]["wait_for_nodes"] == ["recorder_node"]
+    for bad in ("1rov", "rov-1", "a//b"):
+        with pytest.raises(InputError, match="not a ROS namespace"):
+            stack.plan("pd", namespace=bad)
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("pd_nod:\n  ros__parameters: {}\n", "no node 'pd_nod' in the stack; did you mean pd_node"),
+    ("pd_node:\n  ros__parameters: {kp_x: 1}\npd_node:\n  ros__parameters: {}\n",
+     ":3: pd_node: duplicate key 'pd_node' (first on line 1)"),
+    ("pd_node:\n  ros__parameters: {}\n/**/pd_node:\n  ros__parameters: {}\n",
+     "two entries for pd_node"),
+    ("/rov2/pd_node:\n  ros__parameters: {}\n", "in namespace /rov1"),
+])
+def test_plan_refuses_params_entries_that_would_be_ignored(tmp_path, text, message):
+    f = tmp_path / "mine.yaml"
+    f.write_text(text)
+    with pytest.raises(InputError, match=re.escape(message)):
+        stack.plan("mpc", f, namespace="rov1", record=False)
+
+
+def test_params_entries_of_every_form_configure_their_node(tmp_path):
+    f = tmp_path / "mine.yaml"
+    f.write_text("/**/pd_node:\n  ros__parameters: {kp_x: 2.0}\n"
+                 "/rov1/plant_node:\n  ros__parameters: {duration_s: 30.0}\n")
+    p = stack.plan("mpc", f, namespace="/rov1", record=False)
+    assert p.controller == "pd_node"
+    assert p.params["pd_node"]["ros__parameters"]["kp_x"] == 2.0
+    assert p.params["plant_node"]["ros__parameters"]["duration_s"] == 30.0
 
 
 def test_plan_takes_the_controller_from_the_params_file(tmp_path):
@@ -327,7 +374,7 @@ def _launch_stubs(monkeypatch) -> None:
             self.name = name
 
         def perform(self, context):
-            return context[self.name]
+            return context.launch_configurations[self.name]
 
     mods = {name: types.ModuleType(name) for name in (
         "launch", "launch.actions", "launch.event_handlers", "launch.events",
@@ -348,6 +395,7 @@ def _launch(monkeypatch, **overrides):
     """Run the launch file as ``ros2 launch`` would: its arguments' defaults, then
     ``overrides``; returns (declared defaults, the actions its OpaqueFunction made)."""
     import runpy
+    import types
 
     _launch_stubs(monkeypatch)
     path = Path(__file__).resolve().parents[1] / "launch" / "station_keeping.launch.py"
@@ -356,26 +404,47 @@ def _launch(monkeypatch, **overrides):
     defaults = {a.args[0]: a.kwargs["default_value"] for a in actions
                 if type(a).__name__ == "DeclareLaunchArgument"}
     opaque = next(a for a in actions if type(a).__name__ == "OpaqueFunction")
-    return defaults, opaque.kwargs["function"]({**defaults, **overrides})
+    context = types.SimpleNamespace(launch_configurations={**defaults, **overrides})
+    return defaults, opaque.kwargs["function"](context)
 
 
 def test_launch_file_starts_what_the_plan_says(monkeypatch, tmp_path):
     defaults, actions = _launch(monkeypatch, scenario="pd", duration="30",
                                 bag_dir=str(tmp_path), bag_name="run")
     assert set(defaults) == {"scenario", "params_file", "mode", "duration", "record",
-                             "bag_dir", "bag_name"}
+                             "bag_dir", "bag_name", "namespace"}
     nodes = [a for a in actions if type(a).__name__ == "Node"]
     expected = stack.plan("pd", duration_s=30.0, bag_dir=tmp_path, bag_name="run")
     assert [n.kwargs["name"] for n in nodes] == expected.nodes
     assert all(n.kwargs["executable"] == n.kwargs["name"] and
                n.kwargs["package"] == "wave_mpc_ros" for n in nodes)
     params = yaml.safe_load(Path(nodes[0].kwargs["parameters"][0]).read_text())
-    assert params == expected.params  # one merged params file, the bringup's
-    assert params["plant_node"]["ros__parameters"]["duration_s"] == 30.0
+    assert params == expected.file_params()  # one merged params file, the bringup's
+    assert params["/**/plant_node"]["ros__parameters"]["duration_s"] == 30.0
+    assert all(n.kwargs["namespace"] == "/" and n.kwargs["remappings"] == [] for n in nodes)
     assert Path(nodes[0].kwargs["parameters"][0]) == tmp_path / "run" / "logs" / "params.yaml"
     handler = next(a for a in actions if type(a).__name__ == "RegisterEventHandler")
     assert handler.args[0].kwargs["target_action"] is nodes[-1]  # the plant ends the run
     assert nodes[-1].kwargs["name"] == "plant_node"
+
+
+@pytest.mark.parametrize(("pushed", "own", "namespace"), [
+    ("", "rov2", "/rov2"), ("/fleet", "", "/fleet"), ("/fleet", "rov2", "/fleet/rov2")])
+def test_launch_file_runs_the_stack_in_a_namespace(monkeypatch, tmp_path, pushed, own,
+                                                   namespace):
+    """``namespace:=`` and a ``PushRosNamespace`` around the file join: every node in
+    it, its own clock, the bag named by it, as the bringup's plan."""
+    overrides = {"scenario": "pd", "bag_dir": str(tmp_path), "namespace": own}
+    if pushed:
+        overrides["ros_namespace"] = pushed
+    _, actions = _launch(monkeypatch, **overrides)
+    nodes = [a for a in actions if type(a).__name__ == "Node"]
+    expected = stack.plan("pd", bag_dir=tmp_path, namespace=namespace)
+    assert all(n.kwargs["namespace"] == namespace for n in nodes)
+    assert all(n.kwargs["remappings"] == [("/clock", f"{namespace}/clock")] for n in nodes)
+    assert Path(nodes[0].kwargs["parameters"][0]).parts[-3].startswith(
+        namespace.strip("/").replace("/", "_") + "_pd_")
+    assert [n.kwargs["name"] for n in nodes] == expected.nodes
 
 
 def test_launch_file_starts_the_estimator_with_sensors(monkeypatch, tmp_path):

@@ -214,6 +214,8 @@ class TopicTally:
 
     publishers: dict[bytes | None, SequenceTally] = field(default_factory=dict)
     shared: bool = False  # several publishers seen: samples without a GID cannot be told
+    #: the node each publisher belongs to (fully qualified), once the graph named it
+    names: dict[bytes | None, str] = field(default_factory=dict)
 
     @property
     def count(self) -> int:
@@ -233,14 +235,23 @@ class TopicTally:
         before = (tally.first or 1) - 1 if new and tally.checked else 0
         return lost, before
 
-    def summary(self) -> dict[str, int | None]:
+    def named(self, publisher: bytes | None) -> str:
+        """A publisher as the statement names it: its node, else its GID."""
+        if publisher in self.names:
+            return self.names[publisher]
+        return f"(publisher {publisher.hex()})" if publisher else "(no publisher id)"
+
+    def summary(self) -> dict[str, Any]:
         parts = [t.summary() for t in self.publishers.values()]
         ok = bool(parts) and all(p["lost"] is not None for p in parts)
+        by: dict[str, int] = defaultdict(int)
+        for gid, t in self.publishers.items():
+            by[self.named(gid)] += t.count
         return {"recorded": self.count,
                 "sent_before_recording": sum(p["sent_before_recording"] or 0 for p in parts)
                 if ok else None,
                 "lost": sum(p["lost"] or 0 for p in parts) if ok else None,
-                "publishers": len(parts)}
+                "publishers": len(parts), "by_publisher": dict(by)}
 
 
 COMPLETENESS_KEY = "completeness"
@@ -432,6 +443,65 @@ class BagTopic:
     schema: str
     #: messages on the topic (over every file of a split bag; 0 if the bag has no statistics)
     count: int = 0
+    #: the RIHS01 type hash the recorder stated ('' if none)
+    type_hash: str = ""
+
+
+def _definition_fields(text: str, type_name: str) -> dict[str, list[tuple[str, str]]]:
+    """A ``ros2msg`` schema text's fields per type: 'pkg/Type' -> [(field type, name)]
+    in order, comments, constants and default values left out: what CDR lays out."""
+    out: dict[str, list[tuple[str, str]]] = {}
+    pkg, name = _split_type(type_name)
+    current, fields = f"{pkg}/{name}", []
+    for raw in text.splitlines():
+        line = raw.split("#", 1)[0].strip()
+        if line == SEPARATOR:
+            continue
+        if line.startswith("MSG: "):
+            out[current] = fields
+            dep = line[5:].strip()
+            dpkg, dname = _split_type(dep) if "/" in dep else (pkg, dep)
+            current, fields, pkg = f"{dpkg}/{dname}", [], dpkg
+            continue
+        parts = line.split(None, 1)
+        if len(parts) < 2 or "=" in parts[1].split(None, 1)[0] or (
+                len(parts[1].split()) > 1 and parts[1].split()[1].startswith("=")):
+            continue  # empty, or a constant
+        ftype, fname = parts[0], parts[1].split()[0]
+        base = re.sub(r"(\[.*\]|<=\d+)+$", "", ftype)
+        suffix = ftype[len(base):]
+        if base == "Header":
+            base = "std_msgs/Header"
+        elif base not in PRIMITIVES and "/" not in base:
+            base = f"{pkg}/{base}"
+        elif base.count("/") == 2:
+            base = "/".join(_split_type(base))
+        fields.append((base + suffix, fname))
+    out[current] = fields
+    return out
+
+
+def definition_difference(recorded: str, type_name: str) -> str:
+    """'' if a recorded schema lays a type out as the installed definition does (field
+    types and names, nested types included), else what differs, e.g. 'field variance
+    (float32) not in the recorded definition'. Comments and constants do not count."""
+    try:
+        installed = message_definition(type_name)
+    except LookupError:
+        return ""
+    ours, theirs = (_definition_fields(t, type_name) for t in (installed, recorded))
+    for t, fields in ours.items():
+        rec = theirs.get(t)
+        if rec is None or rec == fields:
+            continue
+        missing = [f"{n} ({ft})" for ft, n in fields if (ft, n) not in rec]
+        extra = [f"{n} ({ft})" for ft, n in rec if (ft, n) not in fields]
+        what = "; ".join(x for x in (
+            f"field(s) {', '.join(missing)} not in the recorded definition" if missing else "",
+            f"recorded field(s) {', '.join(extra)} not installed" if extra else "",
+            "fields in another order" if not missing and not extra else "") if x)
+        return f"{t}: {what}"
+    return ""
 
 
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
@@ -455,7 +525,8 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
                 out[ch.topic] = BagTopic(ch.topic, schema.name if schema else "",
                                          ch.metadata.get("offered_qos_profiles", ""),
                                          schema.data.decode(errors="replace")
-                                         if schema else "", n)
+                                         if schema else "", n,
+                                         ch.metadata.get("topic_type_hash", ""))
             else:
                 out[ch.topic] = replace(known, count=known.count + n)
     return out
@@ -671,6 +742,10 @@ class Completeness:
 
     rows: dict[str, tuple[int, int | None]]
     problems: list[str]
+    #: topic -> {publisher (its node) -> samples recorded}, where the bag states it
+    publishers: dict[str, dict[str, int]] = field(default_factory=dict)
+    #: a plant's status name -> {publisher -> its thruster commands rejected}
+    rejections: dict[str, dict[str, int]] = field(default_factory=dict)
 
     @property
     def complete(self) -> bool:
@@ -682,7 +757,15 @@ class Completeness:
                 + ("every sample recorded" if self.complete
                    else f"INCOMPLETE ({len(self.problems)} topic(s))"))
         body = ", ".join(f"{t} {r}/{e}" for t, (r, e) in sorted(checked.items()))
-        return "\n".join([head, f"  {body}", *(f"  missing: {p}" for p in self.problems)])
+        several = [f"  {t}: {len(by)} publishers: "
+                   + ", ".join(f"{who} {n}" for who, n in sorted(by.items()))
+                   for t, by in sorted(self.publishers.items())
+                   if len(by) > 1 and t.endswith("/" + topics.COMMAND)]
+        rejected = [f"  {status}: rejected {sum(by.values())} thruster command(s) from "
+                    + ", ".join(f"{who} ({n})" for who, n in sorted(by.items()))
+                    for status, by in sorted(self.rejections.items()) if by]
+        return "\n".join([head, f"  {body}", *(f"  missing: {p}" for p in self.problems),
+                          *several, *rejected])
 
 
 def completeness(path: str | os.PathLike[str],
@@ -715,4 +798,22 @@ def completeness(path: str | os.PathLike[str],
         rows[topic] = (0, published[topic])  # type: ignore[index]
         if published[topic]:  # type: ignore[index]
             problems.append(f"{topic}: 0 of {published[topic]} recorded")  # type: ignore[index]
-    return Completeness(rows, problems)
+    by = {t: dict(s["by_publisher"]) for t, s in statement.items()
+          if isinstance(s.get("by_publisher"), dict)}
+    return Completeness(rows, problems, by, command_rejections(path))
+
+
+def command_rejections(path: str | os.PathLike[str]) -> dict[str, dict[str, int]]:
+    """What each plant of a bag said it rejected, from its last thrusters status on
+    ``/diagnostics``: status name -> {publisher -> commands rejected}."""
+    out: dict[str, dict[str, int]] = {}
+    diag = [t for t in bag_topics(path) if t == topics.DIAGNOSTICS]
+    if not diag:
+        return out
+    for _, msg in decoded(path, diag).get(topics.DIAGNOSTICS, []):
+        for status in msg.status:
+            if status.name.endswith(topics.THRUSTERS_STATUS):
+                out[status.name] = {kv.key[len(topics.REJECTED_KEY):]: int(kv.value)
+                                    for kv in status.values if kv.key.startswith(
+                                        topics.REJECTED_KEY) and kv.value.isdigit()}
+    return out

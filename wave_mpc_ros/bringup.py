@@ -148,8 +148,7 @@ class Bringup:
 
     def _start(self, name: str, params: Path) -> Child:
         log = self.logs / f"{name}.log"
-        cmd = [sys.executable, "-m", NODE_MODULES[name], "--ros-args", "--params-file",
-               str(params)]
+        cmd = [sys.executable, "-m", NODE_MODULES[name], *self.plan.ros_args(params)]
         fh = open(log, "wb")  # noqa: SIM115 - owned by the child
         proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=self._env(),
                                 start_new_session=True)

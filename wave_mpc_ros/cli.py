@@ -688,13 +688,15 @@ def cmd_bringup(args: argparse.Namespace) -> int:
         overrides.setdefault(node, []).append(assignment)
     plan = stack.plan(args.scenario, Path(args.params) if args.params else None,
                       mode=args.mode or "", duration_s=args.duration, bag_dir=args.bag_dir,
-                      bag_name=args.bag_name or "", overrides=overrides)
+                      bag_name=args.bag_name or "", overrides=overrides,
+                      namespace=args.namespace or "")
     assert plan.bag is not None
     if plan.bag.exists():
         raise InputError("bag folder exists already", source=plan.bag, field="--bag-name")
     controller = plan.controller
-    print(f"bringup: scenario {args.scenario} ({plan.source}), controller {controller}, "
-          f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}", flush=True)
+    print(f"bringup: scenario {args.scenario} ({plan.source}), controller "
+          f"{plan.namespace}/{controller}, ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}",
+          flush=True)
     run = Bringup(plan, quiet=args.quiet)
     result = run.run()
     print(format_result(result, controller))
@@ -729,14 +731,25 @@ def cmd_replay(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     total = sum(report.published.values())
-    print(f"replayed {total} messages in {report.wall_s:.2f} s ({report.loops} pass(es)):")
-    for topic, count in sorted(report.published.items()):
-        unheard = report.unheard.get(topic, 0)
-        print(f"  {topic}: {count}" + (f" ({unheard} published while no subscriber listened: "
-                                        "nobody received them)" if unheard else ""))
+    print(f"replayed {total} messages in {report.wall_s:.2f} s ({report.loops} pass(es))"
+          + (f", {report.behind_s:.2f} s behind the bag's timing (slow subscribers held it "
+             "back)" if report.behind_s > 0.5 else "") + ":")
+    for topic in sorted(set(report.published) | set(report.not_sent)):
+        count, unheard = report.published.get(topic, 0), report.unheard.get(topic, 0)
+        readers, acked = report.acknowledged.get(topic, ([], True))
+        notes = [f"{unheard} published while no subscriber listened: nobody received them"
+                 ] if unheard else []
+        if report.not_sent.get(topic):
+            notes.append(f"{report.not_sent[topic]} NOT SENT: the writer stayed full")
+        if readers:
+            notes.append(("acknowledged by every subscriber: " if acked else
+                          "NOT acknowledged by every subscriber in time: ") + ", ".join(readers))
+        print(f"  {topic}: {count}" + (f" ({'; '.join(notes)})" if notes else ""))
     for topic, why in sorted(report.skipped.items()):
         print(f"  {topic}: skipped ({why})")
-    return 0
+    unsure = sum(report.not_sent.values()) or any(
+        readers and not acked for readers, acked in report.acknowledged.values())
+    return 1 if unsure else 0
 
 
 def cmd_bag(args: argparse.Namespace) -> int:
@@ -769,7 +782,9 @@ def cmd_bag(args: argparse.Namespace) -> int:
     for name, info in sorted(topics.items()):
         print(f"  {name:<28} {info.type_name:<40} {counts.get(name, 0):>7}")
     if bag_completeness(args.bag) is not None:
-        print(completeness(args.bag).format())
+        record = completeness(args.bag)
+        print(record.format())
+        return 0 if record.complete else 1
     return 0
 
 
@@ -1007,6 +1022,9 @@ def build_parser() -> argparse.ArgumentParser:
     bring.add_argument("--duration", type=_positive, help="override simulated time [s]")
     bring.add_argument("--set", action="append", metavar="NODE:NAME:=VALUE",
                        help="override one node parameter (repeatable)")
+    bring.add_argument("--namespace", metavar="NS",
+                       help="run the stack in this ROS namespace (e.g. rov1): its own clock, "
+                            "bag and commands, beside other vehicles in the domain")
     bring.add_argument("--bag-dir", type=Path, default=Path("bags"))
     bring.add_argument("--bag-name", help="bag folder name (default <scenario>_<UTC time>)")
     bring.add_argument("--quiet", action="store_true")

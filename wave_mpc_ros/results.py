@@ -141,7 +141,7 @@ def tuned_pd_scenario(kp: tuple[float, float], kd: tuple[float, float], *, seed:
     import yaml
 
     scenario = yaml.safe_load(config_path("pd.yaml").read_text())
-    scenario["pd_node"]["ros__parameters"].update(
+    scenario["/**/pd_node"]["ros__parameters"].update(
         {"kp_x": round(kp[0], 6), "kp_z": round(kp[1], 6),
          "kd_x": round(kd[0], 6), "kd_z": round(kd[1], 6), "derivative": "difference"})
     return (f"# Scenario 'pd_tuned': the PD baseline with the best-tuned gains, found by\n"

@@ -47,6 +47,12 @@ STREAMS = (COMMAND, ODOM, CLOCK, WAVE_STATE, APPLIED_COMMAND, STATUS, PATH, DIAG
 REPORTS = (DIAGNOSTICS,)
 
 
+#: A plant's status of its thrusters on /diagnostics ("<plant>: thrusters"), and the key
+#: prefix of its values that count rejected commands per publisher.
+THRUSTERS_STATUS = ": thrusters"
+REJECTED_KEY = "rejected from "
+
+
 def _matches(name: str, names: tuple[str, ...]) -> bool:
     return any(name == s if s.startswith("/") else name.endswith("/" + s) for s in names)
 

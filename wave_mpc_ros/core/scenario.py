@@ -59,9 +59,9 @@ def tuned_pd_gains() -> tuple[tuple[float, float], tuple[float, float]]:
 def load_ros_params(path: Path, node: str) -> dict[str, object]:
     """The ``ros__parameters`` of one node in a ROS 2 params file."""
     data = yaml.safe_load(path.read_text()) or {}
-    try:
-        return dict(data[node]["ros__parameters"])
-    except (KeyError, TypeError):
+    try:  # an entry for any namespace (``/**/node``), or the bare name
+        return dict(data.get(f"/**/{node}", data.get(node))["ros__parameters"])
+    except (KeyError, TypeError, AttributeError):
         raise InputError(f"no ros__parameters for {node}", source=path) from None
 
 

@@ -68,7 +68,7 @@ from .params import (
     declare_strings,
     reject,
 )
-from .runtime import StackNode, StartupWait
+from .runtime import StackNode, StartupWait, node_fqn
 
 
 class ControllerNode(StackNode):
@@ -247,7 +247,8 @@ class ControllerNode(StackNode):
             # cores busy). So wait until a reader of the commands other than
             # ``wait_for_nodes`` (the recorder) is in the graph and matched.
             readers = self.get_subscriptions_info_by_topic(self.pub_cmd.topic_name)
-            if not any(i.node_name not in self.wait_for for i in readers):
+            waited = {self.qualified_node(n) for n in self.wait_for}
+            if not any(node_fqn(i.node_namespace, i.node_name) not in waited for i in readers):
                 missing.append(f"a reader of {self.pub_cmd.topic_name} (a plant or a "
                                "thruster driver)")
             if missing:
@@ -289,8 +290,8 @@ class ControllerNode(StackNode):
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [DiagnosticStatus(
-            level=level, name=f"{self.get_name()}: station keeping", message=sup.reason,
-            hardware_id="vLBV300",
+            level=level, name=self.status_name("station keeping"), message=sup.reason,
+            hardware_id=self.hardware_id(),
             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])]
         self.pub_diag.publish(msg)
 

@@ -28,6 +28,18 @@ one it starts with zero thrust), then steps every ``dt_s`` of wall time with
 the latest command; a command older than ``command_timeout_s`` is replaced by
 zero thrust (with a warning), and the step is taken all the same.
 
+Command authority, as a thruster driver keeps it: the plant applies commands
+only from the nodes of ``command_publishers`` (in its namespace unless
+absolute; default the stack's controllers), told by each sample's publisher
+(its DDS GID, named through the graph). Every other publisher's samples are
+rejected and counted; the first of each is logged, and ``/diagnostics``
+("<plant>: thrusters") reports them as WARN, with the counts in the plant's
+statistics. A sample whose publisher the graph cannot name yet waits up to
+``UNIDENTIFIED_S`` for it, then counts as rejected. In real time the thrusters
+are also armed: zero thrust until the ``arm`` service (std_srvs/SetBool) is
+called with true (or ``armed_at_start``), and again after any disarm; a
+lockstep run is always armed (the service says so).
+
 Its own timers run on the steady clock, whatever ``use_sim_time`` says: it is
 the source of sim time. After ``duration_s`` (0 = forever) it writes its
 statistics (``stats_file``) and exits with code 0.
@@ -41,6 +53,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -48,6 +61,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool
 from visualization_msgs.msg import MarkerArray
 
 from ..core.atomic import write_text_atomic
@@ -63,6 +77,8 @@ from ..core.constants import (
 from ..core.plants import LwtPlant, PaperPlant, Plant
 from ..core.sensors import SUITES, Measurement, SensorSimulator, SensorSuite
 from ..core.vehicle import TABLE_I
+from ..registry import CONTROLLER_NODES
+from ..topics import REJECTED_KEY, THRUSTERS_STATUS
 from . import interfaces as itf
 from .params import (
     ParameterError,
@@ -73,9 +89,11 @@ from .params import (
     declare_string,
     declare_strings,
 )
-from .runtime import Newcomers, StackNode, main_for
+from .runtime import Newcomers, PublisherNames, StackNode, main_for, node_fqn, publisher_gid
 
-START_WAIT_S = 30.0  # realtime: longest wait for the first command [s, wall]
+START_WAIT_S = 30.0  # realtime: longest wait for the controller, then its first command [s, wall]
+#: Longest wait for the graph to name a command's publisher before it is rejected [s, wall].
+UNIDENTIFIED_S = 2.0
 
 
 class PlantNode(StackNode):
@@ -124,6 +142,17 @@ class PlantNode(StackNode):
             read_only=True)
         self.sensor_seed = declare_int(self, "sensor_seed", 1, 0, 2**31 - 1,
                                        "seed of the sensors' noise and biases", read_only=True)
+        self.command_from = declare_strings(
+            self, "command_publishers", list(CONTROLLER_NODES),
+            "the nodes whose thruster commands are applied (in the plant's namespace unless "
+            "absolute); every other publisher's are rejected, counted and reported")
+        if not self.command_from:
+            raise ParameterError("parameter command_publishers: name at least one node "
+                                 "(the controller whose commands the thrusters obey)")
+        armed = declare_bool(self, "armed_at_start", False,
+                             "realtime: apply commands from the start; otherwise zero thrust "
+                             "until the arm service (std_srvs/SetBool) is called with true. "
+                             "Lockstep runs are always armed")
         if self.sensors != "off" and physics == "paper":
             raise ParameterError("sensors need physics:=default (the paper's simulator "
                                  "has no sensor model)")
@@ -143,6 +172,14 @@ class PlantNode(StackNode):
         self.timeouts = 0
         self.rejected = 0
         self.dropped = 0
+        self.armed = armed or self.mode == "lockstep"
+        self.allowed = {self.qualified_node(n) for n in self.command_from}
+        self.publisher_names = PublisherNames(self)
+        #: commands whose publisher the graph has not named yet: GID -> (arrival, message)
+        self.unidentified: dict[bytes, tuple[float, Float64MultiArray]] = {}
+        #: rejected commands per publisher (its node's name, or "(unidentified)")
+        self.rejected_from: dict[str, int] = {}
+        self.applied_commands = 0
         self.latest_cmd = np.zeros(6)
         self.latest_cmd_wall = -np.inf
         self.wall_start = 0.0
@@ -182,7 +219,12 @@ class PlantNode(StackNode):
                                                 self._on_sea, itf.QOS_LATEST)
         self.sub_cmd = self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND,
                                                 self._on_command, itf.QOS_RELIABLE)
+        self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
+                                              itf.QOS_STREAM)
+        self.create_service(SetBool, "arm", self._on_arm)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.start_wait_since: float | None = None
         if self.mode == "lockstep":
             self.create_timer(0.05, self._lockstep_watchdog, clock=steady)
         else:
@@ -212,7 +254,79 @@ class PlantNode(StackNode):
         self.get_logger().info(f"sea received: {sea.n_components} components, "
                                f"depth {sea.depth_m:g} m")
 
-    def _on_command(self, msg: Float64MultiArray) -> None:
+    def _on_command(self, msg: Float64MultiArray, info: object) -> None:
+        gid = publisher_gid(info)
+        who = self.publisher_names.name(self.sub_cmd.topic_name, gid)
+        if who is None and gid is not None:  # the graph names its node a moment later
+            self.unidentified[gid] = (time.monotonic(), msg)
+            return
+        if who is not None and who not in self.allowed:
+            self._reject(who)
+            return
+        self._take_command(msg)
+
+    def _identify_pending(self) -> None:
+        """Commands held for their publisher's name: applied once it is an allowed
+        one (if still the newest), rejected once another or after ``UNIDENTIFIED_S``."""
+        now = time.monotonic()
+        for gid, (since, msg) in list(self.unidentified.items()):
+            who = self.publisher_names.name(self.sub_cmd.topic_name, gid)
+            if who is None and now - since < UNIDENTIFIED_S:
+                continue
+            del self.unidentified[gid]
+            if who is None or who not in self.allowed:
+                self._reject(who or "(unidentified publisher)")
+            elif self.mode == "realtime" and since <= self.latest_cmd_wall:
+                continue  # a newer command is already applied
+            else:
+                self._take_command(msg, arrived=since)
+
+    def _reject(self, who: str) -> None:
+        first = who not in self.rejected_from
+        self.rejected_from[who] = self.rejected_from.get(who, 0) + 1
+        if first:
+            self.get_logger().warning(
+                f"rejected thruster commands from {who}: only {', '.join(sorted(self.allowed))} "
+                "may command (command_publishers); its samples are counted, not applied")
+            self._publish_diagnostics()
+
+    def _on_arm(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        if self.mode == "lockstep":
+            response.success, response.message = False, "a lockstep run is always armed"
+            return response
+        self.armed = bool(request.data)
+        response.success = True
+        response.message = "armed" if self.armed else "disarmed: zero thrust"
+        if self.armed:
+            self.get_logger().info("thrusters armed")
+        else:
+            self.get_logger().warning("thrusters disarmed: zero thrust")
+        self._publish_diagnostics()
+        return response
+
+    def _publish_diagnostics(self) -> None:
+        rejected = sum(self.rejected_from.values())
+        if not self.armed:
+            level, message = DiagnosticStatus.WARN, "disarmed: zero thrust"
+        elif rejected:
+            level = DiagnosticStatus.WARN
+            message = (f"rejected {rejected} command(s) from "
+                       f"{', '.join(sorted(self.rejected_from))}")
+        else:
+            level, message = DiagnosticStatus.OK, "commands from " + ", ".join(
+                sorted(self.allowed))
+        values = {"armed": str(self.armed), "applied": str(self.applied_commands),
+                  "malformed": str(self.rejected),
+                  **{f"{REJECTED_KEY}{who}": str(n) for who, n in self.rejected_from.items()}}
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=level, name=self.status_name(THRUSTERS_STATUS[2:]), message=message,
+            hardware_id=self.hardware_id(),
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self.pub_diag.publish(msg)
+
+    def _take_command(self, msg: Float64MultiArray, arrived: float | None = None) -> None:
         try:
             command, clamped = itf.msg_to_command(msg)
         except itf.MessageError as exc:
@@ -223,8 +337,10 @@ class PlantNode(StackNode):
         if clamped:
             self.get_logger().warning("thruster command outside [-1, 1]: clamped",
                                       throttle_duration_sec=1.0)
+        self.applied_commands += 1
         if self.mode == "realtime":
-            self.latest_cmd, self.latest_cmd_wall = command, time.monotonic()
+            self.latest_cmd = command
+            self.latest_cmd_wall = time.monotonic() if arrived is None else arrived
             if not self.clock_running and self.started:
                 self._start_clock()  # no latency: it includes the controller's start-up
             elif self.waiting:  # the first command after an odometry: its latency
@@ -332,6 +448,8 @@ class PlantNode(StackNode):
     def _lockstep_watchdog(self) -> None:
         if self.plant is None or self.done.done():
             return
+        if self.unidentified:
+            self._identify_pending()
         if self.k == 0 and not self.waiting:
             # Start once a controller listens and talks, so step 0 is not lost. The
             # endpoints' own matched counts: they follow remaps (-r odom:=...).
@@ -358,10 +476,15 @@ class PlantNode(StackNode):
         (``need_controller``) a subscriber of odometry and a publisher of commands
         are matched; logs what it still waits for every 5 s."""
         missing = self.outputs_ready(self.outputs, self.wait_for)
+        # The controller: an allowed publisher of the commands (a rogue one is no peer).
+        controllers = [w for w in self.get_publishers_info_by_topic(self.sub_cmd.topic_name)
+                       if node_fqn(w.node_namespace, w.node_name) in self.allowed]
+        no_controller = (f"{' or '.join(sorted(self.allowed))} publishing "
+                         f"{self.sub_cmd.topic_name}")
         if need_controller and self.pub_sensors:
             # The estimator answers the step's /clock: it must be listening.
-            if self.sub_cmd.get_publisher_count() == 0:
-                missing.append(f"a publisher of {self.sub_cmd.topic_name}")
+            if not controllers:
+                missing.append(no_controller)
             # The estimator (a node that reads the sensors and publishes odometry)
             # answers each step: it must listen to every instrument first.
             odom = self.resolve_topic_name(itf.TOPIC_ODOM)
@@ -374,13 +497,13 @@ class PlantNode(StackNode):
                 if not readers & estimators or pub.get_subscription_count() < len(readers):
                     missing.append(f"the estimator on {pub.topic_name}")
         elif need_controller:
-            if self.sub_cmd.get_publisher_count() == 0:
-                missing.append(f"a publisher of {self.sub_cmd.topic_name}")
+            if not controllers:
+                missing.append(no_controller)
             # The node that commands must already listen to odometry, or step 0 would
             # reach it only as a repeat (and the bag would hold that stamp twice).
             readers = {(i.node_namespace, i.node_name) for i in
                        self.get_subscriptions_info_by_topic(self.pub_odom.topic_name)}
-            for w in self.get_publishers_info_by_topic(self.sub_cmd.topic_name):
+            for w in controllers:
                 if (w.node_namespace, w.node_name) not in readers:
                     missing.append(f"{w.node_name} on {self.pub_odom.topic_name}")
             if not readers:
@@ -393,8 +516,17 @@ class PlantNode(StackNode):
     def _realtime_tick(self) -> None:
         if self.plant is None or self.done.done():
             return
+        if self.unidentified:
+            self._identify_pending()
         if not self.started:
-            if self._peers_ready():
+            # As in lockstep, the first sample waits for the controller to listen: sent
+            # before, it reached the controller only as a repeat, which the recorder got
+            # too (the t = 0 stamps twice in 2 of 4 bags). A plant with no controller
+            # starts after START_WAIT_S all the same.
+            now = time.monotonic()
+            if self.start_wait_since is None:
+                self.start_wait_since = now
+            if self._peers_ready(need_controller=now - self.start_wait_since < START_WAIT_S):
                 self.started = True
                 self._send()
             return
@@ -408,7 +540,7 @@ class PlantNode(StackNode):
                 self._republish_for_newcomers(now)
             return
         age = time.monotonic() - self.latest_cmd_wall
-        command = self.latest_cmd
+        command = self.latest_cmd if self.armed else np.zeros(6)
         if age > self.timeout:
             self.timeouts += 1
             self.get_logger().warning(f"latest thruster command is {age:.2f} s old: zero thrust",
@@ -434,6 +566,8 @@ class PlantNode(StackNode):
             "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else float("nan"),
             "latency_ms_max": float(lat.max()) if lat.size else float("nan"),
             "command_timeouts": self.timeouts, "rejected_commands": self.rejected,
+            "commands_taken": self.applied_commands,
+            "rejected_publishers": dict(self.rejected_from), "armed": self.armed,
             "published": dict(self.published), "dropped": self.dropped,
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         }  # type: ignore[return-value]

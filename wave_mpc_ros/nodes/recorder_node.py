@@ -12,7 +12,16 @@ an error, a stream's publisher first heard after its first sample (one started
 mid-run, such as a restarted controller, which DDS delivers only once matched)
 as a warning, and the bag's ``metadata.yaml`` states per topic how many samples were
 recorded, sent before the recorder listened, and lost, summed over publishers
-(``custom_data: completeness``). Log times are the
+(``custom_data: completeness``), with the samples of each publisher by its
+node's name (``by_publisher``: a second publisher of the commands shows there).
+
+A recorder records its own vehicle: the topics in its namespace (every sample,
+whoever sent it), and on every other topic (``/diagnostics``, ``/rosout``,
+``/parameter_events``, ...) the samples of the nodes in its namespace only, so
+stacks in several namespaces of one domain each get a bag of their own. A
+sample whose publisher the graph cannot name yet waits for it up to
+``UNNAMED_WAIT_S``, then is recorded (kept rather than lost). In the root
+namespace the same rule holds with ``/``. Log times are the
 node clock (sim time under ``use_sim_time``). Finished chunks are flushed every
 ``flush_period_s`` of wall time; SIGINT/SIGTERM close the bag cleanly (footer,
 summary, ``metadata.yaml``).
@@ -21,6 +30,7 @@ summary, ``metadata.yaml``).
 from __future__ import annotations
 
 import importlib
+import time
 from pathlib import Path
 
 from rclpy.clock import Clock, ClockType
@@ -37,7 +47,13 @@ from ..bags import (
 )
 from .interfaces import documented_topics
 from .params import ParameterError, declare_float, declare_int, declare_string, declare_strings
-from .runtime import StackNode, main_for
+from .runtime import PublisherNames, StackNode, main_for, publisher_gid
+
+#: Longest wait for the graph to name a sample's publisher on a topic outside the
+#: recorder's namespace before it is recorded all the same [s, wall].
+UNNAMED_WAIT_S = 5.0
+#: How often a topic with only other vehicles' publishers is looked at again [s, wall].
+FOREIGN_RECHECK_S = 2.0
 
 
 def message_class(type_name: str) -> type | None:
@@ -47,13 +63,6 @@ def message_class(type_name: str) -> type | None:
         return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
     except (ValueError, ImportError, AttributeError):
         return None
-
-
-def publisher_id(info: MessageInfo) -> bytes | None:
-    """The sending writer's GID, or None when the rmw gives none (all zero)."""
-    gid = info.get("publisher_gid")
-    data = bytes(gid.get("data", b"")) if isinstance(gid, dict) else b""
-    return data if any(data) else None
 
 
 def _keep_all(qos: QoSProfile) -> QoSProfile:
@@ -90,8 +99,17 @@ class RecorderNode(StackNode):
         self.subscribed: set[str] = set()
         self.tallies: dict[str, TopicTally] = {}
         self.unknown: set[str] = set()
+        self.names = PublisherNames(self)
+        ns = self.get_namespace()
+        #: topics whose every sample is ours: under our namespace (not the root's)
+        self.own_prefix = "" if ns == "/" else ns + "/"
+        #: samples outside our namespace whose publisher is not named yet
+        self.unnamed: list[tuple[float, str, bytes, int, bytes, int | None]] = []
+        self.tallied: dict[str, tuple[TopicTally, bool]] = {}
+        self.foreign: dict[str, float] = {}  # another vehicle's topics: when last looked at
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery, self._discover, clock=steady)
+        self.create_timer(discovery, self._name_pending, clock=steady)
         self.create_timer(flush, self.writer.flush, clock=steady)
         self.get_logger().info(f"recording to {self.writer.file}")
         self._subscribe_documented()
@@ -100,17 +118,43 @@ class RecorderNode(StackNode):
     def _subscribe_documented(self) -> None:
         ns = self.get_namespace()
         for rel, (cls, qos) in documented_topics().items():
-            topic = stack_topics.qualified(rel, ns)
-            if not self._wanted(topic):
+            if not self._wanted(stack_topics.qualified(rel, ns)):
                 continue
             type_name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
             offered = qos_profiles_yaml([{"history": qos.history.value, "depth": qos.depth,
                                           "reliability": qos.reliability.value,
                                           "durability": qos.durability.value}])
+            # Recorded under the name it resolves to (a vehicle's /clock is remapped).
+            sub = self.create_subscription(cls, rel, lambda *_: None, _keep_all(qos), raw=True)
+            topic = sub.topic_name
+            self.destroy_subscription(sub)
             self.writer.add_topic(topic, type_name, offered)
-            self.create_subscription(cls, topic, self._recorder_for(topic), _keep_all(qos),
-                                     raw=True)
+            self.create_subscription(cls, rel, self._recorder_for(topic, own=not rel.startswith(
+                "/") or self._own(topic)), _keep_all(qos), raw=True)
             self.subscribed.add(topic)
+
+    def _own(self, topic: str) -> bool:
+        """Whether every sample of ``topic`` is this vehicle's (it is in our namespace)."""
+        return bool(self.own_prefix) and topic.startswith(self.own_prefix)
+
+    def _ours(self, topic: str, gid: bytes | None) -> bool | None:
+        """Whether a sample outside our namespace is from one of our nodes (None: its
+        publisher is not named yet)."""
+        name = self.names.name(topic, gid)
+        if name is None:
+            return None if gid is not None else True
+        return name.rsplit("/", 1)[0] + "/" == (self.own_prefix or "/")
+
+    def _name_pending(self) -> None:
+        now, keep = time.monotonic(), []
+        for item in self.unnamed:
+            since, topic, data, log_ns, gid, sequence = item
+            ours = self._ours(topic, gid)
+            if ours is None and now - since < UNNAMED_WAIT_S:
+                keep.append(item)
+            elif ours is not False and not self.writer.closed:
+                self._write(topic, data, log_ns, gid, sequence)
+        self.unnamed = keep
 
     def _wanted(self, topic: str) -> bool:
         return topic not in self.exclude and (not self.only or topic in self.only)
@@ -118,6 +162,8 @@ class RecorderNode(StackNode):
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
             if topic in self.subscribed or topic in self.unknown or not self._wanted(topic):
+                continue
+            if time.monotonic() - self.foreign.get(topic, -FOREIGN_RECHECK_S) < FOREIGN_RECHECK_S:
                 continue
             type_name = types[0]
             cls = message_class(type_name)
@@ -127,6 +173,11 @@ class RecorderNode(StackNode):
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
+                continue
+            own = self._own(topic)
+            if not own and not any(i.node_namespace.rstrip("/") + "/" == (self.own_prefix or "/")
+                                   for i in infos):
+                self.foreign[topic] = time.monotonic()  # another vehicle's, for now
                 continue
             profiles = [i.qos_profile for i in infos]
             reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
@@ -147,37 +198,63 @@ class RecorderNode(StackNode):
                 self.unknown.add(topic)
                 self.get_logger().warning(f"not recording {topic}: {exc}")
                 continue
-            self.create_subscription(cls, topic, self._recorder_for(topic), qos, raw=True)
+            self.create_subscription(cls, topic, self._recorder_for(topic, own=own), qos,
+                                     raw=True)
             self.tallies[topic].shared = len(infos) > 1
             self.subscribed.add(topic)
 
-    def _recorder_for(self, topic: str):
+    def _recorder_for(self, topic: str, own: bool):
+        """The callback of one topic: ``own``: every sample is ours; else only those of
+        our nodes (:meth:`_ours`)."""
         tally = self.tallies.setdefault(topic, TopicTally())
         owed = stack_topics.owed_from_first(topic)
+        self.tallied[topic] = (tally, owed)
 
         def record(data: bytes, info: MessageInfo) -> None:
             if self.writer.closed:
                 return
-            self.writer.write(topic, data, self.get_clock().now().nanoseconds)
-            sequence = info.get("publication_sequence_number")
-            lost, before = tally.add(sequence, publisher_id(info))
-            if lost:
-                self.get_logger().error(f"{topic}: {lost} sample(s) lost before this one "
-                                        f"(publisher sequence {sequence})")
-            if before and owed:
-                # DDS delivers a volatile writer's samples only once it is matched; a
-                # publisher that appears mid-run (a restarted controller) can be heard
-                # late by the recorder on a loaded machine (seen: 2.5 s)
-                self.get_logger().warning(
-                    f"{topic}: a publisher's first {before} sample(s) went out before the "
-                    "recorder matched it: not in the bag (metadata.yaml counts them)")
+            gid = publisher_gid(info)
+            log_ns = self.get_clock().now().nanoseconds
+            if not own:
+                ours = self._ours(topic, gid)
+                if ours is None:
+                    self.unnamed.append((time.monotonic(), topic, data, log_ns, gid,
+                                         info.get("publication_sequence_number")))
+                    return
+                if not ours:
+                    return
+            self._write(topic, data, log_ns, gid, info.get("publication_sequence_number"))
 
         return record
+
+    def _write(self, topic: str, data: bytes, log_ns: int, gid: bytes | None,
+               sequence: int | None = None) -> None:
+        tally, owed = self.tallied[topic]
+        self.writer.write(topic, data, log_ns)
+        if gid not in tally.names:
+            name = self.names.name(topic, gid)
+            if name is not None:
+                tally.names[gid] = name
+        lost, before = tally.add(sequence, gid)
+        if lost:
+            self.get_logger().error(f"{topic}: {lost} sample(s) lost before this one "
+                                    f"(publisher sequence {sequence})")
+        if before and owed:
+            # DDS delivers a volatile writer's samples only once it is matched; a
+            # publisher that appears mid-run (a restarted controller) can be heard
+            # late by the recorder on a loaded machine (seen: 2.5 s)
+            self.get_logger().warning(
+                f"{topic}: a publisher's first {before} sample(s) went out before the "
+                "recorder matched it: not in the bag (metadata.yaml counts them)")
 
     def activity(self) -> int:
         return sum(t.count for t in self.tallies.values())
 
     def close(self) -> None:
+        self._name_pending()
+        for _since, topic, data, log_ns, gid, sequence in self.unnamed:
+            self._write(topic, data, log_ns, gid, sequence)  # kept rather than lost
+        self.unnamed = []
         self.writer.close(completeness={t: c.summary() for t, c in self.tallies.items()})
         print(f"recorder_node: bag closed: {self.folder}", flush=True)
 

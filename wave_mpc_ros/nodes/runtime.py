@@ -31,8 +31,55 @@ from ..core.waves import SeaState
 from ..registry import STACKS_SIGNAL
 from .params import ParameterError
 
+#: What a ``/diagnostics`` status of the stack names as its hardware.
+HARDWARE_ID = "vLBV300"
+
 STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
                   ParameterException, ParameterError, InputError)
+
+
+def node_fqn(namespace: str, name: str) -> str:
+    """``/ns/name`` from a graph entry's namespace and name (``/name`` in the root)."""
+    return f"{namespace.rstrip('/')}/{name}"
+
+
+#: The node name the graph gives an endpoint whose node it has not heard of yet (rmw).
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+
+
+def publisher_gid(info: object) -> bytes | None:
+    """The sending writer's GID of a sample's ``MessageInfo``; None when the rmw gives
+    none (all zero)."""
+    gid = info.get("publisher_gid") if isinstance(info, dict) else None
+    data = bytes(gid.get("data", b"")) if isinstance(gid, dict) else b""
+    return data if any(data) else None
+
+
+class PublisherNames:
+    """Who sent a sample: a writer's DDS GID -> its node's fully qualified name.
+
+    The graph learns a writer's node a moment after the writer itself (rmw's
+    discovery info), so a GID not yet known is asked again at the next sample;
+    None until then.
+    """
+
+    def __init__(self, node: Node, retry_s: float = 0.2) -> None:
+        self.node, self.retry_s = node, retry_s
+        self.names: dict[bytes, str] = {}
+        self.asked: dict[bytes, float] = {}  # GID -> when the graph last lacked it
+
+    def name(self, topic: str, gid: bytes | None) -> str | None:
+        if gid is None:
+            return None
+        known = self.names.get(gid)
+        now = time.monotonic()
+        if known is None and now - self.asked.get(gid, -math.inf) >= self.retry_s:
+            self.asked[gid] = now
+            for i in self.node.get_publishers_info_by_topic(topic):
+                if i.node_name and i.node_name != UNKNOWN_NODE:
+                    self.names[bytes(i.endpoint_gid)] = node_fqn(i.node_namespace, i.node_name)
+            known = self.names.get(gid)
+        return known
 
 
 class StartupWait:
@@ -138,18 +185,36 @@ class StackNode(Node):
         """A counter that grows with every message handled (for the drain)."""
         return 0
 
+    def qualified_node(self, name: str) -> str:
+        """A node name as a fully qualified one: absolute as given, relative in this
+        node's namespace (``recorder_node`` in ``/rov1`` is ``/rov1/recorder_node``)."""
+        return name if name.startswith("/") else node_fqn(self.get_namespace(), name)
+
+    def status_name(self, what: str) -> str:
+        """A ``/diagnostics`` status name: this node's fully qualified name and ``what``,
+        so the reports of two vehicles in one domain are told apart."""
+        return f"{self.get_fully_qualified_name()}: {what}"
+
+    def hardware_id(self) -> str:
+        """The vehicle a status is of: the vLBV300, and its namespace if it has one."""
+        ns = self.get_namespace()
+        return HARDWARE_ID if ns == "/" else f"{HARDWARE_ID} {ns}"
+
     def outputs_ready(self, publishers: Sequence[Publisher], nodes: Sequence[str]) -> list[str]:
         """What still keeps ``publishers`` from reaching ``nodes``: [] when ready.
 
-        Ready means each named node subscribes to every publisher's topic (the
-        graph) and every subscriber the graph knows of has matched the publisher
-        (DDS), so nothing published from now on is lost to a late match.
+        Ready means each named node (fully qualified, :meth:`qualified_node`: a
+        ``recorder_node`` of another namespace does not count) subscribes to every
+        publisher's topic (the graph) and every subscriber the graph knows of has
+        matched the publisher (DDS), so nothing published from now on is lost to a
+        late match.
         """
         missing = []
+        wanted = [self.qualified_node(n) for n in nodes]
         for pub in publishers:
             infos = self.get_subscriptions_info_by_topic(pub.topic_name)
-            names = {i.node_name for i in infos}
-            missing += [f"{n} on {pub.topic_name}" for n in nodes if n not in names]
+            names = {node_fqn(i.node_namespace, i.node_name) for i in infos}
+            missing += [f"{n} on {pub.topic_name}" for n in wanted if n not in names]
             if pub.get_subscription_count() < len(infos):
                 missing.append(f"a match on {pub.topic_name}")
         return missing

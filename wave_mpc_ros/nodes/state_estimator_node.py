@@ -335,9 +335,9 @@ class StateEstimatorNode(StackNode):
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [DiagnosticStatus(
-            level=level, name=f"{self.get_name()}: state estimate",
+            level=level, name=self.status_name("state estimate"),
             message="estimating" if self.started else "waiting for the first tick",
-            hardware_id="vLBV300",
+            hardware_id=self.hardware_id(),
             values=[KeyValue(key=k, value=str(v)) for k, v in stats.items()
                     if not isinstance(v, dict)])]
         self.pub_diag.publish(msg)

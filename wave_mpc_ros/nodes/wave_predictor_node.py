@@ -223,8 +223,8 @@ class WavePredictorNode(StackNode):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [DiagnosticStatus(
             level=DiagnosticStatus.OK if ok else DiagnosticStatus.WARN,
-            name=f"{self.get_name()}: wave prediction", message=message,
-            hardware_id=hardware_id,
+            name=self.status_name("wave prediction"), message=message,
+            hardware_id=f"{hardware_id} {self.get_namespace()}".rstrip(" /"),
             values=[KeyValue(key=k, value=v) for k, v in values.items()])]
         self.pub_diag.publish(msg)
 
