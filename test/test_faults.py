@@ -255,7 +255,9 @@ def test_plant_clamps_or_rejects_bad_commands_and_never_crashes(procs, harness, 
     stats = tmp_path / "stats.json"
     spectrum = procs.node("wave_spectrum_node")
     plant = procs.node("plant_node", "-p", "mode:=realtime", "-p", "duration_s:=4.0", "-p",
-                       "command_timeout_s:=0.5", "-p", f"stats_file:={stats}")
+                       "command_timeout_s:=0.5", "-p", f"stats_file:={stats}", "-p",
+                       "armed_at_start:=true", "-p",
+                       f"command_publishers:=['{harness.probe.get_name()}']")
     got: list[Odometry] = []
     sub = harness.probe.create_subscription(Odometry, "/odom", got.append, itf.QOS_RELIABLE)
     try:
@@ -284,7 +286,7 @@ def _stack(procs: Procs, tmp_path: Path, *, plant_args: tuple[str, ...] = (),
     pd = procs.node("pd_node", "-p", "use_sim_time:=true")
     plant = procs.node("plant_node", "-p", "mode:=realtime", "-p", "command_timeout_s:=0.5",
                        "-p", "duration_s:=0.0", "-p", "wait_for_nodes:=['recorder_node']",
-                       *plant_args)
+                       "-p", "armed_at_start:=true", *plant_args)
     return spectrum, recorder, pd, plant
 
 

@@ -398,7 +398,7 @@ def test_buoy_node_replays_a_spotter_record_on_the_clock_once_its_recorder_liste
                                    clock.get_subscription_count() >= 1
                                    and sub.get_publisher_count() >= 1)[1], 20), log_text(proc)
         # the first tick (sim time 5 s: its 5 s of history) waits for the recorder
-        assert wait_until(lambda: (tick(5.0), "waiting for late_recorder" in
+        assert wait_until(lambda: (tick(5.0), "waiting for /late_recorder" in
                                    log_text(proc))[1], 20), log_text(proc)
         assert not got
         late.create_subscription(PointStamped, itf.TOPIC_BUOY, lambda _m: None,
@@ -432,7 +432,7 @@ def test_remapped_plant_and_controller_run_and_say_what_they_wait_for(procs, tmp
     procs.node("wave_spectrum_node")
     plant = procs.node("plant_node", "-p", "duration_s:=2.0", "-p", f"stats_file:={stats}",
                        *remap)
-    assert wait_until(lambda: "waiting for a publisher of /vehicle/thrusters" in log_text(plant),
+    assert wait_until(lambda: "/pd_node publishing /vehicle/thrusters" in log_text(plant),
                       30), log_text(plant)
     procs.node("pd_node", "-p", "use_sim_time:=true", *remap)
     assert wait_until(lambda: plant.poll() is not None, 60), log_text(plant)

@@ -85,8 +85,13 @@ def test_topic_tally_checks_each_publisher_and_a_restarted_one():
     t.names[b"a"] = "/rov1/mpc_node"
     assert t.summary() == {"recorded": 6, "sent_before_recording": 12, "lost": 2,
                            "publishers": 3,
-                           "by_publisher": {"/rov1/mpc_node": 2, "(publisher 62)": 2,
-                                            "(publisher 63)": 2}}
+                           "by_publisher": {
+                               "/rov1/mpc_node": {"recorded": 2, "sent_before_recording": 0,
+                                                  "lost": 0},
+                               "(publisher 62)": {"recorded": 2, "sent_before_recording": 0,
+                                                  "lost": 2},
+                               "(publisher 63)": {"recorded": 2, "sent_before_recording": 12,
+                                                  "lost": 0}}}
 
 
 def test_topic_tally_without_ids_gives_up_once_several_publishers_are_seen():
@@ -97,7 +102,8 @@ def test_topic_tally_without_ids_gives_up_once_several_publishers_are_seen():
     t.shared = True
     t.add(7)  # another publisher's number, or a loss: cannot be told
     assert t.summary() == {"recorded": 4, "sent_before_recording": None, "lost": None,
-                           "publishers": 1, "by_publisher": {"(no publisher id)": 4}}
+                           "publishers": 1, "by_publisher": {"(no publisher id)": {
+                               "recorded": 4, "sent_before_recording": None, "lost": None}}}
 
 
 def _statement_bag(tmp_path: Path, statement: dict) -> Path:

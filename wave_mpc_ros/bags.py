@@ -244,9 +244,14 @@ class TopicTally:
     def summary(self) -> dict[str, Any]:
         parts = [t.summary() for t in self.publishers.values()]
         ok = bool(parts) and all(p["lost"] is not None for p in parts)
-        by: dict[str, int] = defaultdict(int)
+        by: dict[str, dict[str, int | None]] = {}
         for gid, t in self.publishers.items():
-            by[self.named(gid)] += t.count
+            one = t.summary()
+            name = self.named(gid)
+            if name in by:  # a node's second writer (restarted): summed
+                one = {k: None if v is None or by[name][k] is None else v + by[name][k]
+                       for k, v in one.items()}
+            by[name] = one
         return {"recorded": self.count,
                 "sent_before_recording": sum(p["sent_before_recording"] or 0 for p in parts)
                 if ok else None,
@@ -734,7 +739,8 @@ class Completeness:
 
     ``rows``: topic -> (recorded, expected or None when it cannot be told).
     Expected is what the publisher sent (its last sequence number; for the
-    plant's own topics its published count). On the stack's streams
+    plant's own topics its published count). Thruster commands of a publisher the
+    bag's plant rejected (its ``/diagnostics``) are listed, never owed. On the stack's streams
     (:data:`topics.STREAMS`) samples sent before the recorder listened count as
     missing too, since a lockstep run waits for the recorder; on other topics
     (latched ones, ROS's own) only samples lost after the first recorded one.
@@ -760,7 +766,7 @@ class Completeness:
         several = [f"  {t}: {len(by)} publishers: "
                    + ", ".join(f"{who} {n}" for who, n in sorted(by.items()))
                    for t, by in sorted(self.publishers.items())
-                   if len(by) > 1 and t.endswith("/" + topics.COMMAND)]
+                   if len(by) > 1 and topics.owed_from_first(t)]
         rejected = [f"  {status}: rejected {sum(by.values())} thruster command(s) from "
                     + ", ".join(f"{who} ({n})" for who, n in sorted(by.items()))
                     for status, by in sorted(self.rejections.items()) if by]
@@ -778,8 +784,17 @@ def completeness(path: str | os.PathLike[str],
                          "0.3 or newer)", source=Path(path) / "metadata.yaml")
     rows: dict[str, tuple[int, int | None]] = {}
     problems = []
+    rejections = command_rejections(path)
+    rejected = {who for by in rejections.values() for who in by}
     for topic, s in statement.items():
         recorded, lost, before = s.get("recorded", 0), s.get("lost"), s.get("sent_before_recording")
+        foreign = {who: v for who, v in (s.get("by_publisher") or {}).items() if who in rejected}
+        if foreign and topic.endswith("/" + topics.COMMAND) and lost is not None \
+                and before is not None:
+            # Commands the vehicle rejected are not the run's: the bag keeps what it heard
+            # of them, and does not owe what it missed (the rogue's, not the controller's).
+            lost -= sum(v.get("lost") or 0 for v in foreign.values())
+            before -= sum(v.get("sent_before_recording") or 0 for v in foreign.values())
         if not topics.owed_from_first(topic):
             before = 0 if before is not None else None
         expected = None if lost is None or before is None else recorded + lost + before
@@ -798,9 +813,9 @@ def completeness(path: str | os.PathLike[str],
         rows[topic] = (0, published[topic])  # type: ignore[index]
         if published[topic]:  # type: ignore[index]
             problems.append(f"{topic}: 0 of {published[topic]} recorded")  # type: ignore[index]
-    by = {t: dict(s["by_publisher"]) for t, s in statement.items()
-          if isinstance(s.get("by_publisher"), dict)}
-    return Completeness(rows, problems, by, command_rejections(path))
+    by = {t: {who: int(v.get("recorded") or 0) for who, v in s["by_publisher"].items()}
+          for t, s in statement.items() if isinstance(s.get("by_publisher"), dict)}
+    return Completeness(rows, problems, by, rejections)
 
 
 def command_rejections(path: str | os.PathLike[str]) -> dict[str, dict[str, int]]:

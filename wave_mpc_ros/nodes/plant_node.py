@@ -231,7 +231,13 @@ class PlantNode(StackNode):
             self.create_timer(self.dt, self._realtime_tick, clock=steady)
         self.get_logger().info(f"{self.mode} plant, {physics} physics, dt {self.dt:g} s, "
                                f"{self.n_steps or 'unlimited'} steps; waiting for the sea on "
-                               f"{itf.TOPIC_SPECTRUM_TRUTH}")
+                               f"{itf.TOPIC_SPECTRUM_TRUTH}; commands from "
+                               f"{', '.join(sorted(self.allowed))} only")
+        if not self.armed:
+            self.get_logger().warning(
+                "disarmed: zero thrust until `ros2 service call "
+                f"{self.resolve_service_name('arm')} std_srvs/srv/SetBool '{{data: true}}'` "
+                "(or armed_at_start:=true)")
 
     # -------------------------------------------------------------- inputs
 
@@ -581,11 +587,12 @@ class PlantNode(StackNode):
             f"{stats['command_timeouts']}")
         if self.stats_file:
             write_text_atomic(Path(self.stats_file), json.dumps(stats, indent=2) + "\n")
+        self._publish_diagnostics()  # the run's last word on its commands, for the bag
         # Exit only once the last samples are delivered (reliable), or the recorder misses
         # them. One deadline for all: acknowledgements come with the writers' heartbeats
         # (every 3 s in Fast DDS), all at once, not one publisher after another.
         deadline = time.monotonic() + self.ack_timeout_s
-        for pub in self.outputs:
+        for pub in (*self.outputs, self.pub_diag):
             pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
         self.finish(code)
 

@@ -116,18 +116,15 @@ class RecorderNode(StackNode):
         self._discover()
 
     def _subscribe_documented(self) -> None:
-        ns = self.get_namespace()
         for rel, (cls, qos) in documented_topics().items():
-            if not self._wanted(stack_topics.qualified(rel, ns)):
+            if not self._wanted(self.resolve_topic_name(rel)):
                 continue
             type_name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
             offered = qos_profiles_yaml([{"history": qos.history.value, "depth": qos.depth,
                                           "reliability": qos.reliability.value,
                                           "durability": qos.durability.value}])
             # Recorded under the name it resolves to (a vehicle's /clock is remapped).
-            sub = self.create_subscription(cls, rel, lambda *_: None, _keep_all(qos), raw=True)
-            topic = sub.topic_name
-            self.destroy_subscription(sub)
+            topic = self.resolve_topic_name(rel)
             self.writer.add_topic(topic, type_name, offered)
             self.create_subscription(cls, rel, self._recorder_for(topic, own=not rel.startswith(
                 "/") or self._own(topic)), _keep_all(qos), raw=True)
