@@ -102,8 +102,8 @@ def test_malformed_sea_file_names_the_line(tmp_path):
     bad.write_text("depth_m: 20\ncomponents:\n  - {period_s: -4, height_m: 1}\n")
     proc = run_cli("simulate", "--sea", str(bad), "--quiet")
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    assert proc.stderr.strip() == (f"wave-mpc: error: {bad}:3: period_s: period must be > 0 s, "
-                                   "got -4.0")
+    assert proc.stderr.strip() == (f"wave-mpc: error: {bad}:3: period_s: wave period -4 s is "
+                                   "outside 0.5-40 s")
 
 
 def test_reproduce_fast_path(capsys):

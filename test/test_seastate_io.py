@@ -57,11 +57,11 @@ components:
 
 
 @pytest.mark.parametrize(("text", "line", "field", "reason"), [
-    (GOOD.replace("depth_m: 30", "depth_m: -30"), 2, "depth_m", "> 0"),
+    (GOOD.replace("depth_m: 30", "depth_m: -30"), 2, "depth_m", "outside [1, 11000] m"),
     (GOOD.replace("depth_m: 30", "depth_m: .nan"), 2, "depth_m", "finite"),
     (GOOD.replace("depth_m: 30", "depth_m: deep"), 2, "depth_m", "number"),
-    (GOOD.replace("period_s: 12", "period_s: -12"), 5, "period_s", "> 0"),
-    (GOOD.replace("period_s: 12", "period_s: 0"), 5, "period_s", "> 0"),
+    (GOOD.replace("period_s: 12", "period_s: -12"), 5, "period_s", "outside 0.5-40 s"),
+    (GOOD.replace("period_s: 12", "period_s: 0"), 5, "period_s", "outside 0.5-40 s"),
     (GOOD.replace("height_m: 2.0", "height_m: -2.0"), 6, "height_m", ">= 0"),
     (GOOD.replace("phase_rad: -pi/3", "phase_rad: up"), 4, "phase_rad", "multiple of pi"),
     (GOOD.replace("    height_m: 2.0\n", ""), 5, "height_m", "lacks"),

@@ -38,6 +38,7 @@ from . import __version__, topics
 from .core.atomic import write_text_atomic
 from .core.constants import TARGET_XZ, ns_from_seconds
 from .core.errors import InputError
+from .core.inputs import MAX_CONFIG_BYTES, read_text, regular_file
 from .core.simulation import SimResult
 from .core.vehicle import TABLE_I, thrusters_to_axis_efforts
 
@@ -47,7 +48,7 @@ PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "in
 DEFAULT_CHUNK_BYTES = 256 * 1024
 #: What the mcap parser raises on damaged or foreign bytes (it is not only McapError).
 PARSE_ERRORS = (McapError, OSError, ValueError, EOFError, struct.error, KeyError, IndexError,
-                UnicodeDecodeError)
+                UnicodeDecodeError, RuntimeError)  # RuntimeError: a damaged LZ4 chunk
 REPAIR_HINT = "; if its recording was cut short, `wave-mpc bag repair` recovers what it holds"
 
 
@@ -266,9 +267,11 @@ class BagWriter:
     """Write one rosbag2 MCAP bag folder; ``close()`` finalises it (footer, metadata.yaml)."""
 
     def __init__(self, folder: str | os.PathLike[str], *,
-                 chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> None:
+                 chunk_bytes: int = DEFAULT_CHUNK_BYTES, name: str | None = None) -> None:
+        """``name``: the bag's name, which its file is named after (default: the folder's;
+        a bag written under a temporary folder name keeps its own)."""
         self.folder = Path(folder)
-        self.file = self.folder / f"{self.folder.name}_0.mcap"
+        self.file = self.folder / f"{name or self.folder.name}_0.mcap"
         if (self.folder / "metadata.yaml").exists() or any(self.folder.glob("*.mcap")):
             raise FileExistsError(f"bag folder {self.folder} already holds a bag")
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -391,26 +394,31 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
     p = Path(path)
     if p.is_dir():
         meta = p / "metadata.yaml"
-        if meta.is_file():
-            try:
-                info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-                files = [p / f for f in info["relative_file_paths"]]
-            except (yaml.YAMLError, KeyError, TypeError) as exc:
-                raise InputError(f"not a rosbag2 metadata file ({exc})", source=meta) from None
-            missing = [f for f in files if not f.is_file()]
+        if meta.exists():
+            info = _bag_info(meta)
+            names = info.get("relative_file_paths")
+            if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+                raise InputError("relative_file_paths must be a list of file names", source=meta,
+                                 field="relative_file_paths")
+            for n in names:  # a bag's files are its own: never one outside its folder
+                if Path(n).is_absolute() or ".." in Path(n).parts or not n.strip():
+                    raise InputError(f"names a file outside the bag's folder: {n!r}", source=meta,
+                                     field="relative_file_paths")
+            files = [p / n for n in names]
+            missing = [f for f in files if not f.exists()]
             if not files or missing:
                 raise InputError("metadata.yaml lists no file" if not files else
                                  f"metadata.yaml lists {missing[0].name}, which is missing",
                                  source=meta)
-            return files
+            return [regular_file(f, what="bag file") for f in files]
         found = sorted(p.glob("*.mcap"))
         if len(found) != 1:
             raise InputError(f"expected one .mcap file in the folder (or a metadata.yaml), "
                              f"found {len(found)}", source=p)
         return found
-    if not p.is_file():
+    if not p.exists():
         raise InputError("no such bag file or folder", source=p)
-    return [p]
+    return [regular_file(p, what="bag file")]
 
 
 def bag_file(path: str | os.PathLike[str]) -> Path:
@@ -422,14 +430,44 @@ def bag_completeness(path: str | os.PathLike[str]) -> dict[str, dict[str, int | 
     """Per topic {recorded, sent_before_recording, lost} as the recorder stated it in
     ``metadata.yaml`` (None: a bag without that statement, e.g. not ours)."""
     meta = Path(path) / "metadata.yaml"
-    if not meta.is_file():
+    if not meta.exists():
+        return None
+    custom = _bag_info(meta).get("custom_data") or {}
+    text = custom.get(COMPLETENESS_KEY) if isinstance(custom, dict) else None
+    if not text:
         return None
     try:
-        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-        text = (info.get("custom_data") or {}).get(COMPLETENESS_KEY)
-        return json.loads(text) if text else None
-    except (yaml.YAMLError, KeyError, TypeError, AttributeError, json.JSONDecodeError) as exc:
-        raise InputError(f"unreadable completeness statement ({exc})", source=meta) from None
+        statement = json.loads(text)
+    except (TypeError, json.JSONDecodeError) as exc:
+        raise InputError(f"unreadable completeness statement ({exc})", source=meta,
+                         field=COMPLETENESS_KEY) from None
+    counts = ("recorded", "sent_before_recording", "lost", "publishers")
+    ok = isinstance(statement, dict) and all(
+        isinstance(t, str) and isinstance(v, dict) and all(
+            v.get(k) is None or (isinstance(v.get(k), int) and not isinstance(v.get(k), bool)
+                                 and v.get(k) >= 0) for k in counts)
+        and isinstance(v.get("by_publisher", {}), dict)
+        and all(isinstance(x, dict) for x in v.get("by_publisher", {}).values())
+        for t, v in statement.items())
+    if not ok:
+        raise InputError("the completeness statement is not topic -> {recorded, "
+                         "sent_before_recording, lost} counts", source=meta,
+                         field=COMPLETENESS_KEY)
+    return statement
+
+
+def _bag_info(meta: Path) -> dict[str, Any]:
+    """``rosbag2_bagfile_information`` of a bag's metadata.yaml (a one-line error if the
+    file is not one)."""
+    text = read_text(meta, limit_bytes=MAX_CONFIG_BYTES, what="metadata file")
+    try:
+        info = yaml.safe_load(text)["rosbag2_bagfile_information"]
+    except (yaml.YAMLError, KeyError, TypeError) as exc:
+        raise InputError(f"not a rosbag2 metadata file ({' '.join(str(exc).split())})",
+                         source=meta) from None
+    if not isinstance(info, dict):
+        raise InputError("not a rosbag2 metadata file", source=meta)
+    return info
 
 
 @dataclass(frozen=True)
@@ -515,7 +553,7 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
     for file in bag_files(path):
         try:
             with open(file, "rb") as fh:
-                summary = make_reader(fh).get_summary()
+                summary = make_reader(fh, validate_crcs=True).get_summary()
         except PARSE_ERRORS as exc:
             raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}",
                              source=file) from None
@@ -557,15 +595,23 @@ def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Rep
     from mcap.stream_reader import StreamReader
 
     file = bag_file(path)
+    out = Path(out).resolve()
+    if out.exists():
+        raise InputError("exists already; choose another --out", source=out)
+    if file.resolve().is_relative_to(out):
+        raise InputError("the repaired bag cannot go around the bag it repairs", source=out)
+    # Written under a temporary name, renamed when whole: a failure leaves nothing.
+    partial = out.with_name(f".{out.name}.partial")
+    shutil.rmtree(partial, ignore_errors=True)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
-    writer = BagWriter(out)
+    writer = BagWriter(partial, name=out.name)
     counts: dict[str, int] = defaultdict(int)
     truncated, detail = False, "complete"
     try:
         with open(file, "rb") as fh:
             try:
-                for record in StreamReader(fh).records:
+                for record in StreamReader(fh, validate_crcs=True).records:
                     if isinstance(record, Schema):
                         schemas[record.id] = record
                     elif isinstance(record, Channel):
@@ -584,14 +630,16 @@ def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Rep
             except PARSE_ERRORS as exc:
                 why = str(exc).strip() or type(exc).__name__
                 truncated, detail = True, f"stopped at a damaged or missing record: {why}"
+        writer.close()
+        if not counts:
+            raise InputError(f"no complete message could be recovered ({detail})", source=file)
+        partial.rename(out)
     except OSError as exc:
         raise InputError(f"cannot read ({exc})", source=file) from None
     finally:
         writer.close()
-    if not counts:
-        shutil.rmtree(writer.folder, ignore_errors=True)
-        raise InputError(f"no complete message could be recovered ({detail})", source=file)
-    return RepairReport(writer.folder, sum(counts.values()), dict(counts), truncated, detail)
+        shutil.rmtree(partial, ignore_errors=True)  # gone once renamed; else what failed
+    return RepairReport(out, sum(counts.values()), dict(counts), truncated, detail)
 
 
 def iter_messages(path: str | os.PathLike[str],
@@ -602,7 +650,7 @@ def iter_messages(path: str | os.PathLike[str],
     def one(file: Path) -> Iterator[BagMessage]:
         try:
             with open(file, "rb") as fh:
-                reader = make_reader(fh)
+                reader = make_reader(fh, validate_crcs=True)
                 for schema, channel, message in reader.iter_messages(topics=wanted,
                                                                      log_time_order=True):
                     yield BagMessage(channel.topic, schema.name if schema else "",
@@ -623,7 +671,7 @@ def decoded(path: str | os.PathLike[str],
     for file in bag_files(path):
         try:
             with open(file, "rb") as fh:
-                reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+                reader = make_reader(fh, validate_crcs=True, decoder_factories=[DecoderFactory()])
                 for _, channel, message, ros_msg in reader.iter_decoded_messages(
                         topics=list(names), log_time_order=True):
                     out[channel.topic].append((message.log_time, ros_msg))

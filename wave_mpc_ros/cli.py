@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .core.atomic import write_text_atomic
-from .core.constants import whole_steps
+from .core.constants import TARGET_XZ, whole_steps
 from .core.decompose import DEFAULT_COMPONENTS
 from .core.errors import InputError
 from .core.metrics import format_table
@@ -68,6 +68,16 @@ def _count(value: str) -> int:
     return out
 
 
+def _seed(value: str) -> int:
+    try:
+        out = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {value!r}") from None
+    if not 0 <= out < 2**32:
+        raise argparse.ArgumentTypeError(f"a seed is 0 to 2^32 - 1, got {value!r}")
+    return out
+
+
 def _finite(value: str) -> float:
     try:
         out = float(value)
@@ -93,9 +103,12 @@ def _load_sea(args: argparse.Namespace) -> SeaState:
             return load_sea_yaml(config_path("waves/table2.yaml"))
         except FileNotFoundError as exc:
             raise InputError(str(exc), field="--sea") from None
+    from .core.limits import check_station
     from .core.sources import load_sea
 
-    return load_sea(_sea_source(args, args.sea))[0]
+    sea = load_sea(_sea_source(args, args.sea))[0]
+    check_station(sea.depth_m, TARGET_XZ[1], source=args.sea)  # the station of every run
+    return sea
 
 
 def _run_all(names: Sequence[str], sea: SeaState, *, paper_mode: bool, horizon_s: float | None,
@@ -225,7 +238,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def _sea_source(args: argparse.Namespace, spec: str) -> SeaSource:
     from .core.buoy import parse_time
 
-    components = None if str(args.components).lower() == "all" else int(args.components)
+    text = str(args.components).strip().lower()
+    if text != "all" and not text.isdigit():
+        raise InputError(f"expected a whole number >= 1 or 'all', got {args.components!r}",
+                         field="--components")
+    components = None if text == "all" else int(text)
     if components is not None and components < 1:
         raise InputError("must be >= 1 or 'all'", field="--components")
     return SeaSource(spec, format=args.format, time=parse_time(args.time) if args.time else None,
@@ -757,10 +774,9 @@ def cmd_bag(args: argparse.Namespace) -> int:
     from .bags import bag_topics, repair_bag
 
     if args.action == "repair":
-        out = args.out or args.bag.with_name(args.bag.name.removesuffix(".mcap") + "_repaired")
-        if out.exists():
-            raise InputError("exists already; choose another --out", source=out)
-        report = repair_bag(args.bag, out)
+        bag = args.bag.resolve()  # `bag repair .` from inside the bag names it
+        out = args.out or bag.with_name(bag.name.removesuffix(".mcap") + "_repaired")
+        report = repair_bag(bag, out)
         state = report.detail if report.truncated else "the file was complete"
         print(f"repaired {report.messages} messages into {report.folder} ({state})")
         for topic, n in sorted(report.topics.items()):
@@ -921,7 +937,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.set_defaults(func=cmd_sweep)
 
     tune = sub.add_parser("tune-pd", help="search PD gains on a JONSWAP sea")
-    tune.add_argument("--seed", type=int, default=2026, help="seed of the JONSWAP phases")
+    tune.add_argument("--seed", type=_seed, default=2026, help="seed of the JONSWAP phases")
     tune.add_argument("--evaluations", type=int, default=200)
     tune.add_argument("--out", type=Path, default=Path("out/pd_tuned.yaml"),
                       help="params file to write (default: %(default)s; the shipped "
@@ -934,7 +950,7 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument("--controller", nargs="+", default=["mpc", "pd-tuned", "mpc-paper"],
                      choices=("mpc", "pd-tuned", "pd", "mpc-paper"))
     off.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
-    off.add_argument("--seed", type=int, default=1, help="the sensors' noise and biases")
+    off.add_argument("--seed", type=_seed, default=1, help="the sensors' noise and biases")
     _engine_args(off)
     off.add_argument("--json", type=Path, metavar="FILE", help="write every run's numbers")
     off.add_argument("--quiet", action="store_true")
@@ -949,7 +965,7 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
                       help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
     real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
-    real.add_argument("--seed", type=int, default=1,
+    real.add_argument("--seed", type=_seed, default=1,
                       help="the first sensor seed (the sensors' noise and biases)")
     real.add_argument("--seeds", type=int, default=4, metavar="N",
                       help="realistic sensors: run every case with N seeds from --seed and "
@@ -1001,7 +1017,7 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--tolerance", type=_positive, default=0.25,
                       help="station-keeping tolerance [m]: a run holds if its error never "
                            "exceeds it")
-    camp.add_argument("--seed", type=int, default=0, help="random phases of the spectra")
+    camp.add_argument("--seed", type=_seed, default=0, help="random phases of the spectra")
     _engine_args(camp)
     camp.add_argument("--store", type=Path, default=Path("out/campaign.sqlite"),
                       help="results (SQLite; a rerun resumes)")
@@ -1072,7 +1088,7 @@ def _sea_options(p: argparse.ArgumentParser, window_alias: bool = True) -> None:
                    help=f"components kept from a time series (default {DEFAULT_COMPONENTS}; "
                         "'all')")
     p.add_argument("--depth", type=_positive, help="water depth [m] (NDBC files lack it)")
-    p.add_argument("--seed", type=int, default=0, help="random phases for spectra")
+    p.add_argument("--seed", type=_seed, default=0, help="random phases for spectra")
     p.add_argument("--directions", type=_count, default=1,
                    help="a directional NDBC spectrum (.swdir/.swr1 beside it): spread each "
                         "band over N directions, a short-crested sea (1 = mean direction)")

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import gzip
+import io
 import math
 import re
 from dataclasses import dataclass, field
@@ -36,14 +37,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InputError
-from .limits import MAX_ELEVATION_M, check_hs, check_period
+from .inputs import MAX_INPUT_BYTES, decode_text, read_bytes, regular_file
+from .limits import MAX_ELEVATION_M, PERIOD_RANGE_S, check_hs, check_period
 from .spectra import jonswap, random_phase_sea
 from .waves import SeaState
 
 FloatArray = NDArray[np.float64]
 R = TypeVar("R", "SpectralRecord", "StdmetRecord")
-MISSING = {"MM", "99", "99.0", "99.00", "999", "999.0", "999.00", "9999", "9999.0"}
-SPECTRAL_FILL_MIN = 998.9  # NDBC spectral files fill missing bands with 999.0 (or 9999)
+#: NDBC's fill values of a missing measurement, by column (its file descriptions; the
+#: realtime2 and historical files use the same); ``MM`` is missing in every column.
+NDBC_FILLS: dict[str, tuple[float, ...]] = {
+    "WVHT": (99.0,), "DPD": (99.0,), "APD": (99.0,), "MWD": (999.0,),
+    # a band's density, alpha1/2 or r1/2 in the raw spectral files (data/README.md; a
+    # density of 99 m^2/Hz is a storm's, not a fill)
+    "spectral": (999.0, 9999.0),
+}
+#: Any column's fill values where no column is known (the union of NDBC's).
+MISSING = (99.0, 999.0, 9999.0)
 
 
 @dataclass
@@ -58,6 +68,8 @@ class ElevationRecord:
     kind: str
     depth_m: float | None = None
     notes: list[str] = field(default_factory=list)
+    #: the file line of each sample (text formats), for errors that name it
+    lines: NDArray[np.int64] | None = None
 
     @property
     def sample_rate_hz(self) -> float:
@@ -65,19 +77,18 @@ class ElevationRecord:
 
 
 def _open_text(path: Path) -> list[str]:
-    """The file's lines; gzip-compressed files (NDBC serves ``.gz``) are read through."""
-    if not path.is_file():
-        raise InputError("no such file", source=path)
-    try:
-        raw = path.read_bytes()
-        if raw[:2] == b"\x1f\x8b":
-            try:
-                raw = gzip.decompress(raw)
-            except (OSError, EOFError) as exc:
-                raise InputError(f"a damaged gzip file ({exc})", source=path) from None
-        return raw.decode("utf-8", errors="strict").splitlines()
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not UTF-8 text ({exc.reason})", source=path) from None
+    """The file's lines (:mod:`inputs`: a regular file, bounded, UTF-8 with or without a
+    BOM); gzip-compressed files (NDBC serves ``.gz``) are read through, to the same bound."""
+    raw = read_bytes(path)
+    if raw[:2] == b"\x1f\x8b":
+        try:
+            with gzip.GzipFile(fileobj=io.BytesIO(raw)) as gz:
+                raw = gz.read(MAX_INPUT_BYTES + 1)
+        except (OSError, EOFError, gzip.BadGzipFile) as exc:
+            raise InputError(f"a damaged gzip file ({exc})", source=path) from None
+        if len(raw) > MAX_INPUT_BYTES:
+            raise InputError(f"unpacks to more than {MAX_INPUT_BYTES / 1e6:.0f} MB", source=path)
+    return decode_text(raw, path).splitlines()
 
 
 MAX_TIME_S = 1e10  # about 317 years: no record's time (relative or Unix epoch) is larger
@@ -97,57 +108,114 @@ def _time(token: str, *, source: Path, line: int, field_name: str) -> float:
     return value
 
 
-def _float(token: str, *, source: Path, line: int, field_name: str) -> float:
+def _float(token: str, *, source: Path, line: int, field_name: str,
+           fills: tuple[float, ...] | None = None) -> float:
+    """A value; blank or ``MM`` is missing (NaN), and so is a value equal to one of
+    ``fills`` (the column's own fill values, e.g. NDBC's 99.00 for WVHT; default
+    :data:`MISSING`). Infinite is an error, not a missing value."""
     token = token.strip()
-    if token == "" or token in MISSING:
+    if token == "" or token == "MM":
         return math.nan
     try:
         value = float(token)
     except ValueError:
         raise InputError(f"not a number: {token!r}", source=source, line=line,
                          field=field_name) from None
+    if math.isinf(value):
+        raise InputError(f"{token!r} is not a finite value", source=source, line=line,
+                         field=field_name)
+    if value in (MISSING if fills is None else fills):
+        return math.nan
     return value
 
 
 # ------------------------------------------------------------------ time series
 
 
+def _attr_text(value: object) -> str:
+    """A NetCDF text attribute, stored as bytes, a string or a one-element array of either."""
+    if isinstance(value, np.ndarray) and value.size == 1:
+        value = value.reshape(-1)[0]
+    if isinstance(value, bytes | np.bytes_):
+        return bytes(value).decode("utf-8", errors="replace")
+    return str(value)
+
+
+def _dataset(group: object, name: str, where: str, source: Path) -> np.ndarray:
+    """A 1-D numeric dataset of ``group``; anything else one line naming it."""
+    import h5py
+
+    item = group.get(name) if isinstance(group, h5py.Group) else None  # type: ignore[attr-defined]
+    if not isinstance(item, h5py.Dataset):
+        raise InputError(f"no dataset {name!r} in {where}", source=source, field=f"{where}/{name}")
+    if item.dtype.kind not in "iuf" or item.ndim != 1:
+        raise InputError(f"expected a 1-D numeric variable, found {item.ndim}-D of type "
+                         f"{item.dtype}", source=source, field=f"{where}/{name}")
+    return np.asarray(item[...])
+
+
 def read_cdip_netcdf(path: str | Path) -> ElevationRecord:
     """Vertical displacement of a CDIP NetCDF4 file's ``XYZ`` group."""
     import h5py
 
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("no such file", source=p)
+    p = regular_file(path)
     try:
         with h5py.File(p, "r") as f:
-            xyz = f["XYZ"]
-            z = np.asarray(xyz["z"][...], dtype=float)
-            flags = np.asarray(xyz["FlagPrimary"][...])
-            t_raw = np.asarray(xyz["t"][...], dtype=np.int64)
-            units = xyz["t"].attrs.get("units", b"").decode()
+            xyz = f.get("XYZ")
+            if not isinstance(xyz, h5py.Group):
+                raise InputError("not a CDIP NetCDF file: no XYZ group", source=p, field="XYZ")
+            z = _dataset(xyz, "z", "XYZ", p).astype(float)
+            flags = _dataset(xyz, "FlagPrimary", "XYZ", p)
+            t_raw = _dataset(xyz, "t", "XYZ", p)
+            units = _attr_text(xyz["t"].attrs.get("units", b""))
             depth = None
-            if "Meta" in f and "WaterDepth" in f["Meta"]:
-                depth = float(np.asarray(f["Meta"]["WaterDepth"][...]))
-    except (OSError, KeyError) as exc:
-        raise InputError(f"not a CDIP NetCDF file with an XYZ group ({exc})",
+            meta = f.get("Meta")
+            if isinstance(meta, h5py.Group) and "WaterDepth" in meta:
+                wd = meta["WaterDepth"]
+                if not isinstance(wd, h5py.Dataset) or wd.dtype.kind not in "iuf" or wd.size != 1:
+                    raise InputError("expected one number (the depth in m)", source=p,
+                                     field="Meta/WaterDepth")
+                depth = float(np.asarray(wd[...]).reshape(-1)[0])
+    except OSError as exc:
+        raise InputError(f"not a CDIP NetCDF file: not readable as NetCDF4/HDF5 ({exc})",
                          source=p) from None
-    m = re.match(r"(\w+) since (.+)$", units)
-    if not m:
-        raise InputError(f"unexpected time units {units!r}", source=p, field="XYZ/t")
+    if not (z.size == flags.size == t_raw.size):
+        raise InputError(f"XYZ variables differ in length: t {t_raw.size}, z {z.size}, "
+                         f"FlagPrimary {flags.size}", source=p, field="XYZ")
+    m = re.match(r"(\w+) since (.+)$", units.strip())
     scale = {"nanoseconds": 1e-9, "microseconds": 1e-6, "milliseconds": 1e-3,
-             "seconds": 1.0}.get(m.group(1))
-    if scale is None:
-        raise InputError(f"unexpected time units {units!r}", source=p, field="XYZ/t")
-    epoch = _parse_time(m.group(2))
+             "seconds": 1.0}.get(m.group(1)) if m else None
+    if scale is None or m is None:
+        raise InputError(f"unexpected time units {units!r} (expected '<unit> since <date>')",
+                         source=p, field="XYZ/t")
+    try:
+        epoch = _parse_time(m.group(2))
+    except ValueError:
+        raise InputError(f"the epoch of the time units is not a date: {m.group(2)!r}",
+                         source=p, field="XYZ/t") from None
+    t = t_raw.astype(float) * scale
+    bad = np.nonzero(~(np.isfinite(t) & (np.abs(t) <= MAX_TIME_S)))[0]
+    if bad.size:
+        raise InputError(f"time {t_raw[bad[0]]} {m.group(1)} (sample {int(bad[0])}) is not a "
+                         f"finite time within {MAX_TIME_S:g} s", source=p, field="XYZ/t")
     # CDIP primary flags: 1 good, 2 not evaluated (usable); 3 questionable, 4 bad, 9 missing.
     valid = np.isin(flags, (1, 2)) & np.isfinite(z)
-    return ElevationRecord(t_raw * scale, z, valid, epoch, str(p), "cdip-netcdf",
-                           depth_m=depth if depth and math.isfinite(depth) else None)
+    if depth is not None and not (math.isfinite(depth) and depth > 0):
+        depth = None
+    return ElevationRecord(t, z, valid, epoch, str(p), "cdip-netcdf", depth_m=depth)
 
 
 def _parse_time(text: str) -> datetime:
-    text = text.strip().replace("Z", "")
+    """A UTC time from ISO 8601 text: with an offset (``+00:00``, ``Z``, ``-07:00``:
+    converted to UTC) or without (taken as UTC); up to 9 fractional digits."""
+    text = text.strip()
+    try:
+        when = datetime.fromisoformat(re.sub(r"(\.\d{6})\d+", r"\1", text))
+    except ValueError:
+        pass
+    else:
+        return when.replace(tzinfo=UTC) if when.tzinfo is None else when.astimezone(UTC)
+    text = text.replace("Z", "")
     for fmt in ("%Y-%m-%d %H:%M:%S.%f", "%Y-%m-%d %H:%M:%S", "%Y-%m-%dT%H:%M:%S.%f",
                 "%Y-%m-%dT%H:%M:%S", "%Y-%m-%d %H:%M", "%Y-%m-%dT%H:%M", "%Y-%m-%d"):
         try:
@@ -187,14 +255,15 @@ def read_cdip_csv(path: str | Path) -> ElevationRecord:
                              line=1)
     it, iz, iflag, itime = (names.index(n) for n in ("t_s", "z_m", "flag_primary",
                                                      "time_utc"))
-    t, z, ok = [], [], []
+    t, z, ok, at = [], [], [], []
     epoch = None
     for line, row in rows:
-        if len(row) < len(names):
+        if len(row) != len(names):
             raise InputError(f"expected {len(names)} columns, got {len(row)}", source=p,
                              line=line)
+        at.append(line)
         t.append(_time(row[it], source=p, line=line, field_name="t_s"))
-        z.append(_float(row[iz], source=p, line=line, field_name="z_m"))
+        z.append(_float(row[iz], source=p, line=line, field_name="z_m", fills=()))
         flag = row[iflag].strip()
         ok.append(flag in ("1", "2") and math.isfinite(z[-1]))
         if epoch is None and row[itime].strip():
@@ -203,7 +272,8 @@ def read_cdip_csv(path: str | Path) -> ElevationRecord:
             except (ValueError, OverflowError):
                 raise InputError(f"not a time: {row[itime]!r}", source=p, line=line,
                                  field="time_utc") from None
-    return ElevationRecord(np.array(t), np.array(z), np.array(ok), epoch, str(p), "cdip-csv")
+    return ElevationRecord(np.array(t), np.array(z), np.array(ok, dtype=bool), epoch, str(p),
+                           "cdip-csv", lines=np.array(at, dtype=np.int64))
 
 
 def read_spotter_flt(path: str | Path) -> ElevationRecord:
@@ -217,7 +287,7 @@ def read_spotter_flt(path: str | Path) -> ElevationRecord:
     except ValueError:
         raise InputError("not a Spotter FLT file (needs GPS_Epoch_Time(s) and outz(mm))",
                          source=p, line=1) from None
-    t, z = [], []
+    t, z, at = [], [], []
     dropped = 0
     for line, row in rows:
         if len(row) <= iz:
@@ -227,8 +297,9 @@ def read_spotter_flt(path: str | Path) -> ElevationRecord:
         if flag == "I":
             dropped += 1
             continue
+        at.append(line)
         t.append(_time(row[it], source=p, line=line, field_name="GPS_Epoch_Time(s)"))
-        z.append(_float(row[iz], source=p, line=line, field_name="outz(mm)") / 1000.0)
+        z.append(_float(row[iz], source=p, line=line, field_name="outz(mm)", fills=()) / 1000.0)
     if not t:
         raise InputError("no samples after dropping initialising rows", source=p)
     t_arr = np.array(t)
@@ -238,7 +309,7 @@ def read_spotter_flt(path: str | Path) -> ElevationRecord:
         raise InputError(f"GPS epoch time {t_arr[0]:g} s is not a date", source=p,
                          field="GPS_Epoch_Time(s)") from None
     rec = ElevationRecord(t_arr - t_arr[0], np.array(z), np.isfinite(z), epoch, str(p),
-                          "spotter")
+                          "spotter", lines=np.array(at, dtype=np.int64))
     rec.notes.append(f"dropped {dropped} initialising rows (flag I)")
     return rec
 
@@ -247,7 +318,7 @@ def read_elevation_csv(path: str | Path) -> ElevationRecord:
     """Plain CSV: time [s] and elevation [m] in the first two columns (header optional)."""
     p = Path(path)
     lines = _open_text(p)
-    t, z = [], []
+    t, z, at = [], [], []
     for i, line in enumerate(lines, start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
@@ -256,12 +327,14 @@ def read_elevation_csv(path: str | Path) -> ElevationRecord:
             raise InputError("expected two columns: time [s], elevation [m]", source=p, line=i)
         if not t and not _looks_numeric(cells[0]):
             continue  # a header row
+        at.append(i)
         t.append(_time(cells[0], source=p, line=i, field_name="time"))
-        z.append(_float(cells[1], source=p, line=i, field_name="elevation"))
+        z.append(_float(cells[1], source=p, line=i, field_name="elevation", fills=()))
     if len(t) < 8:
         raise InputError(f"too few samples ({len(t)}) for a decomposition", source=p)
     t_arr = np.array(t)
-    return ElevationRecord(t_arr - t_arr[0], np.array(z), np.isfinite(z), None, str(p), "csv")
+    return ElevationRecord(t_arr - t_arr[0], np.array(z), np.isfinite(z), None, str(p), "csv",
+                           lines=np.array(at, dtype=np.int64))
 
 
 def _looks_numeric(text: str) -> bool:
@@ -307,19 +380,43 @@ def band_widths(f_hz: FloatArray) -> FloatArray:
     return np.diff(edges)
 
 
+#: No buoy record is older (NDBC's moored buoys began in the 1970s).
+FIRST_RECORD = datetime(1970, 1, 1, tzinfo=UTC)
 _PAIR = re.compile(r"([-+]?\d*\.?\d+(?:[eE][-+]?\d+)?|MM)\s*\(\s*(\d*\.?\d+)\s*\)")
 
 
 def _time_of(tokens: list[str], has_minute: bool, *, source: Path, line: int) -> datetime:
+    """A row's UTC time. NDBC's two-digit years are all 19xx (only a two-digit token is
+    one); a year before the first buoy (1970) or a time after tomorrow is an error."""
     try:
         year = int(tokens[0])
-        year += 1900 if year < 100 else 0  # NDBC's two-digit years are all 19xx
+        if len(tokens[0].lstrip("+-")) == 2:
+            year += 1900
         month, day, hour = int(tokens[1]), int(tokens[2]), int(tokens[3])
         minute = int(tokens[4]) if has_minute else 0
-        return datetime(year, month, day, hour, minute, tzinfo=UTC)
-    except (ValueError, IndexError):
+        when = datetime(year, month, day, hour, minute, tzinfo=UTC)
+    except (ValueError, IndexError, OverflowError):
         raise InputError(f"bad date/time {' '.join(tokens[:5])!r}", source=source,
                          line=line) from None
+    if not FIRST_RECORD <= when <= datetime.now(UTC) + timedelta(days=1):
+        raise InputError(f"date {when:%Y-%m-%d %H:%M} UTC is not of a buoy record (before "
+                         f"{FIRST_RECORD:%Y} or in the future)", source=source, line=line,
+                         field="date")
+    return when
+
+
+def _check_bands(freqs: FloatArray, source: Path, line: int) -> None:
+    """No band shorter than any real sea's period (:data:`limits.PERIOD_RANGE_S`; a
+    band of a 5 Hz column is a misplaced value, not a wave), nor at 0 Hz. Bands
+    longer than its longest period (NDBC's 0.02 Hz, 50 s) are read and left out of
+    the sea (:func:`spectral_sea`)."""
+    lo, _ = PERIOD_RANGE_S
+    bad = np.nonzero(~((freqs > 0) & (freqs * lo <= 1.0)))[0]
+    if bad.size:
+        f = float(freqs[bad[0]])
+        raise InputError(f"band at {f:g} Hz is a period of {1 / f if f > 0 else math.inf:.4g} s,"
+                         f" shorter than any sea's ({lo:g} s)", source=source, line=line,
+                         field=f"band {f:g} Hz")
 
 
 def read_ndbc_pairs(path: str | Path) -> list[SpectralRecord]:
@@ -346,9 +443,10 @@ def read_ndbc_pairs(path: str | Path) -> list[SpectralRecord]:
                              source=p, line=i)
         values = np.array([math.nan if v == "MM" else float(v) for v, _ in pairs])
         freqs = np.array([float(f) for _, f in pairs])
-        values[values >= SPECTRAL_FILL_MIN] = math.nan
+        values[np.isin(values, NDBC_FILLS["spectral"])] = math.nan
         if np.any(np.diff(freqs) <= 0):
             raise InputError("frequencies must increase along a line", source=p, line=i)
+        _check_bands(freqs, p, i)
         records.append(SpectralRecord(time, freqs, values, str(p), i))
     if not records:
         raise InputError("no data lines", source=p)
@@ -372,6 +470,7 @@ def read_ndbc_swden(path: str | Path) -> list[SpectralRecord]:
                          source=p, line=head_line) from None
     if freqs.size == 0 or np.any(np.diff(freqs) <= 0):
         raise InputError("header frequencies must increase", source=p, line=head_line)
+    _check_bands(freqs, p, head_line)
     records = []
     for i, line in lines[1:]:
         if line.startswith("#"):
@@ -381,9 +480,9 @@ def read_ndbc_swden(path: str | Path) -> list[SpectralRecord]:
             raise InputError(f"expected {n_time + freqs.size} values, got {len(tokens)}",
                              source=p, line=i)
         time = _time_of(tokens, has_minute, source=p, line=i)
-        values = np.array([_float(tok, source=p, line=i, field_name=f"S({f:g} Hz)")
+        values = np.array([_float(tok, source=p, line=i, field_name=f"S({f:g} Hz)",
+                                  fills=NDBC_FILLS["spectral"])
                            for tok, f in zip(tokens[n_time:], freqs, strict=True)])
-        values[values >= SPECTRAL_FILL_MIN] = math.nan
         records.append(SpectralRecord(time, freqs, values, str(p), i))
     if not records:
         raise InputError("no data lines", source=p)
@@ -425,6 +524,14 @@ def attach_directions(record: SpectralRecord, swdir: str | Path, swr1: str | Pat
         if other.f_hz.size != record.f_hz.size or not np.allclose(other.f_hz, record.f_hz):
             raise InputError(f"{name} bands differ from the spectrum's", source=other.source,
                              line=other.line)
+    for other, name, lo, hi in ((alpha, "alpha1 [deg]", 0.0, 360.0), (r1, "r1", 0.0, 1.0)):
+        v = other.s_m2_hz
+        bad = np.nonzero(~np.isnan(v) & ~((v >= lo) & (v <= hi)))[0]
+        if bad.size:
+            k = int(bad[0])
+            raise InputError(f"{name} {v[k]:g} at {other.f_hz[k]:g} Hz is outside "
+                             f"[{lo:g}, {hi:g}]", source=other.source, line=other.line,
+                             field=f"{name} ({other.f_hz[k]:g} Hz)")
     record.direction_deg = alpha.s_m2_hz
     record.spread_deg = np.degrees(np.sqrt(np.clip(2.0 * (1.0 - r1.s_m2_hz), 0.0, None)))
 
@@ -466,6 +573,12 @@ def check_elevations(rec: ElevationRecord) -> None:
                          source=rec.source, field="elevation")
 
 
+def kept_bands(record: SpectralRecord) -> NDArray[np.bool_]:
+    """The bands a sea is made of: with energy, and within a real sea's periods (a
+    longer one, e.g. NDBC's 0.02 Hz = 50 s, is left out)."""
+    return (np.nan_to_num(record.s_m2_hz) > 0) & (record.f_hz * PERIOD_RANGE_S[1] >= 1.0)
+
+
 def spectral_sea(record: SpectralRecord, *, depth_m: float, seed: int = 0,
                  x_heading_deg: float | None = None) -> SeaState:
     """One component per band, amplitude sqrt(2 S df), seeded random phases (NDBC gives none).
@@ -477,7 +590,7 @@ def spectral_sea(record: SpectralRecord, *, depth_m: float, seed: int = 0,
     """
     check_density(record)
     s = np.nan_to_num(record.s_m2_hz)
-    keep = s > 0
+    keep = kept_bands(record)
     if not np.any(keep):
         raise InputError("the spectrum holds no energy", source=record.source, line=record.line)
     f = record.f_hz
@@ -535,9 +648,11 @@ def read_ndbc_stdmet(path: str | Path) -> list[StdmetRecord]:
         if not line.strip() or line.startswith("#"):
             continue
         tok = line.split()
-        if len(tok) < len(cols):
-            raise InputError(f"expected {len(cols)} columns, got {len(tok)}", source=p, line=i)
-        values = {n: _float(tok[j], source=p, line=i, field_name=n) for n, j in idx.items()}
+        if len(tok) != len(cols):  # a shifted column would read another's value
+            raise InputError(f"expected {len(cols)} columns as the header names, got "
+                             f"{len(tok)}", source=p, line=i)
+        values = {n: _float(tok[j], source=p, line=i, field_name=n, fills=NDBC_FILLS[n])
+                  for n, j in idx.items()}
         if not (math.isfinite(values["WVHT"]) and math.isfinite(values["DPD"])):
             continue
         check_hs(values["WVHT"], source=p, line=i, field="WVHT")

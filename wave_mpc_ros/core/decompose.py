@@ -37,6 +37,8 @@ FloatArray = NDArray[np.float64]
 #: (64 bins: 81 % / 63 %); the fast MPC's cost grows linearly with the count.
 #: ``wave-mpc sea --plots`` draws the whole explained-variance curve.
 DEFAULT_COMPONENTS = 128
+#: A record whose detrended variance is below this is flat: no waves (std 10 um) [m^2].
+FLAT_VARIANCE_M2 = 1e-10
 #: Default analysed window [s]: a buoy's usual 20-30 min burst.
 DEFAULT_WINDOW_S = 1200.0
 
@@ -58,14 +60,25 @@ def clean_window(rec: ElevationRecord, *, gap_policy: Literal["longest", "interp
     """A gap-free, uniformly sampled window of the record (see the module docstring)."""
     t = np.asarray(rec.t_s, dtype=float)
     z = np.asarray(rec.eta_m, dtype=float)
+    if not (t.ndim == z.ndim == 1 and t.size == z.size == np.asarray(rec.valid).size):
+        raise InputError(f"times ({t.size}) and elevations ({z.size}) differ in number",
+                         source=rec.source)
+    finite = np.nonzero(np.isfinite(t))[0]
+    steps = np.diff(t[finite])
+    if np.any(steps <= 0):  # a record runs forward in time: reversed, shuffled, repeated
+        k = int(np.argmax(steps <= 0))
+        i, j = int(finite[k]), int(finite[k + 1])
+        where = (f"line {rec.lines[j]}" if rec.lines is not None and j < len(rec.lines)
+                 else f"sample {j}")
+        what = "repeats" if steps[k] == 0 else "is before"
+        raise InputError(f"{where}: time {t[j]:.6g} s {what} the previous sample's "
+                         f"{t[i]:.6g} s: a record's times must increase",
+                         source=rec.source, field="time")
     ok = np.asarray(rec.valid, dtype=bool) & np.isfinite(z) & np.isfinite(t)
     if np.sum(ok) < 16:
         raise InputError(f"only {int(np.sum(ok))} usable samples", source=rec.source)
-    order = np.argsort(t[ok], kind="stable")
-    tv, zv = t[ok][order], z[ok][order]
-    if np.any(np.diff(tv) <= 0):
-        raise InputError("repeated or unordered sample times", source=rec.source)
-    dt = float(np.median(np.diff(t[np.isfinite(t)])))
+    tv, zv = t[ok], z[ok]
+    dt = float(np.median(steps))
     steps = np.diff(tv)
     gap = steps > 1.5 * dt
     bridged = gap & (steps <= max_gap_s) if gap_policy == "interpolate" else np.zeros_like(gap)
@@ -73,8 +86,23 @@ def clean_window(rec: ElevationRecord, *, gap_policy: Literal["longest", "interp
     # Segments between unbridged gaps; take the longest (or the one holding start_s).
     bounds = np.concatenate([[0], breaks + 1, [tv.size]])
     segs = [(int(a), int(b)) for a, b in itertools.pairwise(bounds) if b - a > 1]
+    if not segs:
+        raise InputError(f"no two consecutive usable samples within {1.5 * dt:g} s (1.5 "
+                         f"sample steps) or a bridged gap (--max-gap {max_gap_s:g} s): no "
+                         "gap-free window", source=rec.source)
     if start_s is not None:
-        segs = [s for s in segs if tv[s[0]] <= start_s <= tv[s[1] - 1]] or segs
+        span = _span(rec, float(tv[0]), float(tv[-1]))
+        if not tv[0] <= start_s <= tv[-1]:
+            raise InputError(f"the record spans {span}: nothing at the asked time",
+                             source=rec.source, field="--time")
+        inside = [s for s in segs if tv[s[0]] <= start_s <= tv[s[1] - 1]]
+        if not inside:
+            raise InputError("the asked time falls in a gap of the record (gap-free runs: "
+                             + ", ".join(_span(rec, float(tv[a]), float(tv[b - 1]))
+                                         for a, b in segs[:4])
+                             + (", ..." if len(segs) > 4 else "") + ")",
+                             source=rec.source, field="--time")
+        segs = inside
     a, b = max(segs, key=lambda s: tv[s[1] - 1] - tv[s[0]])
     ts, zs = tv[a:b], zv[a:b]
     inner = np.diff(ts)
@@ -106,6 +134,14 @@ def clean_window(rec: ElevationRecord, *, gap_policy: Literal["longest", "interp
     notes.append(f"window {start}, {grid[-1] - grid[0]:.0f} s, {grid.size} samples at "
                  f"{1 / dt:.4g} Hz")
     return CleanWindow(grid, eta, notes)
+
+
+def _span(rec: ElevationRecord, t0: float, t1: float) -> str:
+    """'<UTC> to <UTC>' of two record times (or 't = a to b s' without an epoch)."""
+    if rec.epoch is None:
+        return f"t = {t0:g} to {t1:g} s"
+    return " to ".join((rec.epoch + timedelta(seconds=x)).strftime("%Y-%m-%d %H:%M:%S UTC")
+                       for x in (t0, t1))
 
 
 @dataclass
@@ -162,8 +198,9 @@ def decompose(rec: ElevationRecord, n_components: int | None = DEFAULT_COMPONENT
     elif detrend != "none":
         raise ValueError("detrend must be 'linear', 'mean' or 'none'")
     variance = float(np.mean((eta - eta.mean()) ** 2))
-    if variance <= 0:
-        raise InputError("the record is flat (zero variance)", source=rec.source)
+    if not variance > FLAT_VARIANCE_M2:
+        raise InputError(f"the record is flat (elevation std {math.sqrt(max(variance, 0)):.2g} m"
+                         "): no waves to decompose", source=rec.source)
     X = np.fft.rfft(eta)
     f = np.fft.rfftfreq(m, win.dt_s)
     amp = 2.0 * np.abs(X) / m

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+#: The longest reason an error line quotes [characters].
+MAX_REASON = 300
+
 
 class InputError(ValueError):
     """Bad user input (file, parameter, argument).
@@ -20,8 +23,12 @@ class InputError(ValueError):
         line: int | None = None,
         field: str | None = None,
     ) -> None:
-        # One line whatever the underlying library wrote (YAML errors span lines).
-        self.reason = " ".join(str(reason).split())
+        # One line whatever the underlying library wrote (YAML errors span lines), of a
+        # readable length whatever the file held (a line of 1.2 MB was quoted whole once).
+        text = " ".join(str(reason).split())
+        self.reason = text if len(text) <= MAX_REASON else text[:MAX_REASON - 12] + " ... (cut)"
+        if field is not None and len(field) > 80:
+            field = field[:68] + " ... (cut)"
         self.source = str(source) if source is not None else None
         self.line = line
         self.field = field

@@ -26,6 +26,8 @@ import yaml
 
 from .atomic import write_text_atomic
 from .errors import InputError
+from .inputs import MAX_CONFIG_BYTES, read_text
+from .limits import check_depth, check_period
 from .waves import SeaState
 
 _PI_EXPR = re.compile(
@@ -66,15 +68,38 @@ def _number(value: Any, *, source: str, line: int, field: str) -> float:
     return out
 
 
-def _compose(path: Path) -> yaml.Node | None:
+def plain_yaml_events(text: str, source: str | Path) -> None:
+    """Refuse what a data file of ours never needs and a hostile one uses: aliases (an
+    alias bomb of 10^7 leaves took minutes), anchors, merge keys and tags."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", source=path) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, expected a YAML file", source=path) from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not UTF-8 text ({exc.reason})", source=path) from None
+        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+            line = event.start_mark.line + 1 if event.start_mark else None
+            if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+                raise InputError("YAML anchors and aliases (&name, *name) are not taken here",
+                                 source=source, line=line)
+            tag = getattr(event, "tag", None)
+            if tag not in (None, "!") and not (isinstance(event, yaml.ScalarEvent)
+                                               and tag in PLAIN_TAGS):
+                raise InputError(f"YAML tag {tag!r} is not taken here", source=source,
+                                 line=line)
+            if isinstance(event, yaml.ScalarEvent) and event.value == "<<" and event.plain:
+                raise InputError("YAML merge keys (<<) are not taken here", source=source,
+                                 line=line)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        raise InputError(f"invalid YAML: {exc.problem or exc.context}", source=source,
+                         line=mark.line + 1 if mark is not None else None) from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"invalid YAML: {exc}", source=source) from None
+
+
+#: Explicit scalar tags a sea file may use (``!!float 50``); anything else is refused.
+PLAIN_TAGS = {f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null")}
+
+
+def _compose(path: Path) -> yaml.Node | None:
+    text = read_text(path, limit_bytes=MAX_CONFIG_BYTES, what="YAML file")
+    plain_yaml_events(text, path)
     try:
         return yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as exc:
@@ -94,14 +119,18 @@ def _mapping(node: yaml.Node, source: str, what: str) -> dict[str, tuple[Any, in
     loader = yaml.SafeLoader("")
     out: dict[str, tuple[Any, int]] = {}
     for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
         vline = value_node.start_mark.line + 1
+        try:
+            key = loader.construct_object(key_node, deep=True)
+            value = value_node if isinstance(value_node, yaml.SequenceNode | yaml.MappingNode) \
+                else loader.construct_object(value_node, deep=True)
+        except (yaml.YAMLError, ValueError, TypeError) as exc:  # e.g. !!float fifty
+            raise InputError(f"cannot read this value ({' '.join(str(exc).split())})",
+                             source=source, line=vline) from None
         if not isinstance(key, str):
             raise InputError(f"keys must be strings, got {key!r}", source=source, line=vline)
         if key in out:
             raise InputError("duplicate key", source=source, line=vline, field=key)
-        value = value_node if isinstance(value_node, yaml.SequenceNode | yaml.MappingNode) \
-            else loader.construct_object(value_node, deep=True)
         out[key] = (value, vline)
     return out
 
@@ -124,10 +153,8 @@ def load_sea_yaml(path: str | os.PathLike[str]) -> SeaState:
             raise InputError("missing required key", source=src, line=root.start_mark.line + 1,
                              field=required)
     depth_value, depth_line = top["depth_m"]
-    depth = _number(depth_value, source=src, line=depth_line, field="depth_m")
-    if depth <= 0:
-        raise InputError(f"water depth must be > 0 m, got {depth}", source=src, line=depth_line,
-                         field="depth_m")
+    depth = check_depth(_number(depth_value, source=src, line=depth_line, field="depth_m"),
+                        source=src, line=depth_line)
     ref_time = 0.0
     if "reference_time_s" in top:
         value, line = top["reference_time_s"]
@@ -150,11 +177,9 @@ def load_sea_yaml(path: str | os.PathLike[str]) -> SeaState:
             if required not in comp:
                 raise InputError(f"component {i} lacks this key", source=src,
                                  line=item.start_mark.line + 1, field=required)
-        period = _number(comp["period_s"][0], source=src, line=comp["period_s"][1],
-                         field="period_s")
-        if period <= 0:
-            raise InputError(f"period must be > 0 s, got {period}", source=src,
-                             line=comp["period_s"][1], field="period_s")
+        period = check_period(_number(comp["period_s"][0], source=src,
+                                      line=comp["period_s"][1], field="period_s"),
+                              source=src, line=comp["period_s"][1], field="period_s")
         height = _number(comp["height_m"][0], source=src, line=comp["height_m"][1],
                          field="height_m")
         if height < 0:
@@ -174,7 +199,9 @@ def load_sea_yaml(path: str | os.PathLike[str]) -> SeaState:
                 cols[key].append(angle)
             else:
                 cols[key].append(0.0)
-    name = top.get("name", (p.stem, 0))[0]
+    name, name_line = top.get("name", (p.stem, 0))
+    if not isinstance(name, str | int | float) or isinstance(name, bool):
+        raise InputError("must be text", source=src, line=name_line, field="name")
     return SeaState(
         period_s=np.array(cols["period_s"]), height_m=np.array(cols["height_m"]),
         phase_rad=np.array(cols["phase_rad"]), direction_rad=np.array(cols["direction_rad"]),

@@ -10,6 +10,7 @@ or ``pm:hs=4.5,tp=10,depth=50`` (Pierson-Moskowitz).
 
 from __future__ import annotations
 
+import functools
 import gzip
 import math
 from dataclasses import dataclass, field, replace
@@ -23,6 +24,7 @@ from .buoy import (
     ElevationRecord,
     attach_directions,
     check_elevations,
+    kept_bands,
     parse_time,
     pick_record,
     read_cdip_csv,
@@ -36,11 +38,14 @@ from .buoy import (
 )
 from .decompose import DEFAULT_COMPONENTS, DEFAULT_WINDOW_S, Decomposition, decompose
 from .errors import InputError
-from .limits import check_depth, check_hs, check_period
+from .inputs import regular_file
+from .limits import MAX_ELEVATION_M, PERIOD_RANGE_S, check_depth, check_hs, check_period
 from .seastate_io import load_sea_yaml
 from .spectra import jonswap, pierson_moskowitz, random_phase_sea, short_crested
 from .waves import SeaState
 
+#: How far a parametric sea's Hs may fall from the asked one (discretisation) [-].
+HS_RESOLUTION = 0.1
 FORMATS = ("auto", "yaml", "cdip-nc", "cdip-csv", "spotter", "csv", "ndbc-spec", "ndbc-stdmet",
            "parametric")
 
@@ -85,22 +90,23 @@ class SeaReport:
 
 
 def _first_line(path: Path) -> str:
-    """The first non-empty line (through gzip), '' for an empty file."""
+    """The first non-empty line (through gzip, a BOM dropped), '' for an empty file; at
+    most the first 64 kB are looked at. ``path`` is a checked regular file."""
     try:
         with path.open("rb") as fh:
             magic = fh.read(2)
         opener = gzip.open if magic == b"\x1f\x8b" else open
-        with opener(path, "rt", encoding="utf-8", errors="replace") as fh:  # type: ignore[operator]
-            for line in fh:
-                if line.strip():
-                    return line
-        return ""
+        with opener(path, "rb") as fh:  # type: ignore[operator]
+            head = fh.read(1 << 16)
     except (OSError, EOFError):
         raise InputError("cannot read the file", source=path) from None
+    text = head.decode("utf-8", errors="replace").lstrip("\ufeff")
+    return next((line for line in text.splitlines() if line.strip()), "")
 
 
 def detect_format(path: Path) -> str:
     """The format from the name, else from the first line (content beats a bad name)."""
+    regular_file(path)
     name = path.name.lower().removesuffix(".gz")
     head = _first_line(path)
     if not head.strip() and path.stat().st_size == 0:
@@ -138,9 +144,7 @@ ELEVATION_READERS = {"cdip-nc": read_cdip_netcdf, "cdip-csv": read_cdip_csv,
 def read_elevation(path: str | Path, fmt: str = "auto") -> ElevationRecord:
     """A buoy's heave record (CDIP NetCDF or CSV, Spotter ``*_FLT.csv``, plain CSV),
     checked (:func:`buoy.check_elevations`); a spectral or sea file is refused."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("no such file", source=p)
+    p = regular_file(path)
     fmt = detect_format(p) if fmt == "auto" else fmt
     if fmt not in ELEVATION_READERS:
         raise InputError(f"a {fmt} file is not a displacement record (give one of: CDIP "
@@ -195,8 +199,36 @@ def parse_parametric(spec: str) -> SeaState:
     else:
         s = pierson_moskowitz(f, hs, tp)
         name = f"Pierson-Moskowitz Hs {hs:g} m Tp {tp:g} s"
-    seed = int(values.get("seed", 0))
-    return random_phase_sea(f, s, depth_m=depth, seed=seed, name=f"{name} (seed {seed})")
+    seed = values.get("seed", 0.0)
+    if not (seed == int(seed) and 0 <= seed < 2**32):
+        raise InputError(f"seed {seed:g} is not a whole number in 0 to 2^32 - 1", field="sea")
+    lo, hi = PERIOD_RANGE_S
+    if not (f[0] * hi >= 1.0 and f[-1] * lo <= 1.0):
+        raise InputError(f"the frequencies {f[0]:g}-{f[-1]:g} Hz reach periods outside "
+                         f"{lo:g}-{hi:g} s (fmin >= {1 / hi:g} Hz, fmax <= {1 / lo:g} Hz)",
+                         field="sea")
+    sea = random_phase_sea(f, s, depth_m=depth, seed=int(seed),
+                           name=f"{name} (seed {int(seed)})")
+    # n components over [fmin, fmax] must resolve the asked spectrum: a grid too coarse
+    # for its peak (fmax = 100 Hz with n = 48) asked Hs 3 m and made 0.013 m.
+    got = sea.significant_height_m
+    if abs(got / hs - 1.0) > HS_RESOLUTION:
+        raise InputError(f"{n} components over {f[0]:.3g}-{f[-1]:.3g} Hz make Hs {got:.3g} m, "
+                         f"not the asked {hs:g} m: the grid does not resolve the spectrum "
+                         "(more components, or fmin/fmax nearer the peak)", field="sea")
+    return sea
+
+
+def _records(path: Path) -> list:
+    """The records of an NDBC spectral file, parsed once per file version (a campaign
+    picks thousands of records of one archive)."""
+    st = path.stat()
+    return _parsed(str(path.resolve()), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=8)
+def _parsed(path: str, _mtime_ns: int, _size: int) -> list:
+    return read_ndbc_spectrum(path)
 
 
 def load_sea(src: SeaSource) -> tuple[SeaState, SeaReport]:
@@ -208,11 +240,12 @@ def load_sea(src: SeaSource) -> tuple[SeaState, SeaReport]:
         sea = parse_parametric(src.spec)
         report = SeaReport("parametric", [sea.name])
         return sea, report
-    path = Path(src.spec).expanduser()
-    if not path.exists():
-        raise InputError("no such file", source=path)
+    path = regular_file(Path(src.spec).expanduser())
     if src.depth_m is not None:
         check_depth(src.depth_m, field="--depth")
+    if not (isinstance(src.seed, int) and 0 <= src.seed < 2**32):
+        raise InputError(f"seed {src.seed} is not a whole number in 0 to 2^32 - 1",
+                         field="--seed")
     try:
         sea, report = _load_file(src, path)
     except InputError as exc:
@@ -220,12 +253,41 @@ def load_sea(src: SeaSource) -> tuple[SeaState, SeaReport]:
             raise InputError(exc.reason, source=path, line=exc.line, field=exc.field) from None
         raise
     check_depth(sea.depth_m, source=path)
+    check_sea(sea, source=path)
+    return sea, report
+
+
+def check_sea(sea: SeaState, *, source: str | Path | None = None) -> None:
+    """A sea a real ocean could have, whatever it was made from: Hs (of the components)
+    at most 30 m and above 0, every period within 0.5-40 s, and a surface that stays
+    within any real sea's |eta| (30 m) over the first 10 minutes at the station
+    (components in phase add up: 20 000 of them in phase made a wall of water)."""
     with np.errstate(over="ignore"):
         hs = 4.0 * math.sqrt(float(np.sum(sea.height_m**2)) / 8.0)
-    check_hs(hs, source=path, field="Hs of the components")
+    check_hs(hs, source=source, field="Hs of the components")
     if not hs > 0:
-        raise InputError("the sea holds no waves (every height 0)", source=path)
-    return sea, report
+        raise InputError("the sea holds no waves (every height 0)", source=source)
+    lo, hi = PERIOD_RANGE_S
+    bad = np.nonzero(~((sea.period_s >= lo) & (sea.period_s <= hi)))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"component {i}: period {sea.period_s[i]:.4g} s is outside "
+                         f"{lo:g}-{hi:g} s", source=source, field="period_s")
+    t = np.arange(0.0, CREST_CHECK_S, CREST_CHECK_DT_S)
+    w = 2.0 * math.pi / sea.period_s
+    crest, when = 0.0, 0.0
+    for chunk in np.array_split(t, max(1, t.size * sea.n_components // 4_000_000)):
+        eta = np.abs(np.cos(np.outer(chunk, w) - sea.phase_rad) @ (sea.height_m / 2.0))
+        if eta.max() > crest:
+            crest, when = float(eta.max()), float(chunk[int(np.argmax(eta))])
+    if crest > MAX_ELEVATION_M:
+        raise InputError(f"the surface reaches |eta| = {crest:.3g} m at t = {when:g} s (its "
+                         f"{sea.n_components} components add up): beyond any real sea "
+                         f"(|eta| <= {MAX_ELEVATION_M:g} m)", source=source, field="components")
+
+
+#: The surface checked over the first ``CREST_CHECK_S`` at this step [s].
+CREST_CHECK_S, CREST_CHECK_DT_S = 600.0, 0.25
 
 
 def _load_file(src: SeaSource, path: Path) -> tuple[SeaState, SeaReport]:
@@ -238,8 +300,12 @@ def _load_file(src: SeaSource, path: Path) -> tuple[SeaState, SeaReport]:
     if fmt in ("ndbc-spec", "ndbc-stdmet") and src.depth_m is None:
         raise InputError("NDBC files do not give the water depth: give it (--depth)", source=path,
                          field="depth_m")
+    if src.directions > 1 and fmt != "ndbc-spec":
+        raise InputError(f"--directions spreads a directional NDBC spectrum's bands; a {fmt} "
+                         "record has one direction per component", source=path,
+                         field="directions")
     if fmt == "ndbc-spec":
-        record = pick_record(read_ndbc_spectrum(path), src.time)
+        record = replace(pick_record(_records(path), src.time))  # directions go on a copy
         swdir, swr1 = path.with_suffix(".swdir"), path.with_suffix(".swr1")
         if swdir.is_file() and swr1.is_file():
             attach_directions(record, swdir, swr1)
@@ -252,7 +318,7 @@ def _load_file(src: SeaSource, path: Path) -> tuple[SeaState, SeaReport]:
                 raise InputError(f"--directions needs the directional files {swdir.name} and "
                                  f"{swr1.name} beside the spectrum", source=path,
                                  field="directions")
-            bands = np.nan_to_num(record.s_m2_hz) > 0  # the bands spectral_sea keeps
+            bands = kept_bands(record)
             sea = short_crested(sea, np.radians(np.nan_to_num(record.spread_deg[bands])),
                                 n_directions=src.directions, seed=src.seed + 1)
             report.lines.append(f"short-crested: each band over {src.directions} directions "
