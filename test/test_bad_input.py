@@ -87,7 +87,8 @@ def test_failed_commands_leave_no_output_behind(tmp_path):
     csv = tmp_path / "run.csv"
     bad = tmp_path / "bad.yaml"
     bad.write_text("depth_m: 10\ncomponents:\n  - {period_s: 0, height_m: 1}\n")
-    one_line_error(cli("simulate", "--sea", str(bad), "--out", str(csv)), "wave period 0 s is outside 0.5-40 s")
+    one_line_error(cli("simulate", "--sea", str(bad), "--out", str(csv)),
+                   "wave period 0 s is outside 0.5-40 s")
     assert not out.exists() and not csv.exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp files
 

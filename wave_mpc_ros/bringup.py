@@ -85,6 +85,14 @@ def _tail(path: Path, lines: int = 5) -> str:
         return ""
 
 
+def _error_line(path: Path) -> str:
+    """The line a failed node said why in (its ``<node>: error: ...``), else its last: a
+    recorder refused at start-up still closes its bag after saying why."""
+    lines = _tail(path, 20).splitlines()
+    said = [line for line in lines if ": error: " in line]
+    return said[-1] if said else (lines[-1] if lines else "")
+
+
 def stop_children(children: list[Child], timeout_s: float = STOP_TIMEOUT_S) -> None:
     """SIGINT to each running child; one not gone within ``timeout_s`` is asked for its
     threads' stacks (into its log), then killed (``Child.killed``)."""
@@ -237,7 +245,7 @@ class Bringup:
             # the one that failed by itself, before any the stop had to kill
             name = min(failed, key=lambda n: by_name[n].killed)
             child = by_name[name]
-            line = _tail(child.log, 1)
+            line = _error_line(child.log)
             if child.killed:  # its log ends with its threads' stacks
                 line = (f"it did not stop within {STOP_TIMEOUT_S:g} s of SIGINT and was killed; "
                         f"where it was:\n{_tail(child.log, 16)}\n")

@@ -102,22 +102,54 @@ def _nominal(spec: str) -> tuple[float, float] | None:
     return float(values["hs"]), float(values["tp"])
 
 
+def _sea_of(spec: RunSpec):  # type: ignore[no-untyped-def]
+    """The sea of a run, checked as every run's is (one InputError line otherwise)."""
+    from .core.buoy import parse_time
+    from .core.constants import TARGET_XZ
+    from .core.limits import check_station
+    from .core.sources import SeaSource, load_sea
+
+    try:
+        sea, _ = load_sea(SeaSource(spec.sea, time=parse_time(spec.record_time)
+                                    if spec.record_time else None,
+                                    depth_m=spec.depth_m, seed=spec.seed))
+        check_station(sea.depth_m, TARGET_XZ[1], source=spec.sea, field="--depth")
+    except InputError as exc:
+        if not spec.record_time:
+            raise
+        raise InputError(f"record {spec.record_time}: {exc.reason}", source=exc.source,
+                         line=exc.line, field=exc.field) from None
+    return sea
+
+
+def check_specs(specs: Sequence[RunSpec],
+                progress: Callable[[float, float], None] | None = None) -> None:
+    """Every run's sea made and checked in the driver, before any run starts or the
+    store is touched: a bad record of an archive found in a worker, after the others
+    ran, left 19-95 rows in the store of a campaign that then failed."""
+    seas = sorted({(s.sea, s.record_time, s.depth_m, s.seed): s for s in specs}.values(),
+                  key=lambda s: (s.record_time, s.depth_m))
+    for i, spec in enumerate(seas, start=1):
+        _sea_of(spec)
+        if progress is not None:
+            progress(i, len(seas))
+
+
 def run_one(spec: RunSpec) -> dict[str, float]:
     """Run ``spec`` (``duration_s`` of the closed loop on the record's sea, truth-fed) and
     return its result fields. Deterministic: the same spec gives the same numbers.
     The plant is :class:`core.plants.CompiledLwtPlant` (the default physics, compiled)."""
-    from .core.buoy import parse_time
     from .core.metrics import compute_metrics
     from .core.plants import CompiledLwtPlant
     from .core.scenario import make_controller
     from .core.simulation import simulate
-    from .core.sources import SeaSource, load_sea
 
     start = time.perf_counter()
     started_unix = time.time()
-    sea, _ = load_sea(SeaSource(spec.sea, time=parse_time(spec.record_time)
-                                if spec.record_time else None,
-                                depth_m=spec.depth_m, seed=spec.seed))
+    try:
+        sea = _sea_of(spec)
+    except InputError as exc:  # an answer, not a worker's traceback (checked before, too)
+        return {"error": str(exc)}  # type: ignore[dict-item]
     result = simulate(make_controller(spec.controller), CompiledLwtPlant(sea),
                       duration_s=spec.duration_s)
     m = compute_metrics(result)
@@ -217,6 +249,8 @@ def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
     total_work, done_work = sum(work), [0.0]
 
     def finished(i: int, result: dict[str, float]) -> None:
+        if "error" in result:
+            raise InputError(str(result["error"]))
         stored[0] += store.put(todo[i], result)
         done_work[0] += work[i]
         if progress is not None:

@@ -567,7 +567,15 @@ def cmd_realism(args: argparse.Namespace) -> int:
 def cmd_campaign(args: argparse.Namespace) -> int:
     """One run per record of a buoy archive (or Hs x Tp grid cell) x controller x depth,
     on Dask, into a resumable store; then the summary and the planner's figures."""
-    from .campaign import RunSpec, Store, archive_records, code_version, execute, grid_sea
+    from .campaign import (
+        RunSpec,
+        Store,
+        archive_records,
+        check_specs,
+        code_version,
+        execute,
+        grid_sea,
+    )
     from .core.buoy import parse_time
 
     if args.redo:
@@ -592,15 +600,17 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     else:
         if not args.hs or not args.tp:
             raise InputError("a grid needs both --hs and --tp", field="--hs/--tp")
-        from .core.sources import parse_parametric
 
         cases = [(grid_sea(h, t, args.gamma, d, args.seed), "", d)
                  for d in args.depth for t in args.tp for h in args.hs]
-        for sea, _, _ in cases:
-            parse_parametric(sea)  # a bad cell is a clear error now, not a worker's traceback
         what = f"{len(args.hs)} Hs x {len(args.tp)} Tp grid"
     specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version)
              for sea, rt, d in cases for c in args.controllers]
+    check = ProgressBar("checking every record", enabled=not args.quiet)
+    try:
+        check_specs(specs, progress=check)  # before the store is touched or a run starts
+    finally:
+        check.close()
     store = Store(args.store)
     bar = ProgressBar("campaign (work to do)", enabled=not args.quiet)
 

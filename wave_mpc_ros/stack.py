@@ -31,7 +31,9 @@ import yaml
 
 from .core.atomic import write_text_atomic
 from .core.errors import InputError
+from .core.inputs import MAX_CONFIG_BYTES, read_text
 from .core.paths import config_path
+from .core.seastate_io import plain_yaml_events
 from .registry import CONTROLLER_NODES, NODES
 
 #: Scenario -> the controller node its params file configures.
@@ -119,14 +121,8 @@ def _node_key(key: str, namespace: str, source: Path) -> str:
 def read_params(params_file: Path, namespace: str = "") -> dict[str, Any]:
     """A ROS 2 params file as a dict (node -> {'ros__parameters': {...}}), keyed by the
     bare node name whatever the file's form (see :func:`_node_key`)."""
-    try:
-        raw = params_file.read_bytes()
-        text = raw.decode("utf-8")
-    except OSError as exc:
-        raise InputError(f"not a readable ROS 2 params file ({exc.strerror or exc})",
-                         source=params_file) from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"not UTF-8 text (byte {exc.start})", source=params_file) from None
+    text = read_text(params_file, limit_bytes=MAX_CONFIG_BYTES, what="params file")
+    plain_yaml_events(text, params_file)  # rcl reads no anchors, aliases or tags either
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader) or {}  # a SafeLoader
     except InputError as exc:
@@ -147,8 +143,19 @@ def read_params(params_file: Path, namespace: str = "") -> dict[str, Any]:
         name = _node_key(str(key), namespace, params_file)
         if name in out:
             raise InputError(f"two entries for {name}", source=params_file, field=str(key))
+        for param in NODE_LISTS:
+            given = (value.get("ros__parameters") or {}).get(param)
+            if given is not None and not (isinstance(given, list) and all(
+                    isinstance(v, str) for v in given)):
+                raise InputError(f"expected a list of node names, e.g. [recorder_node], got "
+                                 f"{given!r}", source=params_file, field=f"{key}: {param}")
         out[name] = value
     return out
+
+
+#: Parameters that name nodes: lists of strings (a bare ``5`` would fail in the node,
+#: blamed on the generated params file, not the user's).
+NODE_LISTS = ("wait_for_nodes", "command_publishers")
 
 
 def controller_of(params_file: Path, default: str, namespace: str = "") -> str:

@@ -82,7 +82,7 @@ def plain_yaml_events(text: str, source: str | Path) -> None:
                                                and tag in PLAIN_TAGS):
                 raise InputError(f"YAML tag {tag!r} is not taken here", source=source,
                                  line=line)
-            if isinstance(event, yaml.ScalarEvent) and event.value == "<<" and event.plain:
+            if isinstance(event, yaml.ScalarEvent) and event.value == "<<" and event.style is None:
                 raise InputError("YAML merge keys (<<) are not taken here", source=source,
                                  line=line)
     except yaml.MarkedYAMLError as exc:

@@ -190,7 +190,9 @@ def parse_parametric(spec: str) -> SeaState:
     if not 2 <= n <= 100_000:
         raise InputError("n must be 2-100000", field="sea")
     fp = 1.0 / tp
-    f = np.linspace(values.get("fmin", 0.5 * fp), values.get("fmax", 3.0 * fp), n)
+    lo, hi = PERIOD_RANGE_S  # the default band, kept within a real sea's periods
+    f = np.linspace(values.get("fmin", max(0.5 * fp, 1.0 / hi)),
+                    values.get("fmax", min(3.0 * fp, 1.0 / lo)), n)
     if not (np.all(np.isfinite(f)) and f[0] > 0 and f[-1] > f[0]):
         raise InputError("need 0 < fmin < fmax", field="sea")
     if kind == "jonswap":
@@ -202,7 +204,6 @@ def parse_parametric(spec: str) -> SeaState:
     seed = values.get("seed", 0.0)
     if not (seed == int(seed) and 0 <= seed < 2**32):
         raise InputError(f"seed {seed:g} is not a whole number in 0 to 2^32 - 1", field="sea")
-    lo, hi = PERIOD_RANGE_S
     if not (f[0] * hi >= 1.0 and f[-1] * lo <= 1.0):
         raise InputError(f"the frequencies {f[0]:g}-{f[-1]:g} Hz reach periods outside "
                          f"{lo:g}-{hi:g} s (fmin >= {1 / hi:g} Hz, fmax <= {1 / lo:g} Hz)",

@@ -247,6 +247,11 @@ class PlantNode(StackNode):
         sea = self.true_sea(msg)
         if sea is None:
             return
+        if not -sea.depth_m < self.state[1] <= 0.0:
+            self.get_logger().error(f"the vehicle starts at z = {self.state[1]:g} m, outside "
+                                    f"the water column of this sea ({sea.depth_m:g} m deep)")
+            self.finish(2)
+            return
         if self.physics == "paper":
             self.plant = PaperPlant(sea, kinematics="robot")
         else:
