@@ -45,7 +45,8 @@ from wave_mpc_ros.core.constants import (
     RK4_SUBSTEPS,
     TARGET_XZ,
 )
-from wave_mpc_ros.core.fast_mpc import OCP, FastMPC, pack_field, pack_vehicle
+from wave_mpc_ros.core.fast_mpc import OCP, FastMPC
+from wave_mpc_ros.core.kernels import pack_field, pack_vehicle
 from wave_mpc_ros.core.metrics import standard_rms
 from wave_mpc_ros.core.paper import table2_sea
 from wave_mpc_ros.core.plants import LwtPlant
@@ -120,7 +121,8 @@ def nojit_times(horizon_s: float, cases: list[tuple[float, list[float]]]) -> lis
     """Our cold solve times with NUMBA_DISABLE_JIT=1, in a subprocess."""
     code = (
         "import json, sys, time, numpy as np\n"
-        "from wave_mpc_ros.core.fast_mpc import OCP, pack_field, pack_vehicle\n"
+        "from wave_mpc_ros.core.fast_mpc import OCP\n"
+        "from wave_mpc_ros.core.kernels import pack_field, pack_vehicle\n"
         "from wave_mpc_ros.core.paper import table2_sea\n"
         "from wave_mpc_ros.core.vehicle import TABLE_I\n"
         "from wave_mpc_ros.core.waves import WaveField\n"

@@ -10,17 +10,19 @@ from scipy.optimize import least_squares, minimize
 from wave_mpc_ros.core.bound import clairvoyant_bound
 from wave_mpc_ros.core.controllers import PDController
 from wave_mpc_ros.core.fast_mpc import (
-    _CHAIN_ARG,
     OCP,
     FastMPC,
-    _kinematics_chained,
     box_qp,
     cost_of,
+    projected_gradient_norm,
+    qp_iteration_cap,
+)
+from wave_mpc_ros.core.kernels import (
+    _CHAIN_ARG,
+    _kinematics_chained,
     new_chain,
     pack_field,
     pack_vehicle,
-    projected_gradient_norm,
-    qp_iteration_cap,
 )
 from wave_mpc_ros.core.plants import LwtPlant
 from wave_mpc_ros.core.simulation import simulate

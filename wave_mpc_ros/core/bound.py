@@ -37,7 +37,8 @@ from .constants import (
     TARGET_XZ,
     ns_from_seconds,
 )
-from .fast_mpc import OCP, cost_of, pack_field, pack_vehicle
+from .fast_mpc import OCP, cost_of
+from .kernels import pack_field, pack_vehicle
 from .simulation import Progress, SimResult
 from .vehicle import TABLE_I, VehicleParams, axis_efforts_to_thrusters
 from .waves import SeaState, WaveField

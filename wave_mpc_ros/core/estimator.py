@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .constants import RHO_SEA, G
-from .fast_mpc import _anchor, _sum_kinematics, pack_field
+from .kernels import _anchor, _sum_kinematics, pack_field
 from .own_sensing import dynamic_head
 from .sensors import P_ATM_PA, Measurement, SensorSuite
 from .vehicle import TABLE_I, VehicleParams, thruster_forces

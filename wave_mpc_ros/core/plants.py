@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from .constants import RK4_SUBSTEPS, TARGET_XZ
 from .integrators import ode45_compiled, rk4, rk45
+from .kernels import new_chain, pack_field, pack_vehicle, rollout
 from .vehicle import (
     PAPER_CODE_VEHICLE,
     TABLE_I,
@@ -31,6 +32,7 @@ from .vehicle import (
     VehicleParams,
     dynamics,
     thruster_directions,
+    thrusters_to_axis_efforts,
 )
 from .waves import PaperWaveField, SeaState, WaveField
 
@@ -94,7 +96,7 @@ class CompiledLwtPlant(LwtPlant):
     """:class:`LwtPlant` (RK4, no convective term) stepped by the MPC's compiled kernels.
 
     The same model and integrator as :func:`vehicle.dynamics` under :func:`integrators.rk4`,
-    evaluated by :func:`fast_mpc.rollout` (numba): ~15x faster on a buoy sea, equal to
+    evaluated by :func:`kernels.rollout` (numba): ~15x faster on a buoy sea, equal to
     the numpy plant to rounding (a test bounds a whole run). For campaigns of many runs;
     the nodes keep the numpy plant.
     """
@@ -102,8 +104,6 @@ class CompiledLwtPlant(LwtPlant):
     def __init__(self, sea: SeaState, vehicle: VehicleParams = TABLE_I, *,
                  substeps: int = RK4_SUBSTEPS, froude_krylov: bool = False) -> None:
         super().__init__(sea, vehicle, substeps=substeps, froude_krylov=froude_krylov)
-        from .fast_mpc import pack_field, pack_vehicle
-
         self._W = pack_field(self.field)
         self._V = pack_vehicle(vehicle, froude_krylov)
         self._chain: tuple[FloatArray, FloatArray] | None = None
@@ -111,9 +111,6 @@ class CompiledLwtPlant(LwtPlant):
         self._no_offset = np.zeros((1, 4))
 
     def step(self, t: float, state: FloatArray, command: FloatArray, dt: float) -> FloatArray:
-        from .fast_mpc import new_chain, rollout
-        from .vehicle import thrusters_to_axis_efforts
-
         if self._chain is None or dt != self._chain_dt:
             self._chain, self._chain_dt = new_chain(self._W, dt / self.substeps), dt
         efforts = thrusters_to_axis_efforts(command, self.vehicle).reshape(1, 2)
