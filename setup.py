@@ -12,7 +12,7 @@ from setuptools import find_packages, setup
 
 # The executables' list, read without importing the package (its dependencies
 # need not be installed yet when this runs).
-REGISTRY = runpy.run_path("wave_mpc_ros/registry.py")
+REGISTRY = runpy.run_path("wave_mpc_ros/nodes/registry.py")
 
 PACKAGE = "wave_mpc_ros"
 
@@ -42,7 +42,7 @@ setup(
     description="Wave-aware station keeping MPC for a vLBV300 ROV, as ROS 2 nodes.",
     license="Apache-2.0",
     tests_require=["pytest"],
-    # wave_mpc_ros.entry sets one BLAS thread per process before numpy loads.
+    # wave_mpc_ros.app.entry sets one BLAS thread per process before numpy loads.
     entry_points={
         "console_scripts": REGISTRY["console_scripts"](),
     },

@@ -18,7 +18,7 @@ BENCH_DOMAINS = range(61, 101)
 def domain_id() -> int:
     """A domain of this benchmark process's own, held until it exits (another
     call claims another: for runs side by side)."""
-    from wave_mpc_ros.domains import claim_domain
+    from wave_mpc_ros.app.domains import claim_domain
 
     return claim_domain(BENCH_DOMAINS)
 

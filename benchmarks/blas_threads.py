@@ -31,11 +31,11 @@ CDIP = ROOT.parent / "shared" / "data" / "buoy" / "cdip_067_xyz" / \
 
 CHILD = r"""
 import json, sys, numpy as np
-from wave_mpc_ros.core.fast_mpc import FastMPC
-from wave_mpc_ros.core.paper import table2_sea
-from wave_mpc_ros.core.plants import LwtPlant
-from wave_mpc_ros.core.simulation import simulate
-from wave_mpc_ros.core.sources import SeaSource, load_sea
+from wave_mpc_ros.core.control.fast_mpc import FastMPC
+from wave_mpc_ros.core.runs.paper import table2_sea
+from wave_mpc_ros.core.vehicle.plants import LwtPlant
+from wave_mpc_ros.core.runs.simulation import simulate
+from wave_mpc_ros.core.sea.sources import SeaSource, load_sea
 source, duration, horizon = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
 sea = table2_sea() if source == "table2" else load_sea(SeaSource(source, components=128))[0]
 mpc = FastMPC(horizon_s=horizon)

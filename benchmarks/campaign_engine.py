@@ -29,7 +29,8 @@ import psutil
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from wave_mpc_ros.campaign import (
+from wave_mpc_ros.core.sea.buoy import parse_time
+from wave_mpc_ros.studies.campaign import (
     RunSpec,
     Store,
     archive_records,
@@ -38,8 +39,7 @@ from wave_mpc_ros.campaign import (
     run_one,
     warm_worker,
 )
-from wave_mpc_ros.core.buoy import parse_time
-from wave_mpc_ros.engine import run_jobs
+from wave_mpc_ros.studies.engine import run_jobs
 
 ARCHIVE = Path(__file__).resolve().parents[1] / "data" / "buoy" / "ndbc_46050" / "46050.data_spec"
 

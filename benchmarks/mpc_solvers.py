@@ -45,14 +45,14 @@ from wave_mpc_ros.core.constants import (
     RK4_SUBSTEPS,
     TARGET_XZ,
 )
-from wave_mpc_ros.core.fast_mpc import OCP, FastMPC
-from wave_mpc_ros.core.kernels import pack_field, pack_vehicle
-from wave_mpc_ros.core.metrics import standard_rms
-from wave_mpc_ros.core.paper import table2_sea
-from wave_mpc_ros.core.plants import LwtPlant
-from wave_mpc_ros.core.simulation import simulate
-from wave_mpc_ros.core.vehicle import TABLE_I
-from wave_mpc_ros.core.waves import WaveField
+from wave_mpc_ros.core.control.fast_mpc import OCP, FastMPC
+from wave_mpc_ros.core.runs.metrics import standard_rms
+from wave_mpc_ros.core.runs.paper import table2_sea
+from wave_mpc_ros.core.runs.simulation import simulate
+from wave_mpc_ros.core.sea.waves import WaveField
+from wave_mpc_ros.core.vehicle.kernels import pack_field, pack_vehicle
+from wave_mpc_ros.core.vehicle.plants import LwtPlant
+from wave_mpc_ros.core.vehicle.vehicle import TABLE_I
 
 TARGET = np.array(TARGET_XZ)
 R = FAST_MPC_INPUT_WEIGHT
@@ -121,11 +121,11 @@ def nojit_times(horizon_s: float, cases: list[tuple[float, list[float]]]) -> lis
     """Our cold solve times with NUMBA_DISABLE_JIT=1, in a subprocess."""
     code = (
         "import json, sys, time, numpy as np\n"
-        "from wave_mpc_ros.core.fast_mpc import OCP\n"
-        "from wave_mpc_ros.core.kernels import pack_field, pack_vehicle\n"
-        "from wave_mpc_ros.core.paper import table2_sea\n"
-        "from wave_mpc_ros.core.vehicle import TABLE_I\n"
-        "from wave_mpc_ros.core.waves import WaveField\n"
+        "from wave_mpc_ros.core.control.fast_mpc import OCP\n"
+        "from wave_mpc_ros.core.vehicle.kernels import pack_field, pack_vehicle\n"
+        "from wave_mpc_ros.core.runs.paper import table2_sea\n"
+        "from wave_mpc_ros.core.vehicle.vehicle import TABLE_I\n"
+        "from wave_mpc_ros.core.sea.waves import WaveField\n"
         "cases = json.loads(sys.argv[1]); n = int(sys.argv[2])\n"
         "ocp = OCP(pack_field(WaveField(table2_sea())), pack_vehicle(TABLE_I), dt_s=0.2,"
         " substeps=4, target=np.array([0.0, -15.0]), input_weight=1e-4)\n"
@@ -144,12 +144,12 @@ def nojit_times(horizon_s: float, cases: list[tuple[float, list[float]]]) -> lis
 
 SEA_CHILD = r"""
 import json, sys, numpy as np
-from wave_mpc_ros.core.fast_mpc import FastMPC
-from wave_mpc_ros.core.metrics import standard_rms
-from wave_mpc_ros.core.paper import table2_sea
-from wave_mpc_ros.core.plants import LwtPlant
-from wave_mpc_ros.core.simulation import simulate
-from wave_mpc_ros.core.sources import SeaSource, load_sea
+from wave_mpc_ros.core.control.fast_mpc import FastMPC
+from wave_mpc_ros.core.runs.metrics import standard_rms
+from wave_mpc_ros.core.runs.paper import table2_sea
+from wave_mpc_ros.core.vehicle.plants import LwtPlant
+from wave_mpc_ros.core.runs.simulation import simulate
+from wave_mpc_ros.core.sea.sources import SeaSource, load_sea
 path, n, horizon, duration = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
 sea = table2_sea() if n == 8 else load_sea(SeaSource(path, components=n))[0]
 out = {}
@@ -169,10 +169,10 @@ print(json.dumps(out))
 
 BOUND_CHILD = r"""
 import json, sys, time
-from wave_mpc_ros.core.bound import clairvoyant_bound
-from wave_mpc_ros.core.fast_mpc import warm_up
-from wave_mpc_ros.core.paper import table2_sea
-from wave_mpc_ros.core.sources import SeaSource, load_sea
+from wave_mpc_ros.core.control.bound import clairvoyant_bound
+from wave_mpc_ros.core.control.fast_mpc import warm_up
+from wave_mpc_ros.core.runs.paper import table2_sea
+from wave_mpc_ros.core.sea.sources import SeaSource, load_sea
 path, n, duration = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
 sea = table2_sea() if n == 8 else load_sea(SeaSource(path, components=n))[0]
 warm_up()

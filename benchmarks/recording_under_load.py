@@ -26,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _common import cpu_hogs, isolate
 
-from wave_mpc_ros.bringup import Bringup
-from wave_mpc_ros.stack import SCENARIOS, plan
+from wave_mpc_ros.app.bringup import Bringup
+from wave_mpc_ros.app.stack import SCENARIOS, plan
 
 STREAMS = ("/odom", "/clock", "/sim/wave_state", "/sim/applied_command", "/thrusters/cmd",
            "/controller/status")

@@ -34,9 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _common import domain_id
 
-from wave_mpc_ros.bags import decoded
-from wave_mpc_ros.bringup import Bringup
-from wave_mpc_ros.stack import plan
+from wave_mpc_ros.app.bringup import Bringup
+from wave_mpc_ros.app.stack import plan
+from wave_mpc_ros.bag.bags import decoded
 
 WARM_UP_SAMPLES = 6  # RSS samples (10 s apart) before memory counts as grown
 BACKGROUND_RUN_S = 1200.0  # sim time of each background run (about 45 s of wall time)

@@ -32,9 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _common import isolate
 
-from wave_mpc_ros.bags import decoded
-from wave_mpc_ros.bringup import Bringup
-from wave_mpc_ros.stack import SCENARIOS, plan
+from wave_mpc_ros.app.bringup import Bringup
+from wave_mpc_ros.app.stack import SCENARIOS, plan
+from wave_mpc_ros.bag.bags import decoded
 
 
 def fit_ms(bag: Path) -> tuple[float, float]:

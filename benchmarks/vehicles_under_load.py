@@ -36,8 +36,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from _common import cpu_hogs, isolate
 
-from wave_mpc_ros.bags import bag_completeness, bag_topics, completeness, decoded, run_from_bag
-from wave_mpc_ros.core.metrics import compute_metrics
+from wave_mpc_ros.bag.bags import bag_completeness, bag_topics, completeness, decoded, run_from_bag
+from wave_mpc_ros.core.runs.metrics import compute_metrics
 
 GLOBAL = ("/diagnostics", "/rosout", "/parameter_events")
 ROGUE = """
@@ -57,7 +57,7 @@ READER = """
 import sys, threading, time
 import rclpy
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from wave_mpc_ros.bags import bag_topics
+from wave_mpc_ros.bag.bags import bag_topics
 from wave_mpc_ros.nodes.recorder_node import message_class
 topics = bag_topics(sys.argv[1])
 rclpy.init()
@@ -81,7 +81,7 @@ print(sum(got.values()), flush=True)
 def bringup(tmp: Path, name: str, scenario: str, duration: float, *extra: str
             ) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "wave_mpc_ros.cli", "bringup", "--scenario", scenario,
+        [sys.executable, "-m", "wave_mpc_ros.app.cli", "bringup", "--scenario", scenario,
          "--duration", str(duration), "--bag-dir", str(tmp), "--bag-name", name, "--quiet",
          *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
@@ -155,7 +155,7 @@ def case_replay(bag: Path, runs: int) -> None:
                                   stdout=subprocess.PIPE, text=True)
         assert reader.stdout is not None and reader.stdout.readline().strip() == "ready"
         start = time.perf_counter()
-        play = subprocess.run([sys.executable, "-m", "wave_mpc_ros.cli", "replay", str(bag),
+        play = subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", "replay", str(bag),
                                "--quiet", "--wait-for-subscribers", "20"],
                               capture_output=True, text=True)
         got = int(reader.stdout.readline().strip() or 0)

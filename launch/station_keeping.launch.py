@@ -6,7 +6,7 @@
     ros2 launch wave_mpc_ros station_keeping.launch.py scenario:=pd namespace:=rov2
 
 The same run as ``wave-mpc bringup --scenario <scenario>``: both take it from
-one description (``wave_mpc_ros.stack.plan``): the scenario's params file from
+one description (``wave_mpc_ros.app.stack.plan``): the scenario's params file from
 share/wave_mpc_ros/config/ (or ``params_file``), the controller node that file
 configures, recorder_node first and waited for by the plant and the controller,
 ``mode``/``duration`` as the plant's entries, and the bag in
@@ -31,7 +31,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from launch import LaunchDescription
-from wave_mpc_ros.stack import SCENARIOS, plan
+from wave_mpc_ros.app.stack import SCENARIOS, plan
 
 
 def _nodes(context, *args, **kwargs):

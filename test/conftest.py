@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from wave_mpc_ros.entry import blas_environment
+from wave_mpc_ros.app.entry import blas_environment
 
 # One BLAS thread, as every entry point of the package runs (before numpy loads): on a
 # busy 2-core machine a second one only spins against the load (measured: a 42 s test
@@ -16,8 +16,8 @@ blas_environment()
 
 import numpy as np  # noqa: E402 - after the BLAS environment
 
-from wave_mpc_ros.core.paper import table2_sea  # noqa: E402
-from wave_mpc_ros.core.waves import SeaState  # noqa: E402
+from wave_mpc_ros.core.runs.paper import table2_sea  # noqa: E402
+from wave_mpc_ros.core.sea.waves import SeaState  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 FIXTURES = REPO / "test" / "fixtures"
@@ -60,8 +60,8 @@ def pytest_configure(config: pytest.Config) -> None:
     # One DDS domain per test session, discovery kept on this machine: concurrent
     # sessions (and anything else on the host) never see each other's topics. IDs
     # 1-60, inside ROS's safe 0-101 and apart from the benchmarks' 61-100, each
-    # held under a lock for the session (wave_mpc_ros.domains).
-    from wave_mpc_ros.domains import claim_domain
+    # held under a lock for the session (wave_mpc_ros.app.domains).
+    from wave_mpc_ros.app.domains import claim_domain
 
     if "ROS_DOMAIN_ID" not in os.environ:
         os.environ["ROS_DOMAIN_ID"] = str(claim_domain(range(1, 61)))
@@ -69,6 +69,14 @@ def pytest_configure(config: pytest.Config) -> None:
     # A node process that crashes (one buoy_node segfaulted on SIGINT once, with three
     # suites on the 2 cores) leaves the Python stack of every thread in its log.
     os.environ.setdefault("PYTHONFAULTHANDLER", "1")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    # A test that starts nodes or talks DDS is `ros` whatever its module says, so the
+    # quick tier (-m "not ros") never starts one.
+    for item in items:
+        if {"procs", "probe", "graph_probe"} & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.ros)
 
 
 class Procs:

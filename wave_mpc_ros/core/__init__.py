@@ -5,7 +5,7 @@ Nothing under ``wave_mpc_ros.core`` imports ROS; everything is numpy/scipy.
 
 from .constants import CONTROL_DT_S, DURATION_S, RHO_SEA, TARGET_XZ, G
 from .errors import InputError
-from .waves import Kinematics, PaperWaveField, SeaState, WaveField, solve_dispersion
+from .sea.waves import Kinematics, PaperWaveField, SeaState, WaveField, solve_dispersion
 
 __all__ = [
     "CONTROL_DT_S",

@@ -32,9 +32,9 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
 from ..core.errors import InputError
-from ..core.predictor import BuoySimulator, RecordReplay
-from ..core.sources import read_elevation
-from ..core.waves import WaveField
+from ..core.sea.sources import read_elevation
+from ..core.sea.waves import WaveField
+from ..core.sensing.predictor import BuoySimulator, RecordReplay
 from . import interfaces as itf
 from .params import (
     declare_bool,

@@ -11,7 +11,7 @@ sub-sampled.
 
 Faults get a defined command, a ``/diagnostics`` status and automatic recovery
 when good data returns; what each fault gets is decided by the ROS-free
-:class:`wave_mpc_ros.core.supervisor.Supervisor` (its table), which this node
+:class:`wave_mpc_ros.core.control.supervisor.Supervisor` (its table), which this node
 feeds with odometry, spectra and its clock. The node adds what only ROS has:
 it holds the first command until its outputs are matched (``wait_for_nodes``)
 and, for the MPC, up to ``spectrum_wait_s`` for a first spectrum.
@@ -42,7 +42,7 @@ from ..core.constants import (
     TARGET_XZ,
     whole_steps,
 )
-from ..core.controllers import (
+from ..core.control.controllers import (
     PAPER_PD_KD,
     PAPER_PD_KP,
     Controller,
@@ -52,10 +52,10 @@ from ..core.controllers import (
     PaperStepModel,
     PDController,
 )
-from ..core.fast_mpc import FastMPC, warm_up
-from ..core.supervisor import Decision, Limits, Supervisor
-from ..core.vehicle import TABLE_I
-from ..core.waves import SeaState
+from ..core.control.fast_mpc import FastMPC, warm_up
+from ..core.control.supervisor import Decision, Limits, Supervisor
+from ..core.sea.waves import SeaState
+from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
     ParameterError,

@@ -11,7 +11,7 @@ import rclpy
 from rcl_interfaces.msg import ParameterType
 from rclpy.exceptions import ParameterUninitializedException
 
-from ..registry import NODES
+from .registry import NODES
 
 CLASSES = {name: (module, cls) for name, (_, module, cls) in NODES.items()}
 TYPES = {ParameterType.PARAMETER_BOOL: "bool", ParameterType.PARAMETER_INTEGER: "int",

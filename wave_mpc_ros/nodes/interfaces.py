@@ -1,31 +1,10 @@
 """ROS side of the stack's interfaces: topic types, QoS, message <-> array conversion.
 
-Topic names live in :mod:`wave_mpc_ros.topics`, array layouts in
-:mod:`wave_mpc_ros.layouts` (both ROS-free, shared with the bag tools):
+Topic names live in :mod:`wave_mpc_ros.bag.topics`, array layouts in
+:mod:`wave_mpc_ros.bag.layouts` (both ROS-free, shared with the bag tools):
 
-=========================  ==================================  ===========================
-topic                      type                                QoS (publisher)
-=========================  ==================================  ===========================
-``wave/spectrum``          std_msgs/Float64MultiArray          reliable, transient-local, 100
-``wave/spectrum/truth``    std_msgs/Float64MultiArray          reliable, transient-local, 100
-``thrusters/cmd``          std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
-``odom``                   nav_msgs/Odometry                   reliable, volatile, keep all
-``/clock``                 rosgraph_msgs/Clock                 reliable, volatile, keep all
-``sim/wave_state``         std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
-``sim/applied_command``    std_msgs/Float64MultiArray (7)      reliable, volatile, keep all
-``controller/status``      std_msgs/Float64MultiArray (7)      reliable, volatile, keep all
-``mpc/predicted_path``     nav_msgs/Path                       reliable, volatile, keep all
-``/diagnostics``           diagnostic_msgs/DiagnosticArray     reliable, volatile, keep all
-``sim/markers``            visualization_msgs/MarkerArray      reliable, volatile, keep all
-``controller/markers``     visualization_msgs/MarkerArray      reliable, volatile, keep all
-``sensors/dvl``            geometry_msgs/TwistWithCovarianceStamped  reliable, keep all
-``sensors/pressure``       sensor_msgs/FluidPressure           reliable, volatile, keep all
-``sensors/imu``            sensor_msgs/Imu                     reliable, volatile, keep all
-``sensors/position``       geometry_msgs/PoseWithCovarianceStamped   reliable, keep all
-``sim/ground_truth``       nav_msgs/Odometry                   reliable, volatile, keep all
-``lockstep/step``          std_msgs/Float64MultiArray (6)      reliable, volatile, keep all
-``buoy/displacement``      geometry_msgs/PointStamped          reliable, volatile, keep all
-=========================  ==================================  ===========================
+Each topic's type and QoS are given once, by :func:`documented_topics` (the
+docs' topic reference is generated from it).
 
 Controllers and the plant subscribe with depth 10 (they want the latest), and
 with depth 1 to the spectra (:data:`QOS_LATEST`); the recorder subscribes to
@@ -64,11 +43,11 @@ from sensor_msgs.msg import FluidPressure, Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .. import layouts, topics
+from ..bag import layouts, topics
+from ..bag.layouts import MessageError
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
-from ..core.sensors import Measurement
-from ..core.waves import SeaState
-from ..layouts import MessageError
+from ..core.sea.waves import SeaState
+from ..core.sensing.sensors import Measurement
 
 TOPIC_SPECTRUM = topics.SPECTRUM
 TOPIC_SPECTRUM_TRUTH = topics.SPECTRUM_TRUTH

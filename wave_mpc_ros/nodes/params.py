@@ -21,7 +21,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..core.vehicle import TABLE_I, VehicleParams
+from ..core.vehicle.vehicle import TABLE_I, VehicleParams
 
 
 class ParameterError(ValueError):

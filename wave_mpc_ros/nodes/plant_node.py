@@ -64,8 +64,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from visualization_msgs.msg import MarkerArray
 
+from ..bag.topics import REJECTED_KEY, THRUSTERS_STATUS
 from ..core.atomic import write_text_atomic
-from ..core.closed_loop import arrivals, step_truth
 from ..core.constants import (
     CONTROL_DT_S,
     DURATION_S,
@@ -74,11 +74,10 @@ from ..core.constants import (
     ns_from_seconds,
     seconds_from_ns,
 )
-from ..core.plants import LwtPlant, PaperPlant, Plant
-from ..core.sensors import SUITES, Measurement, SensorSimulator, SensorSuite
-from ..core.vehicle import TABLE_I
-from ..registry import CONTROLLER_NODES
-from ..topics import REJECTED_KEY, THRUSTERS_STATUS
+from ..core.runs.closed_loop import arrivals, step_truth
+from ..core.sensing.sensors import SUITES, Measurement, SensorSimulator, SensorSuite
+from ..core.vehicle.plants import LwtPlant, PaperPlant, Plant
+from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
     ParameterError,
@@ -89,6 +88,7 @@ from .params import (
     declare_string,
     declare_strings,
 )
+from .registry import CONTROLLER_NODES
 from .runtime import Newcomers, PublisherNames, StackNode, main_for, node_fqn, publisher_gid
 
 START_WAIT_S = 30.0  # realtime: longest wait for the controller, then its first command [s, wall]

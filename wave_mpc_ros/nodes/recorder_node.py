@@ -37,8 +37,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import MessageInfo
 
-from .. import topics as stack_topics
-from ..bags import (
+from ..bag import topics as stack_topics
+from ..bag.bags import (
     DEFAULT_CHUNK_BYTES,
     BagWriter,
     TopicTally,

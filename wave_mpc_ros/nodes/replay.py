@@ -37,7 +37,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from ..bags import bag_topics, definition_difference, iter_messages
+from ..bag.bags import bag_topics, definition_difference, iter_messages
 from ..core.errors import InputError
 from .interfaces import QOS_RELIABLE
 from .recorder_node import message_class

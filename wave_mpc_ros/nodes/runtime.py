@@ -27,9 +27,9 @@ from rclpy.task import Future
 
 from ..core.errors import InputError
 from ..core.paths import config_path
-from ..core.waves import SeaState
-from ..registry import STACKS_SIGNAL
+from ..core.sea.waves import SeaState
 from .params import ParameterError
+from .registry import STACKS_SIGNAL
 
 #: What a ``/diagnostics`` status of the stack names as its hardware.
 HARDWARE_ID = "vLBV300"

@@ -44,8 +44,8 @@ from std_msgs.msg import Float64MultiArray
 
 from ..core.atomic import write_text_atomic
 from ..core.constants import TARGET_XZ
-from ..core.estimator import EstimatorConfig, StationEKF
-from ..core.sensors import KINDS, SUITES, Measurement, SensorSuite
+from ..core.sensing.estimator import EstimatorConfig, StationEKF
+from ..core.sensing.sensors import KINDS, SUITES, Measurement, SensorSuite
 from . import interfaces as itf
 from .params import (
     declare_choice,

@@ -22,7 +22,7 @@ last updates' hindcast). Until the record covers the window it publishes a calm
 sea at every update (the stack must start, and a spectrum that stops coming is
 stale to the controllers; the vehicle learns the sea on station) and says so on
 ``/diagnostics``; the forecast's reach is not computed there but measured
-(README, "Own sensing").
+(doc/studies/off-oracle.md, "Own sensing").
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ from std_msgs.msg import Float64MultiArray
 
 from ..core.constants import TARGET_XZ
 from ..core.errors import InputError
-from ..core.own_sensing import METHODS, OwnSensingForecaster, calm_sea
-from ..core.predictor import (
+from ..core.sensing.own_sensing import METHODS, OwnSensingForecaster, calm_sea
+from ..core.sensing.predictor import (
     FREQUENCIES,
     BuoyRecord,
     Prediction,

@@ -21,12 +21,12 @@ import numpy as np
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 
-from ..core.buoy import parse_time
-from ..core.decompose import DEFAULT_COMPONENTS
 from ..core.errors import InputError
-from ..core.noise import perturb
-from ..core.sources import FORMATS, SeaSource, load_sea
-from ..core.waves import SeaState
+from ..core.sea.buoy import parse_time
+from ..core.sea.decompose import DEFAULT_COMPONENTS
+from ..core.sea.sources import FORMATS, SeaSource, load_sea
+from ..core.sea.waves import SeaState
+from ..core.sensing.noise import perturb
 from . import interfaces as itf
 from .params import (
     accept,

@@ -1,0 +1,203 @@
+"""``wave-mpc`` command line: results, outputs, and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import REPO, need_shared
+
+from wave_mpc_ros.app.cli import main
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_simulate_prints_both_metrics_and_writes_outputs(tmp_path, capsys):
+    out = tmp_path / "run.csv"
+    rc = main(["simulate", "--controller", "drift", "pd", "--duration", "10", "--quiet",
+               "--plots", str(tmp_path / "plots"), "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "RMS 2-D" in text and "paper metric" in text and "not a true RMS" in text
+    assert (tmp_path / "run_drift.csv").exists() and (tmp_path / "run_pd.csv").exists()
+    data = np.genfromtxt(tmp_path / "run_pd.csv", delimiter=",", names=True)
+    assert data.shape == (51,) and data["z_m"][0] == -15.0
+    pngs = sorted(p.name for p in (tmp_path / "plots").glob("*.png"))
+    assert pngs == ["fig3_wave_profile.png", "fig4_errors.png", "fig5_rms.png",
+                    "fig6_thrust_pd.png"]
+
+
+def test_simulate_npz_output(tmp_path):
+    out = tmp_path / "pd.npz"
+    assert main(["simulate", "--controller", "pd", "--duration", "4", "--quiet",
+                 "--out", str(out)]) == 0
+    data = np.load(out)
+    assert data["state"].shape == (21, 4) and data["command"].shape == (20, 6)
+
+
+def _row(text: str, name: str) -> list[str]:
+    """The results-table row of controller ``name``, split into its columns."""
+    return next(line.split() for line in text.splitlines() if line.split()[:1] == [name])
+
+
+def test_paper_mode_reproduces_the_saved_pd_run(capsys):
+    assert main(["simulate", "--controller", "pd", "--paper-mode", "--quiet",
+                 "--duration", "240.8"]) == 0
+    text = capsys.readouterr().out
+    assert "paper-faithful" in text
+    # our computed paper metric (column 6), against the saved PDX.mat run's 3.0962
+    assert abs(float(_row(text, "pd")[5]) - 3.096) < 0.0015
+
+
+@pytest.mark.parametrize("command", ["simulate", "compare", "bound", "noise-study", "sea"])
+@pytest.mark.parametrize(("source", "components"), [
+    ("data/buoy/cdip_067/067.20201225_1200.20201225_1600.nc", 8),
+    ("jonswap:hs=2,tp=9,depth=50", 8),
+    ("config/waves/table2.yaml", 8),
+])
+def test_every_command_reads_every_sea(command, source, components):
+    from wave_mpc_ros.app.cli import _load_sea, _sea_source, build_parser
+
+    path = str(REPO / source) if not source.startswith("jonswap") else source
+    extra = ["--components", str(components)] if "jonswap" not in source else ["--seed", "3"]
+    flag = "--from" if command == "sea" else "--sea"
+    args = build_parser().parse_args([command, flag, path, *extra])
+    if command == "sea":
+        from wave_mpc_ros.core.sea.sources import load_sea
+
+        sea = load_sea(_sea_source(args, args.source))[0]
+    else:
+        sea = _load_sea(args)
+    if "jonswap" not in source:
+        assert sea.n_components == components
+    assert sea.depth_m > 0 and np.all(sea.height_m > 0)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["simulate", "--horizon", "0.7"], "--horizon: 0.7 s is not a whole multiple"),
+    (["simulate", "--duration", "10.1"], "--duration: 10.1 s is not a whole multiple"),
+    (["simulate", "--sea", "/no/such/sea.yaml"], "/no/such/sea.yaml: no such file"),
+    (["simulate", "--out", "run.txt"], "--out: output file must end in .npz or .csv"),
+    (["simulate", "--paper-mode", "--dt", "0.1"], "--dt: the paper mode runs"),
+    (["simulate", "--horizon", "-1"], "must be a finite number > 0"),
+    (["simulate", "--controller", "lqr"], "invalid choice"),
+    (["simulate", "--kp", "1", "nan"], "must be finite"),
+])
+def test_user_mistakes_give_one_line_and_exit_2(args, message):
+    proc = run_cli(*args)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert message in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1].startswith(("wave-mpc: error:", "usage:",
+                                                            "wave-mpc simulate: error:"))
+
+
+def test_malformed_sea_file_names_the_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("depth_m: 20\ncomponents:\n  - {period_s: -4, height_m: 1}\n")
+    proc = run_cli("simulate", "--sea", str(bad), "--quiet")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == (f"wave-mpc: error: {bad}:3: period_s: wave period -4 s is "
+                                   "outside 0.5-40 s")
+
+
+def test_reproduce_fast_path(capsys):
+    data = need_shared("wavesmpc-results")
+    assert main(["reproduce", "--data", str(data), "--skip-mpc", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "drift" in text and "pd" in text and "48.434" in text
+
+
+def test_reproduce_with_a_bad_data_folder(tmp_path):
+    proc = run_cli("reproduce", "--data", str(tmp_path), "--skip-mpc", "--quiet")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert f"drift.mat, PDX.mat not found in {tmp_path}" in proc.stderr
+    assert "https://github.com/dan-fern/WavesMPC" in proc.stderr  # where to get them
+
+
+def test_sea_command_describes_a_buoy_record(tmp_path, capsys):
+    from conftest import FIXTURES
+
+    out = tmp_path / "sea.yaml"
+    assert main(["sea", "--from", str(FIXTURES / "cdip_small.csv"), "--depth", "30",
+                 "--components", "4", "--window", "300", "--out", str(out),
+                 "--plots", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "T [s]" in text and "Hs: components" in text and "explained variance" in text
+    assert out.is_file() and sorted(p.suffix for p in tmp_path.glob("*.png")) == [".png"] * 2
+    from wave_mpc_ros.core.sea.seastate_io import load_sea_yaml
+
+    assert load_sea_yaml(out).n_components == 4
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["sea", "--from", "nope.data_spec", "--depth", "50"], "nope.data_spec: no such file"),
+    (["sea", "--from", "jonswap:hs=2,tp=8"], "jonswap needs depth="),
+    (["sea", "--from", "test/fixtures/ndbc_small.data_spec"], "water depth"),
+    (["sea", "--from", "test/fixtures/ndbc_small.data_spec", "--depth", "50", "--time",
+      "yesterday"], "--time: not a time"),
+    (["sea", "--from", "test/fixtures/cdip_small.csv", "--depth", "9", "--components", "0"],
+     "--components: must be >= 1"),
+    (["noise-study", "--runs", "0"], "--runs: must be >= 1"),
+])
+def test_sea_mistakes_give_one_line(args, message):
+    proc = run_cli(*args)
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.slow
+def test_noise_study_smoke(tmp_path, capsys):
+    out = tmp_path / "runs.json"
+    assert main(["noise-study", "--runs", "2", "--controller", "mpc", "--workers", "2",
+                 "--quiet", "--json", str(out), "--plots", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    import json
+
+    runs = json.loads(out.read_text())["runs"]
+    noisy = [r for r in runs if r["label"] == "mpc+noise"]
+    assert [r["seed"] for r in noisy] == [1000, 1001]
+    # the table's mean and std are those of the runs it wrote (sample std, n - 1)
+    metric = np.array([r["paper_metric_m"] for r in noisy])
+    row = next(line for line in text.splitlines() if line.startswith("Mean MPC"))
+    cells = row[len("Mean MPC with Gaussian noise"):].split()
+    assert cells[0] == f"{metric.mean():.4g}" and cells[2] == f"{metric.std(ddof=1):.2g}"
+    assert cells[3:6] == ["1.737", "±", "0.059"]  # the paper's beside ours
+    assert (tmp_path / "table4_noise_study.png").is_file()
+
+
+@pytest.mark.slow
+def test_noise_study_on_another_sea_shows_no_paper_numbers(capsys):
+    assert main(["noise-study", "--runs", "1", "--controller", "mpc", "--workers", "1",
+                 "--quiet", "--sea", "jonswap:hs=2,tp=9,depth=50"]) == 0
+    text = capsys.readouterr().out
+    assert "Mean MPC with Gaussian noise" in text
+    assert "1.737" not in text and "43.9" not in text
+
+
+def test_every_option_with_a_default_says_it_in_help():
+    import argparse
+
+    from wave_mpc_ros.app.cli import build_parser
+
+    missing = []
+    for action in build_parser()._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                for a in sub._actions:
+                    if a.option_strings and a.default not in (None, False, argparse.SUPPRESS) \
+                            and "%(default)" not in (a.help or ""):
+                        missing.append(f"{name} {a.option_strings[0]}")
+    assert not missing, missing
+
+
+def test_off_oracle_checks_its_arguments_before_any_run(capsys):
+    from wave_mpc_ros.app.cli import main
+
+    assert main(["off-oracle", "--duration", "0.3", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--duration" in err and "Traceback" not in err

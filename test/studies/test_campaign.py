@@ -1,0 +1,179 @@
+"""Campaigns on Dask: a killed campaign, or a killed worker, still completes every run
+exactly once, with the numbers of a campaign never killed; grids; bad input."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import psutil
+import pytest
+from conftest import REPO, wait_until
+
+pytest.importorskip("distributed")
+
+ARCHIVE = REPO / "data" / "buoy" / "ndbc_46050" / "46050.data_spec"
+# 12 runs of 1-3 s each (compiled plant), long enough to be killed in the middle
+ARGS = ["--sea", str(ARCHIVE), "--depth", "128", "--controllers", "mpc", "pd-tuned",
+        "--duration", "240", "--workers", "2", "--from", "2024-04-30T00:00",
+        "--to", "2024-04-30T03:00", "--quiet"]
+RESULTS = "key, controller, record_time, inputs, hs_m, tp_s, rms_m, paper_metric_m, " \
+    "max_error_m, thrust_usage, within_tolerance"
+
+
+def _campaign(store, **kw) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "wave_mpc_ros.app.cli", "campaign", *ARGS,
+                             "--store", str(store), "--plots", str(store.parent / "fig")],
+                            stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True, **kw)
+
+
+def _rows(store) -> list[tuple]:
+    if not store.exists():
+        return []
+    try:
+        with sqlite3.connect(store) as db:
+            return db.execute(f"SELECT {RESULTS} FROM runs ORDER BY key").fetchall()
+    except sqlite3.OperationalError:  # not created yet
+        return []
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The 12 rows of a campaign never killed, and its output."""
+    whole = tmp_path_factory.mktemp("whole") / "whole.sqlite"
+    proc = _campaign(whole)
+    out, _ = proc.communicate(timeout=600)
+    assert proc.returncode == 0, out
+    assert "12 runs computed, 0 already in the store" in out
+    rows = _rows(whole)
+    assert len(rows) == 12 and len({r[0] for r in rows}) == 12
+    return rows, out, whole.parent
+
+
+@pytest.mark.slow
+def test_the_summary_the_dashboard_and_the_planner_figures(reference):
+    _, out, folder = reference
+    assert "of 6 records" in out and "held within 0.25 m for the whole run" in out
+    if importlib.util.find_spec("bokeh") is not None:  # the optional dashboard extra
+        assert re.search(r"dashboard: http://[\d.]+:\d+/status", out), out
+    else:
+        assert "dashboard: none (bokeh not installed)" in out
+    for name in ("scatter", "envelope", "timeline"):
+        assert (folder / "fig" / f"{name}_depth128.png").stat().st_size > 10_000
+
+
+def test_a_report_of_the_store_without_runs(reference, tmp_path):
+    _, _, folder = reference
+    r = subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", "campaign", "--store",
+                        str(folder / "whole.sqlite"), "--report", "--plots", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("12 runs, code ") and "of 6 records" in r.stdout
+    assert "days with every record held" in r.stdout
+    assert (tmp_path / "timeline_depth128.png").is_file()
+
+
+def test_any_run_is_redone_alone_from_its_row(reference):
+    rows, _, folder = reference
+    key = next(r[0] for r in rows if r[1] == "mpc")
+    r = subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", "campaign", "--store",
+                        str(folder / "whole.sqlite"), "--redo", key],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.rstrip().endswith("identical"), r.stdout + r.stderr
+
+
+@pytest.mark.slow
+def test_a_killed_campaign_resumes_and_runs_everything_exactly_once(tmp_path, reference):
+    reference = reference[0]
+
+    store = tmp_path / "killed.sqlite"
+    proc = _campaign(store)
+    try:
+        assert wait_until(lambda: len(_rows(store)) >= 3, 300), proc.poll()
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its worker processes, no goodbye
+        proc.wait()
+    time.sleep(0.5)
+    partial = len(_rows(store))
+    assert 3 <= partial < 12, partial  # killed mid-way
+    proc = _campaign(store)
+    out, _ = proc.communicate(timeout=600)
+    assert proc.returncode == 0, out
+    assert f"{12 - partial} runs computed, {partial} already in the store" in out
+    resumed = _rows(store)
+    with sqlite3.connect(store) as db:
+        assert db.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM runs").fetchone() == (12, 12)
+    assert resumed == reference  # every input and number as in the run never killed
+    again = _campaign(store)
+    out, _ = again.communicate(timeout=300)
+    assert "0 runs computed, 12 already in the store" in out and _rows(store) == reference
+
+
+def _workers(proc: subprocess.Popen) -> list[psutil.Process]:
+    """The embedded cluster's worker processes (spawned children of the campaign)."""
+    kids = psutil.Process(proc.pid).children(recursive=True)
+    return [p for p in kids if "spawn_main" in " ".join(p.cmdline())]
+
+
+@pytest.mark.slow
+def test_a_killed_worker_loses_no_run_and_repeats_none(tmp_path, reference):
+    store = tmp_path / "worker.sqlite"
+    proc = _campaign(store)
+    try:
+        assert wait_until(lambda: len(_rows(store)) >= 3 and len(_workers(proc)) == 2, 300)
+        victim = _workers(proc)[0]
+        victim.kill()  # mid-run: every worker is always busy with a 1-3 s run
+        victim.wait(10)
+        out, _ = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 0, out
+    assert "12 runs computed, 0 already in the store" in out
+    with sqlite3.connect(store) as db:
+        assert db.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM runs").fetchone() == (12, 12)
+    assert _rows(store) == reference[0]
+
+
+def test_a_grid_campaign_and_bad_requests(tmp_path):
+    from wave_mpc_ros.app.cli import main
+
+    store, plots = tmp_path / "g.sqlite", tmp_path / "fig"
+    assert main(["campaign", "--hs", "1", "6", "--tp", "8", "--depth", "60", "--controllers",
+                 "pd-tuned", "--duration", "20", "--workers", "1", "--store", str(store),
+                 "--plots", str(plots), "--quiet"]) == 0
+    with sqlite3.connect(store) as db:
+        rows = db.execute("SELECT hs_m, tp_s, max_error_m FROM runs ORDER BY hs_m").fetchall()
+    assert [(h, t) for h, t, _ in rows] == [(1.0, 8.0), (6.0, 8.0)]  # the cells asked for
+    assert rows[1][2] > rows[0][2]  # a higher sea, a larger error
+    assert (plots / "scatter_depth60.png").is_file() and (plots / "envelope_depth60.png").is_file()
+    assert not (plots / "timeline_depth60.png").exists()  # a grid has no time line
+    for bad, what in ((["--depth", "60"], "either --sea ARCHIVE or a grid"),
+                      (["--hs", "1", "--depth", "60"], "needs both --hs and --tp"),
+                      (["--hs", "40", "--tp", "8", "--depth", "60"], "beyond any real sea")):
+        r = subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", "campaign", *bad,
+                            "--store", str(tmp_path / "bad.sqlite"), "--quiet"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode != 0 and what in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr
+
+
+def test_summary_counts_runs_and_days_held():
+    from wave_mpc_ros.studies.campaign import summary
+
+    rows = [{"controller": c, "record_time": t, "max_error_m": e}
+            for c, t, e in (("pd", "2024-05-01T00:20", 0.1), ("pd", "2024-05-01T00:50", 0.3),
+                            ("pd", "2024-05-02T00:20", 0.2), ("mpc", "2024-05-01T00:20", 0.01),
+                            ("mpc", "2024-05-01T00:50", 0.02), ("mpc", "2024-05-02T00:20", 0.25))]
+    text = summary(rows, 0.25, "at 15 m")
+    assert "mpc 100 % (2 of 2 days with every record held)" in text
+    assert "pd 66.67 % (1 of 2 days with every record held)" in text and "of 3 records" in text
+    grid = [{"controller": "pd", "record_time": "", "max_error_m": 0.1}]
+    assert summary(grid, 0.25, "x", "grid cells").endswith("pd 100 % of 1 grid cells")

@@ -1,0 +1,160 @@
+"""wave-mpc realism: the study's cases, the prediction's error measure, bad input."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wave_mpc_ros.core.sea.waves import WaveField
+from wave_mpc_ros.studies import realism
+
+
+def test_every_case_once_and_the_issues_levels():
+    cases = realism.cases()
+    assert len(cases) == len(set(cases)) == 3 * 7 * 2 * 2
+    assert realism.INFORMATION == ("oracle", "oracle*", "buoy 50 m", "buoy 100 m",
+                                   "buoy 200 m", "own sensing", "none")
+
+
+def _row(info: str, sensors: str, ctl: str, seed: int, rms: float) -> realism.RealismRow:
+    return realism.RealismRow("table2", info, sensors, ctl, rms, 10 * rms, 2 * rms, rms, 0.0,
+                              0.0, math.inf, 1.0, seed, 240.0)
+
+
+def test_the_table_gives_means_over_the_seeds_and_each_ratios_spread():
+    rows = [_row(info, "realistic", ctl, seed, rms)
+            for info, ctl, per_seed in (("oracle", "mpc", (0.02, 0.04)),
+                                        ("oracle", "pd-tuned", (0.05, 0.05)),
+                                        ("none", "mpc", (0.03, 0.05)),
+                                        ("none", "pd-tuned", (0.06, 0.05)))
+            for seed, rms in zip((1, 2), per_seed, strict=True)]
+    cells = realism.study_cells(rows)
+    mpc, pd = cells[("table2", "none", "realistic", "mpc")], cells[("table2", "none",
+                                                                     "realistic", "pd-tuned")]
+    assert mpc.rms_m == pytest.approx(0.04) and mpc.rms_by_seed == {1: 0.03, 2: 0.05}
+    assert realism.ratio_spread(mpc, pd) == pytest.approx((-0.5, 0.0))
+    text = realism.format_study(rows)
+    assert "seeds 1-2" in text and "per seed" in text
+    none = next(line for line in text.splitlines() if line.startswith("none"))
+    # mean 0.04 against the PD's 0.055: -27 %; seed 1 -50 %, seed 2 +0 %; oracle mean 0.03
+    assert "-27%" in none and "-50..+0%" in none and "+33 %" in none
+    one = realism.format_study([r for r in rows if r.seed == 1])
+    assert "per seed" not in one and "seeds" not in one
+
+
+def test_ideal_sensors_draw_nothing_so_their_seed_changes_nothing(table2):
+    ideal = [realism.run_case("table2", "oracle", "ideal", "pd-tuned", "/nonexistent", seed=s,
+                              duration_s=4.0).rms_m for s in (1, 2)]
+    real = [realism.run_case("table2", "oracle", "realistic", "pd-tuned", "/nonexistent",
+                             seed=s, duration_s=4.0).rms_m for s in (1, 2)]
+    assert ideal[0] == ideal[1] and real[0] != real[1]
+
+
+def test_bad_seeds_and_levels_are_refused(tmp_path, capsys):
+    from wave_mpc_ros.app.cli import main
+    from wave_mpc_ros.core.errors import InputError
+
+    assert main(["realism", "--seas", "table2", "--seeds", "0", "--json",
+                 str(tmp_path / "r.json"), "--quiet"]) == 2
+    assert "--seeds" in capsys.readouterr().err
+    with pytest.raises(InputError, match="distinct"):
+        realism.realism_study(Path("/nonexistent"), seas=["table2"], seeds=(1, 1))
+    with pytest.raises(InputError, match="information must be one of"):
+        realism.run_case("table2", "buoy 70 m", "ideal", "mpc", "/nonexistent")
+
+
+def test_prediction_error_is_zero_for_the_truth_and_one_for_calm(table2):
+    field = WaveField(table2)
+    calm = table2.with_(height_m=np.zeros(table2.n_components))
+    assert realism._prediction_error(field, [(10.0, table2)]) == (0.0, 0.0)
+    rms, rel = realism._prediction_error(field, [(10.0, calm), (37.0, calm)])
+    assert rms > 0.1 and rel == pytest.approx(1.0)
+    half = table2.with_(height_m=0.5 * table2.height_m)
+    assert realism._prediction_error(field, [(10.0, half)])[1] == pytest.approx(0.5)
+
+
+def test_mean_direction_of_a_short_crested_sea(table2):
+    sea = table2.with_(direction_rad=np.full(table2.n_components, 0.4))
+    assert realism.mean_direction(sea) == pytest.approx(0.4)
+
+
+def test_a_short_run_of_each_level_on_table2_and_its_table(table2):
+    rows = [realism.run_case("table2", info, "realistic", ctl, "/nonexistent", duration_s=2.0)
+            for info in ("oracle", "oracle*", "buoy 100 m", "own sensing", "none")
+            for ctl in ("mpc", "pd-tuned")]
+    by = {(r.information, r.controller): r for r in rows}
+    assert by[("oracle", "mpc")].prediction_relative == 0.0
+    assert by[("oracle*", "mpc")].prediction_relative == 0.0
+    # the same truth, the estimator told to expect unmodelled pressure: another run
+    assert by[("oracle*", "mpc")].rms_m != by[("oracle", "mpc")].rms_m
+    assert by[("none", "mpc")].prediction_relative == pytest.approx(1.0)
+    buoy = by[("buoy 100 m", "mpc")]
+    assert buoy.prediction_relative < 0.05 and 4.0 < buoy.horizon_s < 7.0  # 100 m / c_g
+    # own sensing's first updates are the AR forecast (nothing to judge the fits by yet)
+    assert 0.0 < by[("own sensing", "mpc")].prediction_relative < 0.9
+    assert all(math.isfinite(r.rms_m) and r.rms_m > 0 for r in rows)
+    text = realism.format_study(rows)
+    assert "Table II" in text and "buoy 100 m" in text and "own sensing" in text
+    assert "pred. err" in text
+
+
+def test_the_buoy_seas_need_the_shared_files(tmp_path, capsys):
+    from wave_mpc_ros.app.cli import main
+
+    assert main(["realism", "--seas", "broadband", "--data", str(tmp_path / "none"),
+                 "--json", str(tmp_path / "r.json"), "--quiet"]) == 2
+    assert "buoy files" in capsys.readouterr().err
+
+
+def test_own_sensing_skill_table_on_table2(table2):
+    skill = realism.own_sensing_skill(Path("/nonexistent"), ["table2"], updates=3)
+    rows = {r.name: r for r in skill["table2"]}
+    assert rows["none"].velocity_relative == pytest.approx(1.0)
+    assert rows["harmonic, 8 fitted peaks"].velocity_relative < 0.05
+    assert math.isnan(rows["AR(20) at 2 Hz, 300 s"].velocity_relative)  # head only
+    text = realism.format_skill(skill, 3)
+    assert "auto (by hindcast)" in text and "Table II" in text
+
+
+def test_the_horizon_must_be_whole_control_steps(tmp_path, capsys):
+    from wave_mpc_ros.app.cli import main
+
+    assert main(["realism", "--seas", "table2", "--horizon", "3.7", "--json",
+                 str(tmp_path / "r.json"), "--quiet"]) == 2
+    assert "--horizon" in capsys.readouterr().err
+
+
+def test_an_aperiodic_sea_keeps_the_spectrum_without_the_records_period(table2):
+    sea = realism.aperiodic(table2, parts=10, seed=1)
+    assert sea.n_components == 10 * table2.n_components
+    assert sea.significant_height_m == pytest.approx(table2.significant_height_m, rel=1e-12)
+    # split within half the neighbours' spacing: every part near its parent's frequency
+    f, f0 = 1.0 / sea.period_s, np.repeat(1.0 / table2.period_s, 10)
+    assert np.all(np.abs(f - f0) <= 0.5 * np.median(np.diff(np.sort(1.0 / table2.period_s))))
+    assert len(np.unique(np.round(f, 12))) == sea.n_components
+
+
+def test_buoy_skill_by_lead_and_its_table(capsys):
+    rows = realism.buoy_skill(Path("/nonexistent"), ["table2"], ("fitted", "grid"),
+                              distances_m=(100.0,), updates=3)
+    by = {r.fit: r for r in rows}
+    assert by["fitted"].lead_s[0] == 0.0 and by["fitted"].lead_s[-1] == realism.HORIZON_S
+    assert max(by["fitted"].relative) < 0.05  # Table II's peaks resolved in 400 s
+    assert min(by["grid"].relative) > 2 * max(by["fitted"].relative)
+    text = realism.format_buoy_skill(rows, 3)
+    assert "table2" in text and "fitted" in text and " 6 s" in text
+
+
+def test_the_distance_figure_draws_the_seed_means(tmp_path):
+    from wave_mpc_ros.studies.plots import realism_distance
+
+    levels = ("oracle", "oracle*", "buoy 50 m", "buoy 100 m", "buoy 200 m", "own sensing",
+              "none")
+    rows = [_row(info, "realistic", ctl, seed, 0.01 * (i + 1) * seed)
+            for i, info in enumerate(levels) for ctl in ("mpc", "pd-tuned")
+            for seed in (1, 2)]
+    path = realism_distance(rows, tmp_path / "d.png")
+    assert path.is_file() and path.stat().st_size > 10_000

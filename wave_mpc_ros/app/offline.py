@@ -1,0 +1,71 @@
+"""Re-run a controller against a recorded run and report how its commands differ.
+
+For every recorded control tick the controller gets the recorded odometry
+(what the live controller read: the estimator's in a run with sensors) and
+the latest spectrum recorded on ``wave/spectrum`` up to that tick's odometry
+(by log time), and its command is compared with the recorded one. For a
+lockstep recording of the same controller on a noise-free spectrum the
+difference is zero: the check that a bag is a faithful record of the closed
+loop. (With observation noise, which draw the live controller used at a tick
+is not recorded, so differences are expected.) No ROS runtime is needed.
+"""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..bag import layouts, topics
+from ..bag.bags import bag_file, decoded, odometry_by_stamp, run_from_bag
+from ..core.control.controllers import Controller
+from ..core.errors import InputError
+
+
+@dataclass(frozen=True)
+class OfflineReport:
+    ticks: int
+    max_abs_diff: float
+    mean_abs_diff: float
+    recorded: np.ndarray
+    recomputed: np.ndarray
+
+
+def rerun(path: str, controller: Controller, namespace: str = "") -> OfflineReport:
+    """Recompute every recorded tick's command with ``controller``."""
+    run = run_from_bag(path, target_xz=tuple(controller.target), namespace=namespace)
+    ticks = int(np.sum(np.all(np.isfinite(run.command), axis=1)))
+    if ticks == 0:
+        raise InputError("the bag holds no thruster commands", source=bag_file(path))
+    spec_name = topics.qualified(topics.SPECTRUM, namespace)
+    odom_name = topics.qualified(topics.ODOM, namespace)
+    found = decoded(path, [spec_name, odom_name])
+    try:
+        seas = [(t, layouts.spectrum_from(m)) for t, m in found.get(spec_name, [])]
+    except layouts.MessageError as exc:
+        raise InputError(f"bad recorded spectrum: {exc}", source=bag_file(path)) from None
+    # First log time of each odometry stamp (a plant may repeat a sample).
+    first_log: dict[int, int] = {}
+    for t_log, m in found.get(odom_name, []):
+        first_log.setdefault(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, t_log)
+    log_times = [first_log[s] for s in sorted(first_log)]
+    seen = odometry_by_stamp(m for _, m in found.get(odom_name, []))
+    states = [seen[s] for s in sorted(seen)]
+    if len(states) < ticks:
+        raise InputError(f"the bag holds {len(states)} odometry samples for {ticks} commands",
+                         source=bag_file(path))
+    sea_times = [t for t, _ in seas]
+    controller.reset()
+    current = None
+    recomputed = np.empty((ticks, 6))
+    for k in range(ticks):
+        if seas:
+            i = max(0, bisect.bisect_right(sea_times, log_times[k]) - 1)
+            if seas[i][1] is not current:
+                current = seas[i][1]
+                controller.set_sea(current)
+        recomputed[k] = controller.compute(float(run.t_s[k]), states[k]).command
+    diff = np.abs(recomputed - run.command[:ticks])
+    return OfflineReport(ticks, float(diff.max()), float(diff.mean()), run.command[:ticks],
+                         recomputed)

@@ -1,0 +1,287 @@
+"""One description of a run of the node stack, for ``wave-mpc bringup`` and the launch file.
+
+A run is a scenario's params file (``config/<scenario>.yaml``, or the user's),
+the controller node that file configures, the nodes in start order (the four
+of every run; the state estimator when the plant's ``sensors`` are on; the
+buoy and the wave predictor when the file configures them), and
+the few entries every recorded run needs merged in: the recorder's bag folder
+(``<bag_dir>/<scenario>_<UTC time>`` unless named), the plant and the
+controller waiting for the recorder (so the bag holds the first tick), and the
+plant's ``mode``/``duration_s`` when asked for. Both front ends write the
+merged file to ``<bag>/logs/params.yaml`` and start every node with it, so a
+``ros2 launch`` and a bringup of the same scenario run the same nodes with the
+same parameters. ROS-free (no rclpy, no launch).
+
+A run may go in a namespace (``namespace``, e.g. ``/rov1``): every node is started
+there, the params file keys its entries ``/**/<node>`` (they apply in any
+namespace, as a ``PushRosNamespace`` or ``-r __ns:=`` would need), the stack's
+``/clock`` is remapped to ``<namespace>/clock`` (each vehicle's lockstep plant
+drives its own clock), and the bag is named ``<namespace>_<scenario>_<UTC time>``.
+Any number of such stacks share one DDS domain without touching each other.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ..core.atomic import write_text_atomic
+from ..core.errors import InputError
+from ..core.inputs import MAX_CONFIG_BYTES, read_text
+from ..core.paths import config_path
+from ..core.sea.seastate_io import plain_yaml_events
+from ..nodes.registry import CONTROLLER_NODES, NODES
+
+#: Scenario -> the controller node its params file configures.
+SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
+             "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node",
+             "mpc_sensors": "mpc_node", "pd_sensors": "pd_node", "realistic": "mpc_node",
+             "own_sensing": "mpc_node"}
+ESTIMATOR = "state_estimator_node"
+#: Started when the params file configures them (the sea from a buoy up-wave).
+WAVE_INFORMATION = ("buoy_node", "wave_predictor_node")
+CONTROLLERS = CONTROLLER_NODES
+MODES = ("lockstep", "realtime")
+DEFAULT_BAG_DIR = Path("bags")
+#: A params file's entry for every node ("all nodes, any namespace").
+ALL_NODES = "/**"
+#: The prefix of a node's entry that applies in any namespace.
+ANY_NAMESPACE = "/**/"
+#: The one topic of the stack outside its namespace that a vehicle must have its own of.
+CLOCK = "/clock"
+
+
+def normalize_namespace(namespace: str) -> str:
+    """``rov1``, ``/rov1/`` -> ``/rov1``; '' and ``/`` -> '' (the root). A name ROS
+    would refuse is one line naming the field."""
+    ns = namespace.strip().strip("/")
+    if not ns:
+        return ""
+    for part in ns.split("/"):
+        if not part or not (part[0].isalpha() or part[0] == "_") or not all(
+                c.isalnum() or c == "_" for c in part):
+            raise InputError(f"not a ROS namespace: {namespace!r} (letters, digits and _ "
+                             "between slashes, not starting with a digit)", field="namespace")
+    return "/" + ns
+
+
+def scenario_params(scenario: str) -> Path:
+    """The shipped params file of a scenario."""
+    if scenario not in SCENARIOS:
+        raise InputError(f"unknown scenario {scenario!r} (choose from {', '.join(SCENARIOS)})",
+                         field="--scenario")
+    return config_path(f"{scenario}.yaml")
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML with a repeated key refused (PyYAML keeps the last one, silently)."""
+
+
+def _unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
+    seen: dict[object, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node)
+        if key in seen:
+            raise InputError(f"duplicate key {key!r} (first on line {seen[key] + 1})",
+                             line=key_node.start_mark.line + 1, field=str(key))
+        seen[key] = key_node.start_mark.line
+    return loader.construct_mapping(node)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                                 _unique_mapping)
+
+
+def _node_key(key: str, namespace: str, source: Path) -> str:
+    """A params file's entry name as the bare node name it configures (``/**`` as is):
+    ``plant_node``, ``/plant_node``, ``/**/plant_node`` and ``<namespace>/plant_node``
+    are all ``plant_node``; a node the stack has not is refused with the nearest."""
+    if key == ALL_NODES:
+        return key
+    name = key
+    # A bare or root entry (``/plant_node``) applies only in the root namespace.
+    for prefix in (ANY_NAMESPACE, f"{namespace}/"):
+        if name.startswith(prefix):
+            name = name[len(prefix):]
+            break
+    if name not in NODES:
+        close = difflib.get_close_matches(name.rsplit("/", 1)[-1], list(NODES), n=1)
+        where = f" (in namespace {namespace or '/'})" if "/" in name else ""
+        raise InputError(f"no node {key!r} in the stack{where}"
+                         + (f"; did you mean {close[0]}?" if close else
+                            f"; its nodes are {', '.join(NODES)}"),
+                         source=source, field=key)
+    return name
+
+
+def read_params(params_file: Path, namespace: str = "") -> dict[str, Any]:
+    """A ROS 2 params file as a dict (node -> {'ros__parameters': {...}}), keyed by the
+    bare node name whatever the file's form (see :func:`_node_key`)."""
+    text = read_text(params_file, limit_bytes=MAX_CONFIG_BYTES, what="params file")
+    plain_yaml_events(text, params_file)  # rcl reads no anchors, aliases or tags either
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader) or {}  # a SafeLoader
+    except InputError as exc:
+        raise InputError(exc.reason, source=params_file, line=exc.line,
+                         field=exc.field) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        raise InputError(f"not a readable ROS 2 params file "
+                         f"({getattr(exc, 'problem', None) or type(exc).__name__})",
+                         source=params_file, line=mark.line + 1 if mark else None) from None
+    if not isinstance(data, dict) or not all(
+            isinstance(v, dict) and isinstance(v.get("ros__parameters", {}), dict)
+            for v in data.values()):
+        raise InputError("a ROS 2 params file maps node names to ros__parameters",
+                         source=params_file)
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        name = _node_key(str(key), namespace, params_file)
+        if name in out:
+            raise InputError(f"two entries for {name}", source=params_file, field=str(key))
+        for param in NODE_LISTS:
+            given = (value.get("ros__parameters") or {}).get(param)
+            if given is not None and not (isinstance(given, list) and all(
+                    isinstance(v, str) for v in given)):
+                raise InputError(f"expected a list of node names, e.g. [recorder_node], got "
+                                 f"{given!r}", source=params_file, field=f"{key}: {param}")
+        out[name] = value
+    return out
+
+
+#: Parameters that name nodes: lists of strings (a bare ``5`` would fail in the node,
+#: blamed on the generated params file, not the user's).
+NODE_LISTS = ("wait_for_nodes", "command_publishers")
+
+
+def controller_of(params_file: Path, default: str, namespace: str = "") -> str:
+    """The controller node a params file configures (the one of our three it names)."""
+    named = [n for n in CONTROLLERS if n in read_params(params_file, namespace)]
+    if len(named) > 1:
+        raise InputError(f"configures several controllers ({', '.join(named)}); pick one",
+                         source=params_file)
+    return named[0] if named else default
+
+
+def assignment(text: str) -> tuple[str, object]:
+    """'name:=value' -> (name, YAML-typed value), as ROS parses -p."""
+    name, sep, value = text.partition(":=")
+    if not sep or not name:
+        raise InputError(f"expected name:=value, got {text!r}", field="--set")
+    return name, yaml.safe_load(value) if value else ""
+
+
+@dataclass
+class StackPlan:
+    """What to start, in order, with which merged parameters, in which namespace."""
+
+    scenario: str
+    source: Path
+    controller: str
+    nodes: list[str]
+    params: dict[str, Any]
+    bag: Path | None
+    #: '' (the root) or ``/name``: every node of the run is started there.
+    namespace: str = ""
+    #: (from, to) remaps every node of the run gets (the vehicle's own clock).
+    remaps: list[tuple[str, str]] = field(default_factory=list)
+
+    def file_params(self) -> dict[str, Any]:
+        """The params as written: each node's entry under ``/**/<node>``, so that it
+        applies in the run's namespace (a bare ``plant_node:`` matches only
+        ``/plant_node``)."""
+        return {key if key == ALL_NODES else ANY_NAMESPACE + key: value
+                for key, value in self.params.items()}
+
+    def write_params(self, path: Path) -> Path:
+        write_text_atomic(path, f"# {self.source} with this run's entries"
+                          + (f" (namespace {self.namespace})" if self.namespace else "")
+                          + "\n" + yaml.safe_dump(self.file_params(), sort_keys=False))
+        return path
+
+    def ros_args(self, params_file: Path) -> list[str]:
+        """A node's command-line ROS arguments for this run (``ros2 run`` form)."""
+        args = ["--ros-args"]
+        if self.namespace:
+            args += ["-r", f"__ns:={self.namespace}"]
+        for src, dst in self.remaps:
+            args += ["-r", f"{src}:={dst}"]
+        return [*args, "--params-file", str(params_file)]
+
+
+def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = "",
+         duration_s: float | None = None, record: bool = True,
+         bag_dir: Path = DEFAULT_BAG_DIR, bag_name: str = "",
+         overrides: dict[str, list[str]] | None = None,
+         bag_stamp: str = "", namespace: str = "") -> StackPlan:
+    """The run of ``scenario`` (or of ``params_file``, its controller read from it).
+
+    ``overrides``: node -> ['name:=value', ...], merged into that node's entry (a
+    node-specific entry, so it beats the file's, unlike ``-p`` after
+    ``--params-file``). ``bag_stamp`` names the bag ``<scenario>_<stamp>`` when
+    ``bag_name`` is empty (default: now, UTC). ``namespace``: see the module's
+    docstring; the plant obeys only the run's controller (``command_publishers``)
+    and, a simulated run, is armed from its start (``armed_at_start``).
+    """
+    namespace = normalize_namespace(namespace)
+    source = Path(params_file) if params_file else scenario_params(scenario)
+    if not source.is_file():
+        raise InputError("no such params file", source=source, field="--params")
+    if mode and mode not in MODES:
+        raise InputError(f"mode must be one of {', '.join(MODES)}, got {mode!r}", field="mode")
+    if duration_s is not None and not duration_s >= 0:
+        raise InputError(f"duration must be >= 0 s, got {duration_s}", field="duration")
+    controller = controller_of(source, SCENARIOS.get(scenario, "mpc_node"), namespace)
+    data = read_params(source, namespace)
+
+    def entry(node: str) -> dict[str, Any]:
+        return data.setdefault(node, {}).setdefault("ros__parameters", {})
+
+    for node, items in (overrides or {}).items():
+        entry(node).update(dict(assignment(a) for a in items))
+    if mode:
+        entry("plant_node")["mode"] = mode
+    # With sensors on, the controllers read the estimator's odometry (same mode as the
+    # plant: a lockstep estimator answers each step's /clock).
+    sensors = str(entry("plant_node").get("sensors", "off")) != "off"
+    estimator = [ESTIMATOR] if sensors else []
+    if sensors:
+        entry(ESTIMATOR)["mode"] = entry("plant_node").get("mode", "lockstep")
+        entry(ESTIMATOR).setdefault("sensors", entry("plant_node")["sensors"])
+    elif ESTIMATOR in data:
+        raise InputError(f"configures {ESTIMATOR} but plant_node has sensors off "
+                         "(set plant_node's sensors: realistic or ideal)", source=source)
+    waves = [n for n in WAVE_INFORMATION if n in data]
+    if "wave_predictor_node" in waves and \
+            entry("wave_spectrum_node").get("observed", True) is not False:
+        raise InputError("wave_predictor_node publishes wave/spectrum: set "
+                         "wave_spectrum_node's observed: false", source=source)
+    nodes = (["recorder_node"] if record else []) + ["wave_spectrum_node", *waves,
+                                                     *estimator, controller, "plant_node"]
+    if duration_s is not None:
+        entry("plant_node")["duration_s"] = float(duration_s)
+    # The thrusters take commands from the run's controller only (in the plant's
+    # namespace); a simulated vehicle is armed by its run, as an operator would.
+    entry("plant_node").setdefault("command_publishers", [controller])
+    entry("plant_node").setdefault("armed_at_start", True)
+    bag = None
+    if record:
+        if not bag_name:
+            from datetime import UTC, datetime
+
+            vehicle = namespace.strip("/").replace("/", "_")
+            bag_name = (f"{vehicle + '_' if vehicle else ''}{scenario}_"
+                        f"{bag_stamp or datetime.now(UTC).strftime('%Y%m%d_%H%M%S')}")
+        bag = Path(bag_dir) / bag_name
+        entry("recorder_node").update({"output_dir": str(bag.parent), "bag_name": bag.name})
+        buoy = ["buoy_node"] if "buoy_node" in waves else []
+        for node in (*estimator, controller, "plant_node", *buoy):
+            waits = list(entry(node).get("wait_for_nodes") or [])
+            entry(node)["wait_for_nodes"] = waits + [n for n in ["recorder_node"]
+                                                     if n not in waits]
+    remaps = [(CLOCK, f"{namespace}{CLOCK}")] if namespace else []
+    return StackPlan(scenario, source, controller, nodes, data, bag, namespace, remaps)

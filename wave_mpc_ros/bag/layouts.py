@@ -1,0 +1,125 @@
+"""Array layouts of the stack's std_msgs/Float64MultiArray messages (ROS-free).
+
+The one definition of each layout, used by the nodes (to build messages) and by
+the bag tools (to read recorded ones, duck-typed: anything with
+``layout.dim[i].label/size``, ``layout.data_offset`` and ``data``).
+
+Spectrum: ``layout.data_offset = 2`` header values ``[depth_m, reference_time_s]``
+(reference time in the stack's clock, seconds), then an ``n x 4`` row-major
+matrix; ``dim[0]`` is ``component`` (size n, stride 4n) and ``dim[1]`` is
+``field`` (size 4, stride 4) labelled ``field:period_s,height_m,phase_rad,direction_rad``.
+
+Thruster command: six values u1..u6 in [-1, 1] (fraction of full thrust, see
+``core.vehicle``), one dim labelled ``thruster:u1,u2,u3,u4,u5,u6``: the layout a
+real vLBV300 driver takes.
+
+``sim/wave_state``: ``[stamp_s, eta_m, vx, vz, ax, az]``, the plant's truth at
+the vehicle (surface elevation above it, particle velocity and acceleration)
+at the stamp of the odometry it follows. (Bags before 0.3 hold the five values
+without the stamp.)
+
+``sim/applied_command``: ``[stamp_s, u1, ..., u6]``, the thruster command the
+plant applied over the step that starts at ``stamp_s`` (what it integrated,
+after clamping or a timeout's zero thrust), so a recorded run pairs samples
+and commands by stamp, never by order.
+
+``lockstep/step`` (a lockstep plant with sensors, after each step's
+measurements): ``[stamp_s, zero_thrust_timeout, n_dvl, n_pressure, n_imu,
+n_position]``: the step's time, 1 if the plant applied zero thrust because no
+command came, and how many messages it has published on each sensor topic so
+far. The estimator answers the step once it has received that many: the
+lockstep barrier (DDS acknowledgements come only with heartbeats, 3 s apart in
+Fast DDS). It says nothing of the vehicle's state.
+
+``controller/status``: ``[stamp_s, solve_time_s, cost, iterations, converged,
+effort_x, effort_z, error_x_m, error_z_m]`` per control tick (the error is
+target − position of the odometry the tick used; before 0.3 the first seven).
+
+``sim/markers`` and ``controller/markers`` (visualization_msgs/MarkerArray, frame
+``world``): the vehicle (a 0.7 × 0.4 × 0.4 m box) and the sea surface profile
+above it (±50 m) from the plant; the station (target) and, for the MPC, its
+predicted path from the controller. For Foxglove's 3D panel
+(``config/foxglove/station_keeping.json``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import InputError
+from ..core.sea.waves import SeaState
+from ..core.sensing.sensors import KINDS as SENSOR_KINDS
+
+SPECTRUM_FIELDS = ("period_s", "height_m", "phase_rad", "direction_rad")
+SPECTRUM_HEADER = ("depth_m", "reference_time_s")
+SPECTRUM_FIELD_LABEL = "field:" + ",".join(SPECTRUM_FIELDS)
+THRUSTER_LABEL = "thruster:u1,u2,u3,u4,u5,u6"
+WAVE_STATE_FIELDS = ("stamp_s", "eta_m", "vx_m_s", "vz_m_s", "ax_m_s2", "az_m_s2")
+WAVE_STATE_LABEL = "wave_state:" + ",".join(WAVE_STATE_FIELDS)
+APPLIED_FIELDS = ("stamp_s", "u1", "u2", "u3", "u4", "u5", "u6")
+APPLIED_LABEL = "applied_command:" + ",".join(APPLIED_FIELDS)
+STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
+                 "effort_z", "error_x_m", "error_z_m")
+STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
+#: then one message count per sensor kind, in core.sensors.KINDS' order
+STEP_FIELDS = ("stamp_s", "zero_thrust_timeout", *SENSOR_KINDS)
+STEP_LABEL = "lockstep_step:" + ",".join(STEP_FIELDS)
+
+Dim = tuple[str, int, int]  # (label, size, stride)
+
+
+class MessageError(ValueError):
+    """A message that does not follow the documented layout."""
+
+
+def spectrum_layout(sea: SeaState) -> tuple[list[Dim], int, list[float]]:
+    """(dims, data_offset, data) of a sea in the spectrum layout."""
+    n = sea.n_components
+    table = np.column_stack([sea.period_s, sea.height_m, sea.phase_rad, sea.direction_rad])
+    dims = [("component", n, 4 * n), (SPECTRUM_FIELD_LABEL, 4, 4)]
+    return dims, len(SPECTRUM_HEADER), [float(sea.depth_m), float(sea.reference_time_s),
+                                        *table.ravel().tolist()]
+
+
+def spectrum_from(msg: Any, name: str = "wave/spectrum") -> SeaState:
+    """Decode and validate a spectrum message (raises :class:`MessageError`)."""
+    dims = list(msg.layout.dim)
+    if len(dims) != 2 or dims[0].label != "component" or \
+            dims[1].label != SPECTRUM_FIELD_LABEL or dims[1].size != 4:
+        raise MessageError(f"spectrum layout must be component x {SPECTRUM_FIELD_LABEL}")
+    n, off = int(dims[0].size), int(msg.layout.data_offset)
+    data = np.asarray(msg.data, dtype=float)
+    if off != len(SPECTRUM_HEADER) or data.size != off + 4 * n or n == 0:
+        raise MessageError(f"spectrum data has {data.size} values, expected {off} + 4 x {n}")
+    table = data[off:].reshape(n, 4)
+    try:
+        return SeaState(period_s=table[:, 0], height_m=table[:, 1], phase_rad=table[:, 2],
+                        direction_rad=table[:, 3], depth_m=float(data[0]),
+                        reference_time_s=float(data[1]), name=name)
+    except InputError as exc:
+        raise MessageError(str(exc)) from None
+
+
+def command_from(msg: Any) -> tuple[np.ndarray, bool]:
+    """Six thruster commands, clamped to [-1, 1]; returns (command, was_clamped).
+
+    Raises :class:`MessageError` for the wrong length or non-finite values.
+    """
+    data = np.asarray(msg.data, dtype=float)
+    if data.shape != (6,):
+        raise MessageError(f"expected 6 thruster commands, got {data.size}")
+    if not np.all(np.isfinite(data)):
+        raise MessageError("thruster commands must be finite")
+    clamped = np.clip(data, -1.0, 1.0)
+    return clamped, bool(np.any(clamped != data))
+
+
+def status_values(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
+                  converged: bool, efforts: np.ndarray,
+                  error_m: np.ndarray | tuple[float, float] = (math.nan, math.nan)) -> list[float]:
+    return [stamp_s, solve_time_s, cost if math.isfinite(cost) else math.nan,
+            float(iterations), 1.0 if converged else 0.0, float(efforts[0]), float(efforts[1]),
+            float(error_m[0]), float(error_m[1])]

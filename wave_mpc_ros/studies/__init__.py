@@ -1,0 +1,3 @@
+"""Many-run studies (realism, off-oracle, campaigns, the paper's experiments), their engine
+and figures.
+"""

@@ -1,0 +1,299 @@
+"""Operability campaigns: one closed-loop run per buoy record (or Hs x Tp grid cell)
+x controller, on Dask (the execution layer of :mod:`engine`).
+
+Why Dask distributed (not Ray, not a home-made pool): it is pure Python (wheels
+for every platform, nothing to compile), its ``LocalCluster`` embeds a scheduler
+and worker processes with no set-up, the same ``Client`` takes the address of a
+cluster of many machines (``--scheduler tcp://host:8786``), and its futures API
+(``map`` / ``as_completed``) is all a campaign of independent runs needs; Ray's
+object store and actors would be unused weight.
+
+Why SQLite (not Parquet): a campaign writes one row per finished run, and a
+crash must lose at most the run in flight. SQLite commits each row atomically
+(WAL journal), and its primary key makes "every run exactly once" a property of
+the store: the key is a hash of the run's inputs, a result whose key is already
+stored is ignored, and a restarted campaign submits only the keys not yet there.
+Parquet files are written whole; appending row by row means a file per row.
+
+Each row carries its inputs (sea file, record time, controller, depth, seed,
+duration, tolerance, code version) as JSON, so any run can be redone alone
+(:func:`run_one`). Only the driver writes the store; workers compute.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sqlite3
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import InputError
+
+#: Columns of a result row besides the key and the inputs.
+RESULT_FIELDS = ("hs_m", "tp_s", "rms_m", "paper_metric_m", "max_error_m", "thrust_usage",
+                 "within_tolerance", "wall_s")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a campaign: a sea (``sea``, a file or spec; ``record_time`` ISO UTC
+    for an archive's record), a controller and the run's settings (SI units)."""
+
+    sea: str
+    record_time: str
+    controller: str
+    depth_m: float
+    seed: int
+    duration_s: float
+    tolerance_m: float
+    code_version: str
+
+    @property
+    def key(self) -> str:
+        return hashlib.sha1(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:20]
+
+
+def code_version() -> str:
+    """The package version and, in a git checkout, the commit."""
+    import subprocess
+
+    from .. import __version__
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, timeout=5, cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"{__version__}+{commit}" if commit else str(__version__)
+
+
+def archive_records(path: str | Path, start: datetime | None = None,
+                    end: datetime | None = None) -> list[datetime]:
+    """The record times of an NDBC spectral archive inside [start, end] (UTC)."""
+    from ..core.sea.buoy import read_ndbc_spectrum
+
+    times = sorted({r.time for r in read_ndbc_spectrum(path)})
+    chosen = [t for t in times if (start is None or t >= start) and (end is None or t <= end)]
+    if not chosen:
+        raise InputError("no record in the requested time range", source=Path(path),
+                         field="--from/--to")
+    return chosen
+
+
+def grid_sea(hs_m: float, tp_s: float, gamma: float, depth_m: float, seed: int) -> str:
+    """The parametric spec of one Hs x Tp grid cell (JONSWAP, 48 random-phase components)."""
+    return f"jonswap:hs={hs_m:g},tp={tp_s:g},gamma={gamma:g},depth={depth_m:g},n=48,seed={seed}"
+
+
+def _nominal(spec: str) -> tuple[float, float] | None:
+    """(Hs, Tp) a grid cell was asked for (its components' Hs differs by discretisation)."""
+    if not spec.startswith("jonswap:"):
+        return None
+    values = dict(item.split("=") for item in spec.partition(":")[2].split(","))
+    return float(values["hs"]), float(values["tp"])
+
+
+def _sea_of(spec: RunSpec):  # type: ignore[no-untyped-def]
+    """The sea of a run, checked as every run's is (one InputError line otherwise)."""
+    from ..core.constants import TARGET_XZ
+    from ..core.sea.buoy import parse_time
+    from ..core.sea.limits import check_station
+    from ..core.sea.sources import SeaSource, load_sea
+
+    try:
+        sea, _ = load_sea(SeaSource(spec.sea, time=parse_time(spec.record_time)
+                                    if spec.record_time else None,
+                                    depth_m=spec.depth_m, seed=spec.seed))
+        check_station(sea.depth_m, TARGET_XZ[1], source=spec.sea, field="--depth")
+    except InputError as exc:
+        if not spec.record_time:
+            raise
+        raise InputError(f"record {spec.record_time}: {exc.reason}", source=exc.source,
+                         line=exc.line, field=exc.field) from None
+    return sea
+
+
+def check_specs(specs: Sequence[RunSpec],
+                progress: Callable[[float, float], None] | None = None) -> None:
+    """Every run's sea made and checked in the driver, before any run starts or the
+    store is touched: a bad record of an archive found in a worker, after the others
+    ran, left 19-95 rows in the store of a campaign that then failed."""
+    seas = sorted({(s.sea, s.record_time, s.depth_m, s.seed): s for s in specs}.values(),
+                  key=lambda s: (s.record_time, s.depth_m))
+    for i, spec in enumerate(seas, start=1):
+        _sea_of(spec)
+        if progress is not None:
+            progress(i, len(seas))
+
+
+def run_one(spec: RunSpec) -> dict[str, float]:
+    """Run ``spec`` (``duration_s`` of the closed loop on the record's sea, truth-fed) and
+    return its result fields. Deterministic: the same spec gives the same numbers.
+    The plant is :class:`core.plants.CompiledLwtPlant` (the default physics, compiled)."""
+    from ..core.runs.metrics import compute_metrics
+    from ..core.runs.scenario import make_controller
+    from ..core.runs.simulation import simulate
+    from ..core.vehicle.plants import CompiledLwtPlant
+
+    start = time.perf_counter()
+    started_unix = time.time()
+    try:
+        sea = _sea_of(spec)
+    except InputError as exc:  # an answer, not a worker's traceback (checked before, too)
+        return {"error": str(exc)}  # type: ignore[dict-item]
+    result = simulate(make_controller(spec.controller), CompiledLwtPlant(sea),
+                      duration_s=spec.duration_s)
+    m = compute_metrics(result)
+    err = np.hypot(result.state[:, 0] - result.target_xz[0],
+                   result.state[:, 1] - result.target_xz[1])
+    hs, tp = _nominal(spec.sea) or (sea.significant_height_m, sea.peak_period_s)
+    return {"hs_m": hs, "tp_s": tp, "rms_m": m.rms_m,
+            "paper_metric_m": m.paper_metric_m, "max_error_m": m.max_error_m,
+            "thrust_usage": m.thrust_usage,
+            "within_tolerance": float(np.mean(err <= spec.tolerance_m)),
+            "wall_s": time.perf_counter() - start,
+            # when and where it ran (not stored): the engine's gaps between runs
+            "started_unix": started_unix, "ended_unix": time.time(), "pid": os.getpid()}
+
+
+#: Relative cost of a run per controller (the engine submits the longest first).
+COST = {"mpc-paper": 100.0, "mpc": 4.0, "pd-tuned": 1.0, "pd": 1.0, "drift": 0.5}
+
+
+def cost_of(spec: RunSpec) -> float:
+    """A run's expected cost relative to a PD run (:data:`COST`)."""
+    return COST.get(spec.controller, 1.0)
+
+
+def warm_worker() -> None:
+    """A worker's one-time set-up: the run's modules imported, the MPC's kernels loaded."""
+    from ..core.control import fast_mpc
+
+    fast_mpc.warm_up()
+
+
+class Store:
+    """The campaign's results, one SQLite row per run (see the module docstring)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.db = sqlite3.connect(self.path)
+        self.db.execute("PRAGMA journal_mode=WAL")
+        cols = ", ".join(f"{f} REAL" for f in RESULT_FIELDS)
+        self.db.execute(f"CREATE TABLE IF NOT EXISTS runs (key TEXT PRIMARY KEY, "
+                        f"controller TEXT, record_time TEXT, inputs TEXT, {cols}, "
+                        f"finished_utc TEXT)")
+        self.db.commit()
+
+    def keys(self) -> set[str]:
+        return {k for (k,) in self.db.execute("SELECT key FROM runs")}
+
+    def put(self, spec: RunSpec, result: dict[str, float]) -> bool:
+        """Store a run's result (committed at once); False if its key was there."""
+        cur = self.db.execute(
+            f"INSERT OR IGNORE INTO runs (key, controller, record_time, inputs, "
+            f"{', '.join(RESULT_FIELDS)}, finished_utc) VALUES "
+            f"({', '.join('?' * (5 + len(RESULT_FIELDS)))})",
+            (spec.key, spec.controller, spec.record_time, json.dumps(asdict(spec)),
+             *(float(result[f]) for f in RESULT_FIELDS),
+             datetime.now(UTC).isoformat(timespec="seconds")))
+        self.db.commit()
+        return cur.rowcount == 1
+
+    def rows(self) -> list[dict[str, Any]]:
+        cur = self.db.execute("SELECT * FROM runs ORDER BY record_time, controller")
+        names = [d[0] for d in cur.description]
+        return [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
+
+    def close(self) -> None:
+        self.db.close()
+
+
+@dataclass
+class CampaignReport:
+    submitted: int
+    already_done: int
+    stored: int
+    wall_s: float
+    dashboard: str
+
+
+def execute(specs: Sequence[RunSpec], store: Store, *, workers: int = 2,
+            scheduler: str | None = None,
+            progress: Callable[[float, float], None] | None = None,
+            on_start: Callable[[str], None] | None = None) -> CampaignReport:
+    """Run every spec whose key is not in ``store`` on the execution layer
+    (:func:`engine.run_jobs`); each result is committed to the store as it finishes.
+    ``progress(done, total)``: this call's work so far (runs weighted by :data:`COST`)."""
+    from .engine import run_jobs
+
+    done = store.keys()
+    todo = [s for s in specs if s.key not in done]
+    start = time.perf_counter()
+    stored = [0]
+    dashboard = [""]
+
+    # Progress in expected work, not in runs: the long runs go first, and a count
+    # of runs would promise an end far too late (what a resumed store had is not work).
+    work = [cost_of(s) for s in todo]
+    total_work, done_work = sum(work), [0.0]
+
+    def finished(i: int, result: dict[str, float]) -> None:
+        if "error" in result:
+            raise InputError(str(result["error"]))
+        stored[0] += store.put(todo[i], result)
+        done_work[0] += work[i]
+        if progress is not None:
+            progress(done_work[0], total_work)
+
+    def started(link: str) -> None:
+        dashboard[0] = link
+        if on_start is not None:
+            on_start(link)
+
+    if todo:
+        from ..core.control import fast_mpc
+
+        if not fast_mpc.kernels_cached():  # compiled once here, not once per worker
+            print(fast_mpc.COMPILE_NOTICE, file=sys.stderr, flush=True)
+            fast_mpc.warm_up()
+        run_jobs(run_one, [(s,) for s in todo], workers=workers, scheduler=scheduler,
+                 keys=[f"run-{s.key}" for s in todo], on_result=finished, on_start=started,
+                 warm=warm_worker, cost=work)
+    return CampaignReport(len(todo), len(specs) - len(todo), stored[0],
+                          time.perf_counter() - start, dashboard[0])
+
+
+def summary(rows: Iterable[dict[str, Any]], tolerance_m: float, depth_note: str,
+            unit: str = "records") -> str:
+    """'held within 0.25 m ...: pd-tuned 99.1 % (41 of 46 days), mpc 99.95 % ...' text:
+    the share of runs each controller held within the tolerance the whole run, and,
+    for an archive, the days on which it held every record."""
+    by: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        by.setdefault(r["controller"], []).append(r)
+    parts = []
+    for ctl, rs in sorted(by.items()):
+        held = [r["max_error_m"] <= tolerance_m for r in rs]
+        share = 100 * sum(held) / len(rs)
+        text = f"{ctl} {share:.4g} %"
+        days: dict[str, bool] = {}
+        for r, h in zip(rs, held, strict=True):
+            if r["record_time"]:
+                days[r["record_time"][:10]] = days.get(r["record_time"][:10], True) and h
+        if days:
+            text += f" ({sum(days.values())} of {len(days)} days with every record held)"
+        parts.append(text)
+    n = max((len(v) for v in by.values()), default=0)
+    return (f"held within {tolerance_m:g} m for the whole run, {depth_note}: "
+            + ", ".join(parts) + f" of {n} {unit}")

@@ -1,0 +1,513 @@
+"""The cost of not knowing the sea: our MPC and the tuned PD over information levels.
+
+Every run is 240 s of :func:`core.closed_loop.simulate_with_sensors` (sensors ->
+EKF -> controller; metrics of the true motion) on one of three truth seas, with
+the sea the controller and the estimator are told being
+
+* ``oracle``: the plant's own sea (the previous issue's chain: with the true sea
+  the estimator has no unmodelled pressure);
+* ``oracle*``: the plant's own sea, the estimator set as on the buoy levels
+  (the same estimator as the predicted chains, for the issue's "same estimator
+  for both" comparison);
+* ``buoy D m``: predicted from a simulated Spotter D m up-wave along the sea's
+  mean direction (:class:`core.predictor.BuoyForecaster`, refitted every second
+  on its last 400 s; the buoy recorded since before the run);
+* ``own sensing``: no buoy; the sea fitted from the vehicle's own pressure and
+  DVL records and continued (:class:`core.own_sensing.OwnSensingForecaster`,
+  refitted every second; the vehicle held station for a window before the run);
+* ``none``: a calm sea (the MPC plans without waves).
+
+Off the oracle the estimator takes the waves' dynamic pressure its sea does not
+explain as pressure noise, measured (:class:`core.estimator.UnmodelledPressure`:
+the vehicle's pressure and DVL records against what the told sea predicted, over
+the last :data:`UNMODELLED_WINDOW_S`, from records of the vehicle on station before
+the run on): told a forecast that is 30 % off, a filter trusting it reads the
+error as depth (broadband sea, buoy at 100 m: 0.37 m position error over 20 s
+with 0 Pa), and told a near-exact one, a filter distrusting it loses what the
+pressure says of its position (Table II, buoy 100 m, seeds 1-4: +11 % station RMS
+over the oracle chain with the sea's own std, 6840 Pa, fixed). Own sensing keeps
+the fixed std of the true sea (as a crew would set it from the sea state): its
+forecast switches between the harmonic and the AR model from one update to the
+next, faster than a 60 s measure follows (Table II, seed 2: 0.116 m measured
+against 0.095 m fixed).
+
+Each row also carries the prediction's own error: predicted against true particle
+velocity at the station over the MPC's horizon after each update (RMS, and as a
+fraction of the true velocity's RMS). Runs go to the execution layer
+(:mod:`engine`).
+
+Why several sensor seeds: with realistic sensors the position estimate in x rests
+on 1 Hz acoustic fixes of 0.3 m and the DVL's 1 cm/s between them, so its error
+wanders with a correlation time of order sqrt(R / q) = sqrt(0.09 m^2 s /
+1.25e-5 m^2/s), about 85 s: a 240 s run holds only a few independent stretches of
+it; and the pressure sensor's bias, drawn once per run (1 mbar std), is a depth
+offset no controller can see. So one run's RMS depends on its seed by tens of
+percent (short-crested sea, oracle chain, seeds 1-4: MPC 53, 35, 45 and 26 % below
+the PD; seed 1: x estimate error 2.9 cm RMS, depth offset 0.3 cm; seed 4: 5.5 cm
+and 1.7 cm). Every realistic case therefore runs once per seed and the table gives
+the means and each ratio's spread over the seeds; ideal sensors draw nothing, so
+they run once.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..core.constants import TARGET_XZ
+from ..core.errors import InputError
+from ..core.runs.closed_loop import simulate_with_sensors
+from ..core.runs.metrics import compute_metrics
+from ..core.runs.paper import table2_sea
+from ..core.runs.scenario import make_controller
+from ..core.sea.waves import SeaState, WaveField
+from ..core.sensing.estimator import EstimatorConfig, StationEKF
+from ..core.sensing.own_sensing import OWN_CONFIG, OwnSensingForecaster, station_samples
+from ..core.sensing.predictor import (
+    BuoyForecaster,
+    BuoySimulator,
+    PredictorConfig,
+    predict_from_buoy,
+)
+from ..core.sensing.sensors import SensorSuite
+from ..core.vehicle.plants import CompiledLwtPlant
+from .engine import run_jobs
+
+DISTANCES_M = (50.0, 100.0, 200.0)
+#: The window [s] over which the estimator measures the unmodelled pressure
+#: (:class:`core.estimator.UnmodelledPressure`) on every level but the oracle and own
+#: sensing; about six wave periods of 10 s.
+UNMODELLED_WINDOW_S = 60.0
+OWN = "own sensing"
+#: The true sea told, the estimator set as on the buoy levels (the unmodelled pressure
+#: measured): the same estimator as the predicted chains.
+ORACLE_SAME = "oracle*"
+INFORMATION = ("oracle", ORACLE_SAME, *(f"buoy {d:g} m" for d in DISTANCES_M), OWN, "none")
+SENSORS = ("ideal", "realistic")
+CONTROLLERS = ("mpc", "pd-tuned")
+#: The buoy predictor's window [s].
+BUOY_WINDOW_S = 400.0
+#: The MPC's horizon (its default), over which the prediction's error is measured.
+HORIZON_S = 6.0
+
+
+@dataclass(frozen=True)
+class TruthSea:
+    """A truth sea of the study and how the predictor fits it."""
+
+    name: str
+    describe: str
+    frequencies: str  # the buoy predictor's fit: "fitted" peaks or "regularized"
+    components: int
+    #: the buoy's horizontal displacement used too (``PredictorConfig.directional``)
+    directional: bool = False
+
+
+SEAS = {
+    "table2": TruthSea("table2", "Table II: 8 discrete long-crested components, 50 m",
+                       "fitted", 8),
+    "broadband": TruthSea("broadband", "CDIP 067 record, 2020-12-25 12:00 UTC: 128 DFT "
+                          "components, long-crested, 262 m (the file's depth)", "regularized",
+                          0),
+    "short-crested": TruthSea("short-crested", "NDBC 41010 directional spectrum, "
+                              "2020-06-08 03:50 UTC: 46 bands x 5 directions, 200 m",
+                              "regularized", 0, directional=True),
+}
+
+
+def aperiodic(sea: SeaState, parts: int = 10, seed: int = 3) -> SeaState:
+    """``sea`` with every component split into ``parts`` of equal energy at random
+    frequencies within half its neighbours' spacing, random phases: the same spectrum
+    without the period of a DFT record (which repeats every record length)."""
+    rng = np.random.default_rng(seed)
+    f = 1.0 / np.asarray(sea.period_s)
+    df = float(np.median(np.diff(np.sort(f)))) if f.size > 1 else 0.0
+    fp = np.repeat(f, parts) + rng.uniform(-0.5 * df, 0.5 * df, f.size * parts)
+    return SeaState.from_components(1.0 / fp, np.repeat(sea.height_m, parts) / math.sqrt(parts),
+                                    rng.uniform(-np.pi, np.pi, fp.size),
+                                    np.repeat(sea.direction_rad, parts), depth_m=sea.depth_m,
+                                    name=f"{sea.name} (aperiodic, x{parts})")
+
+
+def truth_sea(name: str, data_dir: Path) -> SeaState:
+    """The truth sea ``name`` of :data:`SEAS` (buoy files under ``data_dir``)."""
+    from ..core.sea.sources import SeaSource, load_sea
+
+    if name == "table2":
+        return table2_sea()
+    if name == "broadband":
+        sea, _ = load_sea(SeaSource(str(data_dir / "cdip_067_xyz" /
+                                        "067.20201225_1200.20201225_1600.nc")))
+        return sea.with_(direction_rad=np.zeros(sea.n_components))
+    sea, _ = load_sea(SeaSource(str(data_dir / "ndbc_41010_realtime2_directional" /
+                                    "41010.data_spec"), depth_m=200.0, directions=5))
+    return sea
+
+
+def study_buoy(field: WaveField, distance_m: float, beta_rad: float) -> BuoySimulator:
+    """The study's Spotter ``distance_m`` up-wave along ``beta_rad``: 2.5 Hz, 1 cm of
+    noise, seeded."""
+    return BuoySimulator(field, -distance_m * math.cos(beta_rad),
+                         -distance_m * math.sin(beta_rad), rate_hz=2.5, noise_std_m=0.01,
+                         seed=5)
+
+
+def buoy_config(window_s: float, beta_rad: float, frequencies: str, components: int,
+                directional: bool) -> PredictorConfig:
+    """The study's buoy predictor: periods 3-30 s over ``window_s``."""
+    return PredictorConfig(window_s=window_s, min_period_s=3.0, max_period_s=30.0,
+                           direction_rad=beta_rad, frequencies=frequencies,
+                           components=components, directional=directional)
+
+
+def mean_direction(sea: SeaState) -> float:
+    """Energy-weighted mean direction [rad] (where the waves travel to)."""
+    w = sea.height_m ** 2
+    return float(math.atan2(np.sum(w * np.sin(sea.direction_rad)),
+                            np.sum(w * np.cos(sea.direction_rad))))
+
+
+@dataclass
+class RealismRow:
+    sea: str
+    information: str
+    sensors: str
+    controller: str
+    rms_m: float
+    paper_metric_m: float
+    max_error_m: float
+    estimate_rms_position_m: float
+    prediction_rms_m_s: float  # predicted vs true particle velocity at the station
+    prediction_relative: float  # ... as a fraction of the true velocity's RMS
+    horizon_s: float  # the predictable zone ahead of each update (median)
+    wall_s: float
+    seed: int
+    duration_s: float
+    #: the pressure noise [Pa] the estimator took for the waves its sea leaves out
+    #: (median over the run's measures; the fixed value where it is not measured)
+    unmodelled_pressure_pa: float = math.nan
+
+
+def _prediction_error(true: WaveField, seas: Sequence[tuple[float, SeaState]]
+                      ) -> tuple[float, float]:
+    """RMS [m/s] of predicted - true (vx, vz) at the station over each update's horizon,
+    and its fraction of the true velocity's RMS over the same times."""
+    x, z = TARGET_XZ
+    err, ref = [], []
+    for t0, sea in seas:
+        field = WaveField(sea)
+        for t in t0 + np.arange(0.0, HORIZON_S + 1e-9, 0.2):
+            v_true = np.array(true.kinematics_at(x, z, t)[:2])
+            v_pred = np.array(field.kinematics_at(x, z, t)[:2])
+            err.append(np.sum((v_pred - v_true) ** 2))
+            ref.append(np.sum(v_true ** 2))
+    rms = math.sqrt(float(np.mean(err)))
+    return rms, rms / math.sqrt(float(np.mean(ref)))
+
+
+def run_case(sea_name: str, information: str, sensors: str, controller: str,
+             data_dir: str, seed: int = 1, duration_s: float = 240.0,
+             horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S,
+             fit: str | None = None, heave_only: bool = False) -> RealismRow:
+    """One run of the study (see the module docstring); ``horizon_s``: the MPC's
+    (default its own, :data:`HORIZON_S`); ``window_s``: the buoy predictor's;
+    ``fit``: the buoy predictor's frequencies (default the sea's, :data:`SEAS`);
+    ``heave_only``: the buoy's heave only, on every sea."""
+    if information not in INFORMATION:
+        raise InputError(f"information must be one of {', '.join(INFORMATION)}, "
+                         f"got {information!r}", field="information")
+    spec = SEAS[sea_name]
+    sea = truth_sea(sea_name, Path(data_dir))
+    true_field = WaveField(sea)
+    suite = SensorSuite.ideal() if sensors == "ideal" else SensorSuite()
+    unmodelled = 0.0 if information == "oracle" else true_field.dynamic_pressure_std(TARGET_XZ[1])
+    window = 0.0 if information in ("oracle", OWN) else UNMODELLED_WINDOW_S
+    ekf = StationEKF(suite, config=EstimatorConfig(unmodelled_pressure_std_pa=unmodelled,
+                                                   unmodelled_pressure_window_s=window))
+    forecast: Callable[[float], SeaState] | None = None
+    observe = None
+    told = sea
+    forecaster: BuoyForecaster | OwnSensingForecaster | None = None
+    if information == "none":
+        told = sea.with_(height_m=np.zeros(sea.n_components), name="calm")
+    elif information.startswith("buoy"):
+        d = float(information.split()[1])
+        beta = mean_direction(sea)
+        buoy = study_buoy(true_field, d, beta)
+        config = buoy_config(window_s, beta, fit or spec.frequencies,
+                             max(1, spec.components), spec.directional and not heave_only)
+        forecaster = BuoyForecaster(buoy, sea.depth_m, config, vehicle_xy=(TARGET_XZ[0], 0.0))
+        told = forecaster(0.0)
+        forecast = forecaster
+    elif information == OWN:
+        config = replace(OWN_CONFIG, direction_rad=mean_direction(sea))
+        forecaster = OwnSensingForecaster(sea.depth_m, (TARGET_XZ[0], 0.0), config)
+        forecaster.preroll(station_samples(true_field, suite, -config.window_s - 2.0, 0.0,
+                                           TARGET_XZ, seed=seed + 1000))
+        told = forecaster(0.0)
+        forecast, observe = forecaster, forecaster.observe
+    if window:  # the vehicle on station before the run, as the buoy and own sensing are
+        ekf.preroll_unmodelled(station_samples(true_field, suite, -window - 2.0, 0.0,
+                                               TARGET_XZ, seed=seed + 2000), told, TARGET_XZ)
+    start = time.perf_counter()
+    ctl = make_controller(controller, horizon_s=horizon_s) if controller == "mpc" \
+        else make_controller(controller)
+    run = simulate_with_sensors(ctl, CompiledLwtPlant(sea), ekf,
+                                sea=told, duration_s=duration_s, seed=seed,
+                                forecast=forecast, observe=observe)
+    m = compute_metrics(run.result)
+    err = run.estimate_error
+    if forecaster is not None:
+        preds = forecaster.predictions
+        pred_rms, pred_rel = _prediction_error(true_field, [(p.t0_s, p.sea) for p in preds])
+        # own sensing: no zone from group velocities (distance 0); its reach is measured
+        horizon = float(np.median([p.horizon_s for p in preds])) if information != OWN \
+            else 0.0
+    elif information == "none":
+        pred_rms, pred_rel = _prediction_error(true_field, [(t, told) for t in
+                                                            np.arange(0.0, duration_s, 1.0)])
+        horizon = 0.0
+    else:
+        pred_rms, pred_rel, horizon = 0.0, 0.0, math.inf
+    return RealismRow(sea_name, information, sensors, controller, m.rms_m, m.paper_metric_m,
+                      m.max_error_m,
+                      float(np.sqrt(np.mean(np.sum(err[:, :2] ** 2, axis=1)))),
+                      pred_rms, pred_rel, horizon, time.perf_counter() - start, seed,
+                      duration_s, unmodelled_during(ekf, duration_s))
+
+
+def unmodelled_during(ekf: StationEKF, duration_s: float) -> float:
+    """The median unmodelled pressure std [Pa] the filter took over [0, duration_s]."""
+    if ekf.unmodelled is None:
+        return ekf.config.unmodelled_pressure_std_pa
+    used = [std for t, std in ekf.unmodelled.history if 0.0 <= t <= duration_s]
+    return float(np.median(used)) if used else ekf.unmodelled_pressure_std_pa
+
+
+def cases(seas: Sequence[str] = tuple(SEAS)) -> list[tuple[str, str, str, str]]:
+    return [(s, i, n, c) for s in seas for i in INFORMATION for n in SENSORS
+            for c in CONTROLLERS]
+
+
+def realism_study(data_dir: Path, *, seas: Sequence[str] = tuple(SEAS),
+                  seeds: Sequence[int] = (1,), duration_s: float = 240.0, workers: int = 2,
+                  scheduler: str | None = None,
+                  on_done: Callable[[RealismRow, int, int], None] | None = None,
+                  horizon_s: float | None = None, window_s: float = BUOY_WINDOW_S,
+                  fit: str | None = None, heave_only: bool = False) -> list[RealismRow]:
+    """Every case of :func:`cases` on the execution layer, the realistic ones once per
+    sensor seed of ``seeds``, the ideal ones once (seed ``seeds[0]``: ideal sensors
+    draw nothing); rows in case order, seeds inner."""
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise InputError(f"seeds must be distinct and at least one, got {list(seeds)}",
+                         field="seeds")
+    jobs = [(*c, str(data_dir), seed, duration_s, horizon_s, window_s, fit, heave_only)
+            for c in cases(seas) for seed in (seeds if c[2] == "realistic" else seeds[:1])]
+    return run_jobs(run_case, jobs, workers=workers, scheduler=scheduler, on_done=on_done,
+                    cost=[4.0 if job[3] == "mpc" else 1.0 for job in jobs])  # MPC first
+
+
+@dataclass(frozen=True)
+class StudyCell:
+    """One case's runs over the sensor seeds: means, and the per-seed RMS [m]."""
+
+    sea: str
+    information: str
+    sensors: str
+    controller: str
+    rms_m: float
+    paper_metric_m: float
+    prediction_relative: float
+    horizon_s: float  # median over the seeds' medians
+    rms_by_seed: dict[int, float]
+    unmodelled_pressure_pa: float = math.nan  # mean over the seeds
+
+
+def study_cells(rows: Sequence[RealismRow]) -> dict[tuple[str, str, str, str], StudyCell]:
+    """The study's rows grouped by case (sea, information, sensors, controller)."""
+    groups: dict[tuple[str, str, str, str], list[RealismRow]] = {}
+    for r in rows:
+        groups.setdefault((r.sea, r.information, r.sensors, r.controller), []).append(r)
+    return {key: StudyCell(*key, float(np.mean([r.rms_m for r in g])),
+                           float(np.mean([r.paper_metric_m for r in g])),
+                           float(np.mean([r.prediction_relative for r in g])),
+                           float(np.median([r.horizon_s for r in g])),
+                           {r.seed: r.rms_m for r in g},
+                           float(np.mean([r.unmodelled_pressure_pa for r in g])))
+            for key, g in groups.items()}
+
+
+def ratio_spread(a: StudyCell, b: StudyCell) -> tuple[float, float]:
+    """Lowest and highest per-seed ``a.rms / b.rms - 1`` over the seeds both ran."""
+    ratios = [a.rms_by_seed[s] / b.rms_by_seed[s] - 1.0 for s in a.rms_by_seed
+              if s in b.rms_by_seed]
+    return min(ratios), max(ratios)
+
+
+def format_study(rows: Sequence[RealismRow]) -> str:
+    """The study's table: per case the means over the seeds; with several seeds the
+    MPC-vs-PD ratio's spread over them (lowest..highest, per seed)."""
+    by = study_cells(rows)
+    seeds = sorted({r.seed for r in rows if r.sensors == "realistic"})
+    many = len(seeds) > 1
+    head = (f"Station keeping off the oracle: what the wave information is worth "
+            f"({rows[0].duration_s:g} s runs, metrics of the true motion" if rows else "")
+    if many:
+        head += f"; realistic sensors: means over sensor seeds {seeds[0]}-{seeds[-1]}"
+    lines = [head + ")" if rows else ""]
+    for sea in dict.fromkeys(r.sea for r in rows):
+        lines += ["", f"{SEAS[sea].describe}",
+                  f"{'information':<14} {'sensors':<10} {'MPC RMS [m]':>11} {'vs oracle':>9} "
+                  f"{'PD RMS [m]':>10} {'MPC vs PD':>9} "
+                  + (f"{'per seed':>11} " if many else "")
+                  + f"{'MPC paper':>9} {'PD paper':>9} {'pred. err':>10} {'zone [s]':>8} "
+                  f"{'R_p [Pa]':>8}"]
+        for info in INFORMATION:
+            for sensors in SENSORS:
+                mpc = by.get((sea, info, sensors, "mpc"))
+                pd = by.get((sea, info, sensors, "pd-tuned"))
+                ref = by.get((sea, "oracle", sensors, "mpc"))
+                if mpc is None or pd is None:
+                    continue
+                # an oracle held to under a millimetre (ideal sensors) has no useful ratio
+                rel = f"{100 * (mpc.rms_m / ref.rms_m - 1):+.0f} %" if ref and \
+                    info != "oracle" and ref.rms_m > 1e-3 else ""
+                zone = f"{mpc.horizon_s:.1f}" if info.startswith("buoy") else ""
+                spread = ""
+                if many and len(mpc.rms_by_seed) > 1:
+                    lo, hi = ratio_spread(mpc, pd)
+                    spread = f"{100 * lo:+.0f}..{100 * hi:+.0f}%"
+                lines.append(f"{info:<14} {sensors:<10} {mpc.rms_m:>11.4f} {rel:>9} "
+                             f"{pd.rms_m:>10.4f} {100 * (mpc.rms_m / pd.rms_m - 1):>+8.0f}% "
+                             + (f"{spread:>11} " if many else "")
+                             + f"{mpc.paper_metric_m:>9.3f} {pd.paper_metric_m:>9.3f} "
+                             f"{100 * mpc.prediction_relative:>9.1f}% {zone:>8} "
+                             f"{mpc.unmodelled_pressure_pa:>8.0f}")
+    lines += ["", "RMS = standard RMS of the 2-D error; paper = the paper's metric; pred. err "
+              "= RMS of predicted - true particle velocity at the station over the next "
+              f"{HORIZON_S:g} s of each update, as % of the true velocity's RMS; zone = "
+              "how far ahead the buoy's prediction is complete (median over updates); "
+              f"{ORACLE_SAME} = told the true sea, the estimator set as on the buoy levels; "
+              "R_p = the pressure noise the MPC's estimator took for the waves its sea "
+              "leaves out (measured over the last "
+              f"{UNMODELLED_WINDOW_S:g} s, median; own sensing: the sea's own std, fixed)."]
+    if many:
+        lines.append("MPC vs PD = mean MPC RMS / mean PD RMS - 1; per seed = its lowest and "
+                     "highest value in single seeds; vs oracle = of the means.")
+    return "\n".join(lines)
+
+
+def own_sensing_skill(data_dir: Path, seas: Sequence[str] = tuple(SEAS), updates: int = 60,
+                      on_done: Callable[[str], None] | None = None) -> dict[str, list]:
+    """The own-sensing forecasters' open-loop skill per truth sea
+    (:func:`core.own_sensing.forecast_skill`): the harmonic fit (fitted peaks and the
+    grid), the AR forecast as components, ``auto``, and the raw AR head forecast."""
+    from ..core.sensing.own_sensing import forecast_skill
+
+    configs = {"harmonic, 8 fitted peaks": (OWN_CONFIG, "harmonic"),
+               "harmonic, DFT grid": (replace(OWN_CONFIG, frequencies="grid"), "harmonic"),
+               "AR(20) as components": (OWN_CONFIG, "ar"),
+               "auto (by hindcast)": (OWN_CONFIG, "auto")}
+    out = {}
+    for name in seas:
+        sea = truth_sea(name, data_dir)
+        out[name] = forecast_skill(sea, configs, ar_orders=(20,), updates=updates,
+                                   direction_rad=mean_direction(sea))
+        if on_done is not None:
+            on_done(name)
+    return out
+
+
+def format_skill(skill: dict[str, list], updates: int) -> str:
+    lines = ["Own sensing: forecast of the sea at the station from the vehicle's pressure and "
+             f"DVL (realistic sensors, held on station; {updates} updates, 1 s apart)"]
+    for name, rows in skill.items():
+        lead = rows[0].lead_s
+        marks = [i for i, t in enumerate(lead) if abs(t - round(t)) < 1e-9]
+        lines += ["", SEAS[name].describe,
+                  f"{'forecast':<26} {'velocity err':>12} {'head err':>9}   head err at "
+                  + " ".join(f"{lead[i]:>4.0f} s" for i in marks)]
+        for r in rows:
+            vel = f"{100 * r.velocity_relative:.0f} %" if math.isfinite(r.velocity_relative) \
+                else "-"
+            lines.append(f"{r.name:<26} {vel:>12} {100 * r.head_relative:>7.0f} %   "
+                         f"{'':12}" + " ".join(f"{100 * r.head_relative_by_lead[i]:>4.0f} %"
+                                                for i in marks))
+    lines += ["", "errors: RMS of forecast - truth over the next 6 s of each update, as % of "
+              "the truth's RMS (velocity: particle velocity at the station; head: the waves' "
+              "dynamic pressure there / rho g); none = a calm forecast (100 %); the raw AR "
+              "row forecasts the head only (no components, so no kinematics)."]
+    return "\n".join(lines)
+
+
+@dataclass
+class LeadSkill:
+    """The buoy prediction's particle-velocity error at the station by lead time."""
+
+    sea: str
+    fit: str
+    distance_m: float
+    lead_s: list[float]
+    relative: list[float]  # RMS error / RMS truth at each lead, over the updates
+
+
+def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband", "short-crested"),
+               fits: Sequence[str] = ("grid", "regularized", "regularized, xyz"),
+               distances_m: Sequence[float] = DISTANCES_M, updates: int = 120,
+               window_s: float = BUOY_WINDOW_S,
+               on_done: Callable[[str], None] | None = None) -> list[LeadSkill]:
+    """Open loop, no vehicle: the study's buoy (2.5 Hz, 1 cm noise) predicts each sea
+    at the station, refitted every second; every sea also as :func:`aperiodic` when
+    its truth is a DFT record (``broadband``), to show what its period does. A fit
+    ending in ``, xyz`` also reads the buoy's horizontal displacement
+    (``PredictorConfig.directional``)."""
+    x, z = TARGET_XZ
+    leads = np.arange(0.0, HORIZON_S + 1e-9, 0.5)
+    out = []
+    truths = []
+    for name in seas:
+        truths.append((name, truth_sea(name, data_dir)))
+        if name == "broadband":
+            truths.append((f"{name} aperiodic", aperiodic(truths[-1][1])))
+    for label, sea in truths:
+        true = WaveField(sea)
+        beta = mean_direction(sea)
+        kt = true.kinematics(x, z, np.arange(updates)[:, None] + leads[None, :])
+        for fit in fits:
+            for d in distances_m:
+                buoy = study_buoy(true, d, beta)
+                t, bx, by, eta = buoy.record_xyz(-window_s - 1.0, float(updates))
+                config = buoy_config(window_s, beta, fit.split(",")[0], 8,
+                                     fit.endswith(", xyz"))
+                err = np.zeros(leads.size)
+                for i in range(updates):
+                    keep = t <= i + 1e-9
+                    p = predict_from_buoy(t[keep], eta[keep], (buoy.x_m, buoy.y_m),
+                                          sea.depth_m, config, vehicle_xy=(x, 0.0),
+                                          t0_s=float(i), horizontal=(bx[keep], by[keep]))
+                    kp = WaveField(p.sea).kinematics(x, z, i + leads)
+                    err += (kp.vx - kt.vx[i]) ** 2 + (kp.vz - kt.vz[i]) ** 2
+                ref = np.mean(kt.vx ** 2 + kt.vz ** 2, axis=0)
+                out.append(LeadSkill(label, fit, d, leads.tolist(),
+                                     np.sqrt(err / updates / ref).tolist()))
+        if on_done is not None:
+            on_done(label)
+    return out
+
+
+def format_buoy_skill(rows: Sequence[LeadSkill], updates: int = 120) -> str:
+    lead = rows[0].lead_s if rows else []
+    marks = [i for i, t in enumerate(lead) if abs(t - round(t)) < 1e-9]
+    lines = ["Buoy prediction at the station, open loop: particle velocity error by lead "
+             f"({updates} updates, 1 s apart; RMS of predicted - true as % of the true RMS)",
+             f"{'sea':<22} {'fit':<17} {'buoy':>6}  " +
+             " ".join(f"{lead[i]:>4.0f} s" for i in marks)]
+    for r in rows:
+        lines.append(f"{r.sea:<22} {r.fit:<17} {r.distance_m:>4.0f} m  " +
+                     " ".join(f"{100 * r.relative[i]:>4.0f} %" for i in marks))
+    return "\n".join(lines)
