@@ -61,7 +61,8 @@ def test_paper_mode_reproduces_the_saved_pd_run(capsys):
     ("config/waves/table2.yaml", 8),
 ])
 def test_every_command_reads_every_sea(command, source, components):
-    from wave_mpc_ros.app.cli import _load_sea, _sea_source, build_parser
+    from wave_mpc_ros.app.cli import build_parser
+    from wave_mpc_ros.app.commands.common import _load_sea, _sea_source
 
     path = str(REPO / source) if not source.startswith("jonswap") else source
     extra = ["--components", str(components)] if "jonswap" not in source else ["--seed", "3"]

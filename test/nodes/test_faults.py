@@ -453,7 +453,7 @@ def test_malformed_params_files_give_one_line(tmp_path):
     cli = subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", "bringup", "--params",
                           str(bad), "--bag-dir", str(tmp_path)], capture_output=True, text=True,
                          timeout=60)
-    assert cli.returncode == 2 and "not a readable ROS 2 params file" in cli.stderr
+    assert cli.returncode == 2 and "invalid YAML" in cli.stderr and str(bad) in cli.stderr
     assert "Traceback" not in cli.stderr
 
 
@@ -467,5 +467,7 @@ def test_deadline_overruns_are_counted_and_no_tick_is_skipped(tmp_path):
     run = run_from_bag(tmp_path / "late")
     assert run.state.shape[0] == 21 and np.all(np.isfinite(run.command))  # every tick answered
     diags = decoded(tmp_path / "late", ["/diagnostics"])["/diagnostics"]
-    last = {kv.key: kv.value for kv in diags[-1][1].status[0].values}
+    # the controller's own last report (the plant reports on /diagnostics too)
+    mine = [s for _, m in diags for s in m.status if s.name.endswith("mpc_node: station keeping")]
+    last = {kv.key: kv.value for kv in mine[-1].values}
     assert int(last["overruns"]) >= 15 and int(last["ticks"]) >= 20

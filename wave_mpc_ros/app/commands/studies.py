@@ -1,0 +1,232 @@
+"""The many-run studies: ``off-oracle``, ``realism``, ``campaign``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ...core.errors import InputError
+from ..progress import ProgressBar
+from .common import (
+    _check_multiple,
+)
+
+
+def cmd_off_oracle(args: argparse.Namespace) -> int:
+    """Sensors -> EKF -> controllers, and model error (issue #9), on Table II."""
+    from ...studies.off_oracle import format_study, off_oracle_study
+    from ...studies.results import write_rows_json
+
+    if args.workers < 1:
+        raise InputError("must be >= 1", field="--workers")
+    _check_multiple(args.duration, 0.2, "--duration")
+    bar = ProgressBar("off the oracle (runs)", enabled=not args.quiet)
+    try:
+        rows = off_oracle_study(args.controller, seed=args.seed, duration_s=args.duration,
+                                workers=args.workers, scheduler=args.scheduler,
+                                on_done=lambda r, i, n: bar(i, n))
+    finally:
+        bar.close()
+    print(format_study(rows))
+    if args.json:
+        print(f"per-run results: {write_rows_json(rows, args.json)}")
+    return 0
+
+
+def cmd_realism(args: argparse.Namespace) -> int:
+    """Our MPC and the tuned PD over wave-information levels, sensors and truth seas."""
+    from ...studies.plots import realism_distance
+    from ...studies.realism import format_study, realism_study
+    from ...studies.results import write_rows_json
+
+    if args.workers < 1:
+        raise InputError("must be >= 1", field="--workers")
+    if args.seeds < 1:
+        raise InputError(f"must be >= 1, got {args.seeds}", field="--seeds")
+    _check_multiple(args.duration, 0.2, "--duration")
+    if args.horizon is not None:
+        _check_multiple(args.horizon, 0.2, "--horizon")
+    data = args.data
+    for sea in args.seas:
+        if sea != "table2" and not data.is_dir():
+            raise InputError("the buoy files of the broadband and short-crested seas are "
+                             "not here (give --data, or set WAVE_MPC_SHARED_DATA)",
+                             source=data, field="--data")
+    if args.skill:
+        from ...studies.realism import format_skill, own_sensing_skill
+
+        skill = own_sensing_skill(data, args.seas, on_done=lambda name: None if args.quiet
+                                  else print(f"skill: {name} done", file=sys.stderr))
+        print(format_skill(skill, 60))
+        return 0
+    if args.lead:
+        from ...studies.realism import buoy_skill, format_buoy_skill
+
+        only = {"fits": [args.fit]} if args.fit else {}  # else buoy_skill's comparison
+        rows = buoy_skill(data, [s for s in args.seas if s != "table2"] or ["broadband"],
+                          window_s=args.window, **only,
+                          on_done=lambda name: None if args.quiet
+                          else print(f"lead: {name} done", file=sys.stderr))
+        print(format_buoy_skill(rows))
+        return 0
+    bar = ProgressBar("realism (runs)", enabled=not args.quiet)
+    done: list = []
+
+    def finished(row, i: int, n: int) -> None:
+        done.append(row)  # every finished run on disk at once: nothing lost on a crash
+        write_rows_json(done, args.json)
+        bar(i, n)
+
+    try:
+        rows = realism_study(data, seas=args.seas, seeds=range(args.seed,
+                                                                 args.seed + args.seeds),
+                             duration_s=args.duration, workers=args.workers,
+                             scheduler=args.scheduler, on_done=finished,
+                             horizon_s=args.horizon, window_s=args.window, fit=args.fit,
+                             heave_only=args.heave_only)
+    finally:
+        bar.close()
+    print(format_study(rows))
+    print(f"per-run results: {write_rows_json(rows, args.json)}")
+    print(f"figure: {realism_distance(rows, args.plots / 'realism_distance.png')}")
+    return 0
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    """One run per record of a buoy archive (or Hs x Tp grid cell) x controller x depth,
+    on Dask, into a resumable store; then the summary and the planner's figures."""
+    from ...core.sea.buoy import parse_time
+    from ...studies.campaign import (
+        RunSpec,
+        Store,
+        archive_records,
+        check_specs,
+        code_version,
+        execute,
+        grid_sea,
+    )
+
+    if args.redo:
+        return _redo_campaign_run(args.store, args.redo)
+    if args.report:
+        return _report_campaign(args.store, args.tolerance, args.plots)
+    if args.workers < 1:
+        raise InputError("must be >= 1", field="--workers")
+    if not args.depth:
+        raise InputError("a campaign needs the water depth", field="--depth")
+    _check_multiple(args.duration, 0.2, "--duration")
+    version = code_version()
+    if (args.sea is None) == (args.hs is None and args.tp is None):
+        raise InputError("give either --sea ARCHIVE or a grid (--hs ... --tp ...)",
+                         field="--sea/--hs/--tp")
+    if args.sea is not None:
+        times = archive_records(args.sea, parse_time(args.start) if args.start else None,
+                                parse_time(args.end) if args.end else None)
+        cases = [(str(args.sea), t.strftime("%Y-%m-%dT%H:%M"), d)
+                 for d in args.depth for t in times]
+        what = f"{len(times)} records"
+    else:
+        if not args.hs or not args.tp:
+            raise InputError("a grid needs both --hs and --tp", field="--hs/--tp")
+
+        cases = [(grid_sea(h, t, args.gamma, d, args.seed), "", d)
+                 for d in args.depth for t in args.tp for h in args.hs]
+        what = f"{len(args.hs)} Hs x {len(args.tp)} Tp grid"
+    specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version)
+             for sea, rt, d in cases for c in args.controllers]
+    check = ProgressBar("checking every record", enabled=not args.quiet)
+    try:
+        check_specs(specs, progress=check)  # before the store is touched or a run starts
+    finally:
+        check.close()
+    store = Store(args.store)
+    bar = ProgressBar("campaign (work to do)", enabled=not args.quiet)
+
+    def started(dashboard: str) -> None:
+        print(f"campaign: {len(specs)} runs ({what} x {len(args.depth)} depth(s) x "
+              f"{len(args.controllers)} controllers) into {args.store}; dashboard: "
+              f"{dashboard or 'none (bokeh not installed)'}", file=sys.stderr, flush=True)
+
+    try:
+        report = execute(specs, store, workers=args.workers, scheduler=args.scheduler,
+                         progress=bar, on_start=started)
+        bar.close()
+        keys = {s.key for s in specs}
+        rows = [r for r in store.rows() if r["key"] in keys]
+    finally:
+        bar.close()
+        store.close()
+    print(f"{report.stored} runs computed, {report.already_done} already in the store, "
+          f"{report.wall_s:.1f} s wall")
+    for d in args.depth:
+        at = [r for r in rows if json.loads(r["inputs"])["depth_m"] == d]
+        if at:
+            _campaign_outputs(at, args.tolerance, d, args.plots)
+    return 0
+
+
+def _campaign_outputs(rows: list[dict], tolerance_m: float, depth_m: float,
+                      plots_dir: Path | None, head: str = "") -> None:
+    """Print the summary of one depth's rows; write its figures into ``plots_dir``."""
+    from ...studies import plots
+    from ...studies.campaign import summary
+
+    archive = bool(rows[0]["record_time"])
+    print(head + summary(rows, tolerance_m, f"station at 15 m, water depth {depth_m:g} m",
+                         "records" if archive else "grid cells"))
+    if plots_dir is None:
+        return
+    tag = f"depth{depth_m:g}"
+    out = [plots.operability_scatter(rows, tolerance_m, plots_dir / f"scatter_{tag}.png"),
+           plots.operability_envelope(rows, tolerance_m, plots_dir / f"envelope_{tag}.png")]
+    if archive:
+        out.append(plots.operability_timeline(rows, tolerance_m,
+                                              plots_dir / f"timeline_{tag}.png"))
+    print("figures: " + ", ".join(str(p) for p in out))
+
+
+def _report_campaign(store_path: Path, tolerance_m: float, plots_dir: Path | None) -> int:
+    """Summary and figures of every row of a store (no runs), per depth and code version."""
+    from ...studies.campaign import Store
+
+    if not store_path.is_file():
+        raise InputError("no such store", source=store_path, field="--store")
+    store = Store(store_path)
+    try:
+        rows = store.rows()
+    finally:
+        store.close()
+    groups: dict[tuple[float, str], list[dict]] = {}
+    for r in rows:
+        inputs = json.loads(r["inputs"])
+        groups.setdefault((inputs["depth_m"], inputs["code_version"]), []).append(r)
+    for (depth, version), at in sorted(groups.items()):
+        _campaign_outputs(at, tolerance_m, depth, plots_dir, f"{len(at)} runs, code {version}: ")
+    return 0
+
+
+def _redo_campaign_run(store_path: Path, key: str) -> int:
+    """Run one stored run again, alone, from the inputs its row carries."""
+    from ...studies.campaign import RESULT_FIELDS, RunSpec, Store, run_one
+
+    if not store_path.is_file():
+        raise InputError("no such store", source=store_path, field="--store")
+    store = Store(store_path)
+    try:
+        row = next((r for r in store.rows() if r["key"] == key), None)
+    finally:
+        store.close()
+    if row is None:
+        raise InputError(f"no run with key {key!r} in the store", source=store_path,
+                         field="--redo")
+    spec = RunSpec(**json.loads(row["inputs"]))
+    print(f"redoing {key}: {row['inputs']}")
+    again = run_one(spec)
+    for f in RESULT_FIELDS:
+        if f != "wall_s":
+            print(f"  {f:<18} stored {row[f]:.10g}   now {again[f]:.10g}")
+    same = all(row[f] == again[f] for f in RESULT_FIELDS if f != "wall_s")
+    print("identical" if same else "DIFFERENT (another machine or code version?)")
+    return 0 if same else 1
