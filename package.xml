@@ -39,6 +39,10 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
 
+  <doc_depend>python3-sphinx</doc_depend>
+  <doc_depend>python3-myst-parser</doc_depend>
+  <doc_depend>python3-sphinx-rtd-theme</doc_depend>
+
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-psutil</test_depend>
