@@ -175,8 +175,9 @@ class PlantNode(StackNode):
         self.armed = armed or self.mode == "lockstep"
         self.allowed = {self.qualified_node(n) for n in self.command_from}
         self.publisher_names = PublisherNames(self)
-        #: commands whose publisher the graph has not named yet: GID -> (arrival, message)
-        self.unidentified: dict[bytes, tuple[float, Float64MultiArray]] = {}
+        #: commands whose publisher the graph has not named yet: GID -> (first arrival,
+        #: the newest message's arrival, the newest message, samples held)
+        self.unidentified: dict[bytes, tuple[float, float, Float64MultiArray, int]] = {}
         #: rejected commands per publisher (its node's name, or "(unidentified)")
         self.rejected_from: dict[str, int] = {}
         self.applied_commands = 0
@@ -269,7 +270,9 @@ class PlantNode(StackNode):
         gid = publisher_gid(info)
         who = self.publisher_names.name(self.sub_cmd.topic_name, gid)
         if who is None and gid is not None:  # the graph names its node a moment later
-            self.unidentified[gid] = (time.monotonic(), msg)
+            now = time.monotonic()
+            first, _, _, held = self.unidentified.get(gid, (now, now, msg, 0))
+            self.unidentified[gid] = (first, now, msg, held + 1)
             return
         if who is not None and who not in self.allowed:
             self._reject(who)
@@ -280,21 +283,21 @@ class PlantNode(StackNode):
         """Commands held for their publisher's name: applied once it is an allowed
         one (if still the newest), rejected once another or after ``UNIDENTIFIED_S``."""
         now = time.monotonic()
-        for gid, (since, msg) in list(self.unidentified.items()):
+        for gid, (first, since, msg, held) in list(self.unidentified.items()):
             who = self.publisher_names.name(self.sub_cmd.topic_name, gid)
-            if who is None and now - since < UNIDENTIFIED_S:
+            if who is None and now - first < UNIDENTIFIED_S:
                 continue
             del self.unidentified[gid]
             if who is None or who not in self.allowed:
-                self._reject(who or "(unidentified publisher)")
+                self._reject(who or "(unidentified publisher)", held)
             elif self.mode == "realtime" and since <= self.latest_cmd_wall:
                 continue  # a newer command is already applied
             else:
                 self._take_command(msg, arrived=since)
 
-    def _reject(self, who: str) -> None:
+    def _reject(self, who: str, samples: int = 1) -> None:
         first = who not in self.rejected_from
-        self.rejected_from[who] = self.rejected_from.get(who, 0) + 1
+        self.rejected_from[who] = self.rejected_from.get(who, 0) + samples
         if first:
             self.get_logger().warning(
                 f"rejected thruster commands from {who}: only {', '.join(sorted(self.allowed))} "
@@ -326,7 +329,7 @@ class PlantNode(StackNode):
         else:
             level, message = DiagnosticStatus.OK, "commands from " + ", ".join(
                 sorted(self.allowed))
-        values = {"armed": str(self.armed), "applied": str(self.applied_commands),
+        values = {"armed": str(self.armed), "taken": str(self.applied_commands),
                   "malformed": str(self.rejected),
                   **{f"{REJECTED_KEY}{who}": str(n) for who, n in self.rejected_from.items()}}
         msg = DiagnosticArray()

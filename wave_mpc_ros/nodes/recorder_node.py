@@ -103,8 +103,9 @@ class RecorderNode(StackNode):
         ns = self.get_namespace()
         #: topics whose every sample is ours: under our namespace (not the root's)
         self.own_prefix = "" if ns == "/" else ns + "/"
-        #: samples outside our namespace whose publisher is not named yet
-        self.unnamed: list[tuple[float, str, bytes, int, bytes, int | None]] = []
+        #: samples outside our namespace whose publisher is not named yet, per publisher in
+        #: arrival order: GID -> [(arrival, topic, data, log time, sequence)]
+        self.unnamed: dict[bytes, list[tuple[float, str, bytes, int, int | None]]] = {}
         self.tallied: dict[str, tuple[TopicTally, bool]] = {}
         self.foreign: dict[str, float] = {}  # another vehicle's topics: when last looked at
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -142,16 +143,19 @@ class RecorderNode(StackNode):
             return None if gid is not None else True
         return name.rsplit("/", 1)[0] + "/" == (self.own_prefix or "/")
 
-    def _name_pending(self) -> None:
-        now, keep = time.monotonic(), []
-        for item in self.unnamed:
-            since, topic, data, log_ns, gid, sequence = item
+    def _name_pending(self, final: bool = False) -> None:
+        """Decide the held samples of each publisher once the graph names it (or it has
+        waited ``UNNAMED_WAIT_S``, or ``final``), in their order of arrival."""
+        now = time.monotonic()
+        for gid, items in list(self.unnamed.items()):
+            since, topic = items[0][0], items[0][1]
             ours = self._ours(topic, gid)
-            if ours is None and now - since < UNNAMED_WAIT_S:
-                keep.append(item)
-            elif ours is not False and not self.writer.closed:
-                self._write(topic, data, log_ns, gid, sequence)
-        self.unnamed = keep
+            if ours is None and now - since < UNNAMED_WAIT_S and not final:
+                continue
+            del self.unnamed[gid]
+            if ours is not False and not self.writer.closed:  # kept rather than lost
+                for _, t, data, log_ns, sequence in items:
+                    self._write(t, data, log_ns, gid, sequence)
 
     def _wanted(self, topic: str) -> bool:
         return topic not in self.exclude and (not self.only or topic in self.only)
@@ -213,10 +217,12 @@ class RecorderNode(StackNode):
             gid = publisher_gid(info)
             log_ns = self.get_clock().now().nanoseconds
             if not own:
-                ours = self._ours(topic, gid)
+                # behind its own held samples, a publisher's next one waits too (order)
+                ours = None if gid in self.unnamed else self._ours(topic, gid)
                 if ours is None:
-                    self.unnamed.append((time.monotonic(), topic, data, log_ns, gid,
-                                         info.get("publication_sequence_number")))
+                    self.unnamed.setdefault(gid, []).append(  # type: ignore[arg-type]
+                        (time.monotonic(), topic, data, log_ns,
+                         info.get("publication_sequence_number")))
                     return
                 if not ours:
                     return
@@ -248,10 +254,7 @@ class RecorderNode(StackNode):
         return sum(t.count for t in self.tallies.values())
 
     def close(self) -> None:
-        self._name_pending()
-        for _since, topic, data, log_ns, gid, sequence in self.unnamed:
-            self._write(topic, data, log_ns, gid, sequence)  # kept rather than lost
-        self.unnamed = []
+        self._name_pending(final=True)
         self.writer.close(completeness={t: c.summary() for t, c in self.tallies.items()})
         print(f"recorder_node: bag closed: {self.folder}", flush=True)
 
