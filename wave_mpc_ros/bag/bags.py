@@ -50,6 +50,8 @@ DEFAULT_CHUNK_BYTES = 256 * 1024
 #: What the mcap parser raises on damaged or foreign bytes (it is not only McapError).
 PARSE_ERRORS = (McapError, OSError, ValueError, EOFError, struct.error, KeyError, IndexError,
                 UnicodeDecodeError, RuntimeError)  # RuntimeError: a damaged LZ4 chunk
+#: A bag file is read as a stream of records, never whole: no bound but a sanity one.
+MAX_BAG_BYTES = 1 << 40
 REPAIR_HINT = "; if its recording was cut short, `wave-mpc bag repair` recovers what it holds"
 
 
@@ -411,7 +413,7 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
                 raise InputError("metadata.yaml lists no file" if not files else
                                  f"metadata.yaml lists {missing[0].name}, which is missing",
                                  source=meta)
-            return [regular_file(f, what="bag file") for f in files]
+            return [regular_file(f, what="bag file", limit_bytes=MAX_BAG_BYTES) for f in files]
         found = sorted(p.glob("*.mcap"))
         if len(found) != 1:
             raise InputError(f"expected one .mcap file in the folder (or a metadata.yaml), "
@@ -419,7 +421,7 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
         return found
     if not p.exists():
         raise InputError("no such bag file or folder", source=p)
-    return [regular_file(p, what="bag file")]
+    return [regular_file(p, what="bag file", limit_bytes=MAX_BAG_BYTES)]
 
 
 def bag_file(path: str | os.PathLike[str]) -> Path:
