@@ -246,9 +246,9 @@ class Bringup:
             name = min(failed, key=lambda n: by_name[n].killed)
             child = by_name[name]
             line = _error_line(child.log)
-            if child.killed:  # its log ends with its threads' stacks
+            if child.killed:  # its log ends with its threads' stacks (one line here: a path)
                 line = (f"it did not stop within {STOP_TIMEOUT_S:g} s of SIGINT and was killed; "
-                        f"where it was:\n{_tail(child.log, 16)}\n")
+                        f"where it was is at the end of its log")
             if not self._recorded_any():  # the run never started: no empty bag left behind
                 shutil.rmtree(self.bag, ignore_errors=True)
                 raise InputError(f"{name} exited with code {failed[name]}: {line} "

@@ -259,6 +259,7 @@ def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     node: StackNode | None = None
+    refused: int | None = None  # the exit code of a node that refused to start
     try:
         # Created inside the try: a SIGINT during start-up still shuts down cleanly.
         node = factory()
@@ -267,15 +268,43 @@ def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None
         _spin(node, stop, drain=drains)
     except STARTUP_ERRORS as exc:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 2
+        refused = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
-            node.close()
+            node.close()  # files first: what the node owes is written whatever DDS does
+        # DDS teardown, bounded: a writer's destruction once hung a node past the
+        # bringup's 15 s (in Fast DDS's delete, CI, both cores busy); its files are closed
+        # by now, so after TEARDOWN_S it says so, with where it hung, and exits.
+        # (stopped during start-up, before a node existed: a clean stop)
+        code = refused if refused is not None else node.exit_code if node is not None else 0
+        _bounded_teardown(prog, node, code)
+    return code
+
+
+#: Longest wait for a node's DDS teardown (its entities, the context) at exit [s].
+TEARDOWN_S = 8.0
+
+
+def _bounded_teardown(prog: str, node: StackNode | None, code: int) -> None:
+    """Destroy ``node`` and shut the context down, or, if that takes more than
+    :data:`TEARDOWN_S`, print where it is stuck and exit the process with ``code``."""
+
+    def teardown() -> None:
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return node.exit_code if node is not None else 0  # stopped during start-up: a clean stop
+
+    worker = threading.Thread(target=teardown, name="dds-teardown", daemon=True)
+    worker.start()
+    worker.join(TEARDOWN_S)
+    if worker.is_alive():
+        print(f"{prog}: DDS teardown did not finish in {TEARDOWN_S:g} s; exiting with its "
+              "files closed (where it was stuck follows)", file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(all_threads=True)
+        sys.stderr.flush()
+        os._exit(code)
 
 
 def _on_stop_signals(stop: threading.Event | None) -> None:
