@@ -471,3 +471,23 @@ def test_deadline_overruns_are_counted_and_no_tick_is_skipped(tmp_path):
     mine = [s for _, m in diags for s in m.status if s.name.endswith("mpc_node: station keeping")]
     last = {kv.key: kv.value for kv in mine[-1].values}
     assert int(last["overruns"]) >= 15 and int(last["ticks"]) >= 20
+
+
+def test_a_node_whose_dds_teardown_hangs_still_exits_with_its_code():
+    """Destroying a node's writers once hung in Fast DDS past the bringup's 15 s; the
+    teardown is bounded: the node says where it is stuck and exits with its own code."""
+    script = ("import time\n"
+              "from wave_mpc_ros.nodes import runtime\n"
+              "runtime.TEARDOWN_S = 0.5\n"
+              "class Stuck:\n"
+              "    def destroy_node(self):\n"
+              "        time.sleep(60)\n"
+              "runtime._bounded_teardown('stuck_node', Stuck(), 3)\n"
+              "print('not reached')\n")
+    start = time.monotonic()
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 3 and "not reached" not in proc.stdout, proc.stdout + proc.stderr
+    assert "DDS teardown did not finish in 0.5 s" in proc.stderr
+    assert "in destroy_node" in proc.stderr  # where it was stuck
+    assert time.monotonic() - start < 30
