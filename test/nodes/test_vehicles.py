@@ -47,7 +47,7 @@ pub = node.create_publisher(Float64MultiArray, sys.argv[1], 10)
 try:
     while True:
         pub.publish(Float64MultiArray(data=[1.0] * 6))
-        rclpy.spin_once(node, timeout_sec=0.1)
+        rclpy.spin_once(node, timeout_sec=float(sys.argv[2]) if len(sys.argv) > 2 else 0.1)
 except KeyboardInterrupt:
     pass
 """
@@ -110,20 +110,23 @@ def test_two_vehicles_in_one_domain_each_run_as_alone(tmp_path, table2):
 
 @pytest.mark.slow
 def test_a_rogue_publisher_of_commands_is_rejected_counted_and_reported(tmp_path, table2):
-    """Full thrust at 10 Hz from another node on the vehicle's command topic, from
+    """Full thrust at 100 Hz from another node on the vehicle's command topic, from
     before the run to its end: not one sample applied (the run is the undisturbed
     core run to the bit), the rejection logged, WARN on /diagnostics, and listed in
-    the bag and by ``bag info``; what the rogue sent is not owed by the bag."""
-    rogue = subprocess.Popen([sys.executable, "-c", ROGUE, "/thrusters/cmd"],
+    the bag and by ``bag info``; what the rogue sent is not owed by the bag. (120 s of
+    lockstep, a few seconds of wall time: a 10 s run ended before the plant had heard
+    the rogue at all.)"""
+    duration = 120.0
+    rogue = subprocess.Popen([sys.executable, "-c", ROGUE, "/thrusters/cmd", "0.01"],
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        out = _finish(_bringup(tmp_path, "pd", 10.0, "run"))
+        out = _finish(_bringup(tmp_path, "pd", duration, "run"))
     finally:
         rogue.terminate()
         rogue.wait(10)
     bag = tmp_path / "run"
     run = run_from_bag(bag)
-    ref = simulate(make_controller("pd"), make_plant(table2, "pd"), duration_s=10.0)
+    ref = simulate(make_controller("pd"), make_plant(table2, "pd"), duration_s=duration)
     np.testing.assert_array_equal(run.state, ref.state)
     np.testing.assert_array_equal(run.command, ref.command)
     stats = json.loads((bag / "logs" / "plant_stats.json").read_text())

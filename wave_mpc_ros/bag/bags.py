@@ -791,7 +791,7 @@ class Completeness:
     ``rows``: topic -> (recorded, expected or None when it cannot be told).
     Expected is what the publisher sent (its last sequence number; for the
     plant's own topics its published count). Thruster commands of a publisher the
-    bag's plant rejected (its ``/diagnostics``) are listed, never owed. On the stack's streams
+    bag's plant does not obey or rejected (its ``/diagnostics``) are listed, never owed. On the stack's streams
     (:data:`topics.STREAMS`) samples sent before the recorder listened count as
     missing too, since a lockstep run waits for the recorder; on other topics
     (latched ones, ROS's own) only samples lost after the first recorded one.
@@ -837,9 +837,11 @@ def completeness(path: str | os.PathLike[str],
     problems = []
     rejections = command_rejections(path)
     rejected = {who for by in rejections.values() for who in by}
+    obeyed = command_obeyed(path)
     for topic, s in statement.items():
         recorded, lost, before = s.get("recorded", 0), s.get("lost"), s.get("sent_before_recording")
-        foreign = {who: v for who, v in (s.get("by_publisher") or {}).items() if who in rejected}
+        foreign = {who: v for who, v in (s.get("by_publisher") or {}).items()
+                   if who in rejected or (obeyed and who not in obeyed)}
         if foreign and topic.endswith("/" + topics.COMMAND) and lost is not None \
                 and before is not None:
             # Commands the vehicle rejected are not the run's: the bag keeps what it heard
@@ -867,6 +869,20 @@ def completeness(path: str | os.PathLike[str],
     by = {t: {who: int(v.get("recorded") or 0) for who, v in s["by_publisher"].items()}
           for t, s in statement.items() if isinstance(s.get("by_publisher"), dict)}
     return Completeness(rows, problems, by, rejections)
+
+
+def command_obeyed(path: str | os.PathLike[str]) -> set[str]:
+    """The publishers the bag's plants obeyed (their thrusters statuses), empty if none
+    says: on the commands, only their samples are owed (another's never reached the run,
+    heard by the plant or not)."""
+    out: set[str] = set()
+    diag = [t for t in bag_topics(path) if t == topics.DIAGNOSTICS]
+    for _, msg in (decoded(path, diag).get(topics.DIAGNOSTICS, []) if diag else []):
+        for status in msg.status:
+            if status.name.endswith(topics.THRUSTERS_STATUS):
+                out |= {w for kv in status.values if kv.key == topics.OBEYS_KEY
+                        for w in kv.value.split(",") if w}
+    return out
 
 
 def command_rejections(path: str | os.PathLike[str]) -> dict[str, dict[str, int]]:

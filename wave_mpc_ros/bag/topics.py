@@ -51,6 +51,8 @@ REPORTS = (DIAGNOSTICS,)
 #: prefix of its values that count rejected commands per publisher.
 THRUSTERS_STATUS = ": thrusters"
 REJECTED_KEY = "rejected from "
+#: The key of that status naming the publishers the plant obeys (comma-separated).
+OBEYS_KEY = "obeys"
 
 
 def _matches(name: str, names: tuple[str, ...]) -> bool:

@@ -64,7 +64,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from visualization_msgs.msg import MarkerArray
 
-from ..bag.topics import REJECTED_KEY, THRUSTERS_STATUS
+from ..bag.topics import OBEYS_KEY, REJECTED_KEY, THRUSTERS_STATUS
 from ..core.atomic import write_text_atomic
 from ..core.constants import (
     CONTROL_DT_S,
@@ -279,19 +279,20 @@ class PlantNode(StackNode):
             return
         self._take_command(msg)
 
-    def _identify_pending(self) -> None:
+    def _identify_pending(self, final: bool = False) -> None:
         """Commands held for their publisher's name: applied once it is an allowed
-        one (if still the newest), rejected once another or after ``UNIDENTIFIED_S``."""
+        one (if still the newest), rejected once another or after ``UNIDENTIFIED_S``.
+        ``final`` (the run ends): the graph asked once more, every held one decided."""
         now = time.monotonic()
         for gid, (first, since, msg, held) in list(self.unidentified.items()):
-            who = self.publisher_names.name(self.sub_cmd.topic_name, gid)
-            if who is None and now - first < UNIDENTIFIED_S:
+            who = self.publisher_names.name(self.sub_cmd.topic_name, gid, fresh=final)
+            if who is None and now - first < UNIDENTIFIED_S and not final:
                 continue
             del self.unidentified[gid]
             if who is None or who not in self.allowed:
                 self._reject(who or "(unidentified publisher)", held)
-            elif self.mode == "realtime" and since <= self.latest_cmd_wall:
-                continue  # a newer command is already applied
+            elif final or (self.mode == "realtime" and since <= self.latest_cmd_wall):
+                continue  # too late for the run, or a newer command is already applied
             else:
                 self._take_command(msg, arrived=since)
 
@@ -329,7 +330,8 @@ class PlantNode(StackNode):
         else:
             level, message = DiagnosticStatus.OK, "commands from " + ", ".join(
                 sorted(self.allowed))
-        values = {"armed": str(self.armed), "taken": str(self.applied_commands),
+        values = {"armed": str(self.armed), OBEYS_KEY: ",".join(sorted(self.allowed)),
+                  "taken": str(self.applied_commands),
                   "malformed": str(self.rejected),
                   **{f"{REJECTED_KEY}{who}": str(n) for who, n in self.rejected_from.items()}}
         msg = DiagnosticArray()
@@ -460,10 +462,10 @@ class PlantNode(StackNode):
             self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(self.t)))
 
     def _lockstep_watchdog(self) -> None:
+        if self.unidentified and not self.done.done():
+            self._identify_pending()
         if self.plant is None or self.done.done():
             return
-        if self.unidentified:
-            self._identify_pending()
         if self.k == 0 and not self.waiting:
             # Start once a controller listens and talks, so step 0 is not lost. The
             # endpoints' own matched counts: they follow remaps (-r odom:=...).
@@ -528,10 +530,10 @@ class PlantNode(StackNode):
         return not missing
 
     def _realtime_tick(self) -> None:
+        if self.unidentified and not self.done.done():
+            self._identify_pending()
         if self.plant is None or self.done.done():
             return
-        if self.unidentified:
-            self._identify_pending()
         if not self.started:
             # As in lockstep, the first sample waits for the controller to listen: sent
             # before, it reached the controller only as a repeat, which the recorder got
@@ -587,6 +589,7 @@ class PlantNode(StackNode):
         }  # type: ignore[return-value]
 
     def _finish(self, code: int) -> None:
+        self._identify_pending(final=True)  # every held command decided before the counts
         stats = self.stats()
         self.get_logger().info(
             f"done: {stats['steps']} steps, {stats['sim_time_s']:.1f} s sim in "

@@ -68,12 +68,14 @@ class PublisherNames:
         self.names: dict[bytes, str] = {}
         self.asked: dict[bytes, float] = {}  # GID -> when the graph last lacked it
 
-    def name(self, topic: str, gid: bytes | None) -> str | None:
+    def name(self, topic: str, gid: bytes | None, fresh: bool = False) -> str | None:
+        """The node of ``gid`` (None: not known yet); ``fresh`` asks the graph again now
+        rather than at most every ``retry_s``."""
         if gid is None:
             return None
         known = self.names.get(gid)
         now = time.monotonic()
-        if known is None and now - self.asked.get(gid, -math.inf) >= self.retry_s:
+        if known is None and (fresh or now - self.asked.get(gid, -math.inf) >= self.retry_s):
             self.asked[gid] = now
             for i in self.node.get_publishers_info_by_topic(topic):
                 if i.node_name and i.node_name != UNKNOWN_NODE:
