@@ -791,7 +791,8 @@ class Completeness:
     ``rows``: topic -> (recorded, expected or None when it cannot be told).
     Expected is what the publisher sent (its last sequence number; for the
     plant's own topics its published count). Thruster commands of a publisher the
-    bag's plant does not obey or rejected (its ``/diagnostics``) are listed, never owed. On the stack's streams
+    bag's plant does not obey or rejected (its ``/diagnostics``) are listed, never owed.
+    On the stack's streams
     (:data:`topics.STREAMS`) samples sent before the recorder listened count as
     missing too, since a lockstep run waits for the recorder; on other topics
     (latched ones, ROS's own) only samples lost after the first recorded one.
