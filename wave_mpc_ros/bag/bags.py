@@ -836,9 +836,8 @@ def completeness(path: str | os.PathLike[str],
                          "0.3 or newer)", source=Path(path) / "metadata.yaml")
     rows: dict[str, tuple[int, int | None]] = {}
     problems = []
-    rejections = command_rejections(path)
+    obeyed, rejections = command_authority(path)
     rejected = {who for by in rejections.values() for who in by}
-    obeyed = command_obeyed(path)
     for topic, s in statement.items():
         recorded, lost, before = s.get("recorded", 0), s.get("lost"), s.get("sent_before_recording")
         foreign = {who: v for who, v in (s.get("by_publisher") or {}).items()
@@ -872,31 +871,23 @@ def completeness(path: str | os.PathLike[str],
     return Completeness(rows, problems, by, rejections)
 
 
-def command_obeyed(path: str | os.PathLike[str]) -> set[str]:
-    """The publishers the bag's plants obeyed (their thrusters statuses), empty if none
-    says: on the commands, only their samples are owed (another's never reached the run,
-    heard by the plant or not)."""
-    out: set[str] = set()
+def command_authority(path: str | os.PathLike[str]
+                      ) -> tuple[set[str], dict[str, dict[str, int]]]:
+    """What the bag's plants said of their commands, from their thrusters statuses on
+    ``/diagnostics`` (one pass): the publishers they obeyed (empty if none says: on the
+    commands only their samples are owed; another's never reached the run, heard or
+    not), and per status name the commands each other publisher had rejected (the
+    last status of each plant)."""
+    obeyed: set[str] = set()
+    rejections: dict[str, dict[str, int]] = {}
     diag = [t for t in bag_topics(path) if t == topics.DIAGNOSTICS]
     for _, msg in (decoded(path, diag).get(topics.DIAGNOSTICS, []) if diag else []):
         for status in msg.status:
-            if status.name.endswith(topics.THRUSTERS_STATUS):
-                out |= {w for kv in status.values if kv.key == topics.OBEYS_KEY
-                        for w in kv.value.split(",") if w}
-    return out
-
-
-def command_rejections(path: str | os.PathLike[str]) -> dict[str, dict[str, int]]:
-    """What each plant of a bag said it rejected, from its last thrusters status on
-    ``/diagnostics``: status name -> {publisher -> commands rejected}."""
-    out: dict[str, dict[str, int]] = {}
-    diag = [t for t in bag_topics(path) if t == topics.DIAGNOSTICS]
-    if not diag:
-        return out
-    for _, msg in decoded(path, diag).get(topics.DIAGNOSTICS, []):
-        for status in msg.status:
-            if status.name.endswith(topics.THRUSTERS_STATUS):
-                out[status.name] = {kv.key[len(topics.REJECTED_KEY):]: int(kv.value)
-                                    for kv in status.values if kv.key.startswith(
-                                        topics.REJECTED_KEY) and kv.value.isdigit()}
-    return out
+            if not status.name.endswith(topics.THRUSTERS_STATUS):
+                continue
+            obeyed |= {w for kv in status.values if kv.key == topics.OBEYS_KEY
+                       for w in kv.value.split(",") if w}
+            rejections[status.name] = {kv.key[len(topics.REJECTED_KEY):]: int(kv.value)
+                                       for kv in status.values if kv.key.startswith(
+                                           topics.REJECTED_KEY) and kv.value.isdigit()}
+    return obeyed, rejections
