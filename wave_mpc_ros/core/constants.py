@@ -8,6 +8,12 @@ G = 9.81
 RHO_SEA = 1030.0
 #: Station-keeping target (x, z) [m], REP-103 world frame, z up (Section VII).
 TARGET_XZ = (0.0, -15.0)
+#: Station-keeping target pose (x, y, z [m], yaw [rad]) of the 3-D model: the same
+#: station, bow along +x.
+TARGET_POSE = (TARGET_XZ[0], 0.0, TARGET_XZ[1], 0.0)
+#: Our 3-D MPC's heading weight [m^2 per rad^2] against squared position errors:
+#: a 1 deg heading error costs as much as a 1.7 cm position error.
+FAST_MPC_HEADING_WEIGHT = 1.0
 #: Control / discretisation step [s] (Section VI).
 CONTROL_DT_S = 0.2
 #: Default simulated duration [s] (Section VI).

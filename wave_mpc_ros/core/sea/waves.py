@@ -16,7 +16,10 @@ gives the textbook particle kinematics (z up, -d <= z <= 0)::
 
 valid from shallow to deep water with no regime switch (the hyperbolic ratios
 are evaluated in an overflow-free exponential form). The 2-D model uses the
-in-line part of each component (``u*cos(beta)`` along x, phase at y = 0).
+in-line part of each component (``u*cos(beta)`` along x, phase at y = 0); the
+3-D evaluators (:meth:`WaveField.kinematics_3d`, ``*_xyz``) use the whole field,
+``theta = k*(x*cos(beta) + y*sin(beta)) - omega*(t - t_ref) + phi`` with the
+horizontal velocity ``u*(cos(beta), sin(beta))``.
 
 :class:`PaperWaveField` reproduces the paper's original MATLAB code instead
 (Eckart-type dispersion in single precision, the opposite sign of the
@@ -38,6 +41,18 @@ from ..constants import RHO_SEA, G
 from ..errors import InputError
 
 FloatArray = NDArray[np.float64]
+
+
+class Kinematics3D(NamedTuple):
+    """Water-particle velocity (u, v, w) [m/s] and local acceleration [m/s^2] in the
+    world frame (x, y horizontal, z up), arrays or floats."""
+
+    vx: FloatArray
+    vy: FloatArray
+    vz: FloatArray
+    ax: FloatArray
+    ay: FloatArray
+    az: FloatArray
 
 
 class Kinematics(NamedTuple):
@@ -245,7 +260,9 @@ class WaveField:
         self.omega = 2.0 * np.pi / np.asarray(sea.period_s)
         self.k = solve_dispersion(self.omega, sea.depth_m, g)
         self.kx = self.k * np.cos(sea.direction_rad)
+        self.ky = self.k * np.sin(sea.direction_rad)
         self.cos_dir = np.cos(sea.direction_rad)
+        self.sin_dir = np.sin(sea.direction_rad)
         self.phase = np.asarray(sea.phase_rad) + self.omega * sea.reference_time_s
         self.kd = self.k * sea.depth_m
         # Per-component coefficients (n,), shared by every evaluator of the field
@@ -256,6 +273,9 @@ class WaveField:
         self.cw = self.amplitude * self.omega
         self.cau = self.amplitude * self.omega**2 * self.cos_dir
         self.caw = self.amplitude * self.omega**2
+        # The sway parts (3-D): vy = sum cv ch cos, ay = sum cav ch sin.
+        self.cv = self.amplitude * self.omega * self.sin_dir
+        self.cav = self.amplitude * self.omega**2 * self.sin_dir
         self.e2d = np.exp(-2.0 * self.kd)
         self.den = -np.expm1(-2.0 * self.kd)
 
@@ -318,6 +338,43 @@ class WaveField:
             ax = ax + vx * ux + vz * uz
             az = az + vx * uz + vz * wz
         return Kinematics(vx=vx, vz=vz, ax=ax, az=az)
+
+    def theta_xy(self, x: ArrayLike, y: ArrayLike, t: ArrayLike) -> FloatArray:
+        """Phase of every component anywhere on the plane, shape ``broadcast + (n,)``."""
+        x, y, t = (np.asarray(a, dtype=float)[..., None] for a in (x, y, t))
+        return self.kx * x + self.ky * y - self.omega * t + self.phase
+
+    def kinematics_3d(self, x: ArrayLike, y: ArrayLike, z: ArrayLike, t: ArrayLike
+                      ) -> Kinematics3D:
+        """The whole field's particle velocity and local acceleration at (x, y, z, t)
+        [m, m, m, s] (arrays broadcast): each component's horizontal part along its
+        own direction. On y = 0, (vx, vz, ax, az) are :meth:`kinematics`'s."""
+        x, y, z, t = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, z, t)))
+        th = self.theta_xy(x, y, t)
+        c, s = np.cos(th), np.sin(th)
+        ch, sh = _depth_ratios(self.k * z[..., None], self.kd)
+        return Kinematics3D(
+            vx=np.sum(self.cu * ch * c, axis=-1), vy=np.sum(self.cv * ch * c, axis=-1),
+            vz=np.sum(self.cw * sh * s, axis=-1), ax=np.sum(self.cau * ch * s, axis=-1),
+            ay=np.sum(self.cav * ch * s, axis=-1), az=np.sum(-self.caw * sh * c, axis=-1))
+
+    def velocity_potential_xyz(self, x: ArrayLike, y: ArrayLike, z: ArrayLike,
+                               t: ArrayLike) -> FloatArray:
+        """Phi(x, y, z, t) [m^2/s] of the whole field (for checks)."""
+        x, y, z, t = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, z, t)))
+        kz = self.k * z[..., None]
+        ratio = (np.exp(kz) + np.exp(-(kz + 2 * self.kd))) / (1.0 + np.exp(-2 * self.kd))
+        return np.sum(self.amplitude * self.g / self.omega * ratio *
+                      np.sin(self.theta_xy(x, y, t)), axis=-1)
+
+    def dynamic_pressure_xyz(self, x: ArrayLike, y: ArrayLike, z: ArrayLike, t: ArrayLike,
+                             rho_kg_m3: float = RHO_SEA) -> FloatArray:
+        """The whole field's dynamic pressure [Pa] at (x, y, z, t): -rho dPhi/dt."""
+        x, y, z, t = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, z, t)))
+        kz = self.k * z[..., None]
+        ratio = (np.exp(kz) + np.exp(-(kz + 2 * self.kd))) / (1.0 + np.exp(-2 * self.kd))
+        return rho_kg_m3 * self.g * np.sum(
+            self.amplitude * ratio * np.cos(self.theta_xy(x, y, t)), axis=-1)
 
     def kinematics_at(self, x: float, z: float, t: float) -> tuple[float, float, float, float]:
         """Scalar fast path of :meth:`kinematics`: (vx, vz, ax, az) as floats."""

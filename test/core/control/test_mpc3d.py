@@ -1,0 +1,88 @@
+"""Our 3-D MPC and bound: exact sensitivities, the 2-D problem as the head-sea case,
+closed-loop checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wave_mpc_ros.core.control.bound import clairvoyant_bound
+from wave_mpc_ros.core.control.controllers3d import PD3D, check_target
+from wave_mpc_ros.core.control.fast_mpc import FastMPC
+from wave_mpc_ros.core.control.mpc3d import FastMPC3D, clairvoyant_bound3d
+from wave_mpc_ros.core.errors import InputError
+from wave_mpc_ros.core.runs.sim3d import metrics3d, simulate3d
+from wave_mpc_ros.core.runs.simulation import simulate
+from wave_mpc_ros.core.sea.waves import SeaState
+from wave_mpc_ros.core.vehicle.plants import LwtPlant
+from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+
+
+@pytest.fixture
+def oblique() -> SeaState:
+    rng = np.random.default_rng(3)
+    return SeaState.from_components(rng.uniform(5, 12, 6), rng.uniform(0.5, 2, 6),
+                                    rng.uniform(0, 6, 6), rng.uniform(-2, 2, 6), depth_m=30.0)
+
+
+@pytest.mark.parametrize("exact", [True, False])
+def test_sensitivities_are_the_rollouts_derivatives(oblique, exact):
+    ctl = FastMPC3D(horizon_s=2.0, exact_kinematics=exact)
+    ctl.set_sea(oblique)
+    ocp = ctl.ocp
+    s = np.array([0.3, -0.2, -14.5, 0.2, 0.1, -0.2, 0.05, 0.1])
+    U = np.random.default_rng(1).uniform(-0.8, 0.8, (10, 6))
+    _, dP = ocp.rollout(1.0, s, U, jac=True)
+    h = 1e-6
+    for j in (0, 4, 9):
+        for b in range(6):
+            up, um = U.copy(), U.copy()
+            up[j, b] += h
+            um[j, b] -= h
+            num = (ocp.rollout(1.0, s, up)[0][1:, :4]
+                   - ocp.rollout(1.0, s, um)[0][1:, :4]) / (2 * h)
+            np.testing.assert_allclose(dP[:, :, j, b], num, atol=2e-8)
+    g = ocp.gradient(1.0, s, U)
+    up = U.copy()
+    up[3, 2] += h
+    um = U.copy()
+    um[3, 2] -= h
+    assert g[3, 2] == pytest.approx((ocp.cost(1.0, s, up) - ocp.cost(1.0, s, um)) / (2 * h),
+                                    rel=1e-5)
+
+
+def test_head_sea_mpc_is_the_2d_mpc(table2):
+    """With the 2-D solver's settings, the 3-D MPC on the 6-DOF plant is today's 2-D
+    closed loop (60 s; the whole 240 s is in ``doc/physics.md``)."""
+    r2 = simulate(FastMPC(), LwtPlant(table2), duration_s=60.0)
+    r3 = simulate3d(FastMPC3D(max_iterations=10), SixDofPlant(table2), duration_s=60.0)
+    np.testing.assert_allclose(r3.state[:, [0, 2, 6, 8]], r2.state, rtol=0, atol=1e-9)
+    assert np.abs(r3.state[:, [1, 3, 4, 5, 7, 9, 10, 11]]).max() < 1e-9
+
+
+def test_head_sea_bound_is_the_2d_bound(table2):
+    b2 = clairvoyant_bound(table2, duration_s=40.0, window_s=20.0, commit_s=10.0)
+    b3 = clairvoyant_bound3d(table2, duration_s=40.0, window_s=20.0, commit_s=10.0)
+    assert b3.converged and b2.converged
+    assert b3.cost == pytest.approx(b2.cost, rel=1e-9)
+    assert np.abs(b3.states[:, [1, 3, 5, 7]]).max() < 1e-9
+
+
+def test_mpc_holds_station_in_a_beam_sea_far_better_than_pd(table2):
+    beam = table2.with_(direction_rad=np.full(table2.n_components, np.pi / 2))
+    mpc = metrics3d(simulate3d(FastMPC3D(), SixDofPlant(beam), duration_s=40.0))
+    pd = metrics3d(simulate3d(PD3D(), SixDofPlant(beam), duration_s=40.0))
+    assert mpc.rms_y_m < 0.3 * pd.rms_y_m
+    assert mpc.rms_m < 0.3 * pd.rms_m
+    assert mpc.rms_heading_deg < 2.0
+    assert mpc.max_roll_deg < 5.0
+
+
+@pytest.mark.parametrize("target, field", [
+    ((0, 0, 1.0, 0), "target.z"), ((0, 0, -15, 10.0), "target.yaw"),
+    ((2000.0, 0, -15, 0), "target.x"), ((0, float("nan"), -15, 0), "target.y"),
+    ((0, 0, -15), "target"),
+])
+def test_bad_targets_name_the_field(target, field):
+    with pytest.raises(InputError, match=field):
+        check_target(target)

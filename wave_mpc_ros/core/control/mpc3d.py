@@ -1,0 +1,331 @@
+"""Our MPC in 3-D and the clairvoyant bound in 3-D: :mod:`fast_mpc`'s method on the
+vehicle in four controlled degrees of freedom (:mod:`kernels3d`), the six thruster
+commands as the decision variables, box-bounded::
+
+    min_U  sum_k |p_k - p_t|^2 + q_yaw wrap(yaw_k - yaw_t)^2 + R sum_k sum_i w_i u_{k,i}^2
+
+    + R rho sum_k (b_roll . u_k)^2
+
+with the per-thruster weights ``w`` of :func:`six_dof.input_weights` and a
+penalty on the commands' roll moment (``b_roll``, the thrust matrix's roll row
+normalised): the prediction keeps roll level, and without the penalty the
+optimiser would make sway with the vertical pair's differential, whose roll
+moment (4.7 N m per unit command against 6.5 N m/rad of restoring) heels the
+vehicle by tens of degrees (measured: 35 deg in a beam sea). In a head
+sea on y = 0 the optimum is mirror-symmetric and the weights make the paper's
+pattern the cheapest surge and heave, so this is the 2-D MPC's problem; the
+first-order optimality measure is taken in the same metric (the gradient
+divided by ``w``), so the solver takes the 2-D solver's iterations too.
+
+The prediction keeps roll and pitch level (they are passive and small:
+``doc/physics.md`` measures them) and uses the current the controller is
+told (:meth:`Controller3D.set_current`; none by default).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..constants import (
+    CONTROL_DT_S,
+    DURATION_S,
+    FAST_MPC_HEADING_WEIGHT,
+    FAST_MPC_HORIZON_S,
+    FAST_MPC_INPUT_WEIGHT,
+    RK4_SUBSTEPS,
+    TARGET_POSE,
+    ns_from_seconds,
+    whole_steps,
+)
+from ..sea.waves import SeaState, WaveField
+from ..vehicle.kernels3d import NP, NU, NX, new_chain3, pack_model4, rollout3
+from ..vehicle.six_dof import VLBV300, SixDofParams, input_weights, pack_field3d, wrap_angle
+from .controllers3d import Controller3D, ControlResult3D, check_target
+from .fast_mpc import SolveInfo, box_qp, qp_iteration_cap
+
+FloatArray = NDArray[np.float64]
+
+
+def model_state(state12: ArrayLike) -> FloatArray:
+    """The prediction model's state (8,) [x, y, z, yaw, u, v, w, r] of a 12-state."""
+    s = np.asarray(state12, dtype=float)
+    return s[[0, 1, 2, 5, 6, 7, 8, 11]].copy()
+
+
+#: rho: the roll-moment penalty relative to the input weight.
+ROLL_MOMENT_PENALTY = 1000.0
+
+
+def input_cost_matrix(vehicle: SixDofParams) -> FloatArray:
+    """Q (6, 6) of the per-step input cost ``u^T Q u`` (times R): diag(w) plus the
+    roll-moment penalty (see the module docstring)."""
+    b = vehicle.thrust_matrix()[3]
+    norm = float(np.linalg.norm(b))
+    Q = np.diag(input_weights(vehicle))
+    if norm > 0:
+        b = b / norm
+        Q = Q + ROLL_MOMENT_PENALTY * np.outer(b, b)
+    return Q
+
+
+class OCP3:
+    """One horizon's problem (used by :class:`FastMPC3D` and the 3-D bound); ``Q``
+    (6, 6) the per-step input cost matrix (:func:`input_cost_matrix`)."""
+
+    def __init__(self, W: FloatArray, V: FloatArray, Q: FloatArray, *, dt_s: float,
+                 substeps: int, target: FloatArray, input_weight: float,
+                 heading_weight: float, current_xy: tuple[float, float] = (0.0, 0.0),
+                 exact_kinematics: bool = False) -> None:
+        self.W, self.V = W, V
+        self.Q = np.asarray(Q, dtype=float)
+        self.w = np.diag(self.Q).copy()  # the optimality metric's weights
+        self.dt, self.substeps = dt_s, substeps
+        self.target = np.asarray(target, dtype=float)
+        self.R = input_weight
+        self.q = heading_weight
+        self.sq = math.sqrt(heading_weight)
+        self.cur = np.array(current_xy, dtype=float)
+        self.offsets: FloatArray | None = None
+        self._input_hessian: dict[int, FloatArray] = {}
+        self._chain = new_chain3(W, dt_s / substeps, exact_kinematics)
+
+    def rollout(self, t0: float, s0: FloatArray, U: FloatArray,
+                jac: bool = False) -> tuple[FloatArray, FloatArray]:
+        n = U.shape[0]
+        ko = self.offsets if self.offsets is not None and self.offsets.shape[0] == n \
+            else np.zeros((n, 6))
+        return rollout3(t0, s0, U, self.dt, self.substeps, self.W, self.V, self.cur, jac, ko,
+                        *self._chain)
+
+    def residual(self, S: FloatArray) -> FloatArray:
+        """Per-step errors (N, 4): x, y, z, sqrt(q) wrap(yaw - yaw_t)."""
+        e = S[1:, :NP] - self.target
+        e[:, 3] = self.sq * wrap_angle(e[:, 3])
+        return e
+
+    def cost_of(self, S: FloatArray, U: FloatArray) -> float:
+        e = self.residual(S)
+        return float(np.sum(e * e) + self.R * np.sum((U @ self.Q) * U))
+
+    def cost(self, t0: float, s0: FloatArray, U: FloatArray) -> float:
+        return self.cost_of(self.rollout(t0, s0, U)[0], U)
+
+    def jacobian(self, dP: FloatArray, n: int) -> FloatArray:
+        J = dP.reshape(NP * n, NU * n).copy()
+        J[3::NP] *= self.sq
+        return J
+
+    def gradient(self, t0: float, s0: FloatArray, U: FloatArray) -> FloatArray:
+        """dJ/dU (N, 6), exact (for checks)."""
+        S, dP = self.rollout(t0, s0, U, jac=True)
+        n = U.shape[0]
+        e = self.residual(S).reshape(-1)
+        J = self.jacobian(dP, n)
+        return (2.0 * (J.T @ e) + 2.0 * self.R * (U @ self.Q).reshape(-1)).reshape(n, NU)
+
+    def optimality(self, u: FloatArray, grad: FloatArray, wt: FloatArray) -> float:
+        """max |u - P(u - grad / w)|: first-order optimality in the input cost's metric."""
+        return float(np.abs(u - np.clip(u - grad / wt, -1.0, 1.0)).max()) if u.size else 0.0
+
+    def solve(self, t0: float, s0: FloatArray, U0: FloatArray, *, max_iterations: int = 20,
+              deadline: float = math.inf, rtol: float = 1e-9,
+              gtol: float = 1e-6) -> tuple[FloatArray, SolveInfo]:
+        """Gauss-Newton from U0 (clipped), as :meth:`fast_mpc.OCP.solve`."""
+        n = U0.shape[0]
+        U = np.clip(np.asarray(U0, dtype=float), -1.0, 1.0)
+        S, dP = self.rollout(t0, s0, U, jac=True)
+        cost = self.cost_of(S, U)
+        wt = np.tile(self.w, n)
+        Rw = self._input_hessian.get(n)
+        if Rw is None:
+            Rw = self._input_hessian[n] = np.kron(np.eye(n), self.R * self.Q)
+        cap = qp_iteration_cap(NU * n)
+        qp_total = qp_capped = 0
+        it = 0
+
+        def linearise() -> tuple[FloatArray, FloatArray, FloatArray, float]:
+            e = self.residual(S).reshape(-1)
+            J = self.jacobian(dP, n)
+            u = U.reshape(-1)
+            g = J.T @ e + self.R * (U @ self.Q).reshape(-1)
+            return J, u, g, self.optimality(u, 2.0 * g, wt)
+
+        J, u, g, optimality = linearise()
+        for it in range(1, max_iterations + 1):  # noqa: B007 - returned
+            if optimality <= gtol:
+                break
+            H = J.T @ J + Rw
+            d, qp_it, solved = box_qp(H, g, -1.0 - u, 1.0 - u, cap,
+                                      1e-12 + 1e-9 * np.abs(g).max())
+            qp_total += qp_it
+            qp_capped += not solved
+            slope = float(g @ d)
+            if slope > -1e-16 * max(cost, 1e-30):
+                break
+            alpha = 1.0
+            for _ in range(12):
+                U_try = np.clip(U + alpha * d.reshape(n, NU), -1.0, 1.0)
+                S_try, dP_try = self.rollout(t0, s0, U_try, jac=alpha == 1.0)
+                cost_try = self.cost_of(S_try, U_try)
+                if cost_try <= cost + 1e-4 * alpha * 2.0 * slope:
+                    break
+                alpha *= 0.5
+            else:
+                break
+            improvement = cost - cost_try
+            U, S, cost = U_try, S_try, cost_try
+            dP = dP_try if alpha == 1.0 else self.rollout(t0, s0, U, jac=True)[1]
+            J, u, g, optimality = linearise()
+            if (optimality <= gtol or improvement <= rtol * max(cost, 1e-12)
+                    or time.perf_counter() >= deadline):
+                break
+        return U, SolveInfo(cost, it, qp_total, optimality <= gtol, S, optimality, qp_capped)
+
+
+#: Gauss-Newton iterations per control step. In an oblique sea a saturated horizon
+#: converges slowly (gains of 1e-7 per iteration): with the 2-D MPC's cap of 10,
+#: 51 of 1200 steps at 45 deg took all ten, for a closed loop no better than with
+#: two (``doc/physics.md``, measured). ``max_iterations=10`` is the 2-D solver exactly.
+MPC3D_MAX_ITERATIONS = 2
+
+
+class FastMPC3D(Controller3D):
+    """Our long-horizon MPC on the six commands (see the module docstring)."""
+
+    name = "mpc"
+
+    def __init__(self, vehicle: SixDofParams = VLBV300, *,
+                 horizon_s: float = FAST_MPC_HORIZON_S, dt_s: float = CONTROL_DT_S,
+                 target: ArrayLike = TARGET_POSE, substeps: int = RK4_SUBSTEPS,
+                 input_weight: float = FAST_MPC_INPUT_WEIGHT,
+                 heading_weight: float = FAST_MPC_HEADING_WEIGHT,
+                 max_iterations: int = MPC3D_MAX_ITERATIONS, rtol: float = 1e-9,
+                 time_budget_s: float | None = None, rti: bool = False,
+                 froude_krylov: bool = False, exact_kinematics: bool = False) -> None:
+        super().__init__(target, dt_s)
+        self.horizon_steps = whole_steps(horizon_s, dt_s)
+        if max_iterations < 1 or substeps < 1 or input_weight < 0 or heading_weight < 0:
+            raise ValueError("max_iterations, substeps >= 1; weights >= 0")
+        self.horizon_s = horizon_s
+        self.vehicle = vehicle
+        self.V = pack_model4(vehicle, froude_krylov)
+        self.Q = input_cost_matrix(vehicle)
+        self.substeps = substeps
+        self.input_weight = input_weight
+        self.heading_weight = heading_weight
+        self.max_iterations = 1 if rti else max_iterations
+        self.rtol = rtol
+        self.time_budget_s = time_budget_s
+        self.exact_kinematics = exact_kinematics
+        self.ocp: OCP3 | None = None
+        self._warm: FloatArray | None = None
+
+    def reset(self) -> None:
+        self._warm = None
+
+    def _build(self) -> None:
+        if self.sea is None:
+            self.ocp = None
+            return
+        vx, vy, _, _ = self.current.velocity(0.0)
+        self.ocp = OCP3(pack_field3d(WaveField(self.sea)), self.V, self.Q, dt_s=self.dt,
+                        substeps=self.substeps, target=self.target,
+                        input_weight=self.input_weight, heading_weight=self.heading_weight,
+                        current_xy=(vx, vy), exact_kinematics=self.exact_kinematics)
+
+    def set_sea(self, sea: SeaState | None) -> None:
+        super().set_sea(sea)
+        self._build()
+
+    def set_current(self, current) -> None:  # type: ignore[no-untyped-def]
+        super().set_current(current)
+        self._build()
+
+    def warm_start(self) -> FloatArray:
+        if self._warm is None:
+            return np.zeros((self.horizon_steps, NU))
+        return np.vstack([self._warm[1:], self._warm[-1:]])
+
+    def compute(self, t: float, state: FloatArray) -> ControlResult3D:
+        if self.ocp is None:
+            raise RuntimeError("FastMPC3D needs a sea: call set_sea() first")
+        start = time.perf_counter()
+        deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
+        U, info = self.ocp.solve(t, model_state(state), self.warm_start(),
+                                 max_iterations=self.max_iterations, deadline=deadline,
+                                 rtol=self.rtol)
+        self._warm = U
+        return ControlResult3D(np.clip(U[0], -1.0, 1.0), predicted=info.states[:, :NP],
+                               planned=U, cost=info.cost, iterations=info.iterations,
+                               solve_time_s=time.perf_counter() - start,
+                               converged=info.converged,
+                               info={"qp_iterations": float(info.qp_iterations)})
+
+
+@dataclass
+class Bound3D:
+    """The clairvoyant optimum of a 3-D run on the prediction model: commands (K, 6),
+    model states (K+1, 8), cost J, windows and their convergence."""
+
+    commands: FloatArray
+    states: FloatArray
+    cost: float
+    windows: int
+    windows_converged: int
+    worst_optimality: float
+
+    @property
+    def converged(self) -> bool:
+        return self.windows_converged == self.windows
+
+
+def clairvoyant_bound3d(
+    sea: SeaState, *, duration_s: float = DURATION_S, dt_s: float = CONTROL_DT_S,
+    t0_s: float = 0.0, vehicle: SixDofParams = VLBV300, substeps: int = RK4_SUBSTEPS,
+    input_weight: float = FAST_MPC_INPUT_WEIGHT,
+    heading_weight: float = FAST_MPC_HEADING_WEIGHT, target: ArrayLike = TARGET_POSE,
+    window_s: float = 40.0, commit_s: float = 20.0, max_iterations: int = 200,
+    progress=None,  # type: ignore[no-untyped-def]
+) -> Bound3D:
+    """:func:`bound.clairvoyant_bound` in 3-D: the whole run's problem on the prediction
+    model (roll and pitch level), solved in overlapping windows from rest at the
+    target."""
+    n_total = whole_steps(duration_s, dt_s)
+    w, c = round(window_s / dt_s), round(commit_s / dt_s)
+    if not (1 <= c <= w):
+        raise ValueError("need 0 < commit_s <= window_s")
+    tgt = check_target(target)
+    ocp = OCP3(pack_field3d(WaveField(sea)), pack_model4(vehicle), input_cost_matrix(vehicle),
+               dt_s=dt_s, substeps=substeps, target=tgt, input_weight=input_weight,
+               heading_weight=heading_weight)
+    start = np.zeros(NX)
+    start[:NP] = tgt
+    state = start.copy()
+    commands = np.zeros((n_total, NU))
+    guess = np.zeros((0, NU))
+    k = windows = converged = 0
+    worst = 0.0
+    while k < n_total:
+        n = min(w, n_total - k)
+        U0 = np.zeros((n, NU))
+        m = min(n, guess.shape[0])
+        U0[:m] = guess[:m]
+        t0 = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * k) / 1e9
+        U, info = ocp.solve(t0, state, U0, max_iterations=max_iterations, rtol=1e-12)
+        windows += 1
+        converged += info.converged
+        worst = max(worst, info.optimality)
+        keep = n if k + n >= n_total else c
+        commands[k:k + keep] = U[:keep]
+        state = info.states[keep]
+        guess = U[keep:]
+        k += keep
+        if progress is not None:
+            progress(k, n_total)
+    states = ocp.rollout(t0_s, start, commands)[0]
+    return Bound3D(commands, states, ocp.cost_of(states, commands), windows, converged, worst)

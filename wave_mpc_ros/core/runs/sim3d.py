@@ -1,0 +1,169 @@
+"""Closed-loop runs of the 6-DOF vehicle, and their metrics.
+
+The 3-D error is ``sqrt(ex^2 + ey^2 + ez^2)``; every table gives its standard
+RMS, each axis, the heading error and the paper's metric extended to three
+axes, ``sqrt(((sum|ex|)^2 + (sum|ey|)^2 + (sum|ez|)^2) / N)`` (not a true RMS;
+labelled as in 2-D).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..constants import CONTROL_DT_S, DURATION_S, ns_from_seconds, whole_steps
+from ..control.controllers3d import Controller3D
+from ..sea.waves import SeaState
+from ..vehicle.plants3d import SixDofPlant
+from ..vehicle.six_dof import wrap_angle
+from .simulation import SimulationError
+
+FloatArray = NDArray[np.float64]
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class SimResult3D:
+    """One run: ``t_s`` (K+1,), ``state`` (K+1, 12), ``command`` (K, 6), ``water``
+    (K, 6) the water (vx, vy, vz, ax, ay, az) at the vehicle at each step's start,
+    ``solve_time_s``, ``cost``, ``iterations`` (K,), ``target`` (4,) pose."""
+
+    controller: str
+    t_s: FloatArray
+    state: FloatArray
+    command: FloatArray
+    water: FloatArray
+    solve_time_s: FloatArray
+    cost: FloatArray
+    iterations: FloatArray
+    target: FloatArray
+    dt_s: float = CONTROL_DT_S
+    meta: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def error_xyz(self) -> FloatArray:
+        """target - position (K+1, 3) [m]."""
+        return self.target[:3] - self.state[:, :3]
+
+    @property
+    def heading_error_rad(self) -> FloatArray:
+        return wrap_angle(self.target[3] - self.state[:, 5])
+
+    @property
+    def error_xz(self) -> FloatArray:
+        """(ex, ez), for the 2-D comparison."""
+        return self.error_xyz[:, [0, 2]]
+
+
+def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | None = None,
+               duration_s: float = DURATION_S, dt_s: float = CONTROL_DT_S, t0_s: float = 0.0,
+               initial_state: FloatArray | None = None, progress: Progress | None = None
+               ) -> SimResult3D:
+    """Run ``controller`` on ``plant`` for ``duration_s`` (the controller sees ``sea``,
+    default the plant's, and no current unless told); the vehicle starts at rest at
+    the target pose unless ``initial_state`` (12,) is given."""
+    n = whole_steps(duration_s, dt_s)
+    if abs(controller.dt - dt_s) > 1e-12:
+        raise ValueError(f"controller step {controller.dt} s differs from simulation {dt_s} s")
+    target = controller.target
+    if initial_state is None:
+        state = np.zeros(12)
+        state[[0, 1, 2, 5]] = target
+    else:
+        state = np.asarray(initial_state, dtype=float).copy()
+        if state.shape != (12,):
+            raise ValueError("initial_state must be the 12-state")
+    controller.reset()
+    plant.reset()
+    controller.set_sea(sea if sea is not None else plant.field.sea)
+    t = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * np.arange(n + 1, dtype=np.int64)) / 1e9
+    states = np.empty((n + 1, 12))
+    states[0] = state
+    commands = np.empty((n, 6))
+    water = np.empty((n, 6))
+    solve, cost, iters = np.empty(n), np.empty(n), np.empty(n)
+    for k in range(n):
+        tk = float(t[k])
+        res = controller.compute(tk, state)
+        water[k] = plant.water(tk, state)
+        state = plant.step(tk, state, res.command, dt_s)
+        if not np.all(np.isfinite(state)):
+            raise SimulationError(f"non-finite vehicle state at t = {t[k + 1]:.2f} s")
+        states[k + 1] = state
+        commands[k] = res.command
+        solve[k], cost[k], iters[k] = res.solve_time_s, res.cost, res.iterations
+        if progress is not None:
+            progress(k + 1, n)
+    return SimResult3D(controller.name, t, states, commands, water, solve, cost, iters,
+                       target.copy(), dt_s, meta={"sea": plant.field.sea.name})
+
+
+@dataclass(frozen=True)
+class Metrics3D:
+    """Summary of a 3-D run: lengths in m, angles in deg, efforts in [0, 1], times in ms."""
+
+    rms_m: float
+    rms_x_m: float
+    rms_y_m: float
+    rms_z_m: float
+    rms_heading_deg: float
+    max_error_m: float
+    paper_metric_m: float
+    max_roll_deg: float
+    max_pitch_deg: float
+    thrust_usage: float
+    solve_ms_mean: float
+    solve_ms_p50: float
+    solve_ms_p99: float
+    iterations_mean: float
+    n_samples: int
+
+
+def metrics3d(result: SimResult3D) -> Metrics3D:
+    """Metrics over all K+1 samples (as in 2-D)."""
+    e = result.error_xyz
+    ms = 1e3 * result.solve_time_s
+    return Metrics3D(
+        rms_m=float(math.sqrt(np.mean(np.sum(e * e, axis=1)))),
+        rms_x_m=float(math.sqrt(np.mean(e[:, 0] ** 2))),
+        rms_y_m=float(math.sqrt(np.mean(e[:, 1] ** 2))),
+        rms_z_m=float(math.sqrt(np.mean(e[:, 2] ** 2))),
+        rms_heading_deg=float(np.degrees(math.sqrt(np.mean(result.heading_error_rad ** 2)))),
+        max_error_m=float(np.max(np.linalg.norm(e, axis=1))),
+        paper_metric_m=float(math.sqrt(np.sum(np.abs(e).sum(axis=0) ** 2) / e.shape[0])),
+        max_roll_deg=float(np.degrees(np.max(np.abs(result.state[:, 3])))),
+        max_pitch_deg=float(np.degrees(np.max(np.abs(result.state[:, 4])))),
+        thrust_usage=float(np.mean(np.abs(result.command))),
+        solve_ms_mean=float(np.mean(ms)), solve_ms_p50=float(np.percentile(ms, 50)),
+        solve_ms_p99=float(np.percentile(ms, 99)),
+        iterations_mean=float(np.mean(result.iterations)), n_samples=int(e.shape[0]))
+
+
+def format_table3d(rows: list[tuple[str, Metrics3D]], title: str = "",
+                   bound: Metrics3D | None = None) -> str:
+    """A plain-text table of 3-D runs; with ``bound``, each RMS above the bound's."""
+    head = (f"{'controller':<22} {'RMS 3-D [m]':>11} {'RMS x':>7} {'RMS y':>7} {'RMS z':>7} "
+            f"{'yaw [deg]':>9} {'max [m]':>8} {'paper metric':>12}")
+    if bound:
+        head += f" {'vs bound':>8}"
+    head += f" {'roll/pitch max':>14} {'thrust':>7} {'ms/step':>8} {'iters':>6}"
+    lines = [title] if title else []
+    lines += [head, "-" * len(head)]
+    for name, m in rows:
+        line = (f"{name:<22} {m.rms_m:>11.4f} {m.rms_x_m:>7.4f} {m.rms_y_m:>7.4f} "
+                f"{m.rms_z_m:>7.4f} {m.rms_heading_deg:>9.3f} {m.max_error_m:>8.3f} "
+                f"{m.paper_metric_m:>12.3f}")
+        if bound:
+            line += f" {100 * (m.rms_m / bound.rms_m - 1):>+7.1f}%"
+        rp = f"{m.max_roll_deg:.2f}/{m.max_pitch_deg:.2f}"
+        line += (f" {rp:>14} {100 * m.thrust_usage:>6.1f}% {m.solve_ms_mean:>8.2f} "
+                 f"{m.iterations_mean:>6.1f}")
+        lines.append(line)
+    lines.append("RMS 3-D = sqrt(mean(ex^2+ey^2+ez^2)) (standard); yaw = RMS heading error; "
+                 "paper metric = sqrt(((sum|ex|)^2+(sum|ey|)^2+(sum|ez|)^2)/N) (the paper's "
+                 "'RMS' in 3-D, not a true RMS); roll/pitch max in deg; thrust = mean |u|.")
+    return "\n".join(lines)
