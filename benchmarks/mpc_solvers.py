@@ -17,7 +17,8 @@ record shipped in ``data/buoy/``; 8 = Table II): for each count and horizon
 60 s, warm-started, one BLAS thread as the nodes run) with the phasor-chained
 kinematics and with exact cos/sin/exp at every RK4 stage, side by side: median
 and p99 per step, the speed-up, and how far the chained closed loop is from
-the exact one (max relative difference of the per-step costs, and of the RMS).
+the exact one (max relative difference of the per-step costs, and of the RMS);
+beside them our 3-D MPC on the 6-DOF plant, the same sea turned 45 deg.
 
     .venv/bin/python benchmarks/mpc_solvers.py [--horizons 3 10] [--samples 12]
     .venv/bin/python benchmarks/mpc_solvers.py --skip-ipopt   # the sea-size table only
@@ -164,6 +165,18 @@ for exact in (False, True):
         "p50": float(np.median(st)), "p99": float(np.percentile(st, 99)),
         "rms": standard_rms(run.error_xz), "cost": run.cost.tolist(),
         "iterations": float(np.mean(run.iterations))}
+# our 3-D MPC on the same sea from 45 deg, on the 6-DOF plant (chained kinematics)
+from wave_mpc_ros.core.control.mpc3d import FastMPC3D
+from wave_mpc_ros.core.runs.sim3d import metrics3d, simulate3d
+from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+turned = sea.with_(direction_rad=sea.direction_rad + np.pi / 4)
+mpc3 = FastMPC3D(horizon_s=horizon)
+mpc3.set_sea(turned)
+mpc3.compute(0.0, np.r_[0.0, 0.0, -15.0, np.zeros(9)])  # compile outside the timing
+run3 = simulate3d(mpc3, SixDofPlant(turned), duration_s=duration)
+m3 = metrics3d(run3)
+out["mpc3d"] = {"p50": m3.solve_ms_p50, "p99": m3.solve_ms_p99, "rms": m3.rms_m,
+                "iterations": m3.iterations_mean}
 print(json.dumps(out))
 """
 
@@ -205,6 +218,7 @@ def sea_size_rows(counts: list[int], horizons: list[float], duration: float) -> 
             c, e = np.array(r["chained"]["cost"]), np.array(r["exact"]["cost"])
             rows.append({
                 "n": n, "horizon": horizon, "chained": r["chained"], "exact": r["exact"],
+                "mpc3d": r["mpc3d"],
                 "cost_rel": float(np.max(np.abs(c - e) / np.maximum(np.abs(e), 1e-300))),
                 "rms_rel": abs(r["chained"]["rms"] / r["exact"]["rms"] - 1)})
     return rows
@@ -245,17 +259,21 @@ def print_sea_size(rows: list[dict], duration: float) -> None:
           f"{os.cpu_count()} cores; 8 = Table II, 128/256 = CDIP 067; ms per step")
     head = (f"{'components':>10} {'horizon':>7} | {'chained p50':>11} {'p99':>6} | "
             f"{'exact p50':>9} {'p99':>6} | {'speed-up':>8} | {'cost rel. diff':>14} "
-            f"{'RMS rel. diff':>13} {'iterations':>10}")
+            f"{'RMS rel. diff':>13} {'iterations':>10} | {'3-D p50':>7} {'p99':>6} "
+            f"{'RMS 3-D':>8} {'iters':>5}")
     print(head)
     print("-" * len(head))
     for r in rows:
         c, e = r["chained"], r["exact"]
         print(f"{r['n']:>10} {r['horizon']:>6g}s | {c['p50']:>11.2f} {c['p99']:>6.2f} | "
               f"{e['p50']:>9.2f} {e['p99']:>6.2f} | {e['p50'] / c['p50']:>7.1f}x | "
-              f"{r['cost_rel']:>14.1e} {r['rms_rel']:>13.1e} {c['iterations']:>10.2f}")
+              f"{r['cost_rel']:>14.1e} {r['rms_rel']:>13.1e} {c['iterations']:>10.2f} | "
+              f"{r['mpc3d']['p50']:>7.2f} {r['mpc3d']['p99']:>6.2f} {r['mpc3d']['rms']:>8.4f} "
+              f"{r['mpc3d']['iterations']:>5.2f}")
     print("chained: each component's phasors carried from RK4 stage to stage (the "
           "default); exact: cos, sin and exp at every stage. Cost rel. diff: max over "
-          "steps of |J_chained - J_exact| / J_exact.")
+          "steps of |J_chained - J_exact| / J_exact. 3-D: our 3-D MPC (six commands, "
+          "chained) on the 6-DOF plant, the same sea turned 45 deg.")
 
 
 def main() -> int:

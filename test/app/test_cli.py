@@ -19,8 +19,8 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 
 def test_simulate_prints_both_metrics_and_writes_outputs(tmp_path, capsys):
     out = tmp_path / "run.csv"
-    rc = main(["simulate", "--controller", "drift", "pd", "--duration", "10", "--quiet",
-               "--plots", str(tmp_path / "plots"), "--out", str(out)])
+    rc = main(["simulate", "--model", "2d", "--controller", "drift", "pd", "--duration", "10",
+               "--quiet", "--plots", str(tmp_path / "plots"), "--out", str(out)])
     assert rc == 0
     text = capsys.readouterr().out
     assert "RMS 2-D" in text and "paper metric" in text and "not a true RMS" in text
@@ -34,10 +34,29 @@ def test_simulate_prints_both_metrics_and_writes_outputs(tmp_path, capsys):
 
 def test_simulate_npz_output(tmp_path):
     out = tmp_path / "pd.npz"
-    assert main(["simulate", "--controller", "pd", "--duration", "4", "--quiet",
-                 "--out", str(out)]) == 0
+    assert main(["simulate", "--model", "2d", "--controller", "pd", "--duration", "4",
+                 "--quiet", "--out", str(out)]) == 0
     data = np.load(out)
     assert data["state"].shape == (21, 4) and data["command"].shape == (20, 6)
+
+
+def test_simulate_3d_is_the_default_and_prints_every_axis(tmp_path, capsys):
+    out = tmp_path / "run.csv"
+    assert main(["simulate", "--controller", "pd", "mpc", "--duration", "4", "--quiet",
+                 "--wave-direction", "90", "--plots", str(tmp_path / "plots"),
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "3-D model" in text and "waves turned 90 deg" in text
+    assert "RMS 3-D" in text and "yaw [deg]" in text and "not a true RMS" in text
+    pd, mpc = (float(_row(text, n)[1]) for n in ("pd", "mpc"))
+    assert 0 < mpc < pd
+    data = np.genfromtxt(tmp_path / "run_mpc.csv", delimiter=",", names=True)
+    assert data.shape == (21,) and data["z_m"][0] == -15.0 and np.any(data["y_m"] != 0)
+    assert (tmp_path / "plots" / "errors_3d.png").stat().st_size > 10_000
+    npz = tmp_path / "run.npz"
+    assert main(["simulate", "--controller", "pd", "--duration", "2", "--quiet",
+                 "--out", str(npz)]) == 0
+    assert np.load(npz)["state"].shape == (11, 12)
 
 
 def _row(text: str, name: str) -> list[str]:
@@ -88,6 +107,14 @@ def test_every_command_reads_every_sea(command, source, components):
     (["simulate", "--horizon", "-1"], "must be a finite number > 0"),
     (["simulate", "--controller", "lqr"], "invalid choice"),
     (["simulate", "--kp", "1", "nan"], "must be finite"),
+    (["simulate", "--controller", "mpc-paper"], "--controller: 'mpc-paper' is 2-D only"),
+    (["simulate", "--model", "2d", "--wave-direction", "45"], "--wave-direction: only with"),
+    (["simulate", "--model", "3d", "--paper-mode"], "--model: the paper-faithful mode"),
+    (["simulate", "--target", "0", "0", "3", "0"], "target.z: must be below the surface"),
+    (["simulate", "--target", "0", "0", "-15", "400"], "target.yaw: must be in"),
+    (["simulate", "--current", "9", "0"], "current.speed_mps: must be in [0, 3]"),
+    (["simulate", "--thrusters-unknown"], "--thrusters-unknown: only with --realistic"),
+    (["bound", "--model", "2d", "--wave-direction", "10"], "--wave-direction: only with"),
 ])
 def test_user_mistakes_give_one_line_and_exit_2(args, message):
     proc = run_cli(*args)

@@ -18,6 +18,7 @@ from ..core.runs.scenario import CONTROLLERS
 from ..core.sea.decompose import DEFAULT_COMPONENTS
 from ..nodes.registry import NODES
 from .commands.common import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR
+from .commands.model3d import add_model_arguments, cmd_sensitivity3d
 from .commands.paper import (
     cmd_bound,
     cmd_compare,
@@ -120,6 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--plots", type=Path, metavar="DIR", help="write Fig. 3-6 style PNGs here")
     sim.add_argument("--out", type=Path, metavar="FILE", help="time series to .npz or .csv")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_model_arguments(sim, _finite)
     sim.set_defaults(func=cmd_simulate)
 
     cmp_ = sub.add_parser("compare", help="every controller and the bound on one sea")
@@ -127,6 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
     _sea_options(cmp_)
     cmp_.add_argument("--plots", type=Path, metavar="DIR")
     cmp_.add_argument("--quiet", action="store_true")
+    add_model_arguments(cmp_, _finite)
     cmp_.set_defaults(func=cmd_compare)
 
     rep = sub.add_parser("reproduce", help="paper mode against the saved MATLAB runs")
@@ -146,12 +149,23 @@ def build_parser() -> argparse.ArgumentParser:
     bnd = sub.add_parser("bound", help="the clairvoyant optimum of a 240 s run")
     bnd.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
     _sea_options(bnd, window_alias=False)
-    bnd.add_argument("--window", type=_positive, default=40.0, help="window length [s]")
-    bnd.add_argument("--commit", type=_positive, default=20.0, help="committed part [s]")
+    bnd.add_argument("--window", type=_positive,
+                     help="window length [s] (default 40 in 2d, 20 in 3d)")
+    bnd.add_argument("--commit", type=_positive, help="committed part [s] (default: half)")
     bnd.add_argument("--check-windows", action="store_true",
                      help="also solve with half and double windows (the windowing error)")
     bnd.add_argument("--quiet", action="store_true")
+    add_model_arguments(bnd, _finite, bound=True)
     bnd.set_defaults(func=cmd_bound)
+
+    sens = sub.add_parser("sensitivity-3d", help="the 6-DOF model's assumed values at +-30 %%: "
+                          "what they do to our MPC and the tuned PD")
+    sens.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
+    _sea_options(sens)
+    sens.add_argument("--duration", type=_positive, default=240.0, help="simulated time [s]")
+    sens.add_argument("--quiet", action="store_true")
+    add_model_arguments(sens, _finite, bound=True)
+    sens.set_defaults(func=cmd_sensitivity3d)
 
     sea_p = sub.add_parser("sea", help="a sea from buoy data or a parametric spectrum")
     sea_p.add_argument("--from", "--sea", dest="source", required=True,

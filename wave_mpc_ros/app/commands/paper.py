@@ -30,14 +30,16 @@ from .common import (
     _run_all,
     _table,
 )
+from .model3d import cmd_bound3d, cmd_compare3d, cmd_simulate3d, use_3d
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     if args.horizon is not None:
         _check_multiple(args.horizon, args.dt, "--horizon")
-    if args.controller is None:
+    three = use_3d(args)
+    if args.controller is None and not three:
         args.controller = ["drift", "pd", "mpc-paper"] if args.paper_mode else list(CONTROLLERS)
-    if args.paper_mode and "mpc" in args.controller:
+    if args.paper_mode and "mpc" in (args.controller or ()):
         raise InputError("the fast MPC has no paper mode (it models the corrected physics)",
                          field="--controller")
     _check_multiple(args.duration, args.dt, "--duration")
@@ -45,6 +47,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("the paper mode runs the original 0.2 s step only", field="--dt")
     if args.out is not None and args.out.suffix not in (".npz", ".csv"):
         raise InputError("output file must end in .npz or .csv", field="--out")
+    if three:
+        return cmd_simulate3d(args)
     sea = _load_sea(args)
     options: dict[str, dict] = {}
     if args.kp is not None or args.kd is not None:
@@ -95,6 +99,8 @@ def _bound_line(b: object) -> str:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Table II: every controller and the bound (default mode), and the paper mode."""
+    if use_3d(args):
+        return cmd_compare3d(args)
     sea = _load_sea(args)
     default = _run_all(CONTROLLERS, sea, paper_mode=False, horizon_s=None, duration_s=240.0,
                        dt_s=0.2, quiet=args.quiet, options={})
@@ -195,6 +201,13 @@ def cmd_bound(args: argparse.Namespace) -> int:
     """The clairvoyant optimum of a run, and what the windowing costs."""
     from ...core.control.bound import window_error
 
+    three = use_3d(args)
+    if args.window is None:
+        args.window = 20.0 if three else 40.0
+    if args.commit is None:
+        args.commit = args.window / 2
+    if three:
+        return cmd_bound3d(args)
     sea = _load_sea(args)
     if args.commit > args.window:
         raise InputError("the commit length cannot exceed the window", field="--commit")

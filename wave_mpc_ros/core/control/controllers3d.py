@@ -22,7 +22,14 @@ from ..constants import CONTROL_DT_S, TARGET_POSE
 from ..errors import InputError
 from ..sea.current import NO_CURRENT, Current
 from ..sea.waves import SeaState
-from ..vehicle.six_dof import VLBV300, SixDofParams, input_weights, wrap_angle
+from ..vehicle.six_dof import (
+    IDEAL_THRUSTERS,
+    VLBV300,
+    SixDofParams,
+    ThrusterModel,
+    input_weights,
+    wrap_angle,
+)
 from .controllers import PAPER_PD_KD, PAPER_PD_KP
 
 FloatArray = NDArray[np.float64]
@@ -77,6 +84,19 @@ class Controller3D(ABC):
         self.dt = float(dt_s)
         self.sea: SeaState | None = None
         self.current: Current = NO_CURRENT
+        #: The thrusters the controller believes in: it plans thrust fractions in
+        #: [-reverse_ratio, 1] and sends ``thrusters.command_for`` them (ideal: as is).
+        self.thrusters: ThrusterModel = IDEAL_THRUSTERS
+
+    def set_thrusters(self, thrusters: ThrusterModel) -> None:
+        """Tell the controller its thrusters' static map (deadband, reverse ratio)."""
+        self.thrusters = thrusters
+
+    def commands(self, thrust: FloatArray) -> FloatArray:
+        """Commands (6,) for wanted thrust fractions (6,)."""
+        if self.thrusters.ideal:
+            return thrust
+        return self.thrusters.command_for(thrust)
 
     def reset(self) -> None:
         """Forget run memory (call before each run)."""
@@ -160,4 +180,5 @@ class PD3D(Controller3D):
         de = e if self._prev is None else e - self._prev
         self._prev = e
         efforts = np.clip(self.kp * e + self.kd * de, -1.0, 1.0)
-        return ControlResult3D(self.allocate(efforts), solve_time_s=time.perf_counter() - start)
+        return ControlResult3D(self.commands(self.allocate(efforts)),
+                               solve_time_s=time.perf_counter() - start)

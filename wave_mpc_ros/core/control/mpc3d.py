@@ -58,7 +58,7 @@ def model_state(state12: ArrayLike) -> FloatArray:
 
 
 #: rho: the roll-moment penalty relative to the input weight.
-ROLL_MOMENT_PENALTY = 1000.0
+ROLL_MOMENT_PENALTY = 1e6
 
 
 def input_cost_matrix(vehicle: SixDofParams) -> FloatArray:
@@ -91,6 +91,10 @@ class OCP3:
         self.sq = math.sqrt(heading_weight)
         self.cur = np.array(current_xy, dtype=float)
         self.offsets: FloatArray | None = None
+        #: Weight on command changes |u_k - u_{k-1}|^2 (m^2 per unit^2; 0: none) and
+        #: the command before the horizon, u_{-1}.
+        self.rate_weight = 0.0
+        self.u_prev = np.zeros(NU)
         self._input_hessian: dict[int, FloatArray] = {}
         self._chain = new_chain3(W, dt_s / substeps, exact_kinematics)
 
@@ -108,9 +112,23 @@ class OCP3:
         e[:, 3] = self.sq * wrap_angle(e[:, 3])
         return e
 
+    def _rate(self, U: FloatArray) -> FloatArray:
+        """Command changes (N, 6): u_k - u_{k-1}, u_{-1} = ``u_prev``."""
+        return np.diff(U, axis=0, prepend=self.u_prev[None, :])
+
     def cost_of(self, S: FloatArray, U: FloatArray) -> float:
         e = self.residual(S)
-        return float(np.sum(e * e) + self.R * np.sum((U @ self.Q) * U))
+        cost = float(np.sum(e * e) + self.R * np.sum((U @ self.Q) * U))
+        if self.rate_weight:
+            cost += self.rate_weight * float(np.sum(self._rate(U) ** 2))
+        return cost
+
+    def _rate_gradient(self, U: FloatArray) -> FloatArray:
+        """1/2 d/dU of the rate term, (N, 6)."""
+        d = self._rate(U)
+        g = d.copy()
+        g[:-1] -= d[1:]
+        return self.rate_weight * g
 
     def cost(self, t0: float, s0: FloatArray, U: FloatArray) -> float:
         return self.cost_of(self.rollout(t0, s0, U)[0], U)
@@ -126,24 +144,37 @@ class OCP3:
         n = U.shape[0]
         e = self.residual(S).reshape(-1)
         J = self.jacobian(dP, n)
-        return (2.0 * (J.T @ e) + 2.0 * self.R * (U @ self.Q).reshape(-1)).reshape(n, NU)
+        g = J.T @ e + self.R * (U @ self.Q).reshape(-1)
+        if self.rate_weight:
+            g = g + self._rate_gradient(U).reshape(-1)
+        return (2.0 * g).reshape(n, NU)
 
     def optimality(self, u: FloatArray, grad: FloatArray, wt: FloatArray) -> float:
         """max |u - P(u - grad / w)|: first-order optimality in the input cost's metric."""
-        return float(np.abs(u - np.clip(u - grad / wt, -1.0, 1.0)).max()) if u.size else 0.0
+        return float(np.abs(u - np.clip(u - grad / wt, self.lower, 1.0)).max()) \
+            if u.size else 0.0
+
+    #: The box on every thrust fraction: [lower, 1] (lower: -reverse ratio).
+    lower: float = -1.0
 
     def solve(self, t0: float, s0: FloatArray, U0: FloatArray, *, max_iterations: int = 20,
               deadline: float = math.inf, rtol: float = 1e-9,
               gtol: float = 1e-6) -> tuple[FloatArray, SolveInfo]:
-        """Gauss-Newton from U0 (clipped), as :meth:`fast_mpc.OCP.solve`."""
+        """Gauss-Newton from U0 (clipped), as :meth:`fast_mpc.OCP.solve`; the box is
+        ``[lower, 1]``."""
         n = U0.shape[0]
-        U = np.clip(np.asarray(U0, dtype=float), -1.0, 1.0)
+        lo = self.lower
+        U = np.clip(np.asarray(U0, dtype=float), lo, 1.0)
         S, dP = self.rollout(t0, s0, U, jac=True)
         cost = self.cost_of(S, U)
         wt = np.tile(self.w, n)
         Rw = self._input_hessian.get(n)
         if Rw is None:
-            Rw = self._input_hessian[n] = np.kron(np.eye(n), self.R * self.Q)
+            Rw = np.kron(np.eye(n), self.R * self.Q)
+            if self.rate_weight:
+                D = np.eye(n) - np.eye(n, k=-1)
+                Rw = Rw + self.rate_weight * np.kron(D.T @ D, np.eye(NU))
+            self._input_hessian[n] = Rw
         cap = qp_iteration_cap(NU * n)
         qp_total = qp_capped = 0
         it = 0
@@ -153,6 +184,8 @@ class OCP3:
             J = self.jacobian(dP, n)
             u = U.reshape(-1)
             g = J.T @ e + self.R * (U @ self.Q).reshape(-1)
+            if self.rate_weight:
+                g = g + self._rate_gradient(U).reshape(-1)
             return J, u, g, self.optimality(u, 2.0 * g, wt)
 
         J, u, g, optimality = linearise()
@@ -160,7 +193,7 @@ class OCP3:
             if optimality <= gtol:
                 break
             H = J.T @ J + Rw
-            d, qp_it, solved = box_qp(H, g, -1.0 - u, 1.0 - u, cap,
+            d, qp_it, solved = box_qp(H, g, lo - u, 1.0 - u, cap,
                                       1e-12 + 1e-9 * np.abs(g).max())
             qp_total += qp_it
             qp_capped += not solved
@@ -169,7 +202,7 @@ class OCP3:
                 break
             alpha = 1.0
             for _ in range(12):
-                U_try = np.clip(U + alpha * d.reshape(n, NU), -1.0, 1.0)
+                U_try = np.clip(U + alpha * d.reshape(n, NU), lo, 1.0)
                 S_try, dP_try = self.rollout(t0, s0, U_try, jac=alpha == 1.0)
                 cost_try = self.cost_of(S_try, U_try)
                 if cost_try <= cost + 1e-4 * alpha * 2.0 * slope:
@@ -186,6 +219,13 @@ class OCP3:
                 break
         return U, SolveInfo(cost, it, qp_total, optimality <= gtol, S, optimality, qp_capped)
 
+
+#: The weight on command changes [m^2 per unit^2] when the thrusters lag: the
+#: prediction has no thruster dynamics, and without it the plan's quick reversals,
+#: filtered by the 0.15 s lag, drove a yaw limit cycle (Table II from 45 deg, 60 s:
+#: 15 deg RMS heading error; with 0.1: 0.4 deg and 3-D RMS 0.045 instead of 0.123 m;
+#: 0.01 and 1.0 were worse, measured).
+LAG_RATE_WEIGHT = 0.1
 
 #: Gauss-Newton iterations per control step. In an oblique sea a saturated horizon
 #: converges slowly (gains of 1e-7 per iteration): with the 2-D MPC's cap of 10,
@@ -206,8 +246,12 @@ class FastMPC3D(Controller3D):
                  heading_weight: float = FAST_MPC_HEADING_WEIGHT,
                  max_iterations: int = MPC3D_MAX_ITERATIONS, rtol: float = 1e-9,
                  time_budget_s: float | None = None, rti: bool = False,
+                 rate_weight: float | None = None,
                  froude_krylov: bool = False, exact_kinematics: bool = False) -> None:
         super().__init__(target, dt_s)
+        if rate_weight is not None and not (math.isfinite(rate_weight) and rate_weight >= 0):
+            raise ValueError("rate_weight must be >= 0")
+        self._rate_weight = rate_weight
         self.horizon_steps = whole_steps(horizon_s, dt_s)
         if max_iterations < 1 or substeps < 1 or input_weight < 0 or heading_weight < 0:
             raise ValueError("max_iterations, substeps >= 1; weights >= 0")
@@ -227,6 +271,8 @@ class FastMPC3D(Controller3D):
 
     def reset(self) -> None:
         self._warm = None
+        if self.ocp is not None:
+            self.ocp.u_prev = np.zeros(NU)
 
     def _build(self) -> None:
         if self.sea is None:
@@ -237,6 +283,8 @@ class FastMPC3D(Controller3D):
                         substeps=self.substeps, target=self.target,
                         input_weight=self.input_weight, heading_weight=self.heading_weight,
                         current_xy=(vx, vy), exact_kinematics=self.exact_kinematics)
+        self.ocp.lower = -self.thrusters.reverse_ratio
+        self.ocp.rate_weight = self.rate_weight
 
     def set_sea(self, sea: SeaState | None) -> None:
         super().set_sea(sea)
@@ -244,6 +292,18 @@ class FastMPC3D(Controller3D):
 
     def set_current(self, current) -> None:  # type: ignore[no-untyped-def]
         super().set_current(current)
+        self._build()
+
+    @property
+    def rate_weight(self) -> float:
+        """The weight on command changes: as given, else 0 for instant thrusters and
+        :data:`LAG_RATE_WEIGHT` for thrusters the controller knows to lag."""
+        if self._rate_weight is not None:
+            return self._rate_weight
+        return LAG_RATE_WEIGHT if self.thrusters.time_constant_s > 0 else 0.0
+
+    def set_thrusters(self, thrusters) -> None:  # type: ignore[no-untyped-def]
+        super().set_thrusters(thrusters)
         self._build()
 
     def warm_start(self) -> FloatArray:
@@ -260,7 +320,8 @@ class FastMPC3D(Controller3D):
                                  max_iterations=self.max_iterations, deadline=deadline,
                                  rtol=self.rtol)
         self._warm = U
-        return ControlResult3D(np.clip(U[0], -1.0, 1.0), predicted=info.states[:, :NP],
+        self.ocp.u_prev = U[0].copy()
+        return ControlResult3D(self.commands(U[0]), predicted=info.states[:, :NP],
                                planned=U, cost=info.cost, iterations=info.iterations,
                                solve_time_s=time.perf_counter() - start,
                                converged=info.converged,
@@ -289,12 +350,20 @@ def clairvoyant_bound3d(
     t0_s: float = 0.0, vehicle: SixDofParams = VLBV300, substeps: int = RK4_SUBSTEPS,
     input_weight: float = FAST_MPC_INPUT_WEIGHT,
     heading_weight: float = FAST_MPC_HEADING_WEIGHT, target: ArrayLike = TARGET_POSE,
-    window_s: float = 40.0, commit_s: float = 20.0, max_iterations: int = 200,
+    window_s: float = 20.0, commit_s: float = 10.0, max_iterations: int = 200,
+    initial_guess: FloatArray | None = None,
     progress=None,  # type: ignore[no-untyped-def]
 ) -> Bound3D:
     """:func:`bound.clairvoyant_bound` in 3-D: the whole run's problem on the prediction
     model (roll and pitch level), solved in overlapping windows from rest at the
-    target."""
+    target.
+
+    ``initial_guess`` (K, 6): commands every window starts from (e.g. a closed
+    loop's); each window's solve only lowers the cost from there. From zeros
+    (the 2-D bound's start) Gauss-Newton can end on a worse local optimum in an
+    oblique sea: at 45 deg on Table II, 240 s, it ended 9 % above our MPC's own
+    closed-loop cost, with 6 of 23 windows unconverged (measured). Windows of
+    20/10 s: 1200 variables per 40 s window make each QP solve ~25x dearer."""
     n_total = whole_steps(duration_s, dt_s)
     w, c = round(window_s / dt_s), round(commit_s / dt_s)
     if not (1 <= c <= w):
@@ -307,12 +376,16 @@ def clairvoyant_bound3d(
     start[:NP] = tgt
     state = start.copy()
     commands = np.zeros((n_total, NU))
+    if initial_guess is not None:
+        initial_guess = np.asarray(initial_guess, dtype=float)
+        if initial_guess.shape != (n_total, NU):
+            raise ValueError(f"initial_guess must have shape ({n_total}, {NU})")
     guess = np.zeros((0, NU))
     k = windows = converged = 0
     worst = 0.0
     while k < n_total:
         n = min(w, n_total - k)
-        U0 = np.zeros((n, NU))
+        U0 = np.zeros((n, NU)) if initial_guess is None else initial_guess[k:k + n].copy()
         m = min(n, guess.shape[0])
         U0[:m] = guess[:m]
         t0 = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * k) / 1e9

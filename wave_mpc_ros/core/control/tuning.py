@@ -72,3 +72,65 @@ def tune_pd(sea: SeaState, *, duration_s: float = 240.0, max_evaluations: int = 
     g = np.exp(best.x)
     return TunedPD((float(g[0]), float(g[1])), (float(g[2]), float(g[3])), float(best.fun),
                    count)
+
+
+#: The tuned 3-D PD's gains (x, y, z, yaw): x and z are the tuned 2-D PD's
+#: (config/pd_tuned.yaml), y and yaw from :func:`tune_pd3d` on the tuning sea
+#: turned 45 deg (119 closed-loop runs of 240 s; 3-D RMS there 0.0397 m).
+TUNED_PD3D_KP = (6.07222, 13.79715, 23.530421, 0.129821)
+TUNED_PD3D_KD = (3.241244, 7.709753, 24.464766, 5.241163)
+
+#: The direction the 3-D tuning sea comes from [rad]: oblique, so both surge and
+#: sway (and through them yaw) are exercised.
+TUNING_DIRECTION_RAD = math.radians(45.0)
+
+
+@dataclass(frozen=True)
+class TunedPD3D:
+    kp: tuple[float, float, float, float]
+    kd: tuple[float, float, float, float]
+    rms_m: float
+    evaluations: int
+
+
+def tune_pd3d(sea: SeaState, kp_xz: tuple[float, float], kd_xz: tuple[float, float], *,
+              duration_s: float = 240.0, max_evaluations: int = 120,
+              progress: Progress | None = None) -> TunedPD3D:
+    """The 3-D PD's sway and yaw gains minimising the 3-D RMS on ``sea`` (the tuning
+    sea turned to :data:`TUNING_DIRECTION_RAD`), x and z kept at the tuned 2-D
+    gains: the same search as :func:`tune_pd` (Nelder-Mead on log-gains from the
+    best of a coarse grid)."""
+    from ..runs.sim3d import metrics3d, simulate3d
+    from ..vehicle.plants3d import SixDofPlant
+    from .controllers3d import PD3D
+
+    count = 0
+    turned = sea.with_(direction_rad=sea.direction_rad + TUNING_DIRECTION_RAD)
+    plant = SixDofPlant(turned)
+
+    def gains(g: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        return (kp_xz[0], g[0], kp_xz[1], g[1]), (kd_xz[0], g[2], kd_xz[1], g[3])
+
+    def objective(log_gains: np.ndarray) -> float:
+        nonlocal count
+        count += 1
+        if progress is not None:
+            progress(min(count, max_evaluations), max_evaluations)
+        kp, kd = gains(np.exp(np.clip(log_gains, -6.0, 6.0)))
+        m = metrics3d(simulate3d(PD3D(kp, kd), plant, duration_s=duration_s))
+        value = m.rms_m + 0.01 * m.rms_heading_deg  # 1 deg of heading = 1 cm
+        return value if math.isfinite(value) else 1e9
+
+    grid = [np.log([kp, kp, kd, kd]) for kp, kd in
+            itertools.product((1.0, 4.0, 16.0), (1.0, 4.0, 16.0))]
+    starts = sorted(grid, key=objective)[:2]
+    best = None
+    budget = max(10, (max_evaluations - count) // len(starts))
+    for x0 in starts:
+        res = minimize(objective, x0, method="Nelder-Mead",
+                       options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-6})
+        if best is None or res.fun < best.fun:
+            best = res
+    assert best is not None
+    kp, kd = gains(np.exp(best.x))
+    return TunedPD3D(tuple(kp), tuple(kd), float(best.fun), count)  # type: ignore[arg-type]

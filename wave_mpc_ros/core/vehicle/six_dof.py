@@ -132,6 +132,16 @@ class ThrusterModel:
         mag = np.maximum(np.abs(u) - self.deadband, 0.0) / (1.0 - self.deadband)
         return np.where(u >= 0, mag, -self.reverse_ratio * mag)
 
+    def command_for(self, thrust: ArrayLike) -> FloatArray:
+        """The commands (..., 6) whose steady thrust is ``thrust`` (fractions of forward
+        T_max, clipped to what the thruster gives: [-reverse_ratio, 1]): the inverse
+        of :meth:`set_point`, which a controller that knows its thrusters applies to
+        what it wants (the deadband jumped, reverse scaled up)."""
+        f = np.clip(np.asarray(thrust, dtype=float), -self.reverse_ratio, 1.0)
+        mag = np.where(f >= 0, f, -f / self.reverse_ratio)
+        u = np.where(mag > 0, self.deadband + (1.0 - self.deadband) * mag, 0.0)
+        return np.where(f >= 0, u, -u)
+
 
 #: The paper's thrusters: thrust = command x T_max, instantly, both ways.
 IDEAL_THRUSTERS = ThrusterModel()

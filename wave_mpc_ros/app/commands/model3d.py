@@ -1,0 +1,289 @@
+"""The 3-D model behind ``simulate``, ``compare`` and ``bound`` (``--model 3d``, the
+default): the vLBV300 in six degrees of freedom, our MPC, the PD and the bound
+in 3-D; ``--model 2d`` runs the paper's surge-heave model as before."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ...core.errors import InputError
+from ...core.sea.waves import SeaState
+from ..progress import ProgressBar
+from .common import _load_sea, _out_path
+
+CONTROLLERS_3D = ("drift", "pd", "pd-tuned", "mpc")
+
+
+def add_model_arguments(p: argparse.ArgumentParser, finite, *, bound: bool = False) -> None:  # type: ignore[no-untyped-def]
+    """``--model`` and the 3-D model's options (``finite``: the CLI's number parser)."""
+    p.add_argument("--model", choices=("3d", "2d"),
+                   help="3d: the vehicle in 6 DOF (default); 2d: the paper's surge-heave model "
+                        "(the paper mode is always 2d)")
+    p.add_argument("--wave-direction", type=finite, metavar="DEG",
+                   help="3d: turn every wave component by DEG (90: Table II from the beam)")
+    if bound:
+        return
+    p.add_argument("--current", type=finite, nargs=2, metavar=("SPEED", "DEG"),
+                   help="3d: a steady current [m/s] towards DEG, which the controllers "
+                        "are not told")
+    p.add_argument("--realistic-thrusters", action="store_true",
+                   help="3d: the plant's thrusters lag, are weaker in reverse and have a "
+                        "deadband (doc/physics.md); the controllers invert the deadband and "
+                        "the reverse ratio (not the lag)")
+    p.add_argument("--thrusters-unknown", action="store_true",
+                   help="3d, with --realistic-thrusters: the controllers assume ideal ones")
+    p.add_argument("--target", type=finite, nargs=4, metavar=("X", "Y", "Z", "YAW_DEG"),
+                   help="3d: the station pose (default 0 0 -15 0)")
+
+
+def use_3d(args: argparse.Namespace) -> bool:
+    """Whether this command runs the 3-D model; InputError for contradictory flags."""
+    paper = bool(getattr(args, "paper_mode", False))
+    if args.model == "3d" and paper:
+        raise InputError("the paper-faithful mode is the paper's 2-D model", field="--model")
+    three = (args.model or ("2d" if paper else "3d")) == "3d"
+    if not three:
+        for flag in ("wave_direction", "current", "target"):
+            if getattr(args, flag, None) is not None:
+                raise InputError("only with --model 3d", field="--" + flag.replace("_", "-"))
+        for flag in ("realistic_thrusters", "thrusters_unknown"):
+            if getattr(args, flag, False):
+                raise InputError("only with --model 3d", field="--" + flag.replace("_", "-"))
+    if getattr(args, "thrusters_unknown", False) and not args.realistic_thrusters:
+        raise InputError("only with --realistic-thrusters", field="--thrusters-unknown")
+    return three
+
+
+def _sea3d(args: argparse.Namespace) -> SeaState:
+    sea = _load_sea(args)
+    if args.wave_direction is not None:
+        sea = sea.with_(direction_rad=sea.direction_rad + math.radians(args.wave_direction))
+    return sea
+
+
+def _target(args: argparse.Namespace) -> np.ndarray:
+    from ...core.constants import TARGET_POSE
+    from ...core.control.controllers3d import check_target
+
+    t = getattr(args, "target", None)
+    if t is None:
+        return np.array(TARGET_POSE)
+    return check_target([t[0], t[1], t[2], math.radians(t[3])])
+
+
+def _plant(sea: SeaState, args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    from ...core.sea.current import NO_CURRENT, Current
+    from ...core.vehicle.plants3d import SixDofPlant
+    from ...core.vehicle.six_dof import IDEAL_THRUSTERS, REALISTIC_THRUSTERS
+
+    cur = NO_CURRENT
+    if getattr(args, "current", None) is not None:
+        cur = Current(args.current[0], math.radians(args.current[1]))
+    thrusters = REALISTIC_THRUSTERS if getattr(args, "realistic_thrusters", False) \
+        else IDEAL_THRUSTERS
+    return SixDofPlant(sea, current=cur, thrusters=thrusters)
+
+
+def make_controller3d(name: str, target: np.ndarray, *, horizon_s: float | None = None,
+                      dt_s: float = 0.2, kp_xz=None, kd_xz=None):  # type: ignore[no-untyped-def]
+    """A 3-D controller by name (:data:`CONTROLLERS_3D`)."""
+    from ...core.constants import FAST_MPC_HORIZON_S
+    from ...core.control.controllers3d import PD3D, Drift3D
+    from ...core.control.mpc3d import FastMPC3D
+    from ...core.control.tuning import TUNED_PD3D_KD, TUNED_PD3D_KP
+
+    if name == "drift":
+        return Drift3D(target, dt_s)
+    if name in ("pd", "pd-tuned"):
+        ctl = PD3D(target=target, dt_s=dt_s) if name == "pd" else \
+            PD3D(TUNED_PD3D_KP, TUNED_PD3D_KD, target=target, dt_s=dt_s)
+        if name == "pd" and kp_xz is not None:
+            ctl.kp[[0, 2]] = kp_xz
+        if name == "pd" and kd_xz is not None:
+            ctl.kd[[0, 2]] = kd_xz
+        ctl.name = name
+        return ctl
+    if name == "mpc":
+        return FastMPC3D(target=target, dt_s=dt_s,
+                         horizon_s=FAST_MPC_HORIZON_S if horizon_s is None else horizon_s)
+    raise InputError(f"{name!r} is 2-D only (the paper's MPC models surge and heave): use "
+                     "--model 2d", field="--controller")
+
+
+def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # type: ignore[no-untyped-def]
+    from ...core.control.fast_mpc import COMPILE_NOTICE, kernels_cached
+    from ...core.runs.sim3d import metrics3d, simulate3d
+
+    target = _target(args)
+    controllers = [make_controller3d(n, target, horizon_s=horizon_s, dt_s=dt_s,
+                                     kp_xz=getattr(args, "kp", None),
+                                     kd_xz=getattr(args, "kd", None)) for n in names]
+    if getattr(args, "realistic_thrusters", False) and not args.thrusters_unknown:
+        from ...core.vehicle.six_dof import REALISTIC_THRUSTERS
+
+        for ctl in controllers:
+            ctl.set_thrusters(REALISTIC_THRUSTERS)
+    if "mpc" in names and not args.quiet and not kernels_cached():
+        print(COMPILE_NOTICE, file=sys.stderr, flush=True)
+    out = []
+    for ctl in controllers:
+        bar = ProgressBar(f"{ctl.name} (3-D)", enabled=not args.quiet)
+        res = simulate3d(ctl, _plant(sea, args), duration_s=duration_s, dt_s=dt_s, progress=bar)
+        out.append((ctl.name, res, metrics3d(res)))
+    return out
+
+
+def _title(sea: SeaState, args: argparse.Namespace, what: str) -> str:
+    parts = [f"{what}, sea {sea.name or 'custom'}, 3-D model (vLBV300 in 6 DOF)"]
+    if args.wave_direction is not None:
+        parts.append(f"waves turned {args.wave_direction:g} deg")
+    if getattr(args, "current", None) is not None:
+        parts.append(f"current {args.current[0]:g} m/s towards {args.current[1]:g} deg "
+                     "(not told to the controllers)")
+    if getattr(args, "realistic_thrusters", False):
+        parts.append("realistic thrusters" + (" (controllers assume ideal ones)"
+                                              if args.thrusters_unknown else
+                                              " (controllers invert deadband and reverse)"))
+    return ", ".join(parts)
+
+
+def write_time_series3d(path: Path, res) -> None:  # type: ignore[no-untyped-def]
+    """A 3-D run to .npz (arrays) or .csv (one row per sample, SI units)."""
+    from ...core.atomic import write_text_atomic
+
+    if path.suffix == ".npz":
+        np.savez(path, t_s=res.t_s, state=res.state, command=res.command, water=res.water,
+                 solve_time_s=res.solve_time_s, target=res.target)
+        return
+    names = ["t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "u_mps", "v_mps",
+             "w_mps", "p_radps", "q_radps", "r_radps", *(f"u{i}" for i in range(1, 7))]
+    cmd = np.vstack([res.command, np.full((1, 6), np.nan)])
+    table = np.column_stack([res.t_s, res.state, cmd])
+    lines = [",".join(names), *(",".join(f"{v:.9g}" for v in row) for row in table)]
+    write_text_atomic(path, "\n".join(lines) + "\n")
+
+
+def _error_plot(runs, out_dir: Path, title: str) -> Path:  # type: ignore[no-untyped-def]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
+    for name, res, m in runs:
+        e = res.error_xyz
+        for ax, data in zip(axes[:3], e.T, strict=True):
+            ax.plot(res.t_s, data, lw=0.8, label=f"{name} (RMS 3-D {m.rms_m:.3f} m)")
+        axes[3].plot(res.t_s, np.degrees(res.heading_error_rad), lw=0.8)
+    for ax, label in zip(axes, ("e_x [m]", "e_y [m]", "e_z [m]", "e_yaw [deg]"), strict=True):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[0].set_title(title, fontsize=9)
+    axes[3].set_xlabel("t [s]")
+    path = out_dir / "errors_3d.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def cmd_simulate3d(args: argparse.Namespace) -> int:
+    from ...core.runs.sim3d import format_table3d
+
+    names = args.controller or list(CONTROLLERS_3D)
+    sea = _sea3d(args)
+    runs = _runs(names, sea, args, args.duration, args.dt, args.horizon)
+    print(format_table3d([(n, m) for n, _, m in runs], title=_title(sea, args, "Simulation")))
+    if args.plots is not None:
+        print(f"plots: {_error_plot(runs, args.plots, _title(sea, args, 'Errors'))}")
+    if args.out is not None:
+        for name, res, _ in runs:
+            path = _out_path(args.out, name, len(runs) > 1)
+            write_time_series3d(path, res)
+            print(f"time series: {path}")
+    return 0
+
+
+def _bound3d(sea: SeaState, args: argparse.Namespace, guess, window_s: float = 20.0,
+             commit_s: float = 10.0):  # type: ignore[no-untyped-def]
+    from ...core.control.mpc3d import clairvoyant_bound3d
+
+    bar = ProgressBar("bound (clairvoyant, 3-D)", enabled=not args.quiet)
+    return clairvoyant_bound3d(sea, window_s=window_s, commit_s=commit_s,
+                               target=_target(args), initial_guess=guess, progress=bar)
+
+
+def _bound_metrics(b, target: np.ndarray):  # type: ignore[no-untyped-def]
+    from ...core.runs.sim3d import Metrics3D
+
+    e = target[:3] - b.states[:, :3]
+    yaw = np.degrees(math.sqrt(np.mean((target[3] - b.states[:, 3]) ** 2)))
+    return Metrics3D(float(math.sqrt(np.mean(np.sum(e * e, 1)))),
+                     *(float(math.sqrt(np.mean(e[:, i] ** 2))) for i in range(3)), float(yaw),
+                     float(np.max(np.linalg.norm(e, axis=1))),
+                     float(math.sqrt(np.sum(np.abs(e).sum(axis=0) ** 2) / e.shape[0])), 0.0, 0.0,
+                     float(np.mean(np.abs(b.commands))), 0.0, 0.0, 0.0, 0.0, int(e.shape[0]))
+
+
+def _bound_text(b) -> str:  # type: ignore[no-untyped-def]
+    state = ("first-order optimal" if b.converged else
+             f"NOT CONVERGED in {b.windows - b.windows_converged} of {b.windows} windows")
+    return (f"bound: J = {b.cost:.6f} on the prediction model (roll and pitch level), "
+            f"{state} (largest projected gradient {b.worst_optimality:.1e})")
+
+
+def cmd_compare3d(args: argparse.Namespace) -> int:
+    """Every 3-D controller and the 3-D bound (started from the MPC's commands)."""
+    from ...core.runs.sim3d import format_table3d
+
+    sea = _sea3d(args)
+    runs = _runs(CONTROLLERS_3D, sea, args, 240.0, 0.2)
+    mpc = next(r for n, r, _ in runs if n == "mpc")
+    b = _bound3d(sea, args, mpc.command)
+    bm = _bound_metrics(b, _target(args))
+    rows = [(n, m) for n, _, m in runs] + [("bound", bm)]
+    print(format_table3d(rows, title=_title(sea, args, "Compare (240 s)"), bound=bm))
+    print(_bound_text(b))
+    by = {n: m for n, _, m in runs}
+    for pd in ("pd", "pd-tuned"):
+        print(f"  mpc vs {pd:<9} {100 * (1 - by['mpc'].rms_m / by[pd].rms_m):4.0f}% lower "
+              "3-D RMS")
+    if args.plots is not None:
+        print(f"plots: {_error_plot(runs, args.plots, _title(sea, args, 'Errors'))}")
+    return 0
+
+
+def cmd_bound3d(args: argparse.Namespace) -> int:
+    from ...core.runs.sim3d import format_table3d
+
+    sea = _sea3d(args)
+    if args.commit > args.window:
+        raise InputError("the commit length cannot exceed the window", field="--commit")
+    b = _bound3d(sea, args, None, args.window, args.commit)
+    print(format_table3d([("bound", _bound_metrics(b, _target(args)))],
+                         title=_title(sea, args, f"Clairvoyant bound, windows {args.window:g}/"
+                                                 f"{args.commit:g} s")))
+    print(_bound_text(b))
+    if args.check_windows:
+        for w, c in [(args.window / 2, args.commit / 2), (2 * args.window, 2 * args.commit)]:
+            print(f"windows {w:g}/{c:g} s: " + _bound_text(_bound3d(sea, args, None, w, c)))
+    return 0
+
+
+def cmd_sensitivity3d(args: argparse.Namespace) -> int:
+    """Each assumed 6-DOF value at 70 % and 130 % in the plant: our MPC and the tuned PD."""
+    from ...studies.vehicle3d import format_sensitivity, sensitivity
+
+    sea = _sea3d(args)
+    rows = sensitivity(sea, duration_s=args.duration,
+                       progress=ProgressBar("sensitivity (3-D)", enabled=not args.quiet))
+    print(format_sensitivity(rows, _title(sea, args, f"Sensitivity to the assumed values, "
+                                                      f"{args.duration:g} s")))
+    return 0
