@@ -6,7 +6,9 @@
 - ``reference/topics.md``: every topic of the stack with its type and QoS from
   :func:`wave_mpc_ros.nodes.interfaces.documented_topics` and the topic registry
   :mod:`wave_mpc_ros.bag.topics`;
-- ``reference/api.md``: an ``automodule`` per module of the package.
+- ``reference/api.md``: an ``automodule`` per module of the package;
+- ``reference/vehicle.md``: the 6-DOF vehicle's values and their sources from
+  :data:`wave_mpc_ros.core.vehicle.six_dof.PARAMETER_SOURCES`.
 
 Written into the source folder before Sphinx reads it (``builder-inited``) and
 ignored by git, so the built docs always say what the code declares.
@@ -90,8 +92,30 @@ def api() -> str:
     return "".join(parts)
 
 
+def vehicle() -> str:
+    from wave_mpc_ros.core.vehicle.six_dof import ASSUMED, PARAMETER_SOURCES, VLBV300
+
+    b = VLBV300.base
+    table_i = [("dry mass", f"{b.mass_dry_kg:g} kg"), ("I_xx, I_zz", f"{b.inertia_xx_kg_m2:g}, "
+               f"{b.inertia_zz_kg_m2:g} kg m^2"), ("added mass x, z", f"{b.added_mass_x_kg:g}, "
+               f"{b.added_mass_z_kg:g} kg"), ("areas x, z", f"{b.area_x_m2:g}, {b.area_z_m2:g} m^2"),
+               ("drag coefficients x, z", f"{b.drag_coeff_x:g}, {b.drag_coeff_z:g}"),
+               ("thrust per thruster", f"{b.thrust_max_n:g} N")]
+    rows = ["| quantity | value | source |", "|---|---|---|"]
+    rows += [f"| {q} | {v} | Table I of the paper |" for q, v in table_i]
+    rows += [f"| {q} | {v} | {src} |" for q, v, src in PARAMETER_SOURCES]
+    return (HEAD + "# The vLBV300 in six degrees of freedom: values and sources
+
+"
+            "Every value of the 6-DOF model (`wave_mpc_ros/core/vehicle/six_dof.py`), "
+            "from the code's own table. Those marked *assumption* are scaled by ±30 % in "
+            "`wave-mpc sensitivity-3d` ({doc}`../vehicle-3d`); the sensitivity's names: "
+            + ", ".join(f"`{n}`" for n in ASSUMED) + ".\n\n" + "\n".join(rows) + "\n")
+
+
 def generate(app) -> None:  # type: ignore[no-untyped-def]
     out = Path(app.srcdir) / "reference"
+    _write(out / "vehicle.md", vehicle())
     _write(out / "topics.md", topics())
     _write(out / "api.md", api())
     _write(out / "parameters.md", parameters())

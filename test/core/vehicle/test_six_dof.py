@@ -161,3 +161,24 @@ def test_bad_vehicle_values_name_the_field():
         SixDofParams(cb_above_cg_m=0.0)
     with pytest.raises(InputError, match="added_inertia_kg_m2"):
         SixDofParams(added_inertia_kg_m2=(1.0, -1.0, 1.0))
+
+
+def test_command_for_inverts_the_static_thruster_map():
+    m = REALISTIC_THRUSTERS
+    wanted = np.array([0.5, -0.5, 0.0, 1.0, -0.78, 0.01])
+    np.testing.assert_allclose(m.set_point(m.command_for(wanted)), wanted, atol=1e-12)
+    # more reverse than the thruster gives is clipped to what it gives
+    assert m.set_point(m.command_for([-1.0] * 6))[0] == pytest.approx(-0.78)
+
+
+def test_the_pd_allocation_makes_no_roll_moment_and_the_wanted_force():
+    from wave_mpc_ros.core.control.controllers3d import Allocator
+
+    alloc = Allocator(VLBV300)
+    B = VLBV300.thrust_matrix()
+    for e in ([0.3, 0.0, 0.0, 0.0], [0.0, 0.4, 0.0, 0.0], [0.1, -0.2, 0.3, 0.5]):
+        u = alloc(e)
+        tau = B @ u
+        assert abs(tau[3]) < 1e-12 and abs(tau[4]) < 1e-12
+        np.testing.assert_allclose(tau[[0, 1, 2, 5]], np.array(e) * alloc.max_axis, atol=1e-9)
+    np.testing.assert_allclose(alloc([0.5, 0, 0, 0]), [0.5, 0.5, -0.5, -0.5, 0, 0], atol=1e-12)

@@ -66,8 +66,30 @@ def qp_iteration_cap(n: int) -> int:
 
 
 @njit(cache=True)
-def box_qp(H, g, lo, hi, max_iter, tol):
+def _solve_spd(A, b):
+    """x = A^-1 b for a symmetric positive definite A by Cholesky (half LU's work)."""
+    L = np.linalg.cholesky(A)
+    n = b.size
+    y = np.empty(n)
+    for i in range(n):
+        acc = b[i]
+        for k in range(i):
+            acc -= L[i, k] * y[k]
+        y[i] = acc / L[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        acc = y[i]
+        for k in range(i + 1, n):
+            acc -= L[k, i] * x[k]
+        x[i] = acc / L[i, i]
+    return x
+
+
+@njit(cache=True)
+def box_qp(H, g, lo, hi, max_iter, tol, cholesky=False):
     """min 1/2 x^T H x + g^T x, lo <= x <= hi (H SPD), from x = P(0).
+    ``cholesky``: solve the free block by Cholesky instead of LU (the 3-D MPC;
+    the same minimiser to rounding, about twice as fast on its 180 variables).
 
     Returns (x, iterations, solved): ``solved`` is false when ``max_iter`` ended
     it before the KKT conditions held (x is then feasible but not the minimiser).
@@ -103,7 +125,7 @@ def box_qp(H, g, lo, hi, max_iter, tol):
                 rhs[a] = -acc
                 for b in range(free.size):
                     Hf[a, b] = H[free[a], free[b]]
-            y = np.linalg.solve(Hf, rhs)
+            y = _solve_spd(Hf, rhs) if cholesky else np.linalg.solve(Hf, rhs)
             for a in range(free.size):
                 step[free[a]] = y[a] - x[free[a]]
         if np.abs(step).max() <= 1e-13 * (1.0 + np.abs(x).max()):

@@ -194,7 +194,7 @@ class OCP3:
                 break
             H = J.T @ J + Rw
             d, qp_it, solved = box_qp(H, g, lo - u, 1.0 - u, cap,
-                                      1e-12 + 1e-9 * np.abs(g).max())
+                                      1e-12 + 1e-9 * np.abs(g).max(), True)
             qp_total += qp_it
             qp_capped += not solved
             slope = float(g @ d)
