@@ -96,17 +96,17 @@ def vehicle() -> str:
     from wave_mpc_ros.core.vehicle.six_dof import ASSUMED, PARAMETER_SOURCES, VLBV300
 
     b = VLBV300.base
-    table_i = [("dry mass", f"{b.mass_dry_kg:g} kg"), ("I_xx, I_zz", f"{b.inertia_xx_kg_m2:g}, "
-               f"{b.inertia_zz_kg_m2:g} kg m^2"), ("added mass x, z", f"{b.added_mass_x_kg:g}, "
-               f"{b.added_mass_z_kg:g} kg"), ("areas x, z", f"{b.area_x_m2:g}, {b.area_z_m2:g} m^2"),
-               ("drag coefficients x, z", f"{b.drag_coeff_x:g}, {b.drag_coeff_z:g}"),
-               ("thrust per thruster", f"{b.thrust_max_n:g} N")]
+    table_i = [
+        ("dry mass", f"{b.mass_dry_kg:g} kg"),
+        ("I_xx, I_zz", f"{b.inertia_xx_kg_m2:g}, {b.inertia_zz_kg_m2:g} kg m^2"),
+        ("added mass x, z", f"{b.added_mass_x_kg:g}, {b.added_mass_z_kg:g} kg"),
+        ("areas x, z", f"{b.area_x_m2:g}, {b.area_z_m2:g} m^2"),
+        ("drag coefficients x, z", f"{b.drag_coeff_x:g}, {b.drag_coeff_z:g}"),
+        ("thrust per thruster", f"{b.thrust_max_n:g} N")]
     rows = ["| quantity | value | source |", "|---|---|---|"]
     rows += [f"| {q} | {v} | Table I of the paper |" for q, v in table_i]
     rows += [f"| {q} | {v} | {src} |" for q, v, src in PARAMETER_SOURCES]
-    return (HEAD + "# The vLBV300 in six degrees of freedom: values and sources
-
-"
+    return (HEAD + "# The vLBV300 in six degrees of freedom: values and sources\n\n"
             "Every value of the 6-DOF model (`wave_mpc_ros/core/vehicle/six_dof.py`), "
             "from the code's own table. Those marked *assumption* are scaled by ±30 % in "
             "`wave-mpc sensitivity-3d` ({doc}`../vehicle-3d`); the sensitivity's names: "

@@ -106,3 +106,18 @@ def test_sweep_plot_draws_what_its_legends_and_ticks_say(monkeypatch, tmp_path):
                          *axes[1].yaxis.get_minorticklabels())
              if t.get_text() and lo <= t.get_position()[1] <= hi]
     assert len(shown) >= 2
+
+
+def test_the_3d_sweep_row_is_our_3d_mpc_and_says_so():
+    from wave_mpc_ros.core.runs.paper import table2_sea
+    from wave_mpc_ros.studies.experiments import MPC_3D
+
+    beam = table2_sea()
+    beam = beam.with_(direction_rad=beam.direction_rad + 1.5707963267948966)
+    row = run_one(MPC_3D, 1.0, beam, False, budget_s=600.0, duration_s=10.0)
+    assert row.controller == MPC_3D and not row.capped and row.steps_done == 50
+    assert row.metrics.rms_y_m > 0  # the beam sea moves it sideways: a 3-D run
+    text = format_sweep([row], [1.0])
+    assert "our MPC, 3-D: RMS 3-D, m" in text
+    capped = run_one(MPC_3D, 1.0, beam, False, budget_s=0.0, duration_s=10.0)
+    assert capped.capped and capped.steps_done == 1

@@ -209,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--json", type=Path, help="write every run's results here")
     swp.add_argument("--plots", type=Path, metavar="DIR")
     swp.add_argument("--quiet", action="store_true")
+    add_model_arguments(swp, _finite, bound=True)
     swp.set_defaults(func=cmd_sweep)
 
     tune = sub.add_parser("tune-pd", help="search PD gains on a JONSWAP sea")
@@ -303,6 +304,10 @@ def build_parser() -> argparse.ArgumentParser:
                            "(per depth and code version), at --tolerance")
     camp.add_argument("--redo", metavar="KEY", help="run one stored run again, alone, from "
                                                     "its row's inputs, and compare")
+    camp.add_argument("--model", choices=("3d", "2d"),
+                      help="3d: the vehicle in 6 DOF, 3-D error (default); 2d: surge and heave")
+    camp.add_argument("--wave-direction", type=_finite, metavar="DEG",
+                      help="3d: turn every record's components by DEG")
     camp.add_argument("--quiet", action="store_true")
     camp.set_defaults(func=cmd_campaign)
 

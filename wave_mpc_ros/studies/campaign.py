@@ -56,6 +56,16 @@ class RunSpec:
     duration_s: float
     tolerance_m: float
     code_version: str
+    #: "3d": the vLBV300 in 6 DOF, error sqrt(ex^2+ey^2+ez^2); "2d": surge and heave.
+    #: Rows stored before the 3-D model hold no "model" and are 2-D (:meth:`from_inputs`).
+    model: str = "3d"
+    #: 3-D: every component of the sea turned by this angle [deg].
+    wave_direction_deg: float = 0.0
+
+    @classmethod
+    def from_inputs(cls, inputs: dict[str, Any]) -> RunSpec:
+        """A spec from a stored row's ``inputs``."""
+        return cls(**{"model": "2d", **inputs})
 
     @property
     def key(self) -> str:
@@ -150,11 +160,14 @@ def run_one(spec: RunSpec) -> dict[str, float]:
         sea = _sea_of(spec)
     except InputError as exc:  # an answer, not a worker's traceback (checked before, too)
         return {"error": str(exc)}  # type: ignore[dict-item]
-    result = simulate(make_controller(spec.controller), CompiledLwtPlant(sea),
-                      duration_s=spec.duration_s)
-    m = compute_metrics(result)
-    err = np.hypot(result.state[:, 0] - result.target_xz[0],
-                   result.state[:, 1] - result.target_xz[1])
+    if spec.model == "3d":
+        m, err = _run_3d(spec, sea)
+    else:
+        result = simulate(make_controller(spec.controller), CompiledLwtPlant(sea),
+                          duration_s=spec.duration_s)
+        m = compute_metrics(result)
+        err = np.hypot(result.state[:, 0] - result.target_xz[0],
+                       result.state[:, 1] - result.target_xz[1])
     hs, tp = _nominal(spec.sea) or (sea.significant_height_m, sea.peak_period_s)
     return {"hs_m": hs, "tp_s": tp, "rms_m": m.rms_m,
             "paper_metric_m": m.paper_metric_m, "max_error_m": m.max_error_m,
@@ -163,6 +176,19 @@ def run_one(spec: RunSpec) -> dict[str, float]:
             "wall_s": time.perf_counter() - start,
             # when and where it ran (not stored): the engine's gaps between runs
             "started_unix": started_unix, "ended_unix": time.time(), "pid": os.getpid()}
+
+
+def _run_3d(spec: RunSpec, sea):  # type: ignore[no-untyped-def]
+    """The 3-D run of ``spec``: (metrics, 3-D error per sample)."""
+    from ..core.runs.scenario3d import make_controller3d
+    from ..core.runs.sim3d import metrics3d, simulate3d
+    from ..core.vehicle.plants3d import SixDofPlant
+
+    if spec.wave_direction_deg:
+        sea = sea.with_(direction_rad=sea.direction_rad + np.radians(spec.wave_direction_deg))
+    result = simulate3d(make_controller3d(spec.controller), SixDofPlant(sea),
+                        duration_s=spec.duration_s)
+    return metrics3d(result), np.linalg.norm(result.error_xyz, axis=1)
 
 
 #: Relative cost of a run per controller (the engine submits the longest first).
@@ -176,9 +202,10 @@ def cost_of(spec: RunSpec) -> float:
 
 def warm_worker() -> None:
     """A worker's one-time set-up: the run's modules imported, the MPC's kernels loaded."""
-    from ..core.control import fast_mpc
+    from ..core.control import fast_mpc, mpc3d
 
     fast_mpc.warm_up()
+    mpc3d.warm_up()
 
 
 class Store:

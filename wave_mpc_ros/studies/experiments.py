@@ -19,6 +19,7 @@ import numpy as np
 from ..core.runs.metrics import Metrics, compute_metrics
 from ..core.runs.paper import PAPER_TABLE_III, table2_sea
 from ..core.runs.scenario import make_controller, make_plant, time_vector
+from ..core.runs.sim3d import Metrics3D
 from ..core.runs.simulation import simulate
 from ..core.sea.waves import SeaState
 from .engine import run_jobs
@@ -28,7 +29,7 @@ from .engine import run_jobs
 class SweepRow:
     controller: str
     horizon_s: float
-    metrics: Metrics | None
+    metrics: Metrics | Metrics3D | None
     steps_done: int
     steps_total: int
     wall_s: float
@@ -39,10 +40,33 @@ class SweepRow:
         return self.steps_done < self.steps_total
 
 
+#: The sweep's 3-D controller: our MPC on the vLBV300 in 6 DOF (3-D error).
+MPC_3D = "mpc-3d"
+LABELS = {"mpc-paper": "paper's MPC", "mpc": "our MPC", MPC_3D: "our MPC, 3-D"}
+
+
+def _run_3d(horizon_s: float, sea: SeaState, budget_s: float, duration_s: float) -> SweepRow:
+    from ..core.control.mpc3d import FastMPC3D
+    from ..core.runs.sim3d import metrics3d, simulate3d
+    from ..core.vehicle.plants3d import SixDofPlant
+
+    ctl = FastMPC3D(horizon_s=horizon_s)
+    ctl.set_sea(sea)
+    ctl.compute(0.0, np.r_[0.0, 0.0, -15.0, np.zeros(9)])  # compile outside the timing
+    start = time.perf_counter()
+    result = simulate3d(ctl, SixDofPlant(sea), duration_s=duration_s,
+                        stop=lambda: time.perf_counter() - start > budget_s)
+    steps = round(duration_s / 0.2)
+    return SweepRow(MPC_3D, horizon_s, metrics3d(result), result.command.shape[0], steps,
+                    time.perf_counter() - start, False)
+
+
 def run_one(controller: str, horizon_s: float, sea: SeaState | None, paper_mode: bool,
             budget_s: float, duration_s: float = 240.0) -> SweepRow:
     """One closed-loop run, stopped when ``budget_s`` of wall time is used up."""
     sea = sea if sea is not None else table2_sea()
+    if controller == MPC_3D:
+        return _run_3d(horizon_s, sea, budget_s, duration_s)
     ctl = make_controller(controller, paper_mode=paper_mode, horizon_s=horizon_s)
     plant = make_plant(sea, controller, paper_mode=paper_mode)
     steps, t0, norm = time_vector(ctl, paper_mode, duration_s)
@@ -59,10 +83,11 @@ def run_one(controller: str, horizon_s: float, sea: SeaState | None, paper_mode:
 
 def horizon_sweep(horizons: Sequence[float], *, controllers: Sequence[str] = ("mpc-paper", "mpc"),
                   paper_mode: bool = False, workers: int = 2, budget_s: float = 600.0,
-                  scheduler: str | None = None,
+                  scheduler: str | None = None, sea: SeaState | None = None,
                   on_done: Callable[[SweepRow, int, int], None] | None = None) -> list[SweepRow]:
-    """All (controller, horizon) runs on the execution layer; rows in input order."""
-    jobs = [(c, h, None, paper_mode and c == "mpc-paper", budget_s)
+    """All (controller, horizon) runs on the execution layer; rows in input order
+    (``sea``: default Table II; :data:`MPC_3D` runs our MPC in 3-D)."""
+    jobs = [(c, h, sea, paper_mode and c == "mpc-paper", budget_s)
             for h in horizons for c in controllers]
     return run_jobs(run_one, jobs, workers=workers, scheduler=scheduler, on_done=on_done)
 
@@ -91,12 +116,13 @@ def format_sweep(rows: Sequence[SweepRow], horizons: Sequence[float]) -> str:
     lines.append(f"{'paper: t_calc/step, s':<{width}}" + "".join(
         f"{PAPER_TABLE_III[h][1]:>10.3g}" if h in PAPER_TABLE_III else f"{'':>10}"
         for h in horizons))
-    for ctl, label in (("mpc-paper", "paper's MPC"), ("mpc", "our MPC")):
+    for ctl, label in LABELS.items():
         if not any(r.controller == ctl for r in rows):
             continue
         mode = next((r.paper_mode for r in rows if r.controller == ctl), False)
         tag = " (paper mode)" if mode else ""
-        for what, name in (("paper", "paper metric, m"), ("rms", "RMS 2-D, m"),
+        rms = "RMS 3-D, m" if ctl == MPC_3D else "RMS 2-D, m"
+        for what, name in (("paper", "paper metric, m"), ("rms", rms),
                            ("ms", "compute ms/step")):
             lines.append(f"{label + tag + ': ' + name:<{width}}" + "".join(
                 f"{cell(by.get((ctl, h)), what):>10}" for h in horizons))
@@ -104,9 +130,10 @@ def format_sweep(rows: Sequence[SweepRow], horizons: Sequence[float]) -> str:
     for r in capped:
         lines.append(f"* {r.controller} at {r.horizon_s:g} s: budget reached after "
                      f"{r.steps_done}/{r.steps_total} steps ({r.wall_s:.0f} s wall)")
-    lines.append("RMS 2-D = sqrt(mean(ex^2+ez^2)); paper metric = sqrt(((sum|ex|)^2+"
-                 "(sum|ez|)^2)/N); the paper's times are MATLAB's on its machine, ours this "
-                 f"machine's ({os.cpu_count()} cores).")
+    lines.append("RMS 2-D = sqrt(mean(ex^2+ez^2)), RMS 3-D = sqrt(mean(ex^2+ey^2+ez^2)); "
+                 "paper metric = sqrt(((sum|ex|)^2+(sum|ez|)^2)/N) (with (sum|ey|)^2 in 3-D); "
+                 "the paper's MPC is 2-D (surge and heave) in both; the paper's times are "
+                 f"MATLAB's on its machine, ours this machine's ({os.cpu_count()} cores).")
     return "\n".join(lines)
 
 
@@ -118,13 +145,13 @@ def plot_sweep(rows: Sequence[SweepRow], horizons: Sequence[float], path: Path) 
 
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     paper_h = [h for h in horizons if h in PAPER_TABLE_III]
-    for ctl, style in (("mpc-paper", "o-"), ("mpc", "s-")):
+    for ctl, style in (("mpc-paper", "o-"), ("mpc", "s-"), (MPC_3D, "D-")):
         sel = [r for r in rows if r.controller == ctl and r.metrics is not None]
         if not sel:
             continue
         h = [r.horizon_s for r in sel]
-        label = "paper's MPC" if ctl == "mpc-paper" else "our MPC"
-        color = COLORS[ctl]
+        label = LABELS[ctl]
+        color = COLORS.get(ctl, "tab:olive")
         whole = [r for r in sel if r.steps_done >= r.steps_total / 2]  # errors: runs mostly done
         if whole:  # a series with no point would still be listed in the legend
             axes[0].plot([r.horizon_s for r in whole],
@@ -144,7 +171,9 @@ def plot_sweep(rows: Sequence[SweepRow], horizons: Sequence[float], path: Path) 
                      label="paper (its model)")
         axes[2].plot(paper_h, [1e3 * PAPER_TABLE_III[h][1] for h in paper_h], "k^--",
                      label="paper (MATLAB)")
-    for ax, title in zip(axes, ("paper metric [m]", "standard 2-D RMS [m]",
+    rms_title = "standard RMS [m] (2-D; 3-D for the 3-D MPC)" if any(
+        r.controller == MPC_3D for r in rows) else "standard 2-D RMS [m]"
+    for ax, title in zip(axes, ("paper metric [m]", rms_title,
                                 "mean compute per step [ms]"), strict=True):
         ax.set_xscale("log")
         ax.set_yscale("log")

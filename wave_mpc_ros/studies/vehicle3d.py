@@ -28,17 +28,17 @@ class SensitivityRow:
 
 
 def sensitivity(sea: SeaState, *, duration_s: float = 240.0,
-                factors: tuple[float, ...] = (0.7, 1.3),
+                factors: tuple[float, ...] = (0.7, 1.3), vehicle: SixDofParams = VLBV300,
                 progress: Callable[[int, int], None] | None = None) -> list[SensitivityRow]:
-    """Our MPC and the tuned PD (both on the nominal vLBV300) against plants with one
-    assumed value scaled; the first row is the nominal plant."""
-    cases: list[tuple[str, float, SixDofParams]] = [("nominal", 1.0, VLBV300)]
-    cases += [(n, f, VLBV300.scaled(n, f)) for n in ASSUMED for f in factors]
+    """Our MPC and the tuned PD (both on the nominal ``vehicle``) against plants with
+    one assumed value scaled; the first row is the nominal plant."""
+    cases: list[tuple[str, float, SixDofParams]] = [("nominal", 1.0, vehicle)]
+    cases += [(n, f, vehicle.scaled(n, f)) for n in ASSUMED for f in factors]
     rows = []
     for i, (name, factor, plant_vehicle) in enumerate(cases):
         plant = SixDofPlant(sea, plant_vehicle)
-        mpc = metrics3d(simulate3d(FastMPC3D(), plant, duration_s=duration_s))
-        pd = metrics3d(simulate3d(PD3D(TUNED_PD3D_KP, TUNED_PD3D_KD), plant,
+        mpc = metrics3d(simulate3d(FastMPC3D(vehicle), plant, duration_s=duration_s))
+        pd = metrics3d(simulate3d(PD3D(TUNED_PD3D_KP, TUNED_PD3D_KD, vehicle=vehicle), plant,
                                   duration_s=duration_s))
         rows.append(SensitivityRow(name, factor, mpc, pd))
         if progress is not None:

@@ -60,6 +60,21 @@ def test_head_sea_mpc_is_the_2d_mpc(table2):
     assert np.abs(r3.state[:, [1, 3, 4, 5, 7, 9, 10, 11]]).max() < 1e-9
 
 
+@pytest.mark.slow
+def test_head_sea_mpc_solved_to_the_optimum_is_the_2d_mpc_over_the_whole_run(table2):
+    """Table II, 240 s, both MPCs solved to a projected gradient of 1e-11: the same
+    closed loop (at the default tolerance one step's solve stops one iteration
+    apart and the runs then differ by up to 7e-6 m; doc/vehicle-3d.md)."""
+    tight = {"max_iterations": 40, "rtol": 0.0, "gtol": 1e-11}
+    r2 = simulate(FastMPC(**tight), LwtPlant(table2), duration_s=240.0)
+    r3 = simulate3d(FastMPC3D(**tight), SixDofPlant(table2), duration_s=240.0)
+    rms2 = float(np.sqrt(np.mean(np.sum(r2.error_xz ** 2, axis=1))))
+    assert metrics3d(r3).rms_m == pytest.approx(rms2, rel=1e-9)
+    assert rms2 == pytest.approx(0.0526, abs=5e-5)
+    np.testing.assert_allclose(r3.state[:, [0, 2, 6, 8]], r2.state, rtol=0, atol=1e-7)
+    assert np.abs(r3.state[:, [1, 3, 4, 5, 7, 9, 10, 11]]).max() < 1e-9
+
+
 def test_head_sea_bound_is_the_2d_bound(table2):
     b2 = clairvoyant_bound(table2, duration_s=40.0, window_s=20.0, commit_s=10.0)
     b3 = clairvoyant_bound3d(table2, duration_s=40.0, window_s=20.0, commit_s=10.0)

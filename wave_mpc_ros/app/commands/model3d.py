@@ -12,11 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from ...core.errors import InputError
+from ...core.runs.scenario3d import CONTROLLERS_3D, make_controller3d
 from ...core.sea.waves import SeaState
 from ..progress import ProgressBar
 from .common import _load_sea, _out_path
-
-CONTROLLERS_3D = ("drift", "pd", "pd-tuned", "mpc")
 
 
 def add_model_arguments(p: argparse.ArgumentParser, finite, *, bound: bool = False) -> None:  # type: ignore[no-untyped-def]
@@ -26,6 +25,9 @@ def add_model_arguments(p: argparse.ArgumentParser, finite, *, bound: bool = Fal
                         "(the paper mode is always 2d)")
     p.add_argument("--wave-direction", type=finite, metavar="DEG",
                    help="3d: turn every wave component by DEG (90: Table II from the beam)")
+    p.add_argument("--vehicle", type=Path, metavar="FILE",
+                   help="3d: a vehicle file (YAML: values beyond Table I, thruster layout; "
+                        "doc/vehicle-3d.md) for the plant and the controllers' model")
     if bound:
         return
     p.add_argument("--current", type=finite, nargs=2, metavar=("SPEED", "DEG"),
@@ -48,7 +50,7 @@ def use_3d(args: argparse.Namespace) -> bool:
         raise InputError("the paper-faithful mode is the paper's 2-D model", field="--model")
     three = (args.model or ("2d" if paper else "3d")) == "3d"
     if not three:
-        for flag in ("wave_direction", "current", "target"):
+        for flag in ("wave_direction", "current", "target", "vehicle"):
             if getattr(args, flag, None) is not None:
                 raise InputError("only with --model 3d", field="--" + flag.replace("_", "-"))
         for flag in ("realistic_thrusters", "thrusters_unknown"):
@@ -76,6 +78,15 @@ def _target(args: argparse.Namespace) -> np.ndarray:
     return check_target([t[0], t[1], t[2], math.radians(t[3])])
 
 
+def vehicle_of(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """The 6-DOF vehicle of the run (``--vehicle FILE``, else the vLBV300's table)."""
+    from ...core.vehicle.six_dof import VLBV300
+    from ...core.vehicle.vehicle_io import load_vehicle_yaml
+
+    path = getattr(args, "vehicle", None)
+    return VLBV300 if path is None else load_vehicle_yaml(path)
+
+
 def _plant(sea: SeaState, args: argparse.Namespace):  # type: ignore[no-untyped-def]
     from ...core.sea.current import NO_CURRENT, Current
     from ...core.vehicle.plants3d import SixDofPlant
@@ -86,33 +97,7 @@ def _plant(sea: SeaState, args: argparse.Namespace):  # type: ignore[no-untyped-
         cur = Current(args.current[0], math.radians(args.current[1]))
     thrusters = REALISTIC_THRUSTERS if getattr(args, "realistic_thrusters", False) \
         else IDEAL_THRUSTERS
-    return SixDofPlant(sea, current=cur, thrusters=thrusters)
-
-
-def make_controller3d(name: str, target: np.ndarray, *, horizon_s: float | None = None,
-                      dt_s: float = 0.2, kp_xz=None, kd_xz=None):  # type: ignore[no-untyped-def]
-    """A 3-D controller by name (:data:`CONTROLLERS_3D`)."""
-    from ...core.constants import FAST_MPC_HORIZON_S
-    from ...core.control.controllers3d import PD3D, Drift3D
-    from ...core.control.mpc3d import FastMPC3D
-    from ...core.control.tuning import TUNED_PD3D_KD, TUNED_PD3D_KP
-
-    if name == "drift":
-        return Drift3D(target, dt_s)
-    if name in ("pd", "pd-tuned"):
-        ctl = PD3D(target=target, dt_s=dt_s) if name == "pd" else \
-            PD3D(TUNED_PD3D_KP, TUNED_PD3D_KD, target=target, dt_s=dt_s)
-        if name == "pd" and kp_xz is not None:
-            ctl.kp[[0, 2]] = kp_xz
-        if name == "pd" and kd_xz is not None:
-            ctl.kd[[0, 2]] = kd_xz
-        ctl.name = name
-        return ctl
-    if name == "mpc":
-        return FastMPC3D(target=target, dt_s=dt_s,
-                         horizon_s=FAST_MPC_HORIZON_S if horizon_s is None else horizon_s)
-    raise InputError(f"{name!r} is 2-D only (the paper's MPC models surge and heave): use "
-                     "--model 2d", field="--controller")
+    return SixDofPlant(sea, vehicle_of(args), current=cur, thrusters=thrusters)
 
 
 def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # type: ignore[no-untyped-def]
@@ -120,7 +105,8 @@ def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # 
     from ...core.runs.sim3d import metrics3d, simulate3d
 
     target = _target(args)
-    controllers = [make_controller3d(n, target, horizon_s=horizon_s, dt_s=dt_s,
+    vehicle = vehicle_of(args)
+    controllers = [make_controller3d(n, target, horizon_s=horizon_s, dt_s=dt_s, vehicle=vehicle,
                                      kp_xz=getattr(args, "kp", None),
                                      kd_xz=getattr(args, "kd", None)) for n in names]
     if getattr(args, "realistic_thrusters", False) and not args.thrusters_unknown:
@@ -216,7 +202,7 @@ def _bound3d(sea: SeaState, args: argparse.Namespace, guess, window_s: float = 2
     from ...core.control.mpc3d import clairvoyant_bound3d
 
     bar = ProgressBar("bound (clairvoyant, 3-D)", enabled=not args.quiet)
-    return clairvoyant_bound3d(sea, window_s=window_s, commit_s=commit_s,
+    return clairvoyant_bound3d(sea, window_s=window_s, commit_s=commit_s, vehicle=vehicle_of(args),
                                target=_target(args), initial_guess=guess, progress=bar)
 
 
@@ -282,7 +268,7 @@ def cmd_sensitivity3d(args: argparse.Namespace) -> int:
     from ...studies.vehicle3d import format_sensitivity, sensitivity
 
     sea = _sea3d(args)
-    rows = sensitivity(sea, duration_s=args.duration,
+    rows = sensitivity(sea, duration_s=args.duration, vehicle=vehicle_of(args),
                        progress=ProgressBar("sensitivity (3-D)", enabled=not args.quiet))
     print(format_sensitivity(rows, _title(sea, args, f"Sensitivity to the assumed values, "
                                                       f"{args.duration:g} s")))

@@ -168,10 +168,21 @@ def cmd_noise_study(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Table III regenerated: the paper's MPC and ours over the same horizons."""
-    from ...studies.experiments import format_sweep, horizon_sweep, plot_sweep
+    from ...studies.experiments import MPC_3D, format_sweep, horizon_sweep, plot_sweep
 
     for h in args.horizons:
         _check_multiple(h, 0.2, "--horizons")
+    three = use_3d(args)
+    if args.vehicle is not None:
+        raise InputError("the sweep regenerates Table III with the vLBV300; give a vehicle "
+                         "file to simulate or compare", field="--vehicle")
+    sea = None
+    if three and args.wave_direction is not None:
+        from ...core.runs.paper import table2_sea
+
+        sea = table2_sea()
+        sea = sea.with_(direction_rad=sea.direction_rad + math.radians(args.wave_direction))
+    controllers = ("mpc-paper", MPC_3D) if three else ("mpc-paper", "mpc")
     bar = ProgressBar("horizon sweep (runs)", enabled=not args.quiet)
 
     def done(row, i: int, n: int) -> None:
@@ -182,8 +193,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             print(f"  {row.controller} {row.horizon_s:g} s: RMS {m.rms_m:.4f} m, "
                   f"{m.solve_ms_mean:.1f} ms/step{note}", file=sys.stderr, flush=True)
 
-    rows = horizon_sweep(args.horizons, paper_mode=args.paper_mode, workers=args.workers,
-                         scheduler=args.scheduler, budget_s=args.budget, on_done=done)
+    rows = horizon_sweep(args.horizons, controllers=controllers, paper_mode=args.paper_mode,
+                         workers=args.workers, scheduler=args.scheduler, budget_s=args.budget,
+                         sea=sea, on_done=done)
     print(format_sweep(rows, args.horizons))
     if args.json:
         data = [{"controller": r.controller, "horizon_s": r.horizon_s, "paper_mode": r.paper_mode,

@@ -134,7 +134,18 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         cases = [(grid_sea(h, t, args.gamma, d, args.seed), "", d)
                  for d in args.depth for t in args.tp for h in args.hs]
         what = f"{len(args.hs)} Hs x {len(args.tp)} Tp grid"
-    specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version)
+    model = args.model or "3d"
+    if model == "2d" and args.wave_direction is not None:
+        raise InputError("only with --model 3d", field="--wave-direction")
+    if model == "3d":
+        from ...core.runs.scenario3d import CONTROLLERS_3D
+
+        for c in args.controllers:
+            if c not in CONTROLLERS_3D:
+                raise InputError(f"{c!r} is 2-D only (the paper's MPC models surge and "
+                                 "heave): use --model 2d", field="--controllers")
+    specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version, model,
+                     args.wave_direction or 0.0)
              for sea, rt, d in cases for c in args.controllers]
     check = ProgressBar("checking every record", enabled=not args.quiet)
     try:
@@ -221,7 +232,7 @@ def _redo_campaign_run(store_path: Path, key: str) -> int:
     if row is None:
         raise InputError(f"no run with key {key!r} in the store", source=store_path,
                          field="--redo")
-    spec = RunSpec(**json.loads(row["inputs"]))
+    spec = RunSpec.from_inputs(json.loads(row["inputs"]))
     print(f"redoing {key}: {row['inputs']}")
     again = run_one(spec)
     for f in RESULT_FIELDS:

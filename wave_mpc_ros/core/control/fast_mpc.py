@@ -335,8 +335,11 @@ class FastMPC(Controller):
         rti: bool = False,
         froude_krylov: bool = False,
         exact_kinematics: bool = False,
+        rtol: float = 1e-9,
+        gtol: float = 1e-6,
     ) -> None:
         super().__init__(target_xz, dt_s)
+        self.rtol, self.gtol = rtol, gtol
         self.horizon_steps = whole_steps(horizon_s, dt_s)
         if max_iterations < 1 or substeps < 1 or input_weight < 0:
             raise ValueError("max_iterations and substeps must be >= 1, input_weight >= 0")
@@ -377,7 +380,8 @@ class FastMPC(Controller):
         deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
         self.ocp.offsets = self.kinematics_offsets
         U, info = self.ocp.solve(t, np.asarray(state, dtype=float), self.warm_start(),
-                                 max_iterations=self.max_iterations, deadline=deadline)
+                                 max_iterations=self.max_iterations, deadline=deadline,
+                                 rtol=self.rtol, gtol=self.gtol)
         self._warm = U
         return _result(U[0], predicted_xz=info.states[:, :2], planned_efforts=U,
                        cost=info.cost, iterations=info.iterations,

@@ -229,8 +229,8 @@ LAG_RATE_WEIGHT = 0.1
 
 #: Gauss-Newton iterations per control step. In an oblique sea a saturated horizon
 #: converges slowly (gains of 1e-7 per iteration): with the 2-D MPC's cap of 10,
-#: 51 of 1200 steps at 45 deg took all ten, for a closed loop no better than with
-#: two (``doc/physics.md``, measured). ``max_iterations=10`` is the 2-D solver exactly.
+#: 78 of 1200 steps at 45 deg took all ten, for a closed loop no better than with
+#: two (``doc/vehicle-3d.md``, measured). ``max_iterations=10`` is the 2-D solver's cap.
 MPC3D_MAX_ITERATIONS = 2
 
 
@@ -245,6 +245,7 @@ class FastMPC3D(Controller3D):
                  input_weight: float = FAST_MPC_INPUT_WEIGHT,
                  heading_weight: float = FAST_MPC_HEADING_WEIGHT,
                  max_iterations: int = MPC3D_MAX_ITERATIONS, rtol: float = 1e-9,
+                 gtol: float = 1e-6,
                  time_budget_s: float | None = None, rti: bool = False,
                  rate_weight: float | None = None,
                  froude_krylov: bool = False, exact_kinematics: bool = False) -> None:
@@ -264,6 +265,7 @@ class FastMPC3D(Controller3D):
         self.heading_weight = heading_weight
         self.max_iterations = 1 if rti else max_iterations
         self.rtol = rtol
+        self.gtol = gtol
         self.time_budget_s = time_budget_s
         self.exact_kinematics = exact_kinematics
         self.ocp: OCP3 | None = None
@@ -318,7 +320,7 @@ class FastMPC3D(Controller3D):
         deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
         U, info = self.ocp.solve(t, model_state(state), self.warm_start(),
                                  max_iterations=self.max_iterations, deadline=deadline,
-                                 rtol=self.rtol)
+                                 rtol=self.rtol, gtol=self.gtol)
         self._warm = U
         self.ocp.u_prev = U[0].copy()
         return ControlResult3D(self.commands(U[0]), predicted=info.states[:, :NP],
@@ -359,11 +361,10 @@ def clairvoyant_bound3d(
     target.
 
     ``initial_guess`` (K, 6): commands every window starts from (e.g. a closed
-    loop's); each window's solve only lowers the cost from there. From zeros
-    (the 2-D bound's start) Gauss-Newton can end on a worse local optimum in an
-    oblique sea: at 45 deg on Table II, 240 s, it ended 9 % above our MPC's own
-    closed-loop cost, with 6 of 23 windows unconverged (measured). Windows of
-    20/10 s: 1200 variables per 40 s window make each QP solve ~25x dearer."""
+    loop's; default zeros, as the 2-D bound). Windows of 20/10 s by default:
+    1200 variables in a 40 s window make every QP solve of the active set about
+    eight times dearer (O(n^3)).
+    """
     n_total = whole_steps(duration_s, dt_s)
     w, c = round(window_s / dt_s), round(commit_s / dt_s)
     if not (1 <= c <= w):
@@ -402,3 +403,18 @@ def clairvoyant_bound3d(
             progress(k, n_total)
     states = ocp.rollout(t0_s, start, commands)[0]
     return Bound3D(commands, states, ocp.cost_of(states, commands), windows, converged, worst)
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the 3-D kernels; the seconds it took."""
+    from ..vehicle.plants3d import SixDofPlant
+
+    start = time.perf_counter()
+    sea = SeaState.from_components([8.0], [1.0], depth_m=30.0)
+    ctl = FastMPC3D(horizon_s=0.6)
+    ctl.set_sea(sea)
+    state = np.zeros(12)
+    state[2] = -15.0
+    ctl.compute(0.0, state)
+    SixDofPlant(sea).step(0.0, state, np.zeros(NU), CONTROL_DT_S)
+    return time.perf_counter() - start

@@ -61,11 +61,12 @@ class SimResult3D:
 
 def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | None = None,
                duration_s: float = DURATION_S, dt_s: float = CONTROL_DT_S, t0_s: float = 0.0,
-               initial_state: FloatArray | None = None, progress: Progress | None = None
-               ) -> SimResult3D:
+               initial_state: FloatArray | None = None, progress: Progress | None = None,
+               stop: Callable[[], bool] | None = None) -> SimResult3D:
     """Run ``controller`` on ``plant`` for ``duration_s`` (the controller sees ``sea``,
     default the plant's, and no current unless told); the vehicle starts at rest at
-    the target pose unless ``initial_state`` (12,) is given."""
+    the target pose unless ``initial_state`` (12,) is given. ``stop()``, checked after
+    every step, ends the run early (the result holds the steps done)."""
     n = whole_steps(duration_s, dt_s)
     if abs(controller.dt - dt_s) > 1e-12:
         raise ValueError(f"controller step {controller.dt} s differs from simulation {dt_s} s")
@@ -98,6 +99,11 @@ def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | 
         solve[k], cost[k], iters[k] = res.solve_time_s, res.cost, res.iterations
         if progress is not None:
             progress(k + 1, n)
+        if stop is not None and k + 1 < n and stop():
+            n = k + 1
+            t, states, commands, water = t[:n + 1], states[:n + 1], commands[:n], water[:n]
+            solve, cost, iters = solve[:n], cost[:n], iters[:n]
+            break
     return SimResult3D(controller.name, t, states, commands, water, solve, cost, iters,
                        target.copy(), dt_s, meta={"sea": plant.field.sea.name})
 

@@ -248,9 +248,9 @@ PARAMETER_SOURCES: tuple[tuple[str, str, str], ...] = (
     ("added inertia roll, pitch, yaw", "0.84, 1.50, 1.50 kg m^2",
      "strip theory on the box: pitch and yaw = heave / sway added mass x L^2 / 12; roll = "
      "the square section's rotational added inertia, 0.234 rho pi (W/2)^4 per metre x L "
-     "(Blevins, Formulas for Natural Frequency and Mode Shape, table 14-2)"),
+     "(Blevins, Formulas for Natural Frequency and Mode Shape; cited from memory)"),
     ("rotational quadratic drag roll, pitch, yaw", "0.30, 1.63, 1.63 N m s^2",
-     "strip theory: integral of 1/2 rho C_d (face height) |x|^3 dx over the hull with "
+     "strip theory: integral of 1/2 rho C_d (face height) abs(x)^3 dx over the hull with "
      "Table I's heave C_d 1.06"),
     ("rotational linear damping", "0.20 N m s per axis", "assumption, of the order of "
      "published BlueROV2 identifications scaled to this vehicle's size (von Benzon et al., "
@@ -261,8 +261,8 @@ PARAMETER_SOURCES: tuple[tuple[str, str, str], ...] = (
      "assumption from the hull's dimensions: corners and sides, thrust lines through the CG's "
      "height (Table I and Fig. 2 give only the angles)"),
     ("thruster directions", "35 deg / 45 deg / 20 deg", "Table I (forward, aft, vertical)"),
-    ("thruster response", "0.15 s first order", "assumption of the order of measured "
-     "responses of small ROV thrusters (realistic_thrusters only)"),
+    ("thruster response", "0.15 s first order", "assumption, of the order of measured "
+     "responses of small ROV thrusters; no datasheet gives it (realistic_thrusters only)"),
     ("reverse thrust", "78 % of forward", "Blue Robotics T200 datasheet, 16 V: 5.25 kgf "
      "forward, 4.1 kgf reverse (realistic_thrusters only)"),
     ("deadband", "6.25 % of full command", "Blue Robotics Basic ESC: +-25 us of the +-400 us "
