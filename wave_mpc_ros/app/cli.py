@@ -218,6 +218,9 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--out", type=Path, default=Path("out/pd_tuned.yaml"),
                       help="params file to write (default: %(default)s; the shipped "
                            "config/pd_tuned.yaml is what `--scenario pd_tuned` runs)")
+    tune.add_argument("--model", choices=("2d", "3d"), default="2d",
+                      help="2d: the PD's four gains, written as a params file (default); 3d: "
+                           "the 3-D PD's sway and yaw gains, printed (core/control/tuning.py)")
     tune.add_argument("--quiet", action="store_true")
     tune.set_defaults(func=cmd_tune_pd)
 

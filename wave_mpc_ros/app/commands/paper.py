@@ -241,6 +241,18 @@ def cmd_tune_pd(args: argparse.Namespace) -> int:
 
     spec = dict(TUNING_SEA, seed=args.seed)
     sea = jonswap_sea(**spec)  # type: ignore[arg-type]
+    if args.model == "3d":
+        from ...core.control.tuning import tune_pd3d
+        from ...core.runs.scenario import tuned_pd_gains
+
+        kp, kd = tuned_pd_gains()
+        t3 = tune_pd3d(sea, kp, kd, progress=ProgressBar("tuning 3-D PD (sway, yaw)",
+                                                         enabled=not args.quiet))
+        print(f"3-D PD (x, y, z, yaw), x and z from config/pd_tuned.yaml; {t3.evaluations} "
+              f"runs, objective (3-D RMS + 1 cm per deg of heading RMS) {t3.rms_m:.4f}:")
+        print("TUNED_PD3D_KP = (" + ", ".join(f"{g:.6g}" for g in t3.kp) + ")")
+        print("TUNED_PD3D_KD = (" + ", ".join(f"{g:.6g}" for g in t3.kd) + ")")
+        return 0
     tuned = tune_pd(sea, max_evaluations=args.evaluations,
                     progress=ProgressBar("tuning PD", enabled=not args.quiet))
     text = tuned_pd_scenario(tuned.kp, tuned.kd, seed=args.seed,

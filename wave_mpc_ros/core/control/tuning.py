@@ -42,6 +42,18 @@ def pd_rms(sea: SeaState, kp: tuple[float, float], kd: tuple[float, float],
     return standard_rms(res.error_xz)
 
 
+def _refine(objective, starts, budget: int):  # type: ignore[no-untyped-def]
+    """Nelder-Mead from each start (log-gains), ``budget`` evaluations each; the best."""
+    best = None
+    for x0 in starts:
+        res = minimize(objective, x0, method="Nelder-Mead",
+                       options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-6})
+        if best is None or res.fun < best.fun:
+            best = res
+    assert best is not None
+    return best
+
+
 def tune_pd(sea: SeaState, *, duration_s: float = 240.0, max_evaluations: int = 200,
             progress: Progress | None = None) -> TunedPD:
     """Gains minimising the standard RMS on ``sea`` (see the module docstring)."""
@@ -61,14 +73,7 @@ def tune_pd(sea: SeaState, *, duration_s: float = 240.0, max_evaluations: int = 
     grid = [np.log([kp, kp, kd, kd]) for kp, kd in
             itertools.product((0.5, 2.0, 8.0, 32.0), (1.0, 4.0, 16.0, 64.0))]
     starts = sorted([paper, *grid], key=objective)[:2]
-    best = None
-    budget = max(10, (max_evaluations - count) // len(starts))
-    for x0 in starts:
-        res = minimize(objective, x0, method="Nelder-Mead",
-                       options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-6})
-        if best is None or res.fun < best.fun:
-            best = res
-    assert best is not None
+    best = _refine(objective, starts, max(10, (max_evaluations - count) // len(starts)))
     g = np.exp(best.x)
     return TunedPD((float(g[0]), float(g[1])), (float(g[2]), float(g[3])), float(best.fun),
                    count)
@@ -76,7 +81,8 @@ def tune_pd(sea: SeaState, *, duration_s: float = 240.0, max_evaluations: int = 
 
 #: The tuned 3-D PD's gains (x, y, z, yaw): x and z are the tuned 2-D PD's
 #: (config/pd_tuned.yaml), y and yaw from :func:`tune_pd3d` on the tuning sea
-#: turned 45 deg (119 closed-loop runs of 240 s; 3-D RMS there 0.0397 m).
+#: turned 45 deg (`wave-mpc tune-pd --model 3d`: 119 closed-loop runs of 240 s;
+#: objective 0.0397 there).
 TUNED_PD3D_KP = (6.07222, 13.79715, 23.530421, 0.129821)
 TUNED_PD3D_KD = (3.241244, 7.709753, 24.464766, 5.241163)
 
@@ -124,13 +130,6 @@ def tune_pd3d(sea: SeaState, kp_xz: tuple[float, float], kd_xz: tuple[float, flo
     grid = [np.log([kp, kp, kd, kd]) for kp, kd in
             itertools.product((1.0, 4.0, 16.0), (1.0, 4.0, 16.0))]
     starts = sorted(grid, key=objective)[:2]
-    best = None
-    budget = max(10, (max_evaluations - count) // len(starts))
-    for x0 in starts:
-        res = minimize(objective, x0, method="Nelder-Mead",
-                       options={"maxfev": budget, "xatol": 1e-3, "fatol": 1e-6})
-        if best is None or res.fun < best.fun:
-            best = res
-    assert best is not None
+    best = _refine(objective, starts, max(10, (max_evaluations - count) // len(starts)))
     kp, kd = gains(np.exp(best.x))
     return TunedPD3D(tuple(kp), tuple(kd), float(best.fun), count)  # type: ignore[arg-type]

@@ -90,45 +90,51 @@ def _anchor(x, z, t, W, P):
         P[_ZM_IM, i] = em * s
 
 
+@njit(cache=True, inline="always")
+def advance_phasor(P, i, a, b, rotate, short):
+    """Component ``i``'s Z+- *= e^{+-a + i b} (times the half-step rotation if ``rotate``),
+    from Taylor series accurate to rounding for |a|, |b| <= _CHAIN_ARG (shorter ones
+    when ``short``: |a|, |b| <= _CHAIN_SHORT). Shared with :mod:`kernels3d`."""
+    a2 = a * a
+    b2 = b * b
+    if short:  # |a|, |b| <= _CHAIN_SHORT: the terms from a^6 on are below 1e-18
+        cha = 1.0 + a2 * (0.5 + a2 * (1.0 / 24.0))
+        sha = a * (1.0 + a2 * (1.0 / 6.0 + a2 * (1.0 / 120.0)))
+        cb = 1.0 - b2 * (0.5 - b2 * (1.0 / 24.0))
+        sb = b * (1.0 - b2 * (1.0 / 6.0 - b2 * (1.0 / 120.0)))
+    else:
+        cha = 1.0 + a2 * (0.5 + a2 * (1.0 / 24.0 + a2 * (1.0 / 720.0 + a2 * (1.0 / 40320.0))))
+        sha = a * (1.0 + a2 * (1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (
+            1.0 / 5040.0 + a2 * (1.0 / 362880.0)))))
+        cb = 1.0 - b2 * (0.5 - b2 * (1.0 / 24.0 - b2 * (1.0 / 720.0 - b2 * (
+            1.0 / 40320.0))))
+        sb = b * (1.0 - b2 * (1.0 / 6.0 - b2 * (1.0 / 120.0 - b2 * (
+            1.0 / 5040.0 - b2 * (1.0 / 362880.0)))))
+    if rotate:
+        rr = P[_ROT_RE, i]
+        ri = P[_ROT_IM, i]
+        fr = cb * rr - sb * ri
+        fi = cb * ri + sb * rr
+    else:
+        fr = cb
+        fi = sb
+    ep = cha + sha
+    em = cha - sha
+    zr = P[_ZP_RE, i]
+    zi = P[_ZP_IM, i]
+    P[_ZP_RE, i] = ep * (zr * fr - zi * fi)
+    P[_ZP_IM, i] = ep * (zr * fi + zi * fr)
+    zr = P[_ZM_RE, i]
+    zi = P[_ZM_IM, i]
+    P[_ZM_RE, i] = em * (zr * fr - zi * fi)
+    P[_ZM_IM, i] = em * (zr * fi + zi * fr)
+
+
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
 def _advance(dx, dz, rotate, short, W, P):
-    """Z± *= e^{±k dz + i kx dx} (times the half-step rotation if ``rotate``)."""
+    """Z+- *= e^{+-k dz + i kx dx} (times the half-step rotation if ``rotate``)."""
     for i in range(W.shape[1]):
-        a = W[_K, i] * dz
-        b = W[_KX, i] * dx
-        a2 = a * a
-        b2 = b * b
-        if short:  # |a|, |b| <= _CHAIN_SHORT: the terms from a^6 on are below 1e-18
-            cha = 1.0 + a2 * (0.5 + a2 * (1.0 / 24.0))
-            sha = a * (1.0 + a2 * (1.0 / 6.0 + a2 * (1.0 / 120.0)))
-            cb = 1.0 - b2 * (0.5 - b2 * (1.0 / 24.0))
-            sb = b * (1.0 - b2 * (1.0 / 6.0 - b2 * (1.0 / 120.0)))
-        else:
-            cha = 1.0 + a2 * (0.5 + a2 * (1.0 / 24.0 + a2 * (1.0 / 720.0 + a2 * (1.0 / 40320.0))))
-            sha = a * (1.0 + a2 * (1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (
-                1.0 / 5040.0 + a2 * (1.0 / 362880.0)))))
-            cb = 1.0 - b2 * (0.5 - b2 * (1.0 / 24.0 - b2 * (1.0 / 720.0 - b2 * (
-                1.0 / 40320.0))))
-            sb = b * (1.0 - b2 * (1.0 / 6.0 - b2 * (1.0 / 120.0 - b2 * (
-                1.0 / 5040.0 - b2 * (1.0 / 362880.0)))))
-        if rotate:
-            rr = P[_ROT_RE, i]
-            ri = P[_ROT_IM, i]
-            fr = cb * rr - sb * ri
-            fi = cb * ri + sb * rr
-        else:
-            fr = cb
-            fi = sb
-        ep = cha + sha
-        em = cha - sha
-        zr = P[_ZP_RE, i]
-        zi = P[_ZP_IM, i]
-        P[_ZP_RE, i] = ep * (zr * fr - zi * fi)
-        P[_ZP_IM, i] = ep * (zr * fi + zi * fr)
-        zr = P[_ZM_RE, i]
-        zi = P[_ZM_IM, i]
-        P[_ZM_RE, i] = em * (zr * fr - zi * fi)
-        P[_ZM_IM, i] = em * (zr * fi + zi * fr)
+        advance_phasor(P, i, W[_K, i] * dz, W[_KX, i] * dx, rotate, short)
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"})

@@ -20,6 +20,19 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+# the chain's limits and the phasor rows are kernels'
+from .kernels import (
+    _CHAIN_ARG,
+    _CHAIN_MAX,
+    _CHAIN_SHORT,
+    _ROT_IM,
+    _ROT_RE,
+    _ZM_IM,
+    _ZM_RE,
+    _ZP_IM,
+    _ZP_RE,
+    advance_phasor,
+)
 from .six_dof import SixDofParams
 
 FloatArray = NDArray[np.float64]
@@ -27,10 +40,7 @@ NX, NU, NP = 8, 6, 4  # model states, inputs, outputs (x, y, z, yaw)
 
 # Rows of the packed 3-D wave field (six_dof.pack_field3d).
 _KX, _KY, _K, _OMEGA, _PHASE, _CU, _CV, _CW, _CAU, _CAV, _CAW, _E2D, _DEN = range(13)
-_CHAIN_ARG = 0.1
-_CHAIN_SHORT = 3e-3
-_CHAIN_MAX = 64
-_ZP_RE, _ZP_IM, _ZM_RE, _ZM_IM, _ROT_RE, _ROT_IM = range(6)
+
 _C_X, _C_Y, _C_Z, _C_T, _C_COUNT, _C_HALF_H, _C_KMAX, _C_LENGTH = range(8)
 
 
@@ -80,41 +90,7 @@ def _anchor(x, y, z, t, W, P):
 def _advance(dx, dy, dz, rotate, short, W, P):
     """Z+- *= e^{+-k dz + i (kx dx + ky dy)} (times the half-step rotation if ``rotate``)."""
     for i in range(W.shape[1]):
-        a = W[_K, i] * dz
-        b = W[_KX, i] * dx + W[_KY, i] * dy
-        a2 = a * a
-        b2 = b * b
-        if short:
-            cha = 1.0 + a2 * (0.5 + a2 * (1.0 / 24.0))
-            sha = a * (1.0 + a2 * (1.0 / 6.0 + a2 * (1.0 / 120.0)))
-            cb = 1.0 - b2 * (0.5 - b2 * (1.0 / 24.0))
-            sb = b * (1.0 - b2 * (1.0 / 6.0 - b2 * (1.0 / 120.0)))
-        else:
-            cha = 1.0 + a2 * (0.5 + a2 * (1.0 / 24.0 + a2 * (1.0 / 720.0 + a2 * (1.0 / 40320.0))))
-            sha = a * (1.0 + a2 * (1.0 / 6.0 + a2 * (1.0 / 120.0 + a2 * (
-                1.0 / 5040.0 + a2 * (1.0 / 362880.0)))))
-            cb = 1.0 - b2 * (0.5 - b2 * (1.0 / 24.0 - b2 * (1.0 / 720.0 - b2 * (
-                1.0 / 40320.0))))
-            sb = b * (1.0 - b2 * (1.0 / 6.0 - b2 * (1.0 / 120.0 - b2 * (
-                1.0 / 5040.0 - b2 * (1.0 / 362880.0)))))
-        if rotate:
-            rr = P[_ROT_RE, i]
-            ri = P[_ROT_IM, i]
-            fr = cb * rr - sb * ri
-            fi = cb * ri + sb * rr
-        else:
-            fr = cb
-            fi = sb
-        ep = cha + sha
-        em = cha - sha
-        zr = P[_ZP_RE, i]
-        zi = P[_ZP_IM, i]
-        P[_ZP_RE, i] = ep * (zr * fr - zi * fi)
-        P[_ZP_IM, i] = ep * (zr * fi + zi * fr)
-        zr = P[_ZM_RE, i]
-        zi = P[_ZM_IM, i]
-        P[_ZM_RE, i] = em * (zr * fr - zi * fi)
-        P[_ZM_IM, i] = em * (zr * fi + zi * fr)
+        advance_phasor(P, i, W[_K, i] * dz, W[_KX, i] * dx + W[_KY, i] * dy, rotate, short)
 
 
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
