@@ -125,6 +125,16 @@ def test_user_mistakes_give_one_line_and_exit_2(args, message):
                                                             "wave-mpc simulate: error:"))
 
 
+def test_a_bad_vehicle_file_names_the_line_and_field_and_exits_2(tmp_path):
+    bad = tmp_path / "rov.yaml"
+    rows = "".join(f"    - [{x}, 0.1, 0.0]\n" for x in (0.2, 0.2, -0.2, -0.2, 0.0, 5.0))
+    bad.write_text(f"thrusters:\n  positions_m:\n{rows}")
+    proc = run_cli("simulate", "--vehicle", str(bad), "--quiet")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == (f"wave-mpc: error: {bad}:3: thrusters.positions_m: thruster "
+                                   "u6 is more than 2 m from the centre of gravity")
+
+
 def test_malformed_sea_file_names_the_line(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("depth_m: 20\ncomponents:\n  - {period_s: -4, height_m: 1}\n")

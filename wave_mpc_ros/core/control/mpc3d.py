@@ -18,7 +18,7 @@ first-order optimality measure is taken in the same metric (the gradient
 divided by ``w``), so the solver takes the 2-D solver's iterations too.
 
 The prediction keeps roll and pitch level (they are passive and small:
-``doc/physics.md`` measures them) and uses the current the controller is
+``doc/vehicle-3d.md`` measures them) and uses the current the controller is
 told (:meth:`Controller3D.set_current`; none by default).
 """
 
@@ -75,15 +75,19 @@ def input_cost_matrix(vehicle: SixDofParams) -> FloatArray:
 
 class OCP3:
     """One horizon's problem (used by :class:`FastMPC3D` and the 3-D bound); ``Q``
-    (6, 6) the per-step input cost matrix (:func:`input_cost_matrix`)."""
+    (6, 6) the per-step input cost matrix (:func:`input_cost_matrix`), ``weights``
+    (6,) the per-thruster weights whose metric the optimality test uses
+    (:func:`six_dof.input_weights`; the roll penalty, a constraint in all but name,
+    stays out of it)."""
 
-    def __init__(self, W: FloatArray, V: FloatArray, Q: FloatArray, *, dt_s: float,
+    def __init__(self, W: FloatArray, V: FloatArray, Q: FloatArray, weights: FloatArray, *,
+                 dt_s: float,
                  substeps: int, target: FloatArray, input_weight: float,
                  heading_weight: float, current_xy: tuple[float, float] = (0.0, 0.0),
                  exact_kinematics: bool = False) -> None:
         self.W, self.V = W, V
         self.Q = np.asarray(Q, dtype=float)
-        self.w = np.diag(self.Q).copy()  # the optimality metric's weights
+        self.w = np.asarray(weights, dtype=float)
         self.dt, self.substeps = dt_s, substeps
         self.target = np.asarray(target, dtype=float)
         self.R = input_weight
@@ -260,6 +264,7 @@ class FastMPC3D(Controller3D):
         self.vehicle = vehicle
         self.V = pack_model4(vehicle, froude_krylov)
         self.Q = input_cost_matrix(vehicle)
+        self.weights = input_weights(vehicle)
         self.substeps = substeps
         self.input_weight = input_weight
         self.heading_weight = heading_weight
@@ -281,7 +286,8 @@ class FastMPC3D(Controller3D):
             self.ocp = None
             return
         vx, vy, _, _ = self.current.velocity(0.0)
-        self.ocp = OCP3(pack_field3d(WaveField(self.sea)), self.V, self.Q, dt_s=self.dt,
+        self.ocp = OCP3(pack_field3d(WaveField(self.sea)), self.V, self.Q, self.weights,
+                        dt_s=self.dt,
                         substeps=self.substeps, target=self.target,
                         input_weight=self.input_weight, heading_weight=self.heading_weight,
                         current_xy=(vx, vy), exact_kinematics=self.exact_kinematics)
@@ -371,6 +377,7 @@ def clairvoyant_bound3d(
         raise ValueError("need 0 < commit_s <= window_s")
     tgt = check_target(target)
     ocp = OCP3(pack_field3d(WaveField(sea)), pack_model4(vehicle), input_cost_matrix(vehicle),
+               input_weights(vehicle),
                dt_s=dt_s, substeps=substeps, target=tgt, input_weight=input_weight,
                heading_weight=heading_weight)
     start = np.zeros(NX)
