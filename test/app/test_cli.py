@@ -111,7 +111,7 @@ def test_every_command_reads_every_sea(command, source, components):
     (["simulate", "--model", "2d", "--wave-direction", "45"], "--wave-direction: only with"),
     (["simulate", "--model", "3d", "--paper-mode"], "--model: the paper-faithful mode"),
     (["simulate", "--target", "0", "0", "3", "0"], "target.z: must be below the surface"),
-    (["simulate", "--target", "0", "0", "-15", "400"], "target.yaw: must be in"),
+    (["simulate", "--target", "0", "0", "-15", "400"], "target.yaw: must be in [-360, 360] deg"),
     (["simulate", "--current", "9", "0"], "current.speed_mps: must be in [0, 3]"),
     (["simulate", "--thrusters-unknown"], "--thrusters-unknown: only with --realistic"),
     (["bound", "--model", "2d", "--wave-direction", "10"], "--wave-direction: only with"),

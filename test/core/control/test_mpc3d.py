@@ -90,7 +90,7 @@ def test_mpc_holds_station_in_a_beam_sea_far_better_than_pd(table2):
     assert mpc.rms_y_m < 0.3 * pd.rms_y_m
     assert mpc.rms_m < 0.3 * pd.rms_m
     assert mpc.rms_heading_deg < 2.0
-    assert mpc.max_roll_deg < 5.0
+    assert mpc.max_roll_deg < 0.5 and mpc.max_pitch_deg < 0.5  # passive and small (0.04 deg)
 
 
 @pytest.mark.parametrize("target, field", [

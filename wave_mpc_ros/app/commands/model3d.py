@@ -1,6 +1,7 @@
-"""The 3-D model behind ``simulate``, ``compare`` and ``bound`` (``--model 3d``, the
-default): the vLBV300 in six degrees of freedom, our MPC, the PD and the bound
-in 3-D; ``--model 2d`` runs the paper's surge-heave model as before."""
+"""The 3-D model behind ``simulate``, ``compare``, ``bound`` and ``sensitivity-3d``
+(``--model 3d``, the default, which ``sweep`` and ``campaign`` take too): the
+vLBV300 in six degrees of freedom, our MPC, the PD and the bound in 3-D;
+``--model 2d`` runs the paper's surge-heave model as before."""
 
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ def add_model_arguments(p: argparse.ArgumentParser, finite, *, bound: bool = Fal
                         "are not told")
     p.add_argument("--realistic-thrusters", action="store_true",
                    help="3d: the plant's thrusters lag, are weaker in reverse and have a "
-                        "deadband (doc/physics.md); the controllers invert the deadband and "
+                        "deadband (doc/vehicle-3d.md); the controllers invert the deadband and "
                         "the reverse ratio (not the lag)")
     p.add_argument("--thrusters-unknown", action="store_true",
                    help="3d, with --realistic-thrusters: the controllers assume ideal ones")
@@ -75,6 +76,8 @@ def _target(args: argparse.Namespace) -> np.ndarray:
     t = getattr(args, "target", None)
     if t is None:
         return np.array(TARGET_POSE)
+    if abs(t[3]) > 360.0:
+        raise InputError(f"must be in [-360, 360] deg, got {t[3]:g}", field="target.yaw")
     return check_target([t[0], t[1], t[2], math.radians(t[3])])
 
 
