@@ -121,7 +121,11 @@ def test_paper_mpc_metric_within_15_percent():
     run = run_controller("mpc-paper", ref.sea, paper_mode=True)
     assert run.result.n_steps == 1200
     assert run.metrics.paper_metric_m == pytest.approx(0.789, rel=0.15)
-    assert run.metrics.rms_m == pytest.approx(ref.standard_rms, rel=0.15)
+    # The run is chaotic at round-off level (doc/physics.md): perturbations of 1e-10
+    # scatter its standard RMS over 0.0298-0.0783 m, and two machines with the same
+    # pinned packages gave 0.0313 (where the docs were measured) and 0.0339 (an AMD
+    # EPYC, unperturbed); the saved run's 0.0294 is one draw. Inside the scatter:
+    assert 0.025 <= run.metrics.rms_m <= 0.085
 
 
 def test_saved_metrics_are_not_standard_rms():
