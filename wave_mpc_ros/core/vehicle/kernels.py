@@ -92,9 +92,9 @@ def _anchor(x, z, t, W, P):
 
 @njit(cache=True, inline="always")
 def advance_phasor(P, i, a, b, rotate, short):
-    """Component ``i``'s Z+- *= e^{+-a + i b} (times the half-step rotation if ``rotate``),
-    from Taylor series accurate to rounding for |a|, |b| <= _CHAIN_ARG (shorter ones
-    when ``short``: |a|, |b| <= _CHAIN_SHORT). Shared with :mod:`kernels3d`."""
+    """Component ``i``'s phasors ``Z± *= e^{±a + i b}`` (times the half-step rotation if
+    ``rotate``), from Taylor series accurate to rounding for ``|a|, |b| <= _CHAIN_ARG``
+    (shorter ones when ``short``: ``<= _CHAIN_SHORT``). Shared with :mod:`kernels3d`."""
     a2 = a * a
     b2 = b * b
     if short:  # |a|, |b| <= _CHAIN_SHORT: the terms from a^6 on are below 1e-18
