@@ -111,11 +111,15 @@ def box_qp(H, g, lo, hi, max_iter, tol, cholesky=False):
             fixed[i] = True
     it = 0
     solved = False
+    at_minimum = False  # x is the free minimiser of the current working set
     for it in range(1, max_iter + 1):  # noqa: B007 - returned
         free = np.nonzero(~fixed)[0]
         bound = np.nonzero(fixed)[0]
         step = np.zeros(n)
-        if free.size:
+        # After an unblocked step the same working set's solve returns a zero step (to
+        # rounding): straight to the multipliers, half the solves of a QP whose bounds
+        # do not change (the 3-D MPC's median case).
+        if free.size and not at_minimum:
             Hf = np.empty((free.size, free.size))
             rhs = np.empty(free.size)
             for a in range(free.size):
@@ -141,6 +145,7 @@ def box_qp(H, g, lo, hi, max_iter, tol, cholesky=False):
                 solved = True
                 break
             fixed[which] = False
+            at_minimum = False
             continue
         t, block = 1.0, -1
         for a in range(free.size):
@@ -157,6 +162,7 @@ def box_qp(H, g, lo, hi, max_iter, tol, cholesky=False):
         if block >= 0:
             x[block] = lo[block] if step[block] < 0 else hi[block]
             fixed[block] = True
+        at_minimum = block < 0
         x = np.minimum(np.maximum(x, lo), hi)
     return x, it, solved
 

@@ -43,7 +43,15 @@ from ..constants import (
     whole_steps,
 )
 from ..sea.waves import SeaState, WaveField
-from ..vehicle.kernels3d import NP, NU, NX, new_chain3, pack_model4, rollout3
+from ..vehicle.kernels3d import (
+    NP,
+    NU,
+    NX,
+    command_sensitivities,
+    new_chain3,
+    pack_model4,
+    rollout3,
+)
 from ..vehicle.six_dof import VLBV300, SixDofParams, input_weights, pack_field3d, wrap_angle
 from .controllers3d import Controller3D, ControlResult3D, check_target
 from .fast_mpc import SolveInfo, box_qp, qp_iteration_cap
@@ -107,8 +115,9 @@ class OCP3:
         n = U.shape[0]
         ko = self.offsets if self.offsets is not None and self.offsets.shape[0] == n \
             else np.zeros((n, 6))
-        return rollout3(t0, s0, U, self.dt, self.substeps, self.W, self.V, self.cur, jac, ko,
-                        *self._chain)
+        S, dP = rollout3(t0, s0, U, self.dt, self.substeps, self.W, self.V, self.cur, jac, ko,
+                         *self._chain)
+        return S, (command_sensitivities(dP, self.V) if jac else dP)
 
     def residual(self, S: FloatArray) -> FloatArray:
         """Per-step errors (N, 4): x, y, z, sqrt(q) wrap(yaw - yaw_t)."""
@@ -138,7 +147,9 @@ class OCP3:
         return self.cost_of(self.rollout(t0, s0, U)[0], U)
 
     def jacobian(self, dP: FloatArray, n: int) -> FloatArray:
-        J = dP.reshape(NP * n, NU * n).copy()
+        """The residuals' Jacobian (4N, 6N) from the command sensitivities (scaled in
+        place: each rollout's dP is its own)."""
+        J = dP.reshape(NP * n, NU * n)
         J[3::NP] *= self.sq
         return J
 

@@ -37,6 +37,10 @@ from .six_dof import SixDofParams
 
 FloatArray = NDArray[np.float64]
 NX, NU, NP = 8, 6, 4  # model states, inputs, outputs (x, y, z, yaw)
+#: The inputs enter only through the four generalised forces tau = (B / M) u, so
+#: the sensitivities are carried with respect to tau (four columns, not six) and
+#: turned into the commands' by :func:`command_sensitivities`.
+NT = 4
 
 # Rows of the packed 3-D wave field (six_dof.pack_field3d).
 _KX, _KY, _K, _OMEGA, _PHASE, _CU, _CV, _CW, _CAU, _CAV, _CAW, _E2D, _DEN = range(13)
@@ -276,7 +280,7 @@ def _matmul(A, B, out):
 
 
 #: Floats of work space :func:`_rk4_step` needs.
-_WS = 24 + 5 * NX + 4 * NX * NX + 16 + 24 + 18 + 4 * NX * NX + 4 * NX * NU
+_WS = 24 + 5 * NX + 4 * NX * NX + 16 + 24 + 18 + 4 * NX * NX + 4 * NX * NT
 
 
 @njit(cache=True)
@@ -315,22 +319,20 @@ def _rk4_step(t, y, tau, h, W, V, cur, ko, jac, y_out, A, Bo, P, C, ws):
         y_out[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     if not jac:
         return
-    Bm = V[17:].reshape(4, NU)
     K = ws[o:o + NX * NX].reshape(NX, NX)
     Ksum = ws[o + NX * NX:o + 2 * NX * NX].reshape(NX, NX)
     M = ws[o + 2 * NX * NX:o + 3 * NX * NX].reshape(NX, NX)
     Kn = ws[o + 3 * NX * NX:o + 4 * NX * NX].reshape(NX, NX)
     o += 4 * NX * NX
-    D = ws[o:o + NX * NU].reshape(NX, NU)
-    Dsum = ws[o + NX * NU:o + 2 * NX * NU].reshape(NX, NU)
-    Dt = ws[o + 2 * NX * NU:o + 3 * NX * NU].reshape(NX, NU)
-    Dn = ws[o + 3 * NX * NU:o + 4 * NX * NU].reshape(NX, NU)
+    D = ws[o:o + NX * NT].reshape(NX, NT)
+    Dsum = ws[o + NX * NT:o + 2 * NX * NT].reshape(NX, NT)
+    Dt = ws[o + 2 * NX * NT:o + 3 * NX * NT].reshape(NX, NT)
+    Dn = ws[o + 3 * NX * NT:o + 4 * NX * NT].reshape(NX, NT)
     K[:] = F1
     Ksum[:] = F1
     D[:] = 0.0
-    for i in range(4):
-        for j in range(NU):
-            D[4 + i, j] = Bm[i, j]
+    for i in range(NT):
+        D[4 + i, i] = 1.0
     Dsum[:] = D
     for stage in range(3):
         F = F2 if stage == 0 else (F3 if stage == 1 else F4)
@@ -339,48 +341,49 @@ def _rk4_step(t, y, tau, h, W, V, cur, ko, jac, y_out, A, Bo, P, C, ws):
         for i in range(NX):
             for j in range(NX):
                 M[i, j] = (1.0 if i == j else 0.0) + scale * K[i, j]
-            for j in range(NU):
+            for j in range(NT):
                 Dt[i, j] = scale * D[i, j]
         _matmul(F, M, Kn)
         _matmul(F, Dt, Dn)
-        for i in range(4):
-            for j in range(NU):
-                Dn[4 + i, j] += Bm[i, j]
+        for i in range(NT):
+            Dn[4 + i, i] += 1.0
         K[:] = Kn
         D[:] = Dn
         for i in range(NX):
             for j in range(NX):
                 Ksum[i, j] += weight * K[i, j]
-            for j in range(NU):
+            for j in range(NT):
                 Dsum[i, j] += weight * D[i, j]
     for i in range(NX):
         for j in range(NX):
             A[i, j] = (1.0 if i == j else 0.0) + (h / 6.0) * Ksum[i, j]
-        for j in range(NU):
+        for j in range(NT):
             Bo[i, j] = (h / 6.0) * Dsum[i, j]
 
 
 @njit(cache=True)
 def rollout3(t0, s0, U, dt, substeps, W, V, cur, jac, KO, P, C):
     """States S (N+1, 8) under commands U (N, 6); with ``jac`` also the output
-    sensitivities dP (N, 4, N, 6): dP[k, a, j, b] = d out_{k+1}[a] / d U[j, b] with
-    out = (x, y, z, yaw). ``KO`` (N, 6): offsets added to the water during step k."""
+    sensitivities dP (N, 4, N, 4) to the generalised forces: dP[k, a, j, c] =
+    d out_{k+1}[a] / d tau_j[c] with out = (x, y, z, yaw) and tau = (B / M) u
+    (:func:`command_sensitivities` gives them per command). ``KO`` (N, 6): offsets
+    added to the water during step k."""
     n = U.shape[0]
     S = np.empty((n + 1, NX))
     S[0] = s0
-    dP = np.zeros((n, NP, n, NU)) if jac else np.zeros((1, NP, 1, NU))
-    sens = np.zeros((n, NX, NU))
+    dP = np.zeros((n, NP, n, NT)) if jac else np.zeros((1, NP, 1, NT))
+    sens = np.zeros((n, NX, NT))
     h = dt / substeps
     C[_C_COUNT] = -1.0
     Bm = V[17:].reshape(4, NU)
     y = s0.copy()
     y_new = np.empty(NX)
     A = np.zeros((NX, NX))
-    Bo = np.zeros((NX, NU))
+    Bo = np.zeros((NX, NT))
     A_step = np.empty((NX, NX))
-    B_step = np.empty((NX, NU))
+    B_step = np.empty((NX, NT))
     T88 = np.empty((NX, NX))
-    T86 = np.empty((NX, NU))
+    T86 = np.empty((NX, NT))
     u = np.empty(NU)
     tau = np.empty(4)
     ws = np.empty(_WS)
@@ -406,7 +409,7 @@ def rollout3(t0, s0, U, dt, substeps, W, V, cur, jac, KO, P, C):
                 A_step[:] = T88
                 _matmul(A, B_step, T86)
                 for i in range(NX):
-                    for j in range(NU):
+                    for j in range(NT):
                         B_step[i, j] = T86[i, j] + Bo[i, j]
         S[k + 1] = y
         if jac:
@@ -416,6 +419,14 @@ def rollout3(t0, s0, U, dt, substeps, W, V, cur, jac, KO, P, C):
             sens[k] = B_step
             for j in range(k + 1):
                 for a in range(NP):
-                    for b in range(NU):
+                    for b in range(NT):
                         dP[k, a, j, b] = sens[j, a, b]
     return S, dP
+
+
+def command_sensitivities(dP_tau: FloatArray, V: FloatArray) -> FloatArray:
+    """:func:`rollout3`'s dP (N, 4, N, 4) per generalised force -> per command
+    (N, 4, N, 6): the chain rule through tau = (B / M) u."""
+    n = dP_tau.shape[0]
+    Bm = V[17:].reshape(NT, NU)
+    return (dP_tau.reshape(-1, NT) @ Bm).reshape(n, NP, n, NU)
