@@ -169,10 +169,11 @@ for exact in (False, True):
 from wave_mpc_ros.core.control.mpc3d import FastMPC3D
 from wave_mpc_ros.core.runs.sim3d import metrics3d, simulate3d
 from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+from wave_mpc_ros.core.vehicle.six_dof import state_at
 turned = sea.with_(direction_rad=sea.direction_rad + np.pi / 4)
 mpc3 = FastMPC3D(horizon_s=horizon)
 mpc3.set_sea(turned)
-mpc3.compute(0.0, np.r_[0.0, 0.0, -15.0, np.zeros(9)])  # compile outside the timing
+mpc3.compute(0.0, state_at(mpc3.target))  # compile outside the timing
 run3 = simulate3d(mpc3, SixDofPlant(turned), duration_s=duration)
 m3 = metrics3d(run3)
 out["mpc3d"] = {"p50": m3.solve_ms_p50, "p99": m3.solve_ms_p99, "rms": m3.rms_m,

@@ -46,17 +46,19 @@ LABELS = {"mpc-paper": "paper's MPC", "mpc": "our MPC", MPC_3D: "our MPC, 3-D"}
 
 
 def _run_3d(horizon_s: float, sea: SeaState, budget_s: float, duration_s: float) -> SweepRow:
+    from ..core.constants import whole_steps
     from ..core.control.mpc3d import FastMPC3D
     from ..core.runs.sim3d import metrics3d, simulate3d
     from ..core.vehicle.plants3d import SixDofPlant
+    from ..core.vehicle.six_dof import state_at
 
     ctl = FastMPC3D(horizon_s=horizon_s)
     ctl.set_sea(sea)
-    ctl.compute(0.0, np.r_[0.0, 0.0, -15.0, np.zeros(9)])  # compile outside the timing
+    ctl.compute(0.0, state_at(ctl.target))  # compile outside the timing
     start = time.perf_counter()
     result = simulate3d(ctl, SixDofPlant(sea), duration_s=duration_s,
                         stop=lambda: time.perf_counter() - start > budget_s)
-    steps = round(duration_s / 0.2)
+    steps = whole_steps(duration_s, ctl.dt)
     return SweepRow(MPC_3D, horizon_s, metrics3d(result), result.command.shape[0], steps,
                     time.perf_counter() - start, False)
 

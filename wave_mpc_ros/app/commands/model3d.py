@@ -90,7 +90,7 @@ def vehicle_of(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     return VLBV300 if path is None else load_vehicle_yaml(path)
 
 
-def _plant(sea: SeaState, args: argparse.Namespace):  # type: ignore[no-untyped-def]
+def _plant(sea: SeaState, args: argparse.Namespace, vehicle):  # type: ignore[no-untyped-def]
     from ...core.sea.current import NO_CURRENT, Current
     from ...core.vehicle.plants3d import SixDofPlant
     from ...core.vehicle.six_dof import IDEAL_THRUSTERS, REALISTIC_THRUSTERS
@@ -100,7 +100,7 @@ def _plant(sea: SeaState, args: argparse.Namespace):  # type: ignore[no-untyped-
         cur = Current(args.current[0], math.radians(args.current[1]))
     thrusters = REALISTIC_THRUSTERS if getattr(args, "realistic_thrusters", False) \
         else IDEAL_THRUSTERS
-    return SixDofPlant(sea, vehicle_of(args), current=cur, thrusters=thrusters)
+    return SixDofPlant(sea, vehicle, current=cur, thrusters=thrusters)
 
 
 def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # type: ignore[no-untyped-def]
@@ -122,7 +122,8 @@ def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # 
     out = []
     for ctl in controllers:
         bar = ProgressBar(f"{ctl.name} (3-D)", enabled=not args.quiet)
-        res = simulate3d(ctl, _plant(sea, args), duration_s=duration_s, dt_s=dt_s, progress=bar)
+        res = simulate3d(ctl, _plant(sea, args, vehicle), duration_s=duration_s, dt_s=dt_s,
+                         progress=bar)
         out.append((ctl.name, res, metrics3d(res)))
     return out
 
@@ -210,15 +211,11 @@ def _bound3d(sea: SeaState, args: argparse.Namespace, guess, window_s: float = 2
 
 
 def _bound_metrics(b, target: np.ndarray):  # type: ignore[no-untyped-def]
-    from ...core.runs.sim3d import Metrics3D
+    from ...core.runs.sim3d import metrics_of
+    from ...core.vehicle.six_dof import wrap_angle
 
-    e = target[:3] - b.states[:, :3]
-    yaw = np.degrees(math.sqrt(np.mean((target[3] - b.states[:, 3]) ** 2)))
-    return Metrics3D(float(math.sqrt(np.mean(np.sum(e * e, 1)))),
-                     *(float(math.sqrt(np.mean(e[:, i] ** 2))) for i in range(3)), float(yaw),
-                     float(np.max(np.linalg.norm(e, axis=1))),
-                     float(math.sqrt(np.sum(np.abs(e).sum(axis=0) ** 2) / e.shape[0])), 0.0, 0.0,
-                     float(np.mean(np.abs(b.commands))), 0.0, 0.0, 0.0, 0.0, int(e.shape[0]))
+    return metrics_of(target[:3] - b.states[:, :3], wrap_angle(target[3] - b.states[:, 3]),
+                      b.commands)
 
 
 def _bound_text(b) -> str:  # type: ignore[no-untyped-def]

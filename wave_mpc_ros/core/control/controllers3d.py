@@ -147,7 +147,9 @@ class Allocator:
 class PD3D(Controller3D):
     """``efforts = clip(Kp e + Kd de)`` per axis on (x, y, z, yaw), the position error
     turned into the level body frame by the measured yaw; ``de`` the change of
-    ``e`` over the last step (the 2-D PD's difference form). Gains (x, y, z, yaw)."""
+    ``e`` over the last step (the 2-D PD's difference form). Gains (x, y, z, yaw);
+    by default the paper's x and z gains, its x gains for sway and yaw too (the
+    paper gives none for them)."""
 
     name = "pd"
 

@@ -52,7 +52,15 @@ from ..vehicle.kernels3d import (
     pack_model4,
     rollout3,
 )
-from ..vehicle.six_dof import VLBV300, SixDofParams, input_weights, pack_field3d, wrap_angle
+from ..vehicle.six_dof import (
+    MODEL_4DOF,
+    VLBV300,
+    SixDofParams,
+    input_weights,
+    pack_field3d,
+    state_at,
+    wrap_angle,
+)
 from .controllers3d import Controller3D, ControlResult3D, check_target
 from .fast_mpc import SolveInfo, box_qp, qp_iteration_cap
 
@@ -61,8 +69,7 @@ FloatArray = NDArray[np.float64]
 
 def model_state(state12: ArrayLike) -> FloatArray:
     """The prediction model's state (8,) [x, y, z, yaw, u, v, w, r] of a 12-state."""
-    s = np.asarray(state12, dtype=float)
-    return s[[0, 1, 2, 5, 6, 7, 8, 11]].copy()
+    return np.asarray(state12, dtype=float)[MODEL_4DOF]
 
 
 #: rho: the roll-moment penalty relative to the input weight.
@@ -431,8 +438,7 @@ def warm_up() -> float:
     sea = SeaState.from_components([8.0], [1.0], depth_m=30.0)
     ctl = FastMPC3D(horizon_s=0.6)
     ctl.set_sea(sea)
-    state = np.zeros(12)
-    state[2] = -15.0
+    state = state_at(TARGET_POSE)
     ctl.compute(0.0, state)
     SixDofPlant(sea).step(0.0, state, np.zeros(NU), CONTROL_DT_S)
     return time.perf_counter() - start

@@ -19,7 +19,7 @@ from ..constants import CONTROL_DT_S, DURATION_S, ns_from_seconds, whole_steps
 from ..control.controllers3d import Controller3D
 from ..sea.waves import SeaState
 from ..vehicle.plants3d import SixDofPlant
-from ..vehicle.six_dof import wrap_angle
+from ..vehicle.six_dof import STATE_DIM_6DOF, state_at, wrap_angle
 from .simulation import SimulationError
 
 FloatArray = NDArray[np.float64]
@@ -72,17 +72,16 @@ def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | 
         raise ValueError(f"controller step {controller.dt} s differs from simulation {dt_s} s")
     target = controller.target
     if initial_state is None:
-        state = np.zeros(12)
-        state[[0, 1, 2, 5]] = target
+        state = state_at(target)
     else:
         state = np.asarray(initial_state, dtype=float).copy()
-        if state.shape != (12,):
+        if state.shape != (STATE_DIM_6DOF,):
             raise ValueError("initial_state must be the 12-state")
     controller.reset()
     plant.reset()
     controller.set_sea(sea if sea is not None else plant.field.sea)
     t = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * np.arange(n + 1, dtype=np.int64)) / 1e9
-    states = np.empty((n + 1, 12))
+    states = np.empty((n + 1, STATE_DIM_6DOF))
     states[0] = state
     commands = np.empty((n, 6))
     water = np.empty((n, 6))
@@ -129,24 +128,38 @@ class Metrics3D:
     n_samples: int
 
 
-def metrics3d(result: SimResult3D) -> Metrics3D:
-    """Metrics over all K+1 samples (as in 2-D)."""
-    e = result.error_xyz
-    ms = 1e3 * result.solve_time_s
+def metrics_of(error_xyz: FloatArray, heading_error_rad: FloatArray, command: FloatArray, *,
+               roll_rad: FloatArray | None = None, pitch_rad: FloatArray | None = None,
+               solve_time_s: FloatArray | None = None,
+               iterations: FloatArray | None = None) -> Metrics3D:
+    """:class:`Metrics3D` of errors (K+1, 3) [m] and (K+1,) [rad] and commands (K, 6);
+    what is not given (a bound has no solve times or roll) counts as zero."""
+    e = np.asarray(error_xyz, dtype=float)
+    ms = np.zeros(1) if solve_time_s is None else 1e3 * np.asarray(solve_time_s)
+    zero = np.zeros(1)
     return Metrics3D(
         rms_m=float(math.sqrt(np.mean(np.sum(e * e, axis=1)))),
         rms_x_m=float(math.sqrt(np.mean(e[:, 0] ** 2))),
         rms_y_m=float(math.sqrt(np.mean(e[:, 1] ** 2))),
         rms_z_m=float(math.sqrt(np.mean(e[:, 2] ** 2))),
-        rms_heading_deg=float(np.degrees(math.sqrt(np.mean(result.heading_error_rad ** 2)))),
+        rms_heading_deg=float(np.degrees(math.sqrt(np.mean(heading_error_rad ** 2)))),
         max_error_m=float(np.max(np.linalg.norm(e, axis=1))),
         paper_metric_m=float(math.sqrt(np.sum(np.abs(e).sum(axis=0) ** 2) / e.shape[0])),
-        max_roll_deg=float(np.degrees(np.max(np.abs(result.state[:, 3])))),
-        max_pitch_deg=float(np.degrees(np.max(np.abs(result.state[:, 4])))),
-        thrust_usage=float(np.mean(np.abs(result.command))),
+        max_roll_deg=float(np.degrees(np.max(np.abs(zero if roll_rad is None else roll_rad)))),
+        max_pitch_deg=float(np.degrees(np.max(np.abs(zero if pitch_rad is None
+                                                     else pitch_rad)))),
+        thrust_usage=float(np.mean(np.abs(command))),
         solve_ms_mean=float(np.mean(ms)), solve_ms_p50=float(np.percentile(ms, 50)),
         solve_ms_p99=float(np.percentile(ms, 99)),
-        iterations_mean=float(np.mean(result.iterations)), n_samples=int(e.shape[0]))
+        iterations_mean=float(np.mean(zero if iterations is None else iterations)),
+        n_samples=int(e.shape[0]))
+
+
+def metrics3d(result: SimResult3D) -> Metrics3D:
+    """Metrics over all K+1 samples (as in 2-D)."""
+    return metrics_of(result.error_xyz, result.heading_error_rad, result.command,
+                      roll_rad=result.state[:, 3], pitch_rad=result.state[:, 4],
+                      solve_time_s=result.solve_time_s, iterations=result.iterations)
 
 
 def format_table3d(rows: list[tuple[str, Metrics3D]], title: str = "",

@@ -46,10 +46,6 @@ class Current:
         if self.tidal_period_s <= 0:
             raise InputError("must be > 0 s", field="current.tidal_period_s")
 
-    @property
-    def is_zero(self) -> bool:
-        return self.speed_mps == 0.0 and self.tidal_amplitude_mps == 0.0
-
     def packed(self) -> FloatArray:
         """[speed, cos(direction), sin(direction), tidal amplitude, tidal omega] for kernels."""
         return np.array([self.speed_mps, math.cos(self.direction_rad),

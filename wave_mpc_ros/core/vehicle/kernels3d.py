@@ -55,7 +55,7 @@ def pack_model4(params: SixDofParams, froude_krylov: bool = False) -> FloatArray
     fk = m if froude_krylov else 0.0
     inert = params.inertia
     d = params.drag_factor
-    B = params.thrust_matrix()[[0, 1, 2, 5]]
+    B = params.thrust_matrix()[[0, 1, 2, 5]]  # rows Fx, Fy, Fz, Mz
     M = np.array([m + a[0], m + a[1], m + a[2], inert[2] + a[5]])
     munk = (a[0] - a[1]) if params.munk_moments else 0.0
     return np.concatenate([

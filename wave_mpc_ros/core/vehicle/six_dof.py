@@ -52,6 +52,16 @@ FloatArray = NDArray[np.float64]
 STATE_DIM_6DOF = 12
 #: Indices into the 12-state.
 X, Y, Z, ROLL, PITCH, YAW, U, V, W, P, Q, R = range(12)
+#: The pose the station is a target for (x, y, z, yaw), and the 3-D MPC's model state.
+POSE_4DOF = [X, Y, Z, YAW]
+MODEL_4DOF = [X, Y, Z, YAW, U, V, W, R]
+
+
+def state_at(pose: ArrayLike) -> FloatArray:
+    """The 12-state at rest at ``pose`` (x, y, z [m], yaw [rad]), level."""
+    s = np.zeros(STATE_DIM_6DOF)
+    s[POSE_4DOF] = np.asarray(pose, dtype=float)
+    return s
 
 
 def _default_positions() -> FloatArray:
@@ -335,10 +345,11 @@ def water3d(x, y, z, t, W, cur, out):
 
 
 @njit(cache=True)
-def rhs6(t, s, thrust, W, Vp, cur, out):
+def rhs6(t, s, thrust, W, Vp, cur, out, work):
     """out (12) = ds/dt for the 12-state ``s`` with thrust fractions ``thrust`` (6,
-    of T_max per thruster), wave field W, vehicle Vp (:func:`pack_vehicle6`)."""
-    water = np.empty(6)
+    of T_max per thruster), wave field W, vehicle Vp (:func:`pack_vehicle6`);
+    ``work``: 12 floats of scratch (the integrator's, so a step allocates nothing)."""
+    water = work[:6]
     water3d(s[0], s[1], s[2], t, W, cur, water)
     m = Vp[0]
     a = Vp[1:7]
@@ -376,7 +387,8 @@ def rhs6(t, s, thrust, W, Vp, cur, out):
     aw = R02 * water[3] + R12 * water[4] + R22 * water[5]
     ur, vr, wr = u - cu, v - cv, w - cw
     # generalised thrust B @ thrust
-    tau = np.zeros(6)
+    tau = work[6:12]
+    tau[:] = 0.0
     for i in range(6):
         for j in range(6):
             tau[i] += Vp[22 + 6 * i + j] * thrust[j]
@@ -410,8 +422,8 @@ def rhs6(t, s, thrust, W, Vp, cur, out):
 
 
 @njit(cache=True)
-def _rhs18(t, y, out, setpoint, tau_s, W, Vp, cur):
-    rhs6(t, y[:12], y[12:], W, Vp, cur, out[:12])
+def _rhs18(t, y, out, setpoint, tau_s, W, Vp, cur, work):
+    rhs6(t, y[:12], y[12:], W, Vp, cur, out[:12], work)
     for i in range(6):
         out[12 + i] = 0.0 if tau_s <= 0.0 else (setpoint[i] - y[12 + i]) / tau_s
 
@@ -427,18 +439,19 @@ def step6(t0, s0, thrust0, setpoint, tau_s, dt, substeps, W, Vp, cur):
     h = dt / substeps
     k1, k2, k3, k4, tmp = (np.empty(18), np.empty(18), np.empty(18), np.empty(18),
                            np.empty(18))
+    work = np.empty(12)
     for m in range(substeps):
         t = t0 + m * h
-        _rhs18(t, y, k1, setpoint, tau_s, W, Vp, cur)
+        _rhs18(t, y, k1, setpoint, tau_s, W, Vp, cur, work)
         for i in range(18):
             tmp[i] = y[i] + 0.5 * h * k1[i]
-        _rhs18(t + 0.5 * h, tmp, k2, setpoint, tau_s, W, Vp, cur)
+        _rhs18(t + 0.5 * h, tmp, k2, setpoint, tau_s, W, Vp, cur, work)
         for i in range(18):
             tmp[i] = y[i] + 0.5 * h * k2[i]
-        _rhs18(t + 0.5 * h, tmp, k3, setpoint, tau_s, W, Vp, cur)
+        _rhs18(t + 0.5 * h, tmp, k3, setpoint, tau_s, W, Vp, cur, work)
         for i in range(18):
             tmp[i] = y[i] + h * k3[i]
-        _rhs18(t + h, tmp, k4, setpoint, tau_s, W, Vp, cur)
+        _rhs18(t + h, tmp, k4, setpoint, tau_s, W, Vp, cur, work)
         for i in range(18):
             y[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     return y[:12].copy(), y[12:].copy()
@@ -460,7 +473,7 @@ def dynamics6(t: float, x: ArrayLike, u: ArrayLike, params: SixDofPlantParams) -
     out = np.empty(12)
     rhs6(float(t), np.asarray(x, dtype=float), np.clip(np.asarray(u, dtype=float), -1, 1),
          pack_field3d(params.field), pack_vehicle6(params.vehicle, params.froude_krylov),
-         params.current.packed(), out)
+         params.current.packed(), out, np.empty(12))
     return out
 
 
