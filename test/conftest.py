@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -127,6 +128,19 @@ def procs(tmp_path: Path):
 
 def log_text(proc: subprocess.Popen) -> str:
     return Path(proc.log).read_text(errors="replace")  # type: ignore[attr-defined]
+
+
+def with_logs(text: str, lines: int = 40) -> str:
+    """``text`` (a bringup's output) and the tail of every node log it names: a CI
+    failure then shows where a node was (the CI machine's files are gone after)."""
+    out = [text]
+    for path in dict.fromkeys(re.findall(r"\(log: ([^)]+)\)", text)):
+        try:
+            tail = Path(path).read_text(errors="replace").splitlines()[-lines:]
+        except OSError:
+            continue
+        out.append(f"--- {path} (last {lines} lines) ---\n" + "\n".join(tail))
+    return "\n".join(out)
 
 
 def wait_until(predicate, timeout: float = 15.0, step: float = 0.05) -> bool:

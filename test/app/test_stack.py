@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import REPO, need_shared, wait_until
+from conftest import REPO, need_shared, wait_until, with_logs
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -45,7 +45,7 @@ def bringup(tmp_path: Path, scenario: str, duration: float, *extra: str) -> tupl
          "--duration", str(duration), "--bag-dir", str(tmp_path), "--bag-name", name,
          "--quiet", *extra],
         capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.returncode == 0, with_logs(proc.stdout + proc.stderr)
     return tmp_path / name, proc.stdout
 
 
@@ -218,7 +218,7 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, graph
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-    assert proc.returncode == 0, out
+    assert proc.returncode == 0, with_logs(out)
     run = run_from_bag(tmp_path / "graph")
     assert run.state.shape == (61, 4) and np.all(np.isfinite(run.state))
     # the loop ran on the estimate: commanded, not zero thrust (how well it held station in
@@ -325,7 +325,7 @@ def test_colcon_build_installs_executables_where_ros2_run_looks(tmp_path):
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
     proc = subprocess.run([colcon, "build", "--base-paths", "src"], cwd=tmp_path / "ws",
                           capture_output=True, text=True, env=env, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.returncode == 0, with_logs(proc.stdout + proc.stderr)
     prefix = tmp_path / "ws" / "install" / "wave_mpc_ros"
     lib = prefix / "lib" / "wave_mpc_ros"
     for exe in ("wave_spectrum_node", "plant_node", "mpc_node", "pd_node", "drift_node",

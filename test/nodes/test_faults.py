@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import Procs, log_text, wait_until
+from conftest import Procs, log_text, wait_until, with_logs
 
 rclpy = pytest.importorskip("rclpy")
 #: Real node processes over DDS: not in the quick tier (scripts/test --quick).
@@ -25,9 +25,11 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
+from wave_mpc_ros.app.bringup import Child, _teardown_hung  # noqa: E402
 from wave_mpc_ros.bag.bags import bag_completeness, bag_topics, decoded, repair_bag, run_from_bag  # noqa: E402
 from wave_mpc_ros.core.runs.paper import table2_sea  # noqa: E402
 from wave_mpc_ros.nodes import interfaces as itf  # noqa: E402
+from wave_mpc_ros.nodes.registry import TEARDOWN_TIMEOUT_LINE  # noqa: E402
 
 
 class Harness:
@@ -463,7 +465,7 @@ def test_deadline_overruns_are_counted_and_no_tick_is_skipped(tmp_path):
          "4", "--bag-dir", str(tmp_path), "--bag-name", "late", "--quiet", "--set",
          "mpc_node:horizon_s:=10.0", "--set", "mpc_node:time_budget_s:=0.0001"],
         capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.returncode == 0, with_logs(proc.stdout + proc.stderr)
     run = run_from_bag(tmp_path / "late")
     assert run.state.shape[0] == 21 and np.all(np.isfinite(run.command))  # every tick answered
     diags = decoded(tmp_path / "late", ["/diagnostics"])["/diagnostics"]
@@ -473,21 +475,38 @@ def test_deadline_overruns_are_counted_and_no_tick_is_skipped(tmp_path):
     assert int(last["overruns"]) >= 15 and int(last["ticks"]) >= 20
 
 
-def test_a_node_whose_dds_teardown_hangs_still_exits_with_its_code():
-    """Destroying a node's writers once hung in Fast DDS past the bringup's 15 s; the
-    teardown is bounded: the node says where it is stuck and exits with its own code."""
-    script = ("import time\n"
+def test_a_node_whose_dds_teardown_hangs_while_holding_the_gil_still_exits():
+    """Destroying a node's writers once hung in Fast DDS past the bringup's 15 s, and a
+    Python-thread bound did not help (a C call that holds the GIL stops every Python
+    thread): the node, stuck in a call that holds the GIL, exits after TEARDOWN_S with
+    every thread's stack in its stderr, under the line the bringup looks for."""
+    script = ("import ctypes\n"
               "from wave_mpc_ros.nodes import runtime\n"
-              "runtime.TEARDOWN_S = 0.5\n"
+              "runtime.TEARDOWN_S = 1\n"
               "class Stuck:\n"
               "    def destroy_node(self):\n"
-              "        time.sleep(60)\n"
+              "        ctypes.PyDLL(None).sleep(60)  # libc sleep, the GIL held\n"
               "runtime._bounded_teardown('stuck_node', Stuck(), 3)\n"
               "print('not reached')\n")
     start = time.monotonic()
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=60)
-    assert proc.returncode == 3 and "not reached" not in proc.stdout, proc.stdout + proc.stderr
-    assert "DDS teardown did not finish in 0.5 s" in proc.stderr
+    assert proc.returncode == 1 and "not reached" not in proc.stdout, proc.stdout + proc.stderr
+    assert "Timeout (0:00:01)!" in proc.stderr
     assert "in destroy_node" in proc.stderr  # where it was stuck
     assert time.monotonic() - start < 30
+
+
+@pytest.mark.parametrize(("code", "line", "hung"), [(1, TEARDOWN_TIMEOUT_LINE, True),
+                                                    (2, TEARDOWN_TIMEOUT_LINE, False),
+                                                    (1, "Traceback (most recent call last):",
+                                                     False)])
+def test_the_bringup_tells_a_hung_teardown_from_a_failure(tmp_path, code, line, hung):
+    """A node whose teardown ran out (exit 1 under faulthandler's line) did its work: the
+    bringup warns of it; any other exit 1 or 2 is a failure."""
+    log = tmp_path / "node.log"
+    with open(log, "wb") as fh:
+        proc = subprocess.Popen([sys.executable, "-c", f"import sys; print({line!r}, "
+                                 f"file=sys.stderr); sys.exit({code})"], stderr=fh)
+        proc.wait(timeout=60)
+    assert _teardown_hung(Child("plant_node", proc, log)) is hung

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import with_logs
 
 from wave_mpc_ros.bag.bags import (
     BagWriter,
@@ -63,7 +64,7 @@ def _bringup(tmp_path: Path, scenario: str, duration: float, name: str,
 
 def _finish(proc: subprocess.Popen, timeout: float = 400) -> str:
     out, _ = proc.communicate(timeout=timeout)
-    assert proc.returncode == 0, out
+    assert proc.returncode == 0, with_logs(out)
     return out
 
 
@@ -280,7 +281,7 @@ def test_replay_of_a_burst_split_bag_loses_nothing_to_a_slow_reliable_reader(tmp
 
     bag, sent = _burst_bag(tmp_path / "burst")
     got, proc = _replay_into(graph_probe, String, sorted(sent), [str(bag)], slow_s=0.0003)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.returncode == 0, with_logs(proc.stdout + proc.stderr)
     assert {n: len(v) for n, v in got.items()} == dict(sent), proc.stdout
     for name, msgs in got.items():
         expected = [f"{name} {p} {i}" for p in range(5) for i in range(sent[name] // 5)]

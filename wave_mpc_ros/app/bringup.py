@@ -27,7 +27,7 @@ from ..bag import topics
 from ..bag.bags import Completeness, bag_completeness, completeness, run_from_bag
 from ..core.errors import InputError
 from ..core.runs.metrics import Metrics, compute_metrics, format_table
-from ..nodes.registry import NODES, STACKS_SIGNAL
+from ..nodes.registry import NODES, STACKS_SIGNAL, TEARDOWN_S, TEARDOWN_TIMEOUT_LINE
 from .entry import blas_environment
 from .progress import ProgressBar
 from .stack import ESTIMATOR, SCENARIOS, StackPlan, scenario_params  # noqa: F401 - re-exported
@@ -62,6 +62,8 @@ class BringupResult:
     #: With sensors: the estimator's statistics, and its RMS error against
     #: sim/ground_truth (position [m], velocity [m/s]) from the bag.
     estimator: dict[str, float] = field(default_factory=dict)
+    #: Nodes whose DDS teardown hung at exit (their files closed, their stacks logged).
+    teardown_hung: list[str] = field(default_factory=list)
 
 
 def _proc_status_mb(pid: int, key: str) -> float:
@@ -91,6 +93,19 @@ def _error_line(path: Path) -> str:
     lines = _tail(path, 20).splitlines()
     said = [line for line in lines if ": error: " in line]
     return said[-1] if said else (lines[-1] if lines else "")
+
+
+def _teardown_hung(child: Child) -> bool:
+    """Whether ``child`` exited because its DDS teardown hung (after its work and its
+    files were done: see ``runtime._bounded_teardown``)."""
+    if child.proc.returncode != 1 or child.killed:
+        return False
+    try:
+        with open(child.log, "rb") as fh:
+            fh.seek(max(0, fh.seek(0, 2) - 65536))  # the stacks follow the line: the tail
+            return TEARDOWN_TIMEOUT_LINE in fh.read().decode(errors="replace")
+    except OSError:
+        return False
 
 
 def stop_children(children: list[Child], timeout_s: float = STOP_TIMEOUT_S) -> None:
@@ -239,7 +254,8 @@ class Bringup:
         rss = {c.name: c.peak_rss_mb for c in self.children}
         if "peak_rss_mb" in stats:
             rss["plant_node"] = float(stats["peak_rss_mb"])
-        failed = {n: c for n, c in codes.items() if c not in (0, None)}
+        hung = [c.name for c in self.children if _teardown_hung(c)]
+        failed = {n: c for n, c in codes.items() if c not in (0, None) and n not in hung}
         if failed and not self.interrupted:
             by_name = {c.name: c for c in self.children}
             # the one that failed by itself, before any the stop had to kill
@@ -275,7 +291,7 @@ class Bringup:
             estimator["rms_position_m"] = float(np.sqrt(np.mean(np.sum(err[:, :2]**2, axis=1))))
             estimator["rms_velocity_m_s"] = float(np.sqrt(np.mean(np.sum(err[:, 2:]**2, axis=1))))
         return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted, record,
-                             first_solve_ms, estimator)
+                             first_solve_ms, estimator, hung)
 
 
 def format_result(res: BringupResult, controller: str) -> str:
@@ -309,6 +325,10 @@ def format_result(res: BringupResult, controller: str) -> str:
             lines.append("WARNING: the bag lacks samples the stack published; the metrics "
                          "above are of the recorded samples only")
     lines.append(f"bag: {res.bag} (logs in {res.bag / 'logs'})")
+    for name in res.teardown_hung:
+        lines.append(f"WARNING: {name}'s DDS teardown did not finish in {TEARDOWN_S} s at exit; "
+                     "it exited with its work done and its files closed (where it hung: the "
+                     f"end of logs/{name}.log)")
     if res.interrupted:
         lines.append("interrupted: every node stopped, the bag holds the run so far")
     return "\n".join(lines)

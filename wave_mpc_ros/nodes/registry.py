@@ -10,6 +10,13 @@ import signal
 #: the bringup sends it before killing a node that does not stop.
 STACKS_SIGNAL = signal.SIGUSR1
 
+#: Longest wait for a node's DDS teardown (its entities, the context) at exit [s]; after
+#: it the node's threads' stacks go to its stderr under :data:`TEARDOWN_TIMEOUT_LINE`
+#: and it exits 1, its files closed. Below the bringup's stop timeout, with margin.
+TEARDOWN_S = 6
+#: The line faulthandler writes first when the teardown's wait ran out.
+TEARDOWN_TIMEOUT_LINE = f"Timeout (0:00:{TEARDOWN_S:02d})!"
+
 #: node executable -> (module whose ``main`` runs it, module of its Node class, class)
 NODES: dict[str, tuple[str, str, str]] = {
     "wave_spectrum_node": ("wave_mpc_ros.nodes.wave_spectrum_node",

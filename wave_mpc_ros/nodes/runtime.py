@@ -29,7 +29,7 @@ from ..core.errors import InputError
 from ..core.paths import config_path
 from ..core.sea.waves import SeaState
 from .params import ParameterError
-from .registry import STACKS_SIGNAL
+from .registry import STACKS_SIGNAL, TEARDOWN_S
 
 #: What a ``/diagnostics`` status of the stack names as its hardware.
 HARDWARE_ID = "vLBV300"
@@ -277,36 +277,27 @@ def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None
         if node is not None:
             node.close()  # files first: what the node owes is written whatever DDS does
         # DDS teardown, bounded: a writer's destruction once hung a node past the
-        # bringup's 15 s (in Fast DDS's delete, CI, both cores busy); its files are closed
-        # by now, so after TEARDOWN_S it says so, with where it hung, and exits.
+        # bringup's 15 s (in Fast DDS's delete, CI, both cores busy).
         # (stopped during start-up, before a node existed: a clean stop)
         code = refused if refused is not None else node.exit_code if node is not None else 0
         _bounded_teardown(prog, node, code)
     return code
 
 
-#: Longest wait for a node's DDS teardown (its entities, the context) at exit [s].
-TEARDOWN_S = 8.0
-
-
 def _bounded_teardown(prog: str, node: StackNode | None, code: int) -> None:
-    """Destroy ``node`` and shut the context down, or, if that takes more than
-    :data:`TEARDOWN_S`, print where it is stuck and exit the process with ``code``."""
+    """Destroy ``node`` and shut the context down; if that takes more than
+    :data:`~.registry.TEARDOWN_S`, write every thread's stack to stderr and exit 1.
 
-    def teardown() -> None:
+    The watchdog is faulthandler's C thread: a Python one cannot run while the stuck
+    DDS call holds the GIL (rclpy's destroy calls do; a Python-thread bound here was
+    still killed 15 s after SIGINT in CI). The node's files are closed before this."""
+    faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
+    try:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-
-    worker = threading.Thread(target=teardown, name="dds-teardown", daemon=True)
-    worker.start()
-    worker.join(TEARDOWN_S)
-    if worker.is_alive():
-        print(f"{prog}: DDS teardown did not finish in {TEARDOWN_S:g} s; exiting with its "
-              "files closed (where it was stuck follows)", file=sys.stderr, flush=True)
-        faulthandler.dump_traceback(all_threads=True)
-        sys.stderr.flush()
-        os._exit(code)
+    finally:
+        faulthandler.cancel_dump_traceback_later()
 
 
 def _on_stop_signals(stop: threading.Event | None) -> None:
