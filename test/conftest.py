@@ -64,7 +64,9 @@ def pytest_configure(config: pytest.Config) -> None:
     # held under a lock for the session (wave_mpc_ros.app.domains).
     from wave_mpc_ros.app.domains import claim_domain
 
-    if "ROS_DOMAIN_ID" not in os.environ:
+    # an xdist worker claims its own (it inherits its controller's): the graph tests
+    # look at every node of their domain
+    if "ROS_DOMAIN_ID" not in os.environ or "PYTEST_XDIST_WORKER" in os.environ:
         os.environ["ROS_DOMAIN_ID"] = str(claim_domain(range(1, 61)))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     # A node process that crashes (one buoy_node segfaulted on SIGINT once, with three
