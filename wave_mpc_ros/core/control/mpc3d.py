@@ -180,10 +180,12 @@ class OCP3:
     lower: float = -1.0
 
     def solve(self, t0: float, s0: FloatArray, U0: FloatArray, *, max_iterations: int = 20,
-              deadline: float = math.inf, rtol: float = 1e-9,
-              gtol: float = 1e-6) -> tuple[FloatArray, SolveInfo]:
+              deadline: float = math.inf, rtol: float = 1e-9, gtol: float = 1e-6,
+              final_optimality: bool = True) -> tuple[FloatArray, SolveInfo]:
         """Gauss-Newton from U0 (clipped), as :meth:`fast_mpc.OCP.solve`; the box is
-        ``[lower, 1]``."""
+        ``[lower, 1]``. ``final_optimality=False``: after the last allowed iteration the
+        sensitivities are not computed (a third of the MPC's time at two iterations), so
+        ``optimality`` is NaN and ``converged`` False unless an earlier test passed."""
         n = U0.shape[0]
         lo = self.lower
         U = np.clip(np.asarray(U0, dtype=float), lo, 1.0)
@@ -222,10 +224,11 @@ class OCP3:
             slope = float(g @ d)
             if slope > -1e-16 * max(cost, 1e-30):
                 break
+            last = it == max_iterations and not final_optimality
             alpha = 1.0
             for _ in range(12):
                 U_try = np.clip(U + alpha * d.reshape(n, NU), lo, 1.0)
-                S_try, dP_try = self.rollout(t0, s0, U_try, jac=alpha == 1.0)
+                S_try, dP_try = self.rollout(t0, s0, U_try, jac=alpha == 1.0 and not last)
                 cost_try = self.cost_of(S_try, U_try)
                 if cost_try <= cost + 1e-4 * alpha * 2.0 * slope:
                     break
@@ -234,6 +237,9 @@ class OCP3:
                 break
             improvement = cost - cost_try
             U, S, cost = U_try, S_try, cost_try
+            if last:
+                optimality = math.nan
+                break
             dP = dP_try if alpha == 1.0 else self.rollout(t0, s0, U, jac=True)[1]
             J, u, g, optimality = linearise()
             if (optimality <= gtol or improvement <= rtol * max(cost, 1e-12)
@@ -344,7 +350,7 @@ class FastMPC3D(Controller3D):
         deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
         U, info = self.ocp.solve(t, model_state(state), self.warm_start(),
                                  max_iterations=self.max_iterations, deadline=deadline,
-                                 rtol=self.rtol, gtol=self.gtol)
+                                 rtol=self.rtol, gtol=self.gtol, final_optimality=False)
         self._warm = U
         self.ocp.u_prev = U[0].copy()
         return ControlResult3D(self.commands(U[0]), predicted=info.states[:, :NP],
