@@ -52,6 +52,7 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.sea.waves import SeaState
 from ..core.sensing.sensors import KINDS as SENSOR_KINDS
+from ..core.vehicle.frames import euler_from_quaternion, quaternion_from_euler
 
 SPECTRUM_FIELDS = ("period_s", "height_m", "phase_rad", "direction_rad")
 SPECTRUM_HEADER = ("depth_m", "reference_time_s")
@@ -115,6 +116,51 @@ def command_from(msg: Any) -> tuple[np.ndarray, bool]:
         raise MessageError("thruster commands must be finite")
     clamped = np.clip(data, -1.0, 1.0)
     return clamped, bool(np.any(clamped != data))
+
+
+#: The 12-state's pose and body-velocity rows (core.vehicle.six_dof) in an odometry's
+#: 6 x 6 pose and twist covariances (x, y, z, roll, pitch, yaw; u, v, w, p, q, r).
+ODOM_POSE_ROWS = slice(0, 6)
+ODOM_TWIST_ROWS = slice(6, 12)
+
+
+def fill_odometry_6dof(msg: Any, state: np.ndarray, covariance: np.ndarray | None = None
+                       ) -> Any:
+    """Fill a nav_msgs/Odometry ``msg`` (its stamp and frames left as they are) from a
+    6-DOF state (12,) ``[x, y, z, roll, pitch, yaw, u, v, w, p, q, r]``: the pose in the
+    header's frame (REP-103, z up; ZYX angles as a quaternion), the twist in the child
+    frame (the body velocities, REP-105's odometry convention). ``covariance`` (12, 12)
+    of that state fills the pose's and the twist's blocks (the cross terms have no
+    place in the message); without it they stay zero (the exact state)."""
+    s = np.asarray(state, dtype=float)
+    pos, ori = msg.pose.pose.position, msg.pose.pose.orientation
+    pos.x, pos.y, pos.z = (float(v) for v in s[0:3])
+    ori.x, ori.y, ori.z, ori.w = (float(v) for v in quaternion_from_euler(*s[3:6]))
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z = (float(v) for v in s[6:9])
+    ang.x, ang.y, ang.z = (float(v) for v in s[9:12])
+    if covariance is not None:
+        c = np.asarray(covariance, dtype=float)
+        msg.pose.covariance = c[ODOM_POSE_ROWS, ODOM_POSE_ROWS].ravel().tolist()
+        msg.twist.covariance = c[ODOM_TWIST_ROWS, ODOM_TWIST_ROWS].ravel().tolist()
+    return msg
+
+
+def odometry_6dof_from(msg: Any) -> np.ndarray:
+    """The 6-DOF state (12,) of a nav_msgs/Odometry (see :func:`fill_odometry_6dof`).
+    Raises :class:`MessageError` for a non-finite value or an orientation that is no
+    rotation (a zero quaternion)."""
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    try:
+        angles = euler_from_quaternion([o.x, o.y, o.z, o.w])
+    except ValueError as exc:
+        raise MessageError(str(exc)) from None
+    s = np.array([p.x, p.y, p.z, *angles, lin.x, lin.y, lin.z, ang.x, ang.y, ang.z],
+                 dtype=float)
+    if not np.all(np.isfinite(s)):
+        raise MessageError("odometry must be finite")
+    return s
 
 
 def status_values(stamp_s: float, solve_time_s: float, cost: float, iterations: int,

@@ -15,6 +15,7 @@ from wave_mpc_ros.core.runs.sim3d import simulate3d
 from wave_mpc_ros.core.runs.simulation import simulate
 from wave_mpc_ros.core.sea.current import Current
 from wave_mpc_ros.core.sea.waves import SeaState, WaveField
+from wave_mpc_ros.core.vehicle.frames import rotation_matrix
 from wave_mpc_ros.core.vehicle.plants import LwtPlant
 from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
 from wave_mpc_ros.core.vehicle.six_dof import (
@@ -26,7 +27,6 @@ from wave_mpc_ros.core.vehicle.six_dof import (
     ThrusterModel,
     dynamics6,
     input_weights,
-    rotation_matrix,
 )
 from wave_mpc_ros.core.vehicle.vehicle import TABLE_I, PlantParams, dynamics
 

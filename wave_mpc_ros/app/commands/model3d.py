@@ -212,7 +212,7 @@ def _bound3d(sea: SeaState, args: argparse.Namespace, guess, window_s: float = 2
 
 def _bound_metrics(b, target: np.ndarray):  # type: ignore[no-untyped-def]
     from ...core.runs.sim3d import metrics_of
-    from ...core.vehicle.six_dof import wrap_angle
+    from ...core.vehicle.frames import wrap_angle
 
     return metrics_of(target[:3] - b.states[:, :3], wrap_angle(target[3] - b.states[:, 3]),
                       b.commands)

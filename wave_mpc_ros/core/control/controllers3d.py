@@ -22,13 +22,13 @@ from ..constants import CONTROL_DT_S, TARGET_POSE
 from ..errors import InputError
 from ..sea.current import NO_CURRENT, Current
 from ..sea.waves import SeaState
+from ..vehicle.frames import wrap_angle
 from ..vehicle.six_dof import (
     IDEAL_THRUSTERS,
     VLBV300,
     SixDofParams,
     ThrusterModel,
     input_weights,
-    wrap_angle,
 )
 from .controllers import PAPER_PD_KD, PAPER_PD_KP
 

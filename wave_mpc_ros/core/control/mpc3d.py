@@ -43,6 +43,7 @@ from ..constants import (
     whole_steps,
 )
 from ..sea.waves import SeaState, WaveField
+from ..vehicle.frames import wrap_angle
 from ..vehicle.kernels3d import (
     NP,
     NU,
@@ -59,7 +60,6 @@ from ..vehicle.six_dof import (
     input_weights,
     pack_field3d,
     state_at,
-    wrap_angle,
 )
 from .controllers3d import Controller3D, ControlResult3D, check_target
 from .fast_mpc import SolveInfo, box_qp, qp_iteration_cap
@@ -213,7 +213,7 @@ class OCP3:
             return J, u, g, self.optimality(u, 2.0 * g, wt)
 
         J, u, g, optimality = linearise()
-        for it in range(1, max_iterations + 1):  # noqa: B007 - returned
+        for it in range(1, max_iterations + 1):
             if optimality <= gtol:
                 break
             H = J.T @ J + Rw

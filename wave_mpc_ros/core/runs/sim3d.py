@@ -18,8 +18,9 @@ from numpy.typing import NDArray
 from ..constants import CONTROL_DT_S, DURATION_S, ns_from_seconds, whole_steps
 from ..control.controllers3d import Controller3D
 from ..sea.waves import SeaState
+from ..vehicle.frames import wrap_angle
 from ..vehicle.plants3d import SixDofPlant
-from ..vehicle.six_dof import STATE_DIM_6DOF, state_at, wrap_angle
+from ..vehicle.six_dof import STATE_DIM_6DOF, state_at
 from .simulation import SimulationError
 
 FloatArray = NDArray[np.float64]

@@ -477,15 +477,3 @@ def dynamics6(t: float, x: ArrayLike, u: ArrayLike, params: SixDofPlantParams) -
     return out
 
 
-def rotation_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
-    """R (3, 3), body to world, ZYX Euler angles [rad]."""
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch),
-                              math.sin(pitch), math.cos(yaw), math.sin(yaw))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def wrap_angle(a: ArrayLike) -> FloatArray:
-    """Angles wrapped to [-pi, pi)."""
-    return (np.asarray(a, dtype=float) + math.pi) % (2.0 * math.pi) - math.pi
