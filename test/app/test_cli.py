@@ -57,6 +57,11 @@ def test_simulate_3d_is_the_default_and_prints_every_axis(tmp_path, capsys):
     assert main(["simulate", "--controller", "pd", "--duration", "2", "--quiet",
                  "--out", str(npz)]) == 0
     assert np.load(npz)["state"].shape == (11, 12)
+    # the bow into the waves: Table II from 45 deg travels to 45 deg, so it points to -135
+    assert main(["simulate", "--controller", "pd", "--duration", "2", "--quiet",
+                 "--wave-direction", "45", "--heading-mode", "into_waves", "--out", str(npz)]) == 0
+    assert "heading into the waves (-135.0 deg)" in capsys.readouterr().out
+    assert np.degrees(np.load(npz)["state"][0, 5]) == pytest.approx(-135.0)
 
 
 def _row(text: str, name: str) -> list[str]:
@@ -112,6 +117,9 @@ def test_every_command_reads_every_sea(command, source, components):
     (["simulate", "--model", "3d", "--paper-mode"], "--model: the paper-faithful mode"),
     (["simulate", "--target", "0", "0", "3", "0"], "target.z: must be below the surface"),
     (["simulate", "--target", "0", "0", "-15", "400"], "target.yaw: must be in [-360, 360] deg"),
+    (["simulate", "--model", "2d", "--heading-mode", "into_waves"], "--heading-mode: only with"),
+    (["simulate", "--heading-mode", "into_waves", "--target", "0", "0", "-15", "30"],
+     "target.yaw: into_waves sets the heading"),
     (["simulate", "--current", "9", "0"], "current.speed_mps: must be in [0, 3]"),
     (["simulate", "--thrusters-unknown"], "--thrusters-unknown: only with --realistic"),
     (["bound", "--model", "2d", "--wave-direction", "10"], "--wave-direction: only with"),

@@ -164,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     _sea_options(sens)
     sens.add_argument("--duration", type=_positive, default=240.0, help="simulated time [s]")
     sens.add_argument("--quiet", action="store_true")
-    add_model_arguments(sens, _finite, bound=True)
+    add_model_arguments(sens, _finite, bound=True, heading=False)
     sens.set_defaults(func=cmd_sensitivity3d)
 
     sea_p = sub.add_parser("sea", help="a sea from buoy data or a parametric spectrum")
@@ -209,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--json", type=Path, help="write every run's results here")
     swp.add_argument("--plots", type=Path, metavar="DIR")
     swp.add_argument("--quiet", action="store_true")
-    add_model_arguments(swp, _finite, bound=True)
+    add_model_arguments(swp, _finite, bound=True, heading=False)
     swp.set_defaults(func=cmd_sweep)
 
     tune = sub.add_parser("tune-pd", help="search PD gains on a JONSWAP sea")

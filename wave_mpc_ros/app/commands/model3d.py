@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...core.control.heading import HEADING_MODES
 from ...core.errors import InputError
 from ...core.runs.scenario3d import CONTROLLERS_3D, make_controller3d
 from ...core.sea.waves import SeaState
@@ -19,13 +20,19 @@ from ..progress import ProgressBar
 from .common import _load_sea, _out_path
 
 
-def add_model_arguments(p: argparse.ArgumentParser, finite, *, bound: bool = False) -> None:  # type: ignore[no-untyped-def]
-    """``--model`` and the 3-D model's options (``finite``: the CLI's number parser)."""
+def add_model_arguments(p: argparse.ArgumentParser, finite, *, bound: bool = False,  # type: ignore[no-untyped-def]
+                        heading: bool = True) -> None:
+    """``--model`` and the 3-D model's options (``finite``: the CLI's number parser);
+    ``heading``: with ``--heading-mode`` (commands whose runs keep a station)."""
     p.add_argument("--model", choices=("3d", "2d"),
                    help="3d: the vehicle in 6 DOF (default); 2d: the paper's surge-heave model "
                         "(the paper mode is always 2d)")
     p.add_argument("--wave-direction", type=finite, metavar="DEG",
                    help="3d: turn every wave component by DEG (90: Table II from the beam)")
+    if heading:
+        p.add_argument("--heading-mode", choices=HEADING_MODES,
+                       help="3d: fixed (the target's heading, default) or into_waves (the "
+                            "bow into the sea's mean wave direction; doc/vehicle-3d.md)")
     p.add_argument("--vehicle", type=Path, metavar="FILE",
                    help="3d: a vehicle file (YAML: values beyond Table I, thruster layout; "
                         "doc/vehicle-3d.md) for the plant and the controllers' model")
@@ -51,7 +58,7 @@ def use_3d(args: argparse.Namespace) -> bool:
         raise InputError("the paper-faithful mode is the paper's 2-D model", field="--model")
     three = (args.model or ("2d" if paper else "3d")) == "3d"
     if not three:
-        for flag in ("wave_direction", "current", "target", "vehicle"):
+        for flag in ("wave_direction", "current", "target", "vehicle", "heading_mode"):
             if getattr(args, flag, None) is not None:
                 raise InputError("only with --model 3d", field="--" + flag.replace("_", "-"))
         for flag in ("realistic_thrusters", "thrusters_unknown"):
@@ -69,16 +76,26 @@ def _sea3d(args: argparse.Namespace) -> SeaState:
     return sea
 
 
-def _target(args: argparse.Namespace) -> np.ndarray:
+def _target(args: argparse.Namespace, sea: SeaState) -> np.ndarray:
+    """The station pose: ``--target`` (default TARGET_POSE), its heading set by
+    ``--heading-mode``."""
     from ...core.constants import TARGET_POSE
     from ...core.control.controllers3d import check_target
+    from ...core.control.heading import station_heading_rad
 
     t = getattr(args, "target", None)
+    mode = getattr(args, "heading_mode", None) or "fixed"
     if t is None:
-        return np.array(TARGET_POSE)
-    if abs(t[3]) > 360.0:
-        raise InputError(f"must be in [-360, 360] deg, got {t[3]:g}", field="target.yaw")
-    return check_target([t[0], t[1], t[2], math.radians(t[3])])
+        pose = np.array(TARGET_POSE, dtype=float)
+    else:
+        if abs(t[3]) > 360.0:
+            raise InputError(f"must be in [-360, 360] deg, got {t[3]:g}", field="target.yaw")
+        if mode != "fixed" and t[3] != 0.0:
+            raise InputError(f"{mode} sets the heading: give the target's yaw as 0",
+                             field="target.yaw")
+        pose = check_target([t[0], t[1], t[2], math.radians(t[3])])
+    pose[3] = station_heading_rad(mode, sea, pose[3])
+    return pose
 
 
 def vehicle_of(args: argparse.Namespace):  # type: ignore[no-untyped-def]
@@ -107,7 +124,7 @@ def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # 
     from ...core.control.fast_mpc import COMPILE_NOTICE, kernels_cached
     from ...core.runs.sim3d import metrics3d, simulate3d
 
-    target = _target(args)
+    target = _target(args, sea)
     vehicle = vehicle_of(args)
     controllers = [make_controller3d(n, target, horizon_s=horizon_s, dt_s=dt_s, vehicle=vehicle,
                                      kp_xz=getattr(args, "kp", None),
@@ -132,6 +149,8 @@ def _title(sea: SeaState, args: argparse.Namespace, what: str) -> str:
     parts = [f"{what}, sea {sea.name or 'custom'}, 3-D model (vLBV300 in 6 DOF)"]
     if args.wave_direction is not None:
         parts.append(f"waves turned {args.wave_direction:g} deg")
+    if getattr(args, "heading_mode", None) == "into_waves":
+        parts.append(f"heading into the waves ({math.degrees(_target(args, sea)[3]):.1f} deg)")
     if getattr(args, "current", None) is not None:
         parts.append(f"current {args.current[0]:g} m/s towards {args.current[1]:g} deg "
                      "(not told to the controllers)")
@@ -207,7 +226,7 @@ def _bound3d(sea: SeaState, args: argparse.Namespace, guess, window_s: float = 2
 
     bar = ProgressBar("bound (clairvoyant, 3-D)", enabled=not args.quiet)
     return clairvoyant_bound3d(sea, window_s=window_s, commit_s=commit_s, vehicle=vehicle_of(args),
-                               target=_target(args), initial_guess=guess, progress=bar)
+                               target=_target(args, sea), initial_guess=guess, progress=bar)
 
 
 def _bound_metrics(b, target: np.ndarray):  # type: ignore[no-untyped-def]
@@ -233,7 +252,7 @@ def cmd_compare3d(args: argparse.Namespace) -> int:
     runs = _runs(CONTROLLERS_3D, sea, args, 240.0, 0.2)
     mpc = next(r for n, r, _ in runs if n == "mpc")
     b = _bound3d(sea, args, mpc.command)
-    bm = _bound_metrics(b, _target(args))
+    bm = _bound_metrics(b, _target(args, sea))
     rows = [(n, m) for n, _, m in runs] + [("bound", bm)]
     print(format_table3d(rows, title=_title(sea, args, "Compare (240 s)"), bound=bm))
     print(_bound_text(b))
@@ -253,7 +272,7 @@ def cmd_bound3d(args: argparse.Namespace) -> int:
     if args.commit > args.window:
         raise InputError("the commit length cannot exceed the window", field="--commit")
     b = _bound3d(sea, args, None, args.window, args.commit)
-    print(format_table3d([("bound", _bound_metrics(b, _target(args)))],
+    print(format_table3d([("bound", _bound_metrics(b, _target(args, sea)))],
                          title=_title(sea, args, f"Clairvoyant bound, windows {args.window:g}/"
                                                  f"{args.commit:g} s")))
     print(_bound_text(b))
