@@ -265,7 +265,13 @@ def _replay_into(graph_probe, cls, names, args: list[str], slow_s: float = 0.0):
                                "--quiet", "--wait-for-subscribers", "20"],
                               capture_output=True, text=True, timeout=300)
     finally:
-        time.sleep(0.5)
+        # what DDS acknowledged may still wait in the reader's history: take it until
+        # nothing more comes for a second (a fixed 0.5 s left 56 of 760 untaken on a
+        # loaded CI machine)
+        deadline, seen = time.monotonic() + 60.0, -1
+        while time.monotonic() < deadline and sum(map(len, got.values())) != seen:
+            seen = sum(map(len, got.values()))
+            time.sleep(1.0)
         stop.set()
         thread.join()
         executor.remove_node(graph_probe)
