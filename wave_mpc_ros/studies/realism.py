@@ -60,6 +60,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.constants import TARGET_XZ
+from ..core.control.heading import mean_travel_direction_rad
 from ..core.errors import InputError
 from ..core.runs.closed_loop import simulate_with_sensors
 from ..core.runs.metrics import compute_metrics
@@ -166,10 +167,10 @@ def buoy_config(window_s: float, beta_rad: float, frequencies: str, components: 
 
 
 def mean_direction(sea: SeaState) -> float:
-    """Energy-weighted mean direction [rad] (where the waves travel to)."""
-    w = sea.height_m ** 2
-    return float(math.atan2(np.sum(w * np.sin(sea.direction_rad)),
-                            np.sum(w * np.cos(sea.direction_rad))))
+    """Energy-weighted mean direction [rad] (where the waves travel to; 0 for a sea
+    without one)."""
+    beta = mean_travel_direction_rad(sea)
+    return 0.0 if beta is None else beta
 
 
 @dataclass
