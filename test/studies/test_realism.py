@@ -148,6 +148,24 @@ def test_buoy_skill_by_lead_and_its_table(capsys):
     assert "table2" in text and "fitted" in text and " 6 s" in text
 
 
+def test_buoy_skill_predicts_the_sway_of_a_turned_sea(capsys):
+    """Table II turned 45 deg: the sway velocity v at the station is predicted as well as
+    the rest, whether the direction is given (heave only) or read from x, y (xyz, 3-D)."""
+    rows = realism.buoy_skill(Path("/nonexistent"), ["table2"],
+                              ("fitted", "fitted, xyz", "fitted, xyz, 3-D"),
+                              distances_m=(100.0,), updates=3, turn_deg=45.0)
+    by = {r.fit: r for r in rows}
+    for fit in ("fitted", "fitted, xyz, 3-D"):
+        assert max(by[fit].relative_sway) < 0.05 and max(by[fit].relative) < 0.05, fit
+    # the directional fit for the 2-D model gives u, w on the plane, no sway
+    assert min(by["fitted, xyz"].relative_sway) > 0.99
+    assert "the sway velocity v alone" in realism.format_buoy_skill(rows, 3)
+    # along x there is no sway to predict
+    flat = realism.buoy_skill(Path("/nonexistent"), ["table2"], ("fitted",),
+                              distances_m=(100.0,), updates=2)
+    assert all(np.isnan(flat[0].relative_sway))
+
+
 def test_the_distance_figure_draws_the_seed_means(tmp_path):
     from wave_mpc_ros.studies.plots import realism_distance
 

@@ -54,7 +54,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -159,11 +159,11 @@ def study_buoy(field: WaveField, distance_m: float, beta_rad: float) -> BuoySimu
 
 
 def buoy_config(window_s: float, beta_rad: float, frequencies: str, components: int,
-                directional: bool) -> PredictorConfig:
+                directional: bool, sway: bool = False) -> PredictorConfig:
     """The study's buoy predictor: periods 3-30 s over ``window_s``."""
     return PredictorConfig(window_s=window_s, min_period_s=3.0, max_period_s=30.0,
                            direction_rad=beta_rad, frequencies=frequencies,
-                           components=components, directional=directional)
+                           components=components, directional=directional, sway=sway)
 
 
 def mean_direction(sea: SeaState) -> float:
@@ -454,48 +454,62 @@ class LeadSkill:
     fit: str
     distance_m: float
     lead_s: list[float]
-    relative: list[float]  # RMS error / RMS truth at each lead, over the updates
+    relative: list[float]  # RMS error / RMS truth at each lead, over the updates (u, v, w)
+    #: the same of the sway velocity v alone (NaN where the truth has none: a sea
+    #: travelling along x)
+    relative_sway: list[float] = field(default_factory=list)
 
 
 def buoy_skill(data_dir: Path, seas: Sequence[str] = ("broadband", "short-crested"),
-               fits: Sequence[str] = ("grid", "regularized", "regularized, xyz"),
+               fits: Sequence[str] = ("grid", "regularized", "regularized, xyz",
+                                      "regularized, xyz, 3-D"),
                distances_m: Sequence[float] = DISTANCES_M, updates: int = 120,
-               window_s: float = BUOY_WINDOW_S,
+               window_s: float = BUOY_WINDOW_S, turn_deg: float = 0.0,
                on_done: Callable[[str], None] | None = None) -> list[LeadSkill]:
     """Open loop, no vehicle: the study's buoy (2.5 Hz, 1 cm noise) predicts each sea
     at the station, refitted every second; every sea also as :func:`aperiodic` when
     its truth is a DFT record (``broadband``), to show what its period does. A fit
-    ending in ``, xyz`` also reads the buoy's horizontal displacement
-    (``PredictorConfig.directional``)."""
+    with ``, xyz`` also reads the buoy's horizontal displacement
+    (``PredictorConfig.directional``), one with ``, 3-D`` predicts the sway too
+    (``PredictorConfig.sway``). The error is of the particle velocity in 3-D
+    (u, v, w); in a long-crested sea along x it is the in-plane one (v = 0).
+    ``turn_deg`` turns every sea (the buoy stays up-wave of the station)."""
     x, z = TARGET_XZ
     leads = np.arange(0.0, HORIZON_S + 1e-9, 0.5)
     out = []
     truths = []
     for name in seas:
-        truths.append((name, truth_sea(name, data_dir)))
+        sea = truth_sea(name, data_dir)
+        truths.append((name, sea.with_(direction_rad=sea.direction_rad + math.radians(turn_deg))))
         if name == "broadband":
             truths.append((f"{name} aperiodic", aperiodic(truths[-1][1])))
     for label, sea in truths:
         true = WaveField(sea)
         beta = mean_direction(sea)
-        kt = true.kinematics(x, z, np.arange(updates)[:, None] + leads[None, :])
+        kt = true.kinematics_3d(x, 0.0, z, np.arange(updates)[:, None] + leads[None, :])
         for fit in fits:
             for d in distances_m:
                 buoy = study_buoy(true, d, beta)
                 t, bx, by, eta = buoy.record_xyz(-window_s - 1.0, float(updates))
-                config = buoy_config(window_s, beta, fit.split(",")[0], 8,
-                                     fit.endswith(", xyz"))
-                err = np.zeros(leads.size)
+                parts = [part.strip() for part in fit.split(",")]
+                config = buoy_config(window_s, beta, parts[0], 8, "xyz" in parts,
+                                     "3-D" in parts)
+                err, err_v = np.zeros(leads.size), np.zeros(leads.size)
                 for i in range(updates):
                     keep = t <= i + 1e-9
                     p = predict_from_buoy(t[keep], eta[keep], (buoy.x_m, buoy.y_m),
                                           sea.depth_m, config, vehicle_xy=(x, 0.0),
                                           t0_s=float(i), horizontal=(bx[keep], by[keep]))
-                    kp = WaveField(p.sea).kinematics(x, z, i + leads)
-                    err += (kp.vx - kt.vx[i]) ** 2 + (kp.vz - kt.vz[i]) ** 2
-                ref = np.mean(kt.vx ** 2 + kt.vz ** 2, axis=0)
+                    kp = WaveField(p.sea).kinematics_3d(x, 0.0, z, i + leads)
+                    dv = (kp.vy - kt.vy[i]) ** 2
+                    err_v += dv
+                    err += (kp.vx - kt.vx[i]) ** 2 + dv + (kp.vz - kt.vz[i]) ** 2
+                ref = np.mean(kt.vx ** 2 + kt.vy ** 2 + kt.vz ** 2, axis=0)
+                ref_v = np.mean(kt.vy ** 2, axis=0)
+                sway = np.sqrt(err_v / updates / ref_v) if np.all(ref_v > 0) else \
+                    np.full(leads.size, math.nan)
                 out.append(LeadSkill(label, fit, d, leads.tolist(),
-                                     np.sqrt(err / updates / ref).tolist()))
+                                     np.sqrt(err / updates / ref).tolist(), sway.tolist()))
         if on_done is not None:
             on_done(label)
     return out
@@ -506,9 +520,21 @@ def format_buoy_skill(rows: Sequence[LeadSkill], updates: int = 120) -> str:
     marks = [i for i, t in enumerate(lead) if abs(t - round(t)) < 1e-9]
     lines = ["Buoy prediction at the station, open loop: particle velocity error by lead "
              f"({updates} updates, 1 s apart; RMS of predicted - true as % of the true RMS)",
-             f"{'sea':<22} {'fit':<17} {'buoy':>6}  " +
+             f"{'sea':<22} {'fit':<22} {'buoy':>6}  " +
              " ".join(f"{lead[i]:>4.0f} s" for i in marks)]
     for r in rows:
-        lines.append(f"{r.sea:<22} {r.fit:<17} {r.distance_m:>4.0f} m  " +
+        lines.append(f"{r.sea:<22} {r.fit:<22} {r.distance_m:>4.0f} m  " +
                      " ".join(f"{100 * r.relative[i]:>4.0f} %" for i in marks))
+    sway = [r for r in rows if r.relative_sway and math.isfinite(r.relative_sway[0])]
+    if sway:
+        lines += ["", "the sway velocity v alone (the seas that have one), as % of its true "
+                  "RMS:"]
+        for r in sway:
+            lines.append(f"{r.sea:<22} {r.fit:<22} {r.distance_m:>4.0f} m  " +
+                         " ".join(f"{100 * r.relative_sway[i]:>4.0f} %" for i in marks))
+    lines.append("particle velocity (u, v, w) at the station (x, y = 0, 15 m down), world "
+                 "frame; a fit with ', xyz' also reads the buoy's horizontal "
+                 "displacement (directional), one with ', 3-D' predicts the sway velocity "
+                 "too (without, the directional fit gives u, w on the x-z plane: the 2-D "
+                 "model); the others propagate along the given mean direction")
     return "\n".join(lines)

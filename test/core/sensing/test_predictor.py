@@ -156,6 +156,36 @@ def test_a_directional_buoy_finds_the_direction_itself():
         predict_from_buoy(t, eta, (-80.0, -40.0), DEPTH, PredictorConfig(directional=True))
 
 
+def test_a_directional_buoy_predicts_the_sway_for_the_6dof_vehicle():
+    """With ``sway`` the prediction gives u, v, w at the vehicle (here off the axis, at
+    y = 3 m), not only the in-plane part: on the oblique sea above, all six of the
+    particle velocity and acceleration; and the one component of a long-crested sea
+    is the one component."""
+    true = SeaState.from_components([10.0, 8.0], [1.0, 0.4], [0.3, 1.2], [0.5, 0.7],
+                                    depth_m=DEPTH)
+    buoy = BuoySimulator(WaveField(true), -80.0, -40.0, noise_std_m=0.0)
+    t, x, y, eta = buoy.record_xyz(0.0, 400.0)
+    ts = np.linspace(400.0, 406.0, 31)
+    kt = WaveField(true).kinematics_3d(0.0, 3.0, -15.0, ts)
+    cfg = PredictorConfig(window_s=400.0, frequencies="fitted", components=2,
+                          directional=True, sway=True)
+    pred = predict_from_buoy(t, eta, (-80.0, -40.0), DEPTH, cfg, vehicle_xy=(0.0, 3.0),
+                             horizontal=(x, y))
+    kp = WaveField(pred.sea).kinematics_3d(0.0, 3.0, -15.0, ts)
+    for a, b in zip(kp, kt, strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-6)
+    np.testing.assert_allclose(WaveField(pred.sea).eta_xy(0.0, 3.0, ts),
+                               WaveField(true).eta_xy(0.0, 3.0, ts), atol=1e-6)
+    # without sway the directional fit is the 2-D model's: no v
+    flat = predict_from_buoy(t, eta, (-80.0, -40.0), DEPTH,
+                             PredictorConfig(window_s=400.0, frequencies="fitted", components=2,
+                                             directional=True), horizontal=(x, y))
+    assert np.allclose(WaveField(flat.sea).kinematics_3d(0.0, 0.0, -15.0, ts).vy, 0.0)
+    assert np.max(np.abs(kt.vy)) > 0.1
+    with pytest.raises(InputError, match="sway: sway needs directional"):
+        PredictorConfig(sway=True)
+
+
 def test_a_directional_buoy_shrinks_what_it_cannot_tell():
     """Crests from several directions reach the vehicle each with its own phase; one
     point's three signals cannot tell them apart. The conditional mean under the

@@ -95,6 +95,11 @@ class PredictorConfig:
     #: frequency's direction and spreading from the record (``direction_rad`` is
     #: then not used) and the prediction the conditional mean under that spreading
     directional: bool = False
+    #: directional: also predict the sway velocity v at the vehicle (three directions
+    #: per frequency, exact for the elevation and u, v, w there: the 6-DOF vehicle);
+    #: off, one component forward and one back along x (exact for the elevation, u
+    #: and w on y = 0: the 2-D model, as the 2-D studies were measured)
+    sway: bool = False
 
     def __post_init__(self) -> None:
         if not (self.window_s > 0 and math.isfinite(self.window_s)):
@@ -113,6 +118,9 @@ class PredictorConfig:
                              field="oversample")
         if not (0.0 < self.ridge < 1.0):
             raise InputError(f"ridge must be in (0, 1), got {self.ridge}", field="ridge")
+        if self.sway and not self.directional:
+            raise InputError("sway needs directional: one heave buoy cannot tell the "
+                             "sway", field="sway")
 
 
 @dataclass(frozen=True)
@@ -200,7 +208,8 @@ def predict_from_buoy(t_s: ArrayLike, eta_m: ArrayLike, buoy_xy: tuple[float, fl
     residual_std = float(np.std(residual[:, 0]))
     if config.directional:
         sea, beta = _directional(omega, k, C, depth_m, buoy_xy, vehicle_xy, t0,
-                                 noise_var=4.0 * residual_std ** 2 / max(tw.size, 1))
+                                 noise_var=4.0 * residual_std ** 2 / max(tw.size, 1),
+                                 sway=config.sway)
     else:
         beta = config.direction_rad
         along = buoy_xy[0] * math.cos(beta) + buoy_xy[1] * math.sin(beta)
@@ -230,7 +239,8 @@ HORIZONTAL_ERROR = 0.15
 
 def _directional(omega: FloatArray, k: FloatArray, C: FloatArray, depth_m: float,
                  buoy_xy: tuple[float, float], vehicle_xy: tuple[float, float],
-                 t0: float, noise_var: float) -> tuple[SeaState, float]:
+                 t0: float, noise_var: float, sway: bool = False
+                 ) -> tuple[SeaState, float]:
     """The sea at the vehicle given a directional buoy's heave and horizontal
     displacement, each (n,) complex amplitudes at ``omega`` (``C``: (n, 3)).
 
@@ -242,9 +252,12 @@ def _directional(omega: FloatArray, k: FloatArray, C: FloatArray, depth_m: float
     al. 1988), the prior; (ii) the prediction is the conditional mean of the
     directional amplitudes given the three numbers under that prior (Gaussian
     sea), propagated each along its direction: it shrinks what the buoy cannot tell
-    and is exact for a long-crested sea (r1 = 1). At the vehicle (on y = 0) the
-    result is one forward and one backward component per frequency, which give
-    its elevation and both particle velocities exactly there.
+    and is exact for a long-crested sea (r1 = 1). At the vehicle the result is, per
+    frequency, one forward and one backward component along x, which give its
+    elevation and the particle velocities u, w exactly there (on y = 0: the 2-D
+    model); with ``sway``, three components, along the frequency's mean direction and
+    120 degrees either side of it, which give the elevation and u, v, w exactly
+    there (and are the one component of a long-crested sea).
     Returns the sea and the energy-weighted mean direction [rad].
     """
     coth = 1.0 / np.tanh(np.minimum(k * depth_m, 20.0))
@@ -285,13 +298,20 @@ def _directional(omega: FloatArray, k: FloatArray, C: FloatArray, depth_m: float
     at_vehicle = A * np.exp(1j * k[:, None] * (np.cos(theta) * rx + np.sin(theta) * ry))
     g_eta = at_vehicle.sum(axis=1)
     g_u = (np.cos(theta) * at_vehicle).sum(axis=1)  # what vx sees of each direction
-    forward, backward = 0.5 * (g_eta + g_u), 0.5 * (g_eta - g_u)
-    xv = vehicle_xy[0]
-    period = np.concatenate([2.0 * np.pi / omega] * 2)
-    height = 2.0 * np.abs(np.concatenate([forward, backward]))
-    phase = np.angle(np.concatenate([forward * np.exp(-1j * k * xv),
-                                     backward * np.exp(1j * k * xv)]))
-    direction = np.concatenate([np.zeros(omega.size), np.full(omega.size, np.pi)])
+    if sway:
+        g_v = (np.sin(theta) * at_vehicle).sum(axis=1)
+        dirs = mean[:, None] + np.array([0.0, 2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0])
+        M = np.stack([np.ones_like(dirs), np.cos(dirs), np.sin(dirs)], axis=1)  # (n, 3, 3)
+        amp = np.linalg.solve(M, np.stack([g_eta, g_u, g_v], axis=1)[:, :, None])[:, :, 0]
+    else:
+        dirs = np.stack([np.zeros(omega.size), np.full(omega.size, np.pi)], axis=1)
+        amp = np.stack([0.5 * (g_eta + g_u), 0.5 * (g_eta - g_u)], axis=1)
+    # each component's phase at the origin, from its amplitude at the vehicle
+    at_origin = amp * np.exp(-1j * k[:, None] * (np.cos(dirs) * vehicle_xy[0]
+                                                 + np.sin(dirs) * vehicle_xy[1]))
+    period = np.tile(2.0 * np.pi / omega, dirs.shape[1])
+    height, phase = 2.0 * np.abs(amp.T.ravel()), np.angle(at_origin.T.ravel())
+    direction = dirs.T.ravel()
     sea = SeaState.from_components(period, height, phase, direction, depth_m=depth_m,
                                    reference_time_s=t0,
                                    name="predicted from a directional buoy")
