@@ -35,6 +35,11 @@ Fast DDS). It says nothing of the vehicle's state.
 effort_x, effort_z, error_x_m, error_z_m]`` per control tick (the error is
 target − position of the odometry the tick used; before 0.3 the first seven).
 
+``odom`` and ``sim/ground_truth`` (nav_msgs/Odometry, frame ``world``, child
+``base_link``): the 6-DOF state, the pose with its ZYX angles as a quaternion and the
+body velocities as the twist (:func:`fill_odometry_6dof`); the 2-D model's state is
+the level vehicle at heading 0 on y = 0, so there the twist is the world velocity.
+
 ``sim/markers`` and ``controller/markers`` (visualization_msgs/MarkerArray, frame
 ``world``): the vehicle (a 0.7 × 0.4 × 0.4 m box) and the sea surface profile
 above it (±50 m) from the plant; the station (target) and, for the MPC, its

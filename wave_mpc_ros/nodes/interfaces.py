@@ -48,6 +48,7 @@ from ..bag.layouts import MessageError
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
 from ..core.sea.waves import SeaState
 from ..core.sensing.sensors import Measurement
+from ..core.vehicle.frames import PLANE_IN_6DOF
 
 TOPIC_SPECTRUM = topics.SPECTRUM
 TOPIC_SPECTRUM_TRUTH = topics.SPECTRUM_TRUTH
@@ -153,9 +154,10 @@ def command_to_msg(command: np.ndarray) -> Float64MultiArray:
 
 def state_to_odom(t_s: float, state: np.ndarray,
                   covariance: np.ndarray | None = None) -> Odometry:
-    """nav_msgs/Odometry for state [x, z, vx, vz] at sim time ``t_s`` (REP-103, z up).
+    """nav_msgs/Odometry for state [x, z, vx, vz] at sim time ``t_s`` (REP-103, z up):
+    the 6-DOF layout (:func:`layouts.fill_odometry_6dof`) of the vehicle level at
+    heading 0 on y = 0, so the twist (child frame) is the world velocity.
 
-    The vehicle keeps its heading, so the twist (child frame) equals the world velocity.
     ``covariance`` (4, 4) of the state (an estimate's) fills the x/z blocks of the pose
     and twist covariances; y and the rotations, which the 2-D model does not estimate,
     get :data:`UNMEASURED_VAR`. Without it the covariances stay zero (the exact state).
@@ -164,19 +166,16 @@ def state_to_odom(t_s: float, state: np.ndarray,
     msg.header.stamp = seconds_to_time(t_s)
     msg.header.frame_id = WORLD_FRAME
     msg.child_frame_id = BODY_FRAME
-    msg.pose.pose.position.x = float(state[0])
-    msg.pose.pose.position.z = float(state[1])
-    msg.pose.pose.orientation.w = 1.0
-    msg.twist.twist.linear.x = float(state[2])
-    msg.twist.twist.linear.z = float(state[3])
+    s = np.asarray(state, dtype=float)
+    full = np.zeros(12)
+    full[list(PLANE_IN_6DOF)] = s
+    cov = None
     if covariance is not None:
-        c = np.asarray(covariance, dtype=float)
-        for block, field in ((slice(0, 2), msg.pose), (slice(2, 4), msg.twist)):
-            full = np.diag([0.0, UNMEASURED_VAR, 0.0, UNMEASURED_VAR, UNMEASURED_VAR,
-                            UNMEASURED_VAR])
-            full[np.ix_([0, 2], [0, 2])] = c[block, block]
-            field.covariance = full.ravel().tolist()
-    return msg
+        cov = np.diag(np.full(12, UNMEASURED_VAR))
+        idx = list(PLANE_IN_6DOF)
+        cov[np.ix_(idx[:2], idx[:2])] = np.asarray(covariance, dtype=float)[:2, :2]
+        cov[np.ix_(idx[2:], idx[2:])] = np.asarray(covariance, dtype=float)[2:, 2:]
+    return layouts.fill_odometry_6dof(msg, full, cov)
 
 
 def odom_covariance(msg: Odometry) -> np.ndarray:

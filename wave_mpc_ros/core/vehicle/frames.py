@@ -11,6 +11,13 @@ from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
+#: The 6-DOF state: pose (x, y, z [m], roll, pitch, yaw [rad]) in the world frame, then
+#: the body velocities (u, v, w [m/s], p, q, r [rad/s]) in base_link.
+STATE_DIM_6DOF = 12
+X, Y, Z, ROLL, PITCH, YAW, U, V, W, P, Q, R = range(STATE_DIM_6DOF)
+#: Where the 2-D model's state [x, z, vx, vz] sits in it (level, heading 0, y = 0).
+PLANE_IN_6DOF = (X, Z, U, W)
+
 
 def rotation_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
     """R (3, 3), body to world, ZYX Euler angles [rad]."""

@@ -46,12 +46,20 @@ from ..constants import G
 from ..errors import InputError
 from ..sea.current import NO_CURRENT, Current
 from ..sea.waves import WaveField
+from .frames import (  # the 12-state's layout, defined numba-free
+    STATE_DIM_6DOF,
+    YAW,
+    R,
+    U,
+    V,
+    W,
+    X,
+    Y,
+    Z,
+)
 from .vehicle import TABLE_I, VehicleParams
 
 FloatArray = NDArray[np.float64]
-STATE_DIM_6DOF = 12
-#: Indices into the 12-state.
-X, Y, Z, ROLL, PITCH, YAW, U, V, W, P, Q, R = range(12)
 #: The pose the station is a target for (x, y, z, yaw), and the 3-D MPC's model state.
 POSE_4DOF = [X, Y, Z, YAW]
 MODEL_4DOF = [X, Y, Z, YAW, U, V, W, R]
