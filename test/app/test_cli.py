@@ -118,6 +118,8 @@ def test_every_command_reads_every_sea(command, source, components):
     (["simulate", "--target", "0", "0", "3", "0"], "target.z: must be below the surface"),
     (["simulate", "--target", "0", "0", "-15", "400"], "target.yaw: must be in [-360, 360] deg"),
     (["simulate", "--model", "2d", "--heading-mode", "into_waves"], "--heading-mode: only with"),
+    (["realism", "--model", "3d", "--fit", "grid"], "--fit: not with --model 3d"),
+    (["realism", "--model", "3d", "--lead"], "--lead/--skill: not with --model 3d"),
     (["simulate", "--heading-mode", "into_waves", "--target", "0", "0", "-15", "30"],
      "target.yaw: into_waves sets the heading"),
     (["simulate", "--current", "9", "0"], "current.speed_mps: must be in [0, 3]"),

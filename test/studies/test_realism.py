@@ -176,3 +176,21 @@ def test_the_distance_figure_draws_the_seed_means(tmp_path):
             for seed in (1, 2)]
     path = realism_distance(rows, tmp_path / "d.png")
     assert path.is_file() and path.stat().st_size > 10_000
+
+
+def test_the_3d_rows_run_the_6dof_chain_on_the_buoy_and_their_table():
+    """Table II turned 45 deg off the heading, 6 s: our 3-D MPC told the buoy's fitted
+    peaks (Table II's 8 components, resolved in 400 s) holds station as if told the
+    truth (within 20 %), far below the PD; the table has every row; a level the 3-D
+    rows do not have is named."""
+    rows = [realism.run_case3d("table2", 45.0, info, ctl, Path("/nonexistent"), 6.0)
+            for info, ctl in (("oracle", "mpc"), ("buoy 100 m", "mpc"),
+                              ("buoy 100 m, 3-D", "mpc"), ("oracle", "pd-tuned"))]
+    oracle, buoy, _, pd = rows
+    assert abs(buoy.rms_m / oracle.rms_m - 1) < 0.2 and buoy.rms_m < 0.5 * pd.rms_m
+    text = realism.format_study3d(rows)
+    assert "45 deg off: our MPC on the buoy" in text and "(uses no sea)" in text
+    from wave_mpc_ros.core.errors import InputError
+
+    with pytest.raises(InputError, match="information: must be one of oracle"):
+        realism.run_case3d("table2", 0.0, "none", "mpc", Path("/nonexistent"), 2.0)

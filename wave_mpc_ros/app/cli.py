@@ -239,8 +239,14 @@ def build_parser() -> argparse.ArgumentParser:
                                           "(oracle, a buoy at 50/100/200 m, own sensing, "
                                           "none), sensors and three truth seas, through the "
                                           "EKF")
-    real.add_argument("--seas", nargs="+", default=["table2", "broadband", "short-crested"],
-                      choices=("table2", "broadband", "short-crested"))
+    real.add_argument("--seas", nargs="+", choices=("table2", "broadband", "short-crested"),
+                      help="truth seas (default: all three; with --model 3d the "
+                           "short-crested one)")
+    real.add_argument("--model", choices=("2d", "3d"), default="2d",
+                      help="3d: instead, the vLBV300 in 6 DOF on its true state (no 3-D "
+                           "estimator yet), each sea turned 0, 45 and 90 deg off the "
+                           "heading, told the true sea or the buoy's; one run per case, no "
+                           "sensors, so --seeds changes nothing (doc/studies/off-oracle.md)")
     real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
                       help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
     real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")

@@ -538,3 +538,112 @@ def format_buoy_skill(rows: Sequence[LeadSkill], updates: int = 120) -> str:
                  "too (without, the directional fit gives u, w on the x-z plane: the 2-D "
                  "model); the others propagate along the given mean direction")
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------------ the 6-DOF vehicle
+
+#: The 3-D rows: each truth sea turned this far off the station's heading [deg].
+TURNS_DEG = (0.0, 45.0, 90.0)
+#: Their wave information: the true sea, or the buoy 100 m up-wave whose directional
+#: fit gives the 2-D model's u, w (its short-crested default) or also the sway (3-D).
+INFORMATION_3D = ("oracle", "buoy 100 m", "buoy 100 m, 3-D")
+
+
+@dataclass
+class Realism3DRow:
+    """One 3-D run: the 6-DOF vehicle on its true state (no 3-D estimator yet)."""
+
+    sea: str
+    turn_deg: float
+    information: str
+    controller: str
+    rms_m: float
+    rms_heading_deg: float
+    max_error_m: float
+    wall_s: float
+    duration_s: float
+
+
+def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str,
+               data_dir: Path, duration_s: float = 240.0) -> Realism3DRow:
+    """One run of the 3-D rows: ``sea_name`` (:data:`SEAS`) turned ``turn_deg`` off the
+    station's heading 0, our 3-D MPC or the tuned 3-D PD told the true sea or the
+    buoy's prediction (:data:`INFORMATION_3D`; refitted every second, its record
+    covering the window from the start). Deterministic (the buoy's noise is seeded)."""
+    from ..core.constants import TARGET_POSE
+    from ..core.runs.scenario3d import make_controller3d
+    from ..core.runs.sim3d import metrics3d, simulate3d
+    from ..core.vehicle.plants3d import SixDofPlant
+
+    if information not in INFORMATION_3D:
+        raise InputError(f"must be one of {', '.join(INFORMATION_3D)}, got {information!r}",
+                         field="information")
+    spec = SEAS[sea_name]
+    sea = truth_sea(sea_name, Path(data_dir))
+    sea = sea.with_(direction_rad=sea.direction_rad + math.radians(turn_deg))
+    told, forecast = sea, None
+    if information != "oracle":
+        beta = mean_direction(sea)
+        config = buoy_config(BUOY_WINDOW_S, beta, spec.frequencies, max(1, spec.components),
+                             spec.directional, sway=spec.directional and "3-D" in information)
+        forecaster = BuoyForecaster(study_buoy(WaveField(sea), 100.0, beta), sea.depth_m,
+                                    config, vehicle_xy=(TARGET_POSE[0], TARGET_POSE[1]))
+        told, forecast = forecaster(0.0), forecaster
+    start = time.perf_counter()
+    run = simulate3d(make_controller3d(controller, TARGET_POSE), SixDofPlant(sea), sea=told,
+                     duration_s=duration_s, forecast=forecast)
+    m = metrics3d(run)
+    return Realism3DRow(sea_name, turn_deg, information, controller, m.rms_m,
+                        m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
+                        duration_s)
+
+
+def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
+                    turns_deg: Sequence[float] = TURNS_DEG, duration_s: float = 240.0,
+                    workers: int = 2, scheduler: str | None = None,
+                    on_done: Callable[[Realism3DRow, int, int], None] | None = None
+                    ) -> list[Realism3DRow]:
+    """Every 3-D case (sea x turn x information x controller) on the study's engine."""
+    # the PD uses no sea: one run per turn (its information "oracle")
+    jobs = [(s, turn, info, ctl) for s in seas for turn in turns_deg
+            for ctl in CONTROLLERS for info in INFORMATION_3D
+            if ctl == "mpc" or info == "oracle"]
+    return run_jobs(run_case3d, [(*job, data_dir, duration_s) for job in jobs],
+                    workers=workers, scheduler=scheduler, on_done=on_done)
+
+
+def _versus(row: Realism3DRow, oracle: Realism3DRow) -> str:
+    ratio = row.rms_m / oracle.rms_m
+    return f"{ratio:.0f}x" if ratio > 10 else f"{100 * (ratio - 1):+.0f} % vs"
+
+
+def format_study3d(rows: Sequence[Realism3DRow]) -> str:
+    """The 3-D rows: RMS 3-D per controller and information, by turn."""
+    by = {(r.sea, r.turn_deg, r.information, r.controller): r for r in rows}
+    seas = list(dict.fromkeys(r.sea for r in rows))
+    turns = sorted({r.turn_deg for r in rows})
+    lines = ["Realism in 3-D: the vLBV300 in 6 DOF on its true state (the 3-D estimator "
+             f"is not built yet), {rows[0].duration_s:g} s, station 15 m down, heading 0; "
+             "RMS 3-D [m] (heading RMS [deg])" if rows else "no runs"]
+    for sea in seas:
+        lines += ["", SEAS[sea].describe,
+                  f"{'information':<18} {'controller':<10} " +
+                  " ".join(f"{f'{t:g} deg off':>20}" for t in turns)]
+        cells = [(info, "mpc") for info in INFORMATION_3D] + [("oracle", "pd-tuned")]
+        for info, ctl in cells:
+            label = info if ctl == "mpc" else "(uses no sea)"
+            lines.append(f"{label:<18} {ctl:<10} " + " ".join(
+                f"{c.rms_m:>10.3e} ({c.rms_heading_deg:4.2f})" if c else f"{'-':>20}"
+                for c in (by.get((sea, t, info, ctl)) for t in turns)))
+        for t in turns:
+            m = [by.get((sea, t, i, "mpc")) for i in INFORMATION_3D]
+            pd = by.get((sea, t, "oracle", "pd-tuned"))
+            if all(m) and pd:
+                lines.append(f"  {t:g} deg off: our MPC on the buoy {_versus(m[1], m[0])}, "
+                             f"with the sway {_versus(m[2], m[0])} the oracle's; "
+                             f"{100 * (1 - m[1].rms_m / pd.rms_m):.0f} % and "
+                             f"{100 * (1 - m[2].rms_m / pd.rms_m):.0f} % below the tuned PD")
+    lines.append("buoy 100 m: the study's Spotter up-wave along the mean direction, its "
+                 "directional fit (the sea's, SEAS) giving u, w on the x-z plane; ', 3-D': "
+                 "also the sway v (PredictorConfig.sway)")
+    return "\n".join(lines)

@@ -49,6 +49,9 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.horizon is not None:
         _check_multiple(args.horizon, 0.2, "--horizon")
     data = args.data
+    if args.model == "3d":
+        return _realism3d(args, data)
+    args.seas = args.seas or ["table2", "broadband", "short-crested"]
     for sea in args.seas:
         if sea != "table2" and not data.is_dir():
             raise InputError("the buoy files of the broadband and short-crested seas are "
@@ -91,6 +94,46 @@ def cmd_realism(args: argparse.Namespace) -> int:
     print(format_study(rows))
     print(f"per-run results: {write_rows_json(rows, args.json)}")
     print(f"figure: {realism_distance(rows, args.plots / 'realism_distance.png')}")
+    return 0
+
+
+def _realism3d(args: argparse.Namespace, data: Path) -> int:
+    """realism --model 3d: the 6-DOF rows (sea x turn off the heading x information)."""
+    from ...studies.realism import format_study3d, realism_study3d
+    from ...studies.results import write_rows_json
+
+    for flag in ("horizon", "fit"):
+        if getattr(args, flag) is not None:
+            raise InputError("not with --model 3d", field="--" + flag)
+    if args.lead or args.skill:
+        raise InputError("not with --model 3d (--lead measures u, v, w already)",
+                         field="--lead/--skill")
+    seas = args.seas or ["short-crested"]
+    for sea in seas:
+        if sea != "table2" and not data.is_dir():
+            raise InputError("the buoy files of the broadband and short-crested seas are "
+                             "not here (give --data, or set WAVE_MPC_SHARED_DATA)",
+                             source=data, field="--data")
+    if args.heave_only or args.window != 400.0:
+        raise InputError("not with --model 3d (the study's buoy and its window)",
+                         field="--heave-only/--window")
+    bar = ProgressBar("realism 3-D (runs)", enabled=not args.quiet)
+    done: list = []
+
+    def finished(row, i: int, n: int) -> None:
+        done.append(row)
+        write_rows_json(done, args.json)
+        bar(i, n)
+
+    try:
+        rows = realism_study3d(data, seas=seas,
+                               duration_s=args.duration,
+                               workers=args.workers, scheduler=args.scheduler,
+                               on_done=finished)
+    finally:
+        bar.close()
+    print(format_study3d(rows))
+    print(f"per-run results: {write_rows_json(rows, args.json)}")
     return 0
 
 

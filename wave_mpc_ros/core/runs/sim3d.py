@@ -63,11 +63,15 @@ class SimResult3D:
 def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | None = None,
                duration_s: float = DURATION_S, dt_s: float = CONTROL_DT_S, t0_s: float = 0.0,
                initial_state: FloatArray | None = None, progress: Progress | None = None,
-               stop: Callable[[], bool] | None = None) -> SimResult3D:
+               stop: Callable[[], bool] | None = None,
+               forecast: Callable[[float], SeaState] | None = None) -> SimResult3D:
     """Run ``controller`` on ``plant`` for ``duration_s`` (the controller sees ``sea``,
     default the plant's, and no current unless told); the vehicle starts at rest at
     the target pose unless ``initial_state`` (12,) is given. ``stop()``, checked after
-    every step, ends the run early (the result holds the steps done)."""
+    every step, ends the run early (the result holds the steps done). ``forecast(t)``,
+    if given, is the sea the controller is told at each step instead (a buoy's
+    prediction, :class:`~..sensing.predictor.BuoyForecaster`; passed on when it
+    changes), as in :func:`~.closed_loop.simulate_with_sensors`."""
     n = whole_steps(duration_s, dt_s)
     if abs(controller.dt - dt_s) > 1e-12:
         raise ValueError(f"controller step {controller.dt} s differs from simulation {dt_s} s")
@@ -80,7 +84,8 @@ def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | 
             raise ValueError("initial_state must be the 12-state")
     controller.reset()
     plant.reset()
-    controller.set_sea(sea if sea is not None else plant.field.sea)
+    told = sea if sea is not None else plant.field.sea
+    controller.set_sea(told)
     t = (ns_from_seconds(t0_s) + ns_from_seconds(dt_s) * np.arange(n + 1, dtype=np.int64)) / 1e9
     states = np.empty((n + 1, STATE_DIM_6DOF))
     states[0] = state
@@ -89,6 +94,9 @@ def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | 
     solve, cost, iters = np.empty(n), np.empty(n), np.empty(n)
     for k in range(n):
         tk = float(t[k])
+        if forecast is not None and (now := forecast(tk)) is not told:
+            told = now
+            controller.set_sea(told)
         res = controller.compute(tk, state)
         water[k] = plant.water(tk, state)
         state = plant.step(tk, state, res.command, dt_s)
