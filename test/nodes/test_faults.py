@@ -486,7 +486,7 @@ def test_a_node_whose_dds_teardown_hangs_while_holding_the_gil_still_exits():
               "class Stuck:\n"
               "    def destroy_node(self):\n"
               "        ctypes.PyDLL(None).sleep(60)  # libc sleep, the GIL held\n"
-              "runtime._bounded_teardown('stuck_node', Stuck(), 3)\n"
+              "runtime._bounded_teardown(Stuck())\n"
               "print('not reached')\n")
     start = time.monotonic()
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,

@@ -280,17 +280,18 @@ def run_node(factory: Callable[[], StackNode], args: Sequence[str] | None = None
         # bringup's 15 s (in Fast DDS's delete, CI, both cores busy).
         # (stopped during start-up, before a node existed: a clean stop)
         code = refused if refused is not None else node.exit_code if node is not None else 0
-        _bounded_teardown(prog, node, code)
+        _bounded_teardown(node)
     return code
 
 
-def _bounded_teardown(prog: str, node: StackNode | None, code: int) -> None:
+def _bounded_teardown(node: StackNode | None) -> None:
     """Destroy ``node`` and shut the context down; if that takes more than
     :data:`~.registry.TEARDOWN_S`, write every thread's stack to stderr and exit 1.
 
-    The watchdog is faulthandler's C thread: a Python one cannot run while the stuck
-    DDS call holds the GIL (rclpy's destroy calls do; a Python-thread bound here was
-    still killed 15 s after SIGINT in CI). The node's files are closed before this."""
+    The watchdog is faulthandler's C thread: a Python thread cannot run while a stuck
+    call holds the GIL, as a C extension's may (with a Python-thread bound here the
+    predictor was still killed 15 s after SIGINT in CI). The node's files are closed
+    before this."""
     faulthandler.dump_traceback_later(TEARDOWN_S, exit=True)
     try:
         if node is not None:

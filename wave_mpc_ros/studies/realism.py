@@ -613,8 +613,10 @@ def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
 
 
 def _versus(row: Realism3DRow, oracle: Realism3DRow) -> str:
+    """``row``'s RMS against the oracle's: a factor when large, else a change in %."""
     ratio = row.rms_m / oracle.rms_m
-    return f"{ratio:.0f}x" if ratio > 10 else f"{100 * (ratio - 1):+.0f} % vs"
+    return f"{ratio:.0f} times the oracle's" if ratio > 10 else \
+        f"{100 * (ratio - 1):+.0f} % on the oracle's"
 
 
 def format_study3d(rows: Sequence[Realism3DRow]) -> str:
@@ -640,7 +642,7 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
             pd = by.get((sea, t, "oracle", "pd-tuned"))
             if all(m) and pd:
                 lines.append(f"  {t:g} deg off: our MPC on the buoy {_versus(m[1], m[0])}, "
-                             f"with the sway {_versus(m[2], m[0])} the oracle's; "
+                             f"with the sway {_versus(m[2], m[0])}; "
                              f"{100 * (1 - m[1].rms_m / pd.rms_m):.0f} % and "
                              f"{100 * (1 - m[2].rms_m / pd.rms_m):.0f} % below the tuned PD")
     lines.append("buoy 100 m: the study's Spotter up-wave along the mean direction, its "

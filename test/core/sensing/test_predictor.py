@@ -182,7 +182,7 @@ def test_a_directional_buoy_predicts_the_sway_for_the_6dof_vehicle():
                                              directional=True), horizontal=(x, y))
     assert np.allclose(WaveField(flat.sea).kinematics_3d(0.0, 0.0, -15.0, ts).vy, 0.0)
     assert np.max(np.abs(kt.vy)) > 0.1
-    with pytest.raises(InputError, match="sway: sway needs directional"):
+    with pytest.raises(InputError, match="sway: sway is the directional fit's option"):
         PredictorConfig(sway=True)
 
 

@@ -184,7 +184,7 @@ class OCP3:
               final_optimality: bool = True) -> tuple[FloatArray, SolveInfo]:
         """Gauss-Newton from U0 (clipped), as :meth:`fast_mpc.OCP.solve`; the box is
         ``[lower, 1]``. ``final_optimality=False``: after the last allowed iteration the
-        sensitivities are not computed (a third of the MPC's time at two iterations), so
+        sensitivities are not computed (15 % of the 3-D MPC's time, measured), so
         ``optimality`` is NaN and ``converged`` False unless an earlier test passed."""
         n = U0.shape[0]
         lo = self.lower

@@ -119,8 +119,9 @@ class PredictorConfig:
         if not (0.0 < self.ridge < 1.0):
             raise InputError(f"ridge must be in (0, 1), got {self.ridge}", field="ridge")
         if self.sway and not self.directional:
-            raise InputError("sway needs directional: one heave buoy cannot tell the "
-                             "sway", field="sway")
+            raise InputError("sway is the directional fit's option (without it every "
+                             "component travels along direction_rad, its sway included)",
+                             field="sway")
 
 
 @dataclass(frozen=True)
