@@ -13,13 +13,20 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..core.errors import InputError
-from ..core.runs.scenario import CONTROLLERS
-from ..core.sea.decompose import DEFAULT_COMPONENTS
-from ..nodes.registry import NODES
-from .commands.common import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR
-from .commands.model3d import add_model_arguments, cmd_sensitivity3d
-from .commands.paper import (
+# One BLAS thread before numpy loads, as the console script sets it: `python -m
+# wave_mpc_ros.app.cli` (the tests' and the bringup's way in) took 20.9 ms per 3-D MPC
+# step with OpenBLAS's default threads on 2 cores, 3.6 ms with one (`compare`, mean).
+from .entry import blas_environment
+
+blas_environment()
+
+from ..core.errors import InputError  # noqa: E402 - after the BLAS environment
+from ..core.runs.scenario import CONTROLLERS  # noqa: E402
+from ..core.sea.decompose import DEFAULT_COMPONENTS  # noqa: E402
+from ..nodes.registry import NODES  # noqa: E402
+from .commands.common import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR  # noqa: E402
+from .commands.model3d import add_model_arguments, cmd_sensitivity3d  # noqa: E402
+from .commands.paper import (  # noqa: E402
     cmd_bound,
     cmd_compare,
     cmd_noise_study,
@@ -28,10 +35,10 @@ from .commands.paper import (
     cmd_sweep,
     cmd_tune_pd,
 )
-from .commands.sea import cmd_sea
-from .commands.stack import cmd_bag, cmd_bringup, cmd_describe, cmd_replay
-from .commands.studies import cmd_campaign, cmd_off_oracle, cmd_realism
-from .stack import MODES, SCENARIOS
+from .commands.sea import cmd_sea  # noqa: E402
+from .commands.stack import cmd_bag, cmd_bringup, cmd_describe, cmd_replay  # noqa: E402
+from .commands.studies import cmd_campaign, cmd_off_oracle, cmd_realism  # noqa: E402
+from .stack import MODES, SCENARIOS  # noqa: E402
 
 
 def _positive(value: str) -> float:
