@@ -4,6 +4,7 @@ exactly once, with the numbers of a campaign never killed; grids; bad input."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import re
 import signal
@@ -163,6 +164,26 @@ def test_a_grid_campaign_and_bad_requests(tmp_path):
                            capture_output=True, text=True, timeout=120)
         assert r.returncode != 0 and what in r.stderr, r.stderr
         assert "Traceback" not in r.stderr
+
+
+def test_wave_direction_is_an_axis_of_a_campaign(tmp_path, capsys):
+    """Each cell at each direction off the heading: one stored run each, a summary line
+    per direction, one envelope with a line per controller and direction, a scatter per
+    direction; the beam sea moves the vehicle otherwise than the head sea."""
+    from wave_mpc_ros.app.cli import main
+
+    store, plots = tmp_path / "d.sqlite", tmp_path / "fig"
+    assert main(["campaign", "--hs", "2", "--tp", "8", "--depth", "60", "--controllers",
+                 "pd-tuned", "--duration", "10", "--workers", "1", "--store", str(store),
+                 "--plots", str(plots), "--quiet", "--wave-direction", "0", "90"]) == 0
+    out = capsys.readouterr().out
+    assert "waves turned 0 deg off the heading" in out and "waves turned 90 deg" in out
+    with sqlite3.connect(store) as db:
+        rows = db.execute("SELECT inputs, rms_m FROM runs").fetchall()
+    turns = {json.loads(i)["wave_direction_deg"]: rms for i, rms in rows}
+    assert set(turns) == {0.0, 90.0} and turns[0.0] != turns[90.0]
+    for name in ("envelope_depth60", "scatter_depth60_dir0", "scatter_depth60_dir90"):
+        assert (plots / f"{name}.png").stat().st_size > 10_000, name
 
 
 def test_summary_counts_runs_and_days_held():

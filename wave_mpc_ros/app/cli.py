@@ -322,8 +322,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "its row's inputs, and compare")
     camp.add_argument("--model", choices=("3d", "2d"),
                       help="3d: the vehicle in 6 DOF, 3-D error (default); 2d: surge and heave")
-    camp.add_argument("--wave-direction", type=_finite, metavar="DEG",
-                      help="3d: turn every record's components by DEG")
+    camp.add_argument("--wave-direction", type=_finite, nargs="+", metavar="DEG",
+                      help="3d: turn every record's components by DEG off the station's "
+                           "heading; several: an axis of the campaign (each record at each "
+                           "direction; the summary and the envelope per direction)")
     camp.add_argument("--quiet", action="store_true")
     camp.set_defaults(func=cmd_campaign)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -241,16 +242,28 @@ def limiting_hs(rows: Sequence[dict], tolerance_m: float) -> dict[str, list[tupl
 def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
                          title: str = "") -> Path:
     """The limiting Hs against Tp per controller (:func:`limiting_hs`); open triangles:
-    no run of that period failed, the limit is at least there."""
+    no run of that period failed, the limit is at least there. Campaign rows of
+    several wave directions (their inputs' ``wave_direction_deg``) get a line per
+    controller and direction, one line style per direction."""
+
+    def turn(r: dict) -> float:
+        return float(json.loads(r["inputs"]).get("wave_direction_deg", 0.0)) \
+            if "inputs" in r else 0.0
+
+    turns = sorted({turn(r) for r in rows})
+    styles = ("-", "--", ":", "-.")
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    for ctl, line in limiting_hs(rows, tolerance_m).items():
-        if not line:
-            continue
-        tp, hs, bounded = (np.array(v) for v in zip(*line, strict=True))
-        color = COLORS.get(ctl, "tab:cyan")
-        ax.plot(tp, hs, "-", color=color, lw=1.4, label=ctl)
-        ax.plot(tp[bounded], hs[bounded], "o", color=color)
-        ax.plot(tp[~bounded], hs[~bounded], "^", mfc="none", color=color)
+    for i, d in enumerate(turns):
+        at = [r for r in rows if turn(r) == d]
+        for ctl, line in limiting_hs(at, tolerance_m).items():
+            if not line:
+                continue
+            tp, hs, bounded = (np.array(v) for v in zip(*line, strict=True))
+            color = COLORS.get(ctl, "tab:cyan")
+            label = f"{ctl}, waves {d:g}° off the heading" if len(turns) > 1 else ctl
+            ax.plot(tp, hs, styles[i % len(styles)], color=color, lw=1.4, label=label)
+            ax.plot(tp[bounded], hs[bounded], "o", color=color)
+            ax.plot(tp[~bounded], hs[~bounded], "^", mfc="none", color=color)
     ax.set(xlabel="peak period Tp [s]", ylabel="limiting Hs [m]",
            title=title or f"Operability envelope: held within {tolerance_m:g} m "
                           "(● limit found, △ no failure up to there)")

@@ -187,9 +187,10 @@ def cmd_campaign(args: argparse.Namespace) -> int:
             if c not in CONTROLLERS_3D:
                 raise InputError(f"{c!r} is 2-D only (the paper's MPC models surge and "
                                  "heave): use --model 2d", field="--controllers")
+    directions = list(dict.fromkeys(args.wave_direction or [0.0]))
     specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version, model,
-                     args.wave_direction or 0.0)
-             for sea, rt, d in cases for c in args.controllers]
+                     a)
+             for sea, rt, d in cases for a in directions for c in args.controllers]
     check = ProgressBar("checking every record", enabled=not args.quiet)
     try:
         check_specs(specs, progress=check)  # before the store is touched or a run starts
@@ -200,7 +201,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 
     def started(dashboard: str) -> None:
         print(f"campaign: {len(specs)} runs ({what} x {len(args.depth)} depth(s) x "
-              f"{len(args.controllers)} controllers) into {args.store}; dashboard: "
+              + (f"{len(directions)} wave directions x " if len(directions) > 1 else "")
+              + f"{len(args.controllers)} controllers) into {args.store}; dashboard: "
               f"{dashboard or 'none (bokeh not installed)'}", file=sys.stderr, flush=True)
 
     try:
@@ -228,16 +230,26 @@ def _campaign_outputs(rows: list[dict], tolerance_m: float, depth_m: float,
     from ...studies.campaign import summary
 
     archive = bool(rows[0]["record_time"])
-    print(head + summary(rows, tolerance_m, f"station at 15 m, water depth {depth_m:g} m",
-                         "records" if archive else "grid cells"))
+    by_direction: dict[float, list[dict]] = {}
+    for r in rows:
+        turn = float(json.loads(r["inputs"]).get("wave_direction_deg", 0.0))
+        by_direction.setdefault(turn, []).append(r)
+    several = len(by_direction) > 1
+    for turn, at in sorted(by_direction.items()):
+        where = f"station at 15 m, water depth {depth_m:g} m" + (
+            f", waves turned {turn:g} deg off the heading" if several or turn else "")
+        print(head + summary(at, tolerance_m, where, "records" if archive else "grid cells"))
     if plots_dir is None:
         return
     tag = f"depth{depth_m:g}"
-    out = [plots.operability_scatter(rows, tolerance_m, plots_dir / f"scatter_{tag}.png"),
-           plots.operability_envelope(rows, tolerance_m, plots_dir / f"envelope_{tag}.png")]
-    if archive:
-        out.append(plots.operability_timeline(rows, tolerance_m,
-                                              plots_dir / f"timeline_{tag}.png"))
+    out = [plots.operability_envelope(rows, tolerance_m, plots_dir / f"envelope_{tag}.png")]
+    for turn, at in sorted(by_direction.items()):
+        dtag = f"{tag}_dir{turn:g}" if several else tag
+        out.append(plots.operability_scatter(at, tolerance_m,
+                                             plots_dir / f"scatter_{dtag}.png"))
+        if archive:
+            out.append(plots.operability_timeline(at, tolerance_m,
+                                                  plots_dir / f"timeline_{dtag}.png"))
     print("figures: " + ", ".join(str(p) for p in out))
 
 
