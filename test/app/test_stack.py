@@ -181,12 +181,22 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, graph
         # wait until the graph shows the whole chain, the truth's reader included (so
         # the check below looks at a graph that can show a sim/ subscription)
         seen: dict[str, set[str]] = {}
+        # what the predictor reads, waited for too: asked after the wait, a node the
+        # probe had not discovered yet (or one already stopping) showed nothing (CI)
+        predictor_reads = {"realistic": {"/buoy/displacement"},
+                           "own_sensing": {"/sensors/pressure", "/sensors/dvl"}}.get(scenario)
 
         def whole_chain() -> bool:
-            for node in ("state_estimator_node", controller, "recorder_node"):
+            nodes = ["state_estimator_node", controller, "recorder_node"] + (
+                ["wave_predictor_node"] if predictor_reads else [])
+            for node in nodes:
                 seen[node] = _subscriptions(graph_probe, node)
+            seen["truth"] = {i.node_name for i in graph_probe.get_subscriptions_info_by_topic(
+                "/wave/spectrum/truth")}
             return sensors <= seen["state_estimator_node"] and "/odom" in seen[controller] \
-                and "/sim/ground_truth" in seen["recorder_node"]
+                and "/sim/ground_truth" in seen["recorder_node"] \
+                and (not predictor_reads or predictor_reads <= seen["wave_predictor_node"]) \
+                and (scenario != "realistic" or "buoy_node" in seen["truth"])
 
         if not wait_until(whole_chain, 90):  # say what was missing, and what the run said
             if proc.poll() is None:
@@ -197,17 +207,11 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, graph
                         f"{proc.returncode}) said:\n{out[-3000:]}")
         readers = ["state_estimator_node", controller] + (
             ["wave_predictor_node"] if scenario != "mpc_sensors" else [])
-        for node in readers:
-            assert not {t for t in _subscriptions(graph_probe, node) if t.startswith("/sim/")}, node
-        truth = {i.node_name for i in graph_probe.get_subscriptions_info_by_topic(
-            "/wave/spectrum/truth")}
+        for node in readers:  # in the graph that showed the whole chain
+            assert not {t for t in seen[node] if t.startswith("/sim/")}, node
+        truth = seen["truth"]
         assert truth <= {"plant_node", "buoy_node", "recorder_node"}, truth
-        if scenario == "realistic":
-            assert "/buoy/displacement" in _subscriptions(graph_probe, "wave_predictor_node")
-            assert "buoy_node" in truth
-        if scenario == "own_sensing":
-            assert {"/sensors/pressure", "/sensors/dvl"} <= \
-                _subscriptions(graph_probe, "wave_predictor_node")
+        if scenario == "own_sensing":  # the predictor reads the sensors (waited for above)
             assert "buoy_node" not in truth
         out, _ = proc.communicate(timeout=300)
     finally:
