@@ -239,22 +239,24 @@ def limiting_hs(rows: Sequence[dict], tolerance_m: float) -> dict[str, list[tupl
     return out
 
 
+def wave_direction_of(row: dict) -> float:
+    """A campaign row's waves off the heading [deg] (its inputs' ``wave_direction_deg``;
+    0 for rows stored before the 3-D model and rows without inputs)."""
+    return float(json.loads(row["inputs"]).get("wave_direction_deg", 0.0)) \
+        if "inputs" in row else 0.0
+
+
 def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
                          title: str = "") -> Path:
     """The limiting Hs against Tp per controller (:func:`limiting_hs`); open triangles:
     no run of that period failed, the limit is at least there. Campaign rows of
     several wave directions (their inputs' ``wave_direction_deg``) get a line per
     controller and direction, one line style per direction."""
-
-    def turn(r: dict) -> float:
-        return float(json.loads(r["inputs"]).get("wave_direction_deg", 0.0)) \
-            if "inputs" in r else 0.0
-
-    turns = sorted({turn(r) for r in rows})
+    turns = sorted({wave_direction_of(r) for r in rows})
     styles = ("-", "--", ":", "-.")
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for i, d in enumerate(turns):
-        at = [r for r in rows if turn(r) == d]
+        at = [r for r in rows if wave_direction_of(r) == d]
         for ctl, line in limiting_hs(at, tolerance_m).items():
             if not line:
                 continue

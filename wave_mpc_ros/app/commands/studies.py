@@ -232,8 +232,7 @@ def _campaign_outputs(rows: list[dict], tolerance_m: float, depth_m: float,
     archive = bool(rows[0]["record_time"])
     by_direction: dict[float, list[dict]] = {}
     for r in rows:
-        turn = float(json.loads(r["inputs"]).get("wave_direction_deg", 0.0))
-        by_direction.setdefault(turn, []).append(r)
+        by_direction.setdefault(plots.wave_direction_of(r), []).append(r)
     several = len(by_direction) > 1
     for turn, at in sorted(by_direction.items()):
         where = f"station at 15 m, water depth {depth_m:g} m" + (
