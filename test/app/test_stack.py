@@ -374,11 +374,15 @@ def test_realtime_mode_keeps_wall_pace(tmp_path):
 
 
 def test_realtime_sim_time_starts_with_the_first_command(tmp_path):
-    # The MPC's start-up (discovery, spectrum, first solve) must not count as missed ticks.
+    # The MPC's start-up (discovery, spectrum, first solve: seconds) must not count as
+    # missed ticks: counted, the first steps would time out. A later solve may, on a
+    # loaded machine, come after 0.3 s (one did in CI, with two test workers beside it):
+    # that is a late tick, not the start-up, so only the start is asserted.
     bag, _ = bringup(tmp_path, "mpc", 3.0, "--mode", "realtime",
                      "--set", "plant_node:command_timeout_s:=0.3")
     stats = json.loads((bag / "logs" / "plant_stats.json").read_text())
-    assert stats["steps"] == 15 and stats["command_timeouts"] == 0
+    assert stats["steps"] == 15 and 0 not in stats["timeout_steps"]
+    assert len(stats["timeout_steps"]) == stats["command_timeouts"]
     assert np.all(run_from_bag(bag).command[0] != 0)  # step 0 under the controller's command
 
 

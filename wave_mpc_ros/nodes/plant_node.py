@@ -170,6 +170,7 @@ class PlantNode(StackNode):
         self.sent_wall = 0.0
         self.latencies: list[float] = []
         self.timeouts = 0
+        self.timeout_steps: list[int] = []  # the steps taken with zero thrust for want of a command
         self.rejected = 0
         self.dropped = 0
         self.armed = armed or self.mode == "lockstep"
@@ -478,6 +479,7 @@ class PlantNode(StackNode):
         now = time.perf_counter()
         if now - self.sent_wall > self.timeout:
             self.timeouts += 1
+            self.timeout_steps.append(self.k)
             self.get_logger().warning(
                 f"no thruster command for t = {self.t:.2f} s within {self.timeout:g} s: "
                 "zero thrust")
@@ -559,6 +561,7 @@ class PlantNode(StackNode):
         command = self.latest_cmd if self.armed else np.zeros(6)
         if age > self.timeout:
             self.timeouts += 1
+            self.timeout_steps.append(self.k)
             self.get_logger().warning(f"latest thruster command is {age:.2f} s old: zero thrust",
                                       throttle_duration_sec=1.0)
             command = np.zeros(6)
@@ -581,7 +584,8 @@ class PlantNode(StackNode):
             "latency_ms_median": float(np.median(lat)) if lat.size else float("nan"),
             "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else float("nan"),
             "latency_ms_max": float(lat.max()) if lat.size else float("nan"),
-            "command_timeouts": self.timeouts, "rejected_commands": self.rejected,
+            "command_timeouts": self.timeouts, "timeout_steps": list(self.timeout_steps),
+            "rejected_commands": self.rejected,
             "commands_taken": self.applied_commands,
             "rejected_publishers": dict(self.rejected_from), "armed": self.armed,
             "published": dict(self.published), "dropped": self.dropped,
