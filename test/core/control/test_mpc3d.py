@@ -101,3 +101,22 @@ def test_mpc_holds_station_in_a_beam_sea_far_better_than_pd(table2):
 def test_bad_targets_name_the_field(target, field):
     with pytest.raises(InputError, match=field):
         check_target(target)
+
+
+def test_the_same_sea_told_again_keeps_the_problem_and_a_new_one_rebuilds_it():
+    from wave_mpc_ros.core.control.mpc3d import FastMPC3D
+    from wave_mpc_ros.core.sea.waves import SeaState
+
+    sea = SeaState.from_components([8.0, 11.0], [1.0, 2.0], [0.1, 0.2], depth_m=50.0)
+    ctl = FastMPC3D(horizon_s=1.0)
+    ctl.set_sea(sea)
+    ocp = ctl.ocp
+    again = SeaState.from_components([8.0, 11.0], [1.0, 2.0], [0.1, 0.2], depth_m=50.0,
+                                     name="republished")
+    assert sea.same_waves(again) and not sea.same_waves(None)
+    ctl.set_sea(again)
+    assert ctl.ocp is ocp and ctl.sea is again
+    other = SeaState.from_components([8.0, 11.0], [1.0, 2.0], [0.1, 0.3], depth_m=50.0)
+    assert not sea.same_waves(other)
+    ctl.set_sea(other)
+    assert ctl.ocp is not ocp

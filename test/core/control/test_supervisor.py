@@ -62,7 +62,7 @@ def test_normal_ticks_use_the_controller_at_the_odometry_stamp():
     assert s.mode == "normal" and s.ticks == 1 and s.due_s == pytest.approx(0.2)
     assert tick(s, 0.1) is None  # not due yet: no command, no computation
     assert ctl.calls == 1
-    np.testing.assert_allclose(tick(s, 0.2).error_xz, [-0.1, 0.0])
+    np.testing.assert_allclose(tick(s, 0.2).error_m, [-0.1, 0.0])
 
 
 @pytest.mark.parametrize(("state", "why"), [
@@ -146,3 +146,58 @@ def test_unknown_modes_are_refused():
     s, _ = sup()
     with pytest.raises(ValueError, match="unknown mode"):
         s.set_mode("panic", "")
+
+
+# ------------------------------------------------------------------ 6 DOF
+
+
+class Scripted3D:
+    """A 6-DOF controller that raises when told to, else a fixed command."""
+
+    name = "scripted3d"
+    sea = None
+    fail = False
+
+    def reset(self) -> None:
+        pass
+
+    def set_sea(self, sea) -> None:
+        self.sea = sea
+
+    def compute(self, t, state):
+        from wave_mpc_ros.core.control.controllers3d import ControlResult3D
+
+        if self.fail:
+            raise RuntimeError("no convergence")
+        return ControlResult3D(np.full(6, 0.25))
+
+
+def _pose_state(x=0.0, y=0.0, z=-15.0, yaw=0.0):
+    from wave_mpc_ros.core.vehicle.six_dof import state_at
+
+    return state_at((x, y, z, yaw))
+
+
+def test_the_3d_supervisor_reads_the_pose_of_the_12_state():
+    from wave_mpc_ros.core.control.controllers3d import PD3D
+    from wave_mpc_ros.core.control.supervisor import for_3d
+
+    ctl = Scripted3D()
+    s = for_3d(ctl, 0.2, (1.0, 2.0, -15.0, 3.0), limits=Limits(max_offset_m=10.0))
+    assert isinstance(s.fallback, PD3D) and np.array_equal(s.fallback.target,
+                                                           [1.0, 2.0, -15.0, 3.0])
+    d = tick(s, 0.0, _pose_state(0.5, 1.0, -15.5, -3.0))
+    assert d.mode == "normal" and np.all(d.command == 0.25)
+    np.testing.assert_allclose(d.error_m, [0.5, 1.0, 0.5])
+    assert d.heading_error_rad == pytest.approx(6.0 - 2 * math.pi)  # wrapped, not 6 rad
+    # y counts in the offset (|(0, 12, 0)| > 10 m), z is the third entry
+    far = tick(s, 0.2, _pose_state(1.0, 14.0, -15.0, 3.0))
+    assert far.mode == "zero-thrust" and "12.0 m from the target" in far.reason
+    above = tick(s, 0.4, _pose_state(1.0, 2.0, 0.2, 3.0))
+    assert above.mode == "zero-thrust" and "above the surface" in above.reason
+    ctl.fail = True
+    d = tick(s, 0.6, _pose_state(1.0, 2.5, -15.0, 3.0))
+    assert d.mode == "fallback-pd" and "no convergence" in d.reason
+    fresh = PD3D(target=(1.0, 2.0, -15.0, 3.0), dt_s=0.2)  # entering: no derivative kick
+    np.testing.assert_array_equal(d.command, fresh.compute(0.6, _pose_state(
+        1.0, 2.5, -15.0, 3.0)).command)

@@ -182,3 +182,17 @@ def test_the_pd_allocation_makes_no_roll_moment_and_the_wanted_force():
         assert abs(tau[3]) < 1e-12 and abs(tau[4]) < 1e-12
         np.testing.assert_allclose(tau[[0, 1, 2, 5]], np.array(e) * alloc.max_axis, atol=1e-9)
     np.testing.assert_allclose(alloc([0.5, 0, 0, 0]), [0.5, 0.5, -0.5, -0.5, 0, 0], atol=1e-12)
+
+
+def test_a_6dof_model_error_scales_what_the_2d_one_does_and_the_sway_and_rotation_too():
+    from wave_mpc_ros.core.vehicle.six_dof import VLBV300
+
+    exact = VLBV300.with_model_error()
+    np.testing.assert_array_equal(exact.added_mass, VLBV300.added_mass)
+    np.testing.assert_array_equal(exact.drag_factor, VLBV300.drag_factor)
+    wrong = VLBV300.with_model_error(added_mass=-0.2, drag=0.5, thrust=0.1)
+    np.testing.assert_allclose(wrong.added_mass, 0.8 * VLBV300.added_mass)
+    np.testing.assert_allclose(wrong.drag_factor, 1.5 * VLBV300.drag_factor)
+    np.testing.assert_allclose(wrong.rot_drag_quadratic, 1.5 * np.array(VLBV300.rot_drag_quadratic))
+    np.testing.assert_allclose(wrong.thrust_matrix(), 1.1 * VLBV300.thrust_matrix())
+    assert wrong.mass_kg == VLBV300.mass_kg

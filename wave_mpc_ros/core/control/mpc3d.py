@@ -319,8 +319,13 @@ class FastMPC3D(Controller3D):
         self.ocp.rate_weight = self.rate_weight
 
     def set_sea(self, sea: SeaState | None) -> None:
+        # The same sea again (a node's spectrum is republished every second) keeps the
+        # problem: a rebuilt one restarts its phasor chain, which a run told the sea
+        # once does not (their rollouts then differ in the last bits).
+        same = sea is not None and self.ocp is not None and sea.same_waves(self.sea)
         super().set_sea(sea)
-        self._build()
+        if not same:
+            self._build()
 
     def set_current(self, current) -> None:  # type: ignore[no-untyped-def]
         super().set_current(current)

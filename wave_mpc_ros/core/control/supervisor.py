@@ -23,6 +23,12 @@ solve over its time budget                the solver's best iterate   normal
 Times are the node clock's [s] (sim time under ``use_sim_time``); a tick is due
 when odometry at or past ``due_s`` has arrived, and answered at the odometry's
 own stamp (deterministic in lockstep).
+
+One supervisor serves both models: the 2-D one (state ``[x, z, vx, vz]``, target
+``(x, z)``, :class:`~.controllers.PDController` fallback) and the 6-DOF one
+(:func:`for_3d`: the 12-state, target pose ``(x, y, z, yaw)``,
+:class:`~.controllers3d.PD3D` fallback); ``position_index`` says where the
+position is in the state (its last entry is z, up).
 """
 
 from __future__ import annotations
@@ -31,10 +37,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..sea.waves import SeaState
+from ..vehicle.frames import wrap_angle
 from .controllers import Controller, ControlResult, PDController
+from .controllers3d import PD3D, Controller3D, ControlResult3D
 
 FloatArray = NDArray[np.float64]
 
@@ -57,15 +65,18 @@ class Decision:
     """A tick's answer: the command to publish, at ``stamp_s``.
 
     ``result`` is the controller's (or the fallback's) output; None for zero thrust.
-    ``error_xz`` (2,) target − position [m] (NaN when no valid odometry is known).
+    ``error_m`` target − position [m], (x, z) in 2-D and (x, y, z) in 3-D (NaN when no
+    valid odometry is known); ``heading_error_rad`` the target's yaw − the vehicle's,
+    wrapped (0 in 2-D, whose vehicle keeps its heading).
     """
 
     stamp_s: float
     command: FloatArray
     mode: str
     reason: str
-    result: ControlResult | None
-    error_xz: FloatArray
+    result: ControlResult | ControlResult3D | None
+    error_m: FloatArray
+    heading_error_rad: float = 0.0
 
 
 @dataclass
@@ -87,12 +98,17 @@ class Supervisor:
     due, or None); then :meth:`control` and :meth:`commit`.
     """
 
-    controller: Controller
+    controller: Controller | Controller3D
     period_s: float
-    target_xz: tuple[float, float]
+    #: (x, z) [m] in 2-D; the pose (x, y, z [m], yaw [rad]) in 3-D
+    target_xz: tuple[float, ...]
     needs_sea: bool = False
     limits: Limits = field(default_factory=Limits)
-    fallback: PDController | None = None
+    fallback: PDController | PD3D | None = None
+    #: where the position is in the state; its last entry is z (up)
+    position_index: tuple[int, ...] = (0, 1)
+    #: where the yaw is in the state (None: the 2-D model's fixed heading)
+    yaw_index: int | None = None
     odom: tuple[float, FloatArray] | None = None
     sea_stamp_s: float = -math.inf
     due_s: float = -math.inf
@@ -108,6 +124,7 @@ class Supervisor:
         if self.fallback is None:
             self.fallback = PDController(target_xz=self.target_xz, dt_s=self.period_s)
         self.target = np.asarray(self.target_xz, dtype=float)
+        self._pos = list(self.position_index)
 
     # -- inputs --------------------------------------------------------------
 
@@ -116,13 +133,15 @@ class Supervisor:
         self.sea_stamp_s = now_s
 
     def odometry_problem(self, state: FloatArray) -> str | None:
-        """Why this state (x, z, vx, vz) cannot be used, or None."""
+        """Why this state (the model's: 2-D (4,), 3-D (12,)) cannot be used, or None."""
         if not np.all(np.isfinite(state)):
             return "odometry has NaN/Inf"
-        offset = math.hypot(state[0] - self.target[0], state[1] - self.target[1])
-        if offset > self.limits.max_offset_m or state[1] > 0.0:
+        position = np.asarray(state, dtype=float)[self._pos]
+        offset = float(np.linalg.norm(position - self.target[:len(self._pos)]))
+        above = position[-1] > 0.0
+        if offset > self.limits.max_offset_m or above:
             return (f"odometry out of bounds ({offset:.1f} m from the target"
-                    + (", above the surface)" if state[1] > 0.0 else ")"))
+                    + (", above the surface)" if above else ")"))
         return None
 
     def on_odometry(self, stamp_s: float, state: FloatArray) -> Decision | None:
@@ -160,14 +179,18 @@ class Supervisor:
 
     # -- decisions -------------------------------------------------------------
 
-    def _error(self) -> FloatArray:
-        return (self.target - self.odom[1][:2]) if self.odom is not None else \
-            np.full(2, math.nan)
+    def _error(self) -> tuple[FloatArray, float]:
+        if self.odom is None:
+            return np.full(len(self._pos), math.nan), math.nan
+        state = self.odom[1]
+        heading = 0.0 if self.yaw_index is None else float(
+            wrap_angle(self.target[3] - state[self.yaw_index]))
+        return self.target[:len(self._pos)] - state[self._pos], heading
 
     def zero_thrust(self, stamp_s: float, reason: str) -> Decision:
         """The defined command when the vehicle's state is not known."""
         self.counts["zero_thrust_ticks"] += 1
-        return Decision(stamp_s, np.zeros(6), "zero-thrust", reason, None, self._error())
+        return Decision(stamp_s, np.zeros(6), "zero-thrust", reason, None, *self._error())
 
     def control(self, now_s: float) -> Decision:
         """The due tick's command from the latest odometry, at its stamp: the
@@ -175,10 +198,10 @@ class Supervisor:
         assert self.odom is not None, "control() before any valid odometry"
         stamp, state = self.odom
         result, mode, reason = self._control(stamp, state, now_s)
-        return Decision(stamp, result.command, mode, reason, result, self._error())
+        return Decision(stamp, result.command, mode, reason, result, *self._error())
 
     def _control(self, stamp: float, state: FloatArray,
-                 now_s: float) -> tuple[ControlResult, str, str]:
+                 now_s: float) -> tuple[ControlResult | ControlResult3D, str, str]:
         if self.needs_sea:
             if self.controller.sea is None:
                 return self._fallback(stamp, state, "no wave spectrum yet")
@@ -202,7 +225,7 @@ class Supervisor:
         return result, "normal", "station keeping"
 
     def _fallback(self, stamp: float, state: FloatArray,
-                  reason: str) -> tuple[ControlResult, str, str]:
+                  reason: str) -> tuple[ControlResult | ControlResult3D, str, str]:
         self.counts["fallback_ticks"] += 1
         assert self.fallback is not None
         if self.mode != "fallback-pd":
@@ -229,3 +252,15 @@ class Supervisor:
             else mode
         self.mode = mode
         return Transition(verb, mode, reason)
+
+
+def for_3d(controller: Controller3D, period_s: float, target_pose: ArrayLike, *,
+           needs_sea: bool = False, limits: Limits | None = None,
+           fallback: PD3D | None = None) -> Supervisor:
+    """The supervisor of a 6-DOF controller: the 12-state, the target pose, and the
+    paper-gain :class:`PD3D` (on the controller's target) as the fallback."""
+    pose = tuple(float(v) for v in np.asarray(target_pose, dtype=float))
+    return Supervisor(controller, period_s, pose, needs_sea=needs_sea,
+                      limits=limits if limits is not None else Limits(),
+                      fallback=fallback or PD3D(target=pose, dt_s=period_s),
+                      position_index=(0, 1, 2), yaw_index=5)

@@ -118,6 +118,14 @@ class SeaState:
         object.__setattr__(self, "depth_m", depth)
         object.__setattr__(self, "reference_time_s", float(self.reference_time_s))
 
+    def same_waves(self, other: SeaState | None) -> bool:
+        """Whether ``other`` is the same sea, component for component (the name aside):
+        a republished spectrum, whose prediction model need not be rebuilt."""
+        return other is not None and self.depth_m == other.depth_m and \
+            self.reference_time_s == other.reference_time_s and all(
+                np.array_equal(getattr(self, f), getattr(other, f))
+                for f in ("period_s", "height_m", "phase_rad", "direction_rad"))
+
     @classmethod
     def from_components(
         cls,

@@ -17,6 +17,15 @@ STATE_DIM_6DOF = 12
 X, Y, Z, ROLL, PITCH, YAW, U, V, W, P, Q, R = range(STATE_DIM_6DOF)
 #: Where the 2-D model's state [x, z, vx, vz] sits in it (level, heading 0, y = 0).
 PLANE_IN_6DOF = (X, Z, U, W)
+#: The model a run's nodes share: the paper's surge-heave plane, or six degrees of freedom.
+MODELS = ("2d", "3d")
+
+
+def plane_to_6dof(state: ArrayLike) -> FloatArray:
+    """The 2-D model's state [x, z, vx, vz] (4,) as the 6-DOF state (12,)."""
+    full = np.zeros(STATE_DIM_6DOF)
+    full[list(PLANE_IN_6DOF)] = np.asarray(state, dtype=float)
+    return full
 
 
 def rotation_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:

@@ -204,6 +204,22 @@ class SixDofParams:
     def with_(self, **changes: object) -> SixDofParams:
         return replace(self, **changes)
 
+    def with_model_error(self, *, added_mass: float = 0.0, drag: float = 0.0,
+                         thrust: float = 0.0, dry_mass: float = 0.0) -> SixDofParams:
+        """This vehicle as a model wrong by the given fractions, as
+        :meth:`VehicleParams.with_model_error` on Table I, and the same fractions on
+        the values the 6-DOF model adds: sway and rotational added mass (``added_mass``),
+        sway and rotational drag (``drag``)."""
+        a, d = 1.0 + added_mass, 1.0 + drag
+        return replace(
+            self, base=self.base.with_model_error(added_mass=added_mass, drag=drag,
+                                                  thrust=thrust, dry_mass=dry_mass),
+            added_mass_y_kg=self.added_mass_y_kg * a,
+            added_inertia_kg_m2=tuple(v * a for v in self.added_inertia_kg_m2),
+            drag_coeff_y=self.drag_coeff_y * d,
+            rot_drag_quadratic=tuple(v * d for v in self.rot_drag_quadratic),
+            rot_drag_linear=tuple(v * d for v in self.rot_drag_linear))
+
     def scaled(self, name: str, factor: float) -> SixDofParams:
         """This vehicle with one assumed value (a :data:`ASSUMED` name) times ``factor``."""
         value = getattr(self, name)
