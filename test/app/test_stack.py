@@ -95,6 +95,9 @@ def test_bag_opens_with_mcap_and_decodes_with_mcap_ros2(pd_bag):
 
 
 def test_recorded_odometry_equals_the_core_simulation_exactly(pd_bag, table2):
+    from wave_mpc_ros.bag.bags import recorded_model
+
+    assert recorded_model(pd_bag[0]) == "2d"
     run = run_from_bag(pd_bag[0])
     ref = simulate(make_controller("pd"), make_plant(table2, "pd"), duration_s=10.0)
     assert run.state.shape == ref.state.shape == (51, 4)
@@ -112,6 +115,68 @@ def test_mpc_stack_equals_the_core_simulation_exactly(tmp_path, table2, scenario
     np.testing.assert_array_equal(run.state, ref.state)
     assert np.all(run.iterations[:15] == ref.iterations)
     assert "/mpc/predicted_path" in bag_topics(bag)
+
+
+class _ThroughOdometry:
+    """A 3-D controller that sees the state as the node does: through nav_msgs/Odometry
+    (the pose's angles as a quaternion and back)."""
+
+    def __init__(self, controller):
+        self.inner = controller
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def compute(self, t, state):
+        return self.inner.compute(t, _through_odometry(state))
+
+
+def _through_odometry(state):
+    from wave_mpc_ros.nodes import interfaces as itf
+
+    return itf.odom_to_state6(itf.state6_to_odom(0.0, state))[1]
+
+
+@pytest.mark.parametrize(("scenario", "controller"), [("mpc_3d", "mpc"),
+                                                      ("pd_tuned_3d", "pd-tuned")])
+def test_the_3d_stack_equals_simulate3d_exactly(tmp_path, table2, scenario, controller):
+    import math
+
+    from wave_mpc_ros.bag.bags import run3d_from_bag
+    from wave_mpc_ros.core.runs.scenario3d import make_controller3d
+    from wave_mpc_ros.core.runs.sim3d import simulate3d
+    from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+
+    bag, out = bringup(tmp_path, scenario, 3.0, "--set", "mpc_node:time_budget_s:=0.0")
+    assert "RMS 3-D" in out and "(6 DOF)" in out
+    run = run3d_from_bag(bag)
+    sea = table2.with_(direction_rad=table2.direction_rad + math.radians(45.0))
+    ref = simulate3d(_ThroughOdometry(make_controller3d(controller)), SixDofPlant(sea),
+                     duration_s=3.0)
+    assert run.state.shape == ref.state.shape == (16, 12)
+    np.testing.assert_array_equal(run.command, ref.command)
+    # the recorded pose's angles are the odometry's quaternion's, as the controller saw
+    np.testing.assert_array_equal(run.state, np.array([_through_odometry(x) for x in ref.state]))
+    np.testing.assert_array_equal(run.water, ref.water)
+    assert np.all(run.iterations == ref.iterations)
+    # the plant's waves come from 45 deg: the water sways it as much as it surges it
+    np.testing.assert_allclose(run.water[:, 1], run.water[:, 0], rtol=1e-12)
+    assert np.abs(run.water[:, 0]).max() > 0.1 and np.abs(run.state[1:, 1]).min() > 0
+    status = np.array([m.data for _, m in decoded(bag, ["/controller/status"])
+                       ["/controller/status"]])
+    # error_y_m and error_yaw_rad: the ticks' target - pose, as the run's
+    np.testing.assert_array_equal(status[:15, 9], -run.state[:15, 1])
+    np.testing.assert_allclose(status[:15, 10], -run.state[:15, 5], rtol=0, atol=1e-15)
+    assert np.all(np.isnan(status[:, 5:7]))  # no 2-D efforts in 3-D
+    from wave_mpc_ros.app.offline import rerun
+    from wave_mpc_ros.bag.bags import recorded_model
+
+    assert recorded_model(bag) == "3d"
+    assert rerun(str(bag), make_controller3d(controller)).max_abs_diff == 0.0
+    if controller == "mpc":
+        path = decoded(bag, ["/mpc/predicted_path"])["/mpc/predicted_path"][0][1]
+        assert len(path.poses) == 31 and path.poses[5].pose.position.y != 0.0
+        assert path.poses[5].pose.orientation.z != 0.0  # the predicted heading
 
 
 def test_the_chain_through_sensors_and_estimator_equals_the_core_loop_exactly(tmp_path, table2):

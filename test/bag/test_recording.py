@@ -276,6 +276,26 @@ def test_plan_is_what_both_front_ends_start(tmp_path):
     assert p.ros_args(Path("f.yaml")) == ["--ros-args", "--params-file", "f.yaml"]
 
 
+def test_a_3d_plan_passes_the_plants_model_on_and_refuses_a_controller_of_another(tmp_path):
+    p = stack.plan("pd", record=False, overrides={"plant_node": ["model:=3d"],
+                                                  "pd_node": ["target_y_m:=2.0"]})
+    assert p.model == "3d" and p.params["pd_node"]["ros__parameters"]["model"] == "3d"
+    assert p.target() == (0.0, 2.0, -15.0, 0.0)
+    assert stack.plan("pd", record=False).target() == (0.0, -15.0)
+    assert stack.plan("mpc_3d", record=False).model == "3d"
+    with pytest.raises(InputError, match="pd_node has model 2d but plant_node 3d"):
+        stack.plan("pd", record=False, overrides={"plant_node": ["model:=3d"],
+                                                  "pd_node": ["model:=2d"]})
+
+
+def test_the_3d_pd_scenario_holds_the_tuned_3d_gains():
+    from wave_mpc_ros.core.control.tuning import TUNED_PD3D_KD, TUNED_PD3D_KP
+
+    e = stack.plan("pd_tuned_3d", record=False).params["pd_node"]["ros__parameters"]
+    assert tuple(e[f"kp_{a}"] for a in ("x", "y", "z", "yaw")) == TUNED_PD3D_KP
+    assert tuple(e[f"kd_{a}"] for a in ("x", "y", "z", "yaw")) == TUNED_PD3D_KD
+
+
 def test_plan_in_a_namespace_has_its_own_clock_bag_and_entries(tmp_path):
     p = stack.plan("pd", bag_dir=tmp_path, bag_stamp="X", namespace="rov1/")
     assert p.namespace == "/rov1" and p.bag == tmp_path / "rov1_pd_X"

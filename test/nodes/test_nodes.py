@@ -105,6 +105,42 @@ def test_plant_with_sensors_publishes_the_instruments_and_keeps_the_truth_on_sim
     assert Procs.stop(proc) == 0, log_text(proc)
 
 
+def test_6dof_odometry_path_and_markers_carry_the_whole_pose():
+    import math
+
+    from wave_mpc_ros.nodes import interfaces as itf
+
+    state = np.array([1.0, -2.0, -15.0, 0.05, -0.1, 2.5, 0.3, -0.2, 0.1, 0.01, 0.02, -0.03])
+    stamp, back = itf.odom_to_state6(itf.state6_to_odom(3.2, state))
+    assert stamp == 3.2
+    np.testing.assert_allclose(back, state, rtol=0, atol=1e-15)
+    bad = itf.state6_to_odom(0.0, state)
+    bad.pose.pose.orientation.x = bad.pose.pose.orientation.y = 0.0
+    bad.pose.pose.orientation.z = bad.pose.pose.orientation.w = 0.0
+    with pytest.raises(itf.MessageError, match="non-zero"):
+        itf.odom_to_state6(bad)
+    poses = np.array([[0.0, 0.0, -15.0, 0.0], [0.1, 0.2, -15.1, math.pi / 2]])
+    path = itf.path_to_msg(1.0, 0.2, poses)
+    last = path.poses[1]
+    assert (last.pose.position.x, last.pose.position.y, last.pose.position.z) == (0.1, 0.2, -15.1)
+    assert last.pose.orientation.z == pytest.approx(math.sqrt(0.5))
+    assert itf.time_to_seconds(last.header.stamp) == pytest.approx(1.2)
+    markers = itf.controller_markers(1.0, np.array([1.0, 2.0, -15.0, 0.0]), poses)
+    target, line = markers.markers
+    assert (target.pose.position.x, target.pose.position.y) == (1.0, 2.0)
+    assert [(p.x, p.y, p.z) for p in line.points] == [tuple(r) for r in poses[:, :3]]
+    vehicle, surface = itf.plant_markers(1.0, state, np.array([[1.0, -2.0], [2.0, -1.0]]),
+                                         np.array([0.5, -0.5])).markers
+    o = vehicle.pose.orientation
+    np.testing.assert_allclose(itf.odom_to_state6(itf.state6_to_odom(0.0, state))[1][3:6],
+                               state[3:6], atol=1e-15)
+    assert (o.x, o.y, o.z, o.w) == tuple(itf.state6_to_odom(0.0, state).pose.pose.orientation
+                                         .__getattribute__(a) for a in "xyzw")
+    assert [(p.x, p.y, p.z) for p in surface.points] == [(1.0, -2.0, 0.5), (2.0, -1.0, -0.5)]
+    # the 2-D path: the plane's positions at y = 0, heading 0
+    np.testing.assert_array_equal(itf.poses_of(np.array([[1.0, -15.0]])), [[1.0, 0.0, -15.0, 0.0]])
+
+
 def test_sensor_messages_carry_what_was_measured():
     from wave_mpc_ros.core.sensing.sensors import KINDS, Measurement
     from wave_mpc_ros.nodes import interfaces as itf
@@ -155,6 +191,14 @@ def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, pr
     ("wave_predictor_node", ["-p", "window_s:=20.0", "-p", "max_period_s:=30.0"],
      "max_period_s must not exceed the window"),
     ("buoy_node", ["-p", "rate_hz:=0.0"], "rate_hz"),
+    ("plant_node", ["-p", "model:=3d", "-p", "sensors:=ideal"],
+     "sensors: not with model:=3d (the 3-D plant has no sensor model yet"),
+    ("plant_node", ["-p", "model:=3d", "-p", "physics:=paper"], "physics: not with model:=3d"),
+    ("plant_node", ["-p", "initial_y_m:=1.0"], "initial_y_m and initial_yaw_rad need model:=3d"),
+    ("pd_node", ["-p", "target_yaw_rad:=0.5"], "target_y_m and target_yaw_rad need model:=3d"),
+    ("pd_node", ["-p", "model:=3d", "-p", "derivative:=velocity"], "difference form only"),
+    ("mpc_node", ["-p", "model:=3d", "-p", "controller:=paper"], "the paper's MPC is 2-D"),
+    ("mpc_node", ["-p", "model:=4d"], "model: '4d' is not one of 2d, 3d"),
     ("buoy_node", ["-p", "record:=/no/such/FLT.csv"], "/no/such/FLT.csv: no such file"),
     ("buoy_node", ["-p", "record:=test/fixtures/ndbc_small.data_spec"],
      "not a displacement record"),

@@ -24,9 +24,16 @@ from pathlib import Path
 import numpy as np
 
 from ..bag import topics
-from ..bag.bags import Completeness, bag_completeness, completeness, run_from_bag
+from ..bag.bags import (
+    Completeness,
+    bag_completeness,
+    completeness,
+    run3d_from_bag,
+    run_from_bag,
+)
 from ..core.errors import InputError
 from ..core.runs.metrics import Metrics, compute_metrics, format_table
+from ..core.runs.sim3d import Metrics3D, format_table3d, metrics3d
 from ..nodes.registry import NODES, STACKS_SIGNAL, TEARDOWN_S, TEARDOWN_TIMEOUT_LINE
 from .entry import blas_environment
 from .progress import ProgressBar
@@ -51,7 +58,8 @@ class Child:
 @dataclass
 class BringupResult:
     bag: Path
-    metrics: Metrics | None
+    #: of the recorded run (the true state): 2-D or, a 3-D plant's, 6-DOF metrics
+    metrics: Metrics | Metrics3D | None
     plant_stats: dict[str, float]
     peak_rss_mb: dict[str, float]
     exit_codes: dict[str, int | None] = field(default_factory=dict)
@@ -277,8 +285,13 @@ class Bringup:
         if (self.bag / "metadata.yaml").is_file():
             try:
                 record = completeness(self.bag, stats.get("published"))  # type: ignore[arg-type]
-                series = run_from_bag(self.bag, controller=self.controller)
-                metrics = compute_metrics(series)
+                if self.plan.model == "3d":
+                    series = run3d_from_bag(self.bag, self.plan.target(),
+                                            controller=self.controller)
+                    metrics = metrics3d(series)
+                else:
+                    series = run_from_bag(self.bag, controller=self.controller)
+                    metrics = compute_metrics(series)
                 if series.solve_time_s.size:
                     first_solve_ms = 1e3 * float(series.solve_time_s[0])
             except InputError:
@@ -296,7 +309,10 @@ class Bringup:
 
 def format_result(res: BringupResult, controller: str) -> str:
     lines = []
-    if res.metrics is not None:
+    if isinstance(res.metrics, Metrics3D):
+        lines.append(format_table3d([(controller, res.metrics)],
+                                    title=f"Recorded run {res.bag} (6 DOF)"))
+    elif res.metrics is not None:
         lines.append(format_table([(controller, res.metrics)],
                                   title=f"Recorded run {res.bag}"))
     s = res.plant_stats

@@ -23,6 +23,7 @@ blas_environment()
 from ..core.errors import InputError  # noqa: E402 - after the BLAS environment
 from ..core.runs.scenario import CONTROLLERS  # noqa: E402
 from ..core.sea.decompose import DEFAULT_COMPONENTS  # noqa: E402
+from ..core.vehicle.frames import MODELS  # noqa: E402
 from ..nodes.registry import NODES  # noqa: E402
 from .commands.common import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR  # noqa: E402
 from .commands.model3d import add_model_arguments, cmd_sensitivity3d  # noqa: E402
@@ -225,7 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--out", type=Path, default=Path("out/pd_tuned.yaml"),
                       help="params file to write (default: %(default)s; the shipped "
                            "config/pd_tuned.yaml is what `--scenario pd_tuned` runs)")
-    tune.add_argument("--model", choices=("2d", "3d"), default="2d",
+    tune.add_argument("--model", choices=MODELS, default="2d",
                       help="2d: the PD's four gains, written as a params file (default); 3d: "
                            "the 3-D PD's sway and yaw gains, printed (core/control/tuning.py)")
     tune.add_argument("--quiet", action="store_true")
@@ -249,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--seas", nargs="+", choices=("table2", "broadband", "short-crested"),
                       help="truth seas (default: all three; with --model 3d the "
                            "short-crested one)")
-    real.add_argument("--model", choices=("2d", "3d"), default="2d",
+    real.add_argument("--model", choices=MODELS, default="2d",
                       help="3d: instead, the vLBV300 in 6 DOF on its true state (no 3-D "
                            "estimator yet), each sea turned 0, 45 and 90 deg off the "
                            "heading, told the true sea or the buoy's; one run per case, no "
@@ -320,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
                            "(per depth and code version), at --tolerance")
     camp.add_argument("--redo", metavar="KEY", help="run one stored run again, alone, from "
                                                     "its row's inputs, and compare")
-    camp.add_argument("--model", choices=("3d", "2d"),
+    camp.add_argument("--model", choices=MODELS,
                       help="3d: the vehicle in 6 DOF, 3-D error (default); 2d: surge and heave")
     camp.add_argument("--wave-direction", type=_finite, nargs="+", metavar="DEG",
                       help="3d: turn every record's components by DEG off the station's "

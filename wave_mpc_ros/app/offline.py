@@ -8,6 +8,9 @@ lockstep recording of the same controller on a noise-free spectrum the
 difference is zero: the check that a bag is a faithful record of the closed
 loop. (With observation noise, which draw the live controller used at a tick
 is not recorded, so differences are expected.) No ROS runtime is needed.
+
+A 6-DOF controller (:class:`~..core.control.controllers3d.Controller3D`) re-runs a
+3-D run the same way, on the odometry's whole pose and twist.
 """
 
 from __future__ import annotations
@@ -18,8 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..bag import layouts, topics
-from ..bag.bags import bag_file, decoded, odometry_by_stamp, run_from_bag
+from ..bag.bags import bag_file, decoded, odometry_by_stamp, run3d_from_bag, run_from_bag
+from ..bag.layouts import odometry_6dof_from
 from ..core.control.controllers import Controller
+from ..core.control.controllers3d import Controller3D
 from ..core.errors import InputError
 
 
@@ -32,9 +37,12 @@ class OfflineReport:
     recomputed: np.ndarray
 
 
-def rerun(path: str, controller: Controller, namespace: str = "") -> OfflineReport:
-    """Recompute every recorded tick's command with ``controller``."""
-    run = run_from_bag(path, target_xz=tuple(controller.target), namespace=namespace)
+def rerun(path: str, controller: Controller | Controller3D,
+          namespace: str = "") -> OfflineReport:
+    """Recompute every recorded tick's command with ``controller`` (2-D or 6-DOF)."""
+    three_d = isinstance(controller, Controller3D)
+    run = (run3d_from_bag(path, controller.target, namespace=namespace) if three_d else
+           run_from_bag(path, target_xz=tuple(controller.target), namespace=namespace))
     ticks = int(np.sum(np.all(np.isfinite(run.command), axis=1)))
     if ticks == 0:
         raise InputError("the bag holds no thruster commands", source=bag_file(path))
@@ -50,7 +58,13 @@ def rerun(path: str, controller: Controller, namespace: str = "") -> OfflineRepo
     for t_log, m in found.get(odom_name, []):
         first_log.setdefault(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, t_log)
     log_times = [first_log[s] for s in sorted(first_log)]
-    seen = odometry_by_stamp(m for _, m in found.get(odom_name, []))
+    if three_d:
+        seen: dict[int, np.ndarray] = {}
+        for _, m in found.get(odom_name, []):
+            seen.setdefault(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
+                            odometry_6dof_from(m))
+    else:
+        seen = odometry_by_stamp(m for _, m in found.get(odom_name, []))
     states = [seen[s] for s in sorted(seen)]
     if len(states) < ticks:
         raise InputError(f"the bag holds {len(states)} odometry samples for {ticks} commands",

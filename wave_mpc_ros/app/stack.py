@@ -30,6 +30,7 @@ from typing import Any
 import yaml
 
 from ..core.atomic import write_text_atomic
+from ..core.constants import TARGET_XZ
 from ..core.errors import InputError
 from ..core.inputs import MAX_CONFIG_BYTES, read_text
 from ..core.paths import config_path
@@ -40,7 +41,7 @@ from ..nodes.registry import CONTROLLER_NODES, NODES
 SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
              "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node",
              "mpc_sensors": "mpc_node", "pd_sensors": "pd_node", "realistic": "mpc_node",
-             "own_sensing": "mpc_node"}
+             "own_sensing": "mpc_node", "mpc_3d": "mpc_node", "pd_tuned_3d": "pd_node"}
 ESTIMATOR = "state_estimator_node"
 #: Started when the params file configures them (the sea from a buoy up-wave).
 WAVE_INFORMATION = ("buoy_node", "wave_predictor_node")
@@ -190,6 +191,22 @@ class StackPlan:
     #: (from, to) remaps every node of the run gets (the vehicle's own clock).
     remaps: list[tuple[str, str]] = field(default_factory=list)
 
+    def _entry(self, node: str) -> dict[str, Any]:
+        return (self.params.get(node) or {}).get("ros__parameters") or {}
+
+    @property
+    def model(self) -> str:
+        """The plant's model, ``2d`` or ``3d`` (its controller's too: :func:`plan`)."""
+        return str(self._entry("plant_node").get("model", "2d"))
+
+    def target(self) -> tuple[float, ...]:
+        """The controller's station: (x, z) in 2-D, the pose (x, y, z, yaw) in 3-D."""
+        e = self._entry(self.controller)
+        x, z = float(e.get("target_x_m", TARGET_XZ[0])), float(e.get("target_z_m", TARGET_XZ[1]))
+        if self.model == "3d":
+            return (x, float(e.get("target_y_m", 0.0)), z, float(e.get("target_yaw_rad", 0.0)))
+        return (x, z)
+
     def file_params(self) -> dict[str, Any]:
         """The params as written: each node's entry under ``/**/<node>``, so that it
         applies in the run's namespace (a bare ``plant_node:`` matches only
@@ -245,6 +262,14 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
         entry(node).update(dict(assignment(a) for a in items))
     if mode:
         entry("plant_node")["mode"] = mode
+    # The controller models what the plant is: the plant's model is passed on to it.
+    shared = (data.get(ALL_NODES) or {}).get("ros__parameters") or {}
+    model = str(entry("plant_node").get("model", shared.get("model", "2d")))
+    told = entry(controller).setdefault("model", model)
+    if str(told) != model:
+        raise InputError(f"{controller} has model {told} but plant_node {model}: a "
+                         "controller must model the plant it commands", source=source,
+                         field=f"{controller}: model")
     # With sensors on, the controllers read the estimator's odometry (same mode as the
     # plant: a lockstep estimator answers each step's /clock).
     sensors = str(entry("plant_node").get("sensors", "off")) != "off"

@@ -36,12 +36,14 @@ from mcap.writer import CompressionType, Writer
 
 from .. import __version__
 from ..core.atomic import write_text_atomic
-from ..core.constants import TARGET_XZ, ns_from_seconds
+from ..core.constants import TARGET_POSE, TARGET_XZ, ns_from_seconds
 from ..core.errors import InputError
 from ..core.inputs import MAX_CONFIG_BYTES, read_text, regular_file
+from ..core.runs.sim3d import SimResult3D
 from ..core.runs.simulation import SimResult
 from ..core.vehicle.vehicle import TABLE_I, thrusters_to_axis_efforts
 from . import topics
+from .layouts import WAVE_STATE_3D_LABEL, MessageError, odometry_6dof_from
 
 SEPARATOR = "=" * 80
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
@@ -713,16 +715,6 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
     stamps = sorted(samples)
     n = len(stamps) - 1
     state = np.array([samples[s] for s in stamps])
-
-    def by_stamp(rows: list[Any], width: int) -> dict[int, np.ndarray]:
-        """stamp [ns] -> the ``width - 1`` values after the stamp (later fields ignored)."""
-        out: dict[int, np.ndarray] = {}
-        for m in rows:
-            data = np.asarray(m.data, dtype=float)
-            if data.size >= width:
-                out.setdefault(ns_from_seconds(float(data[0])), data[1:width])
-        return out
-
     applied = by_stamp(msgs[topics.APPLIED_COMMAND], 7)
     if applied:
         pairing = "stamps"
@@ -757,6 +749,70 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
         target_xz=target_xz, dt_s=float(np.median(np.diff(stamps))) * 1e-9 if n else 0.0,
         meta=meta,
     )
+
+
+def by_stamp(rows: Iterable[Any], width: int) -> dict[int, np.ndarray]:
+    """stamp [ns] -> the ``width - 1`` values after the stamp of Float64MultiArray rows
+    whose first value is their stamp [s] (later fields ignored, shorter rows skipped,
+    the first of a stamp kept)."""
+    out: dict[int, np.ndarray] = {}
+    for m in rows:
+        data = np.asarray(m.data, dtype=float)
+        if data.size >= width:
+            out.setdefault(ns_from_seconds(float(data[0])), data[1:width])
+    return out
+
+
+def run3d_from_bag(path: str | os.PathLike[str], target_pose: Iterable[float] = TARGET_POSE,
+                   controller: str = "", namespace: str = "") -> SimResult3D:
+    """A recorded run as the 6-DOF closed-loop series (:class:`SimResult3D`): the whole
+    pose and twist of each odometry (``sim/ground_truth`` when the bag has it), paired
+    by stamp as :func:`run_from_bag` pairs them; ``water`` from a 3-D plant's
+    ``sim/wave_state`` (NaN where the bag has none, e.g. a 2-D plant's or a real
+    vehicle's). Any bag's odometry reads so: a 2-D run is the level vehicle on y = 0."""
+    names = {t: topics.qualified(t, namespace) for t in
+             (topics.ODOM, topics.GROUND_TRUTH, topics.STATUS, topics.WAVE_STATE,
+              topics.APPLIED_COMMAND)}
+    found = decoded(path, names.values())
+    msgs = {t: [m for _, m in found.get(q, [])] for t, q in names.items()}
+    state_topic = topics.GROUND_TRUTH if msgs[topics.GROUND_TRUTH] else topics.ODOM
+    samples: dict[int, np.ndarray] = {}
+    for m in msgs[state_topic]:
+        ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        if ns not in samples:
+            try:
+                samples[ns] = odometry_6dof_from(m)
+            except MessageError as exc:
+                raise InputError(f"{names[state_topic]} at {ns / 1e9:.3f} s: {exc}",
+                                 source=bag_file(path)) from None
+    if not samples:
+        raise InputError(f"the bag holds no odometry on {names[topics.ODOM]}",
+                         source=bag_file(path))
+    stamps = sorted(samples)
+    n = len(stamps) - 1
+    applied = by_stamp(msgs[topics.APPLIED_COMMAND], 7)
+    status = by_stamp(msgs[topics.STATUS], 4)
+    water = by_stamp([m for m in msgs[topics.WAVE_STATE]
+                      if m.layout.dim and m.layout.dim[0].label == WAVE_STATE_3D_LABEL], 8)
+    row = np.array([status.get(s, np.full(3, np.nan)) for s in stamps[:n]]).reshape(n, 3)
+    return SimResult3D(
+        controller, np.array(stamps) / 1e9, np.array([samples[s] for s in stamps]),
+        np.array([applied.get(s, np.full(6, np.nan)) for s in stamps[:n]]).reshape(n, 6),
+        np.array([water.get(s, np.full(7, np.nan))[1:] for s in stamps[:n]]).reshape(n, 6),
+        row[:, 0], row[:, 1], row[:, 2], np.asarray(list(target_pose), dtype=float),
+        float(np.median(np.diff(stamps))) * 1e-9 if n else 0.0,
+        meta={"bag": str(bag_file(path)), "state_topic": names[state_topic],
+              "pairing": "stamps"})
+
+
+def recorded_model(path: str | os.PathLike[str], namespace: str = "") -> str:
+    """``3d`` if the bag's plant was the 6-DOF one (its ``sim/wave_state`` in the 3-D
+    layout), else ``2d`` (a 2-D plant's, or a bag without the plant's truth)."""
+    name = topics.qualified(topics.WAVE_STATE, namespace)
+    for _, m in decoded(path, [name]).get(name, [])[:1]:
+        if m.layout.dim and m.layout.dim[0].label == WAVE_STATE_3D_LABEL:
+            return "3d"
+    return "2d"
 
 
 def odometry_by_stamp(rows: Iterable[Any]) -> dict[int, np.ndarray]:

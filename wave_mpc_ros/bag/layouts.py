@@ -32,8 +32,13 @@ lockstep barrier (DDS acknowledgements come only with heartbeats, 3 s apart in
 Fast DDS). It says nothing of the vehicle's state.
 
 ``controller/status``: ``[stamp_s, solve_time_s, cost, iterations, converged,
-effort_x, effort_z, error_x_m, error_z_m]`` per control tick (the error is
-target − position of the odometry the tick used; before 0.3 the first seven).
+effort_x, effort_z, error_x_m, error_z_m, error_y_m, error_yaw_rad]`` per control
+tick (the error is target − pose of the odometry the tick used; the efforts are the
+2-D model's surge and heave, NaN in 3-D; y and yaw are 0 in 2-D; before 0.3 the first
+seven, bags before the 3-D stack the first nine).
+
+``sim/wave_state`` of a 3-D plant (``model: 3d``): ``[stamp_s, eta_m, vx, vy, vz, ax,
+ay, az]`` (label ``wave_state_3d:...``), the water at the vehicle in ``world``.
 
 ``odom`` and ``sim/ground_truth`` (nav_msgs/Odometry, frame ``world``, child
 ``base_link``): the 6-DOF state, the pose with its ZYX angles as a quaternion and the
@@ -67,8 +72,11 @@ WAVE_STATE_FIELDS = ("stamp_s", "eta_m", "vx_m_s", "vz_m_s", "ax_m_s2", "az_m_s2
 WAVE_STATE_LABEL = "wave_state:" + ",".join(WAVE_STATE_FIELDS)
 APPLIED_FIELDS = ("stamp_s", "u1", "u2", "u3", "u4", "u5", "u6")
 APPLIED_LABEL = "applied_command:" + ",".join(APPLIED_FIELDS)
+WAVE_STATE_3D_FIELDS = ("stamp_s", "eta_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2",
+                        "az_m_s2")
+WAVE_STATE_3D_LABEL = "wave_state_3d:" + ",".join(WAVE_STATE_3D_FIELDS)
 STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
-                 "effort_z", "error_x_m", "error_z_m")
+                 "effort_z", "error_x_m", "error_z_m", "error_y_m", "error_yaw_rad")
 STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
 #: then one message count per sensor kind, in core.sensors.KINDS' order
 STEP_FIELDS = ("stamp_s", "zero_thrust_timeout", *SENSOR_KINDS)
@@ -169,8 +177,14 @@ def odometry_6dof_from(msg: Any) -> np.ndarray:
 
 
 def status_values(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
-                  converged: bool, efforts: np.ndarray,
-                  error_m: np.ndarray | tuple[float, float] = (math.nan, math.nan)) -> list[float]:
+                  converged: bool, efforts: np.ndarray | None,
+                  error_m: np.ndarray | tuple[float, ...] = (math.nan, math.nan),
+                  heading_error_rad: float = 0.0) -> list[float]:
+    """The status layout's values; ``efforts`` (2,) or None (3-D), ``error_m`` (x, z) in
+    2-D or (x, y, z) in 3-D [m]."""
+    e = [float(v) for v in error_m]
+    ex, ey, ez = (e[0], 0.0, e[1]) if len(e) == 2 else e
+    fx, fz = (math.nan, math.nan) if efforts is None else (float(efforts[0]), float(efforts[1]))
     return [stamp_s, solve_time_s, cost if math.isfinite(cost) else math.nan,
-            float(iterations), 1.0 if converged else 0.0, float(efforts[0]), float(efforts[1]),
-            float(error_m[0]), float(error_m[1])]
+            float(iterations), 1.0 if converged else 0.0, fx, fz, ex, ez, ey,
+            float(heading_error_rad)]

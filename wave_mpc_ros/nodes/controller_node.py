@@ -19,6 +19,15 @@ and, for the MPC, up to ``spectrum_wait_s`` for a first spectrum.
 Tunable parameters (gains, horizon, iteration limits, budget, thresholds) may
 change at run time: they are checked, then applied between ticks; a bad value
 is rejected with the reason.
+
+``model``: ``2d`` the paper's surge-heave controllers (odometry read as ``[x, z, vx,
+vz]``, the station ``target_x_m``, ``target_z_m``); ``3d`` their 6-DOF counterparts
+(:mod:`core.control.controllers3d`, :class:`core.control.mpc3d.FastMPC3D`) on the
+odometry's whole pose and twist, the station a pose (``target_y_m`` and
+``target_yaw_rad`` too), the paper-gain :class:`~core.control.controllers3d.PD3D` the
+fallback. The status then carries the y and heading errors, the path and markers
+the predicted poses in x, y, z. The model must be the plant's (``wave-mpc bringup``
+and the launch file pass the plant's on).
 """
 
 from __future__ import annotations
@@ -36,6 +45,7 @@ from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from ..core.constants import (
+    FAST_MPC_HEADING_WEIGHT,
     FAST_MPC_HORIZON_S,
     FAST_MPC_INPUT_WEIGHT,
     RK4_SUBSTEPS,
@@ -52,9 +62,14 @@ from ..core.control.controllers import (
     PaperStepModel,
     PDController,
 )
+from ..core.control.controllers3d import PD3D, Controller3D, Drift3D
 from ..core.control.fast_mpc import FastMPC, warm_up
-from ..core.control.supervisor import Decision, Limits, Supervisor
+from ..core.control.mpc3d import MPC3D_MAX_ITERATIONS, FastMPC3D
+from ..core.control.mpc3d import warm_up as warm_up3d
+from ..core.control.supervisor import Decision, Limits, Supervisor, for_3d
 from ..core.sea.waves import SeaState
+from ..core.vehicle.frames import MODELS
+from ..core.vehicle.six_dof import VLBV300, state_at
 from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
@@ -64,7 +79,7 @@ from .params import (
     declare_choice,
     declare_float,
     declare_int,
-    declare_model,
+    declare_model_errors,
     declare_strings,
     reject,
 )
@@ -82,12 +97,24 @@ class ControllerNode(StackNode):
         self.rate = declare_float(self, "rate_hz", 5.0, 0.1, 1000.0, "control rate [Hz]",
                                   read_only=True)
         self.period = 1.0 / self.rate
-        self.target = (
-            declare_float(self, "target_x_m", TARGET_XZ[0], -1e4, 1e4, "station x [m]",
-                          read_only=True),
-            declare_float(self, "target_z_m", TARGET_XZ[1], -1e4, 0.0, "station z [m]",
-                          read_only=True),
-        )
+        self.three_d = declare_choice(
+            self, "model", "2d", MODELS, "2d: the paper's surge-heave controllers; 3d: the "
+            "6-DOF ones on the whole pose (the plant's model)", read_only=True) == "3d"
+        x, z = (declare_float(self, "target_x_m", TARGET_XZ[0], -1e3, 1e3, "station x [m]",
+                              read_only=True),
+                declare_float(self, "target_z_m", TARGET_XZ[1], -1.1e4, -1e-3,
+                              "station z [m] (below the surface)", read_only=True))
+        y = declare_float(self, "target_y_m", 0.0, -1e3, 1e3, "station y [m] (model 3d)",
+                          read_only=True)
+        yaw = declare_float(self, "target_yaw_rad", 0.0, -6.2831853, 6.2831853,
+                            "station heading, from x towards y [rad] (model 3d)",
+                            read_only=True)
+        if not self.three_d and (y != 0.0 or yaw != 0.0):
+            raise ParameterError("parameters target_y_m and target_yaw_rad need model:=3d "
+                                 "(the 2-D vehicle stays on y = 0 at heading 0)")
+        #: the station: (x, z) in 2-D, the pose (x, y, z, yaw) in 3-D
+        self.target: tuple[float, ...] = (x, y, z, yaw) if self.three_d else (x, z)
+        self.target_pose = np.array([x, y, z, yaw])
         max_odom_age = declare_float(self, "max_odom_age_s", 1.0, 0.0, 3600.0,
                                      "oldest odometry a tick may use [s]", read_only=False)
         max_sea_age = (declare_float(self, "max_spectrum_age_s", 10.0, 0.0, 1e6,
@@ -113,9 +140,11 @@ class ControllerNode(StackNode):
         self.declare_own()
         # The fault logic is the core's (core.supervisor); this node feeds it and
         # publishes what it decides.
-        self.sup = Supervisor(self.make_controller(), self.period, self.target,
-                              needs_sea=self.needs_sea,
-                              limits=Limits(max_odom_age, max_offset, max_sea_age))
+        limits = Limits(max_odom_age, max_offset, max_sea_age)
+        self.sup = (for_3d(self.make_controller(), self.period, self.target,  # type: ignore[arg-type]
+                           needs_sea=self.needs_sea, limits=limits) if self.three_d else
+                    Supervisor(self.make_controller(), self.period, self.target,  # type: ignore[arg-type]
+                               needs_sea=self.needs_sea, limits=limits))
         self.pending: dict[str, Any] = {}
 
         self.pub_cmd = self.create_publisher(Float64MultiArray, itf.TOPIC_COMMAND,
@@ -138,11 +167,12 @@ class ControllerNode(StackNode):
         # Start-up retries on the wall clock: sim time may stand still until we answer.
         self._startup_timer = self.create_timer(0.05, self._maybe_compute,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f"{self.controller.name} at {self.rate:g} Hz, target "
-                               f"({self.target[0]:g}, {self.target[1]:g}) m")
+        self.get_logger().info(f"{self.controller.name} ({'3d' if self.three_d else '2d'}) at "
+                               f"{self.rate:g} Hz, target "
+                               f"({', '.join(f'{v:g}' for v in self.target)})")
 
     @property
-    def controller(self) -> Controller:
+    def controller(self) -> Controller | Controller3D:
         return self.sup.controller
 
     # -- subclass hooks ------------------------------------------------------
@@ -150,7 +180,7 @@ class ControllerNode(StackNode):
     def declare_own(self) -> None:
         """Declare the controller's own parameters."""
 
-    def make_controller(self) -> Controller:
+    def make_controller(self) -> Controller | Controller3D:
         raise NotImplementedError
 
     def check(self, changes: dict[str, Any]) -> str | None:
@@ -189,7 +219,13 @@ class ControllerNode(StackNode):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_odom(self, msg: Odometry) -> None:
-        stamp, state = itf.odom_to_state(msg)
+        if self.three_d:
+            try:
+                stamp, state = itf.odom_to_state6(msg)
+            except itf.MessageError:  # no rotation, NaN: answered as odometry with NaN
+                stamp, state = itf.time_to_seconds(msg.header.stamp), np.full(12, math.nan)
+        else:
+            stamp, state = itf.odom_to_state(msg)
         answer = self.sup.on_odometry(stamp, state)
         if answer is not None:
             self._send(answer)
@@ -214,8 +250,9 @@ class ControllerNode(StackNode):
         command of a real-time run is not also the solver's first (cold) run."""
         start = time.perf_counter()
         try:
-            self.controller.compute(sea.reference_time_s,
-                                    np.array([self.target[0], self.target[1], 0.0, 0.0]))
+            at_rest = (state_at(self.target_pose) if self.three_d else
+                       np.array([self.target[0], self.target[1], 0.0, 0.0]))
+            self.controller.compute(sea.reference_time_s, at_rest)
         except Exception as exc:
             self.get_logger().warning(f"solver priming failed: {exc}")
         self.controller.reset()
@@ -299,18 +336,27 @@ class ControllerNode(StackNode):
         res = decision.result
         stamp = decision.stamp_s
         self.pub_cmd.publish(itf.command_to_msg(decision.command))
+        errors = (decision.error_m, decision.heading_error_rad)
         if res is None:  # zero thrust: no controller output
+            efforts = None if self.three_d else np.zeros(2)
             self.pub_status.publish(itf.status_to_msg(stamp, 0.0, math.nan, 0, False,
-                                                      np.zeros(2), decision.error_xz))
+                                                      efforts, *errors))
         else:
+            efforts = getattr(res, "efforts", None)  # the 2-D model's surge and heave
             self.pub_status.publish(itf.status_to_msg(stamp, res.solve_time_s, res.cost,
                                                       res.iterations, res.converged,
-                                                      res.efforts, decision.error_xz))
-        predicted = res.predicted_xz if res is not None and self.pub_path is not None else None
+                                                      efforts, *errors))
+        predicted = None
+        if res is not None and self.pub_path is not None:
+            if self.three_d:
+                predicted = getattr(res, "predicted", None)
+            elif getattr(res, "predicted_xz", None) is not None:
+                predicted = itf.poses_of(res.predicted_xz)  # type: ignore[union-attr]
         if self.pub_path is not None and predicted is not None:
             self.pub_path.publish(itf.path_to_msg(stamp, self.period, predicted))
         if self.markers:
-            self.pub_markers.publish(itf.controller_markers(stamp, self.target, predicted))
+            self.pub_markers.publish(itf.controller_markers(stamp, self.target_pose,
+                                                            predicted))
 
 
 class DriftNode(ControllerNode):
@@ -319,14 +365,16 @@ class DriftNode(ControllerNode):
     def __init__(self) -> None:
         super().__init__("drift_node")
 
-    def make_controller(self) -> Controller:
-        return DriftController(self.target, self.period)
+    def make_controller(self) -> Controller | Controller3D:
+        if self.three_d:
+            return Drift3D(self.target_pose, self.period)
+        return DriftController(self.target, self.period)  # type: ignore[arg-type]
 
 
 class PDNode(ControllerNode):
     """The PD baseline (paper gains by default)."""
 
-    tunables = ("kp_x", "kp_z", "kd_x", "kd_z")
+    tunables = ("kp_x", "kp_z", "kd_x", "kd_z", "kp_y", "kd_y", "kp_yaw", "kd_yaw")
 
     def __init__(self) -> None:
         super().__init__("pd_node")
@@ -341,21 +389,42 @@ class PDNode(ControllerNode):
                                   read_only=False)
         self.kd_z = declare_float(self, "kd_z", PAPER_PD_KD[1], 0.0, 1000.0, "derivative gain z",
                                   read_only=False)
+        # model 3d: sway and yaw; defaults PD3D's (the paper gives none for them)
+        kp3, kd3 = PD3D().kp, PD3D().kd
+        self.kp_y = declare_float(self, "kp_y", kp3[1], 0.0, 100.0,
+                                  "proportional gain y (model 3d) [1/m]", read_only=False)
+        self.kd_y = declare_float(self, "kd_y", kd3[1], 0.0, 1000.0,
+                                  "derivative gain y (model 3d)", read_only=False)
+        self.kp_yaw = declare_float(self, "kp_yaw", kp3[3], 0.0, 100.0,
+                                    "proportional gain yaw (model 3d) [1/rad]", read_only=False)
+        self.kd_yaw = declare_float(self, "kd_yaw", kd3[3], 0.0, 1000.0,
+                                    "derivative gain yaw (model 3d)", read_only=False)
         self.derivative = declare_choice(
             self, "derivative", "difference", ("difference", "velocity"),
-            "de = change of the error per step (paper), or -velocity (Kd in s)")
+            "de = change of the error per step (paper), or -velocity (Kd in s; model 2d)")
+        if self.three_d and self.derivative != "difference":
+            raise ParameterError("parameter derivative: the 3-D PD takes the difference form "
+                                 "only (derivative:=difference)")
 
-    def make_controller(self) -> Controller:
-        return PDController((self.kp_x, self.kp_z), (self.kd_x, self.kd_z),
-                            derivative=self.derivative,  # type: ignore[arg-type]
-                            target_xz=self.target, dt_s=self.period)
+    def gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """(kp, kd): (x, z) in 2-D, (x, y, z, yaw) in 3-D."""
+        if self.three_d:
+            return (np.array([self.kp_x, self.kp_y, self.kp_z, self.kp_yaw]),
+                    np.array([self.kd_x, self.kd_y, self.kd_z, self.kd_yaw]))
+        return np.array([self.kp_x, self.kp_z]), np.array([self.kd_x, self.kd_z])
+
+    def make_controller(self) -> Controller | Controller3D:
+        kp, kd = self.gains()
+        if self.three_d:
+            return PD3D(kp, kd, target=self.target_pose, dt_s=self.period)
+        return PDController(kp, kd, derivative=self.derivative,  # type: ignore[arg-type]
+                            target_xz=self.target, dt_s=self.period)  # type: ignore[arg-type]
 
     def apply(self, changes: dict[str, Any]) -> None:
         for name, value in changes.items():
             setattr(self, name, float(value))
-        assert isinstance(self.controller, PDController)
-        self.controller.kp = np.array([self.kp_x, self.kp_z])
-        self.controller.kd = np.array([self.kd_x, self.kd_z])
+        assert isinstance(self.controller, PDController | PD3D)
+        self.controller.kp, self.controller.kd = self.gains()
 
 
 class MPCNode(ControllerNode):
@@ -377,9 +446,10 @@ class MPCNode(ControllerNode):
         self.horizon_s = declare_float(self, "horizon_s", FAST_MPC_HORIZON_S, 0.001, 120.0,
                                        "prediction horizon, a multiple of 1/rate_hz [s]",
                                        read_only=False)
-        self.max_iterations = declare_int(self, "max_iterations", 10, 1, 10_000_000,
-                                          "optimiser iteration cap per tick (paper: 10000)",
-                                          read_only=False)
+        self.max_iterations = declare_int(
+            self, "max_iterations", MPC3D_MAX_ITERATIONS if self.three_d else 10, 1,
+            10_000_000, "optimiser iteration cap per tick (default 10, model 3d "
+            f"{MPC3D_MAX_ITERATIONS}; paper: 10000)", read_only=False)
         self.tolerance = declare_float(self, "tolerance", 0.005, 1e-12, 1.0,
                                        "paper MPC's exit criterion on |delta| (its 5 mm)",
                                        read_only=False)
@@ -394,16 +464,26 @@ class MPCNode(ControllerNode):
                                 "fast MPC: one Gauss-Newton step per tick (real-time iteration)")
         self.substeps = declare_int(self, "substeps", RK4_SUBSTEPS, 1, 100,
                                     "fast MPC's RK4 sub-steps per step (the plant's)")
-        self.model = declare_model(self)
+        self.heading_weight = declare_float(
+            self, "heading_weight", FAST_MPC_HEADING_WEIGHT, 0.0, 1e6,
+            "model 3d: weight of the heading error [1/rad^2] against the position's [1/m^2]",
+            read_only=True)
+        self.model_errors = declare_model_errors(self)
+        self.model = TABLE_I.with_model_error(**self.model_errors)
         if self.physics == "paper" and self.model != TABLE_I:
             raise ParameterError("model_*_error needs physics:=default (the paper's model "
                                  "has its own constants)")
+        if self.three_d and self.algorithm != "fast":
+            raise ParameterError("parameter controller: the paper's MPC is 2-D (surge and "
+                                 "heave): controller:=fast with model:=3d")
+        self.vehicle3d = VLBV300.with_model_error(**self.model_errors) if self.three_d else None
         reason = self._horizon_reason(self.horizon_s)
         if reason:
             raise ParameterError(f"parameter horizon_s: {reason}")
         if self.algorithm == "fast":
             # Compile the solver now, not on the first tick (a real-time loop would miss it).
-            self.get_logger().info(f"solver ready in {warm_up():.1f} s")
+            ready = warm_up3d() if self.three_d else warm_up()
+            self.get_logger().info(f"solver ready in {ready:.1f} s")
 
     def _horizon_reason(self, horizon_s: float) -> str | None:
         try:
@@ -417,7 +497,15 @@ class MPCNode(ControllerNode):
             return self._horizon_reason(float(changes["horizon_s"]))
         return None
 
-    def make_controller(self) -> Controller:
+    def make_controller(self) -> Controller | Controller3D:
+        if self.three_d:
+            assert self.vehicle3d is not None
+            return FastMPC3D(self.vehicle3d, horizon_s=self.horizon_s, dt_s=self.period,
+                             target=self.target_pose, substeps=int(self.substeps),
+                             input_weight=self.input_weight,
+                             heading_weight=self.heading_weight,
+                             max_iterations=int(self.max_iterations),
+                             time_budget_s=self.time_budget_s or None, rti=self.rti)
         if self.algorithm == "fast":
             return FastMPC(self.model, horizon_s=self.horizon_s, dt_s=self.period,
                            target_xz=self.target, substeps=int(self.substeps),

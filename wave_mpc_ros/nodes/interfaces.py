@@ -26,6 +26,8 @@ fix of x in ``world`` (y = 0), z not measured (:data:`UNMEASURED_VAR`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
@@ -48,7 +50,7 @@ from ..bag.layouts import MessageError
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
 from ..core.sea.waves import SeaState
 from ..core.sensing.sensors import Measurement
-from ..core.vehicle.frames import PLANE_IN_6DOF
+from ..core.vehicle.frames import PLANE_IN_6DOF, plane_to_6dof, quaternion_from_euler
 
 TOPIC_SPECTRUM = topics.SPECTRUM
 TOPIC_SPECTRUM_TRUTH = topics.SPECTRUM_TRUTH
@@ -166,9 +168,7 @@ def state_to_odom(t_s: float, state: np.ndarray,
     msg.header.stamp = seconds_to_time(t_s)
     msg.header.frame_id = WORLD_FRAME
     msg.child_frame_id = BODY_FRAME
-    s = np.asarray(state, dtype=float)
-    full = np.zeros(12)
-    full[list(PLANE_IN_6DOF)] = s
+    full = plane_to_6dof(state)
     cov = None
     if covariance is not None:
         cov = np.diag(np.full(12, UNMEASURED_VAR))
@@ -176,6 +176,23 @@ def state_to_odom(t_s: float, state: np.ndarray,
         cov[np.ix_(idx[:2], idx[:2])] = np.asarray(covariance, dtype=float)[:2, :2]
         cov[np.ix_(idx[2:], idx[2:])] = np.asarray(covariance, dtype=float)[2:, 2:]
     return layouts.fill_odometry_6dof(msg, full, cov)
+
+
+def state6_to_odom(t_s: float, state: np.ndarray,
+                   covariance: np.ndarray | None = None) -> Odometry:
+    """nav_msgs/Odometry of the 6-DOF state (12,) at sim time ``t_s``
+    (:func:`layouts.fill_odometry_6dof`; ``covariance`` (12, 12) or zero)."""
+    msg = Odometry()
+    msg.header.stamp = seconds_to_time(t_s)
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = BODY_FRAME
+    return layouts.fill_odometry_6dof(msg, np.asarray(state, dtype=float), covariance)
+
+
+def odom_to_state6(msg: Odometry) -> tuple[float, np.ndarray]:
+    """(stamp [s], the 6-DOF state (12,)) of an odometry message; a non-finite value or
+    a zero quaternion is a :class:`MessageError`."""
+    return time_to_seconds(msg.header.stamp), layouts.odometry_6dof_from(msg)
 
 
 def odom_covariance(msg: Odometry) -> np.ndarray:
@@ -280,6 +297,11 @@ def wave_state_to_msg(stamp_s: float, eta_m: float,
     return _labelled([stamp_s, eta_m, *kin], layouts.WAVE_STATE_LABEL)
 
 
+def wave_state3d_to_msg(stamp_s: float, eta_m: float, water: np.ndarray) -> Float64MultiArray:
+    """A 3-D plant's truth at the vehicle: η and the water's (vx, vy, vz, ax, ay, az)."""
+    return _labelled([stamp_s, eta_m, *water], layouts.WAVE_STATE_3D_LABEL)
+
+
 def step_to_msg(stamp_s: float, zero_thrust_timeout: bool,
                 counts: dict[str, int]) -> Float64MultiArray:
     """The lockstep barrier (:mod:`layouts`); ``counts``: kind -> messages published."""
@@ -302,11 +324,14 @@ def applied_to_msg(stamp_s: float, command: np.ndarray) -> Float64MultiArray:
 
 
 def status_to_msg(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
-                  converged: bool, efforts: np.ndarray,
-                  error_m: np.ndarray | tuple[float, float] = (np.nan, np.nan)
-                  ) -> Float64MultiArray:
+                  converged: bool, efforts: np.ndarray | None,
+                  error_m: np.ndarray | tuple[float, ...] = (np.nan, np.nan),
+                  heading_error_rad: float = 0.0) -> Float64MultiArray:
+    """The status layout (:mod:`layouts`): ``efforts`` (2,) or None in 3-D, ``error_m``
+    (x, z) or (x, y, z) [m]."""
     return _labelled(layouts.status_values(stamp_s, solve_time_s, cost, iterations, converged,
-                                           efforts, error_m), layouts.STATUS_LABEL)
+                                           efforts, error_m, heading_error_rad),
+                     layouts.STATUS_LABEL)
 
 
 # ------------------------------------------------------------------ markers (Foxglove)
@@ -329,47 +354,63 @@ def _marker(ns: str, kind: int, t_s: float, rgba: tuple[float, float, float, flo
     return m
 
 
-def _points(xz: np.ndarray) -> list[Point]:
-    return [Point(x=float(x), y=0.0, z=float(z)) for x, z in xz]
+def poses_of(xz: np.ndarray) -> np.ndarray:
+    """2-D positions (N, 2) (x, z) as poses (N, 4) (x, y, z, yaw): y = 0, heading 0."""
+    xz = np.asarray(xz, dtype=float).reshape(-1, 2)
+    return np.column_stack([xz[:, 0], np.zeros(len(xz)), xz[:, 1], np.zeros(len(xz))])
 
 
-def plant_markers(t_s: float, state: np.ndarray, surface_x_m: np.ndarray,
+def _points(xyz: np.ndarray) -> list[Point]:
+    return [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in xyz]
+
+
+def _set_yaw(orientation: object, yaw_rad: float) -> None:
+    o = orientation
+    o.z, o.w = math.sin(0.5 * yaw_rad), math.cos(0.5 * yaw_rad)  # type: ignore[attr-defined]
+
+
+def plant_markers(t_s: float, state6: np.ndarray, surface_xy_m: np.ndarray,
                   surface_eta_m: np.ndarray) -> MarkerArray:
-    """The vehicle at ``state[:2]`` and the surface profile η (N,) at x (N,) [m]."""
+    """The vehicle (its box at the 6-DOF state's pose (12,)) and the surface η (N,) at
+    the points (N, 2) (x, y) [m]."""
+    s = np.asarray(state6, dtype=float)
     vehicle = _marker("vehicle", Marker.CUBE, t_s, (1.0, 0.8, 0.0, 1.0), VEHICLE_SIZE_M)
-    vehicle.pose.position.x, vehicle.pose.position.z = float(state[0]), float(state[1])
+    p, o = vehicle.pose.position, vehicle.pose.orientation
+    p.x, p.y, p.z = (float(v) for v in s[0:3])
+    o.x, o.y, o.z, o.w = (float(v) for v in quaternion_from_euler(*s[3:6]))
     surface = _marker("sea_surface", Marker.LINE_STRIP, t_s, (0.2, 0.5, 1.0, 1.0),
                       (0.1, 0.0, 0.0))
-    surface.points = _points(np.column_stack([surface_x_m, surface_eta_m]))
+    surface.points = _points(np.column_stack([surface_xy_m, surface_eta_m]))
     return MarkerArray(markers=[vehicle, surface])
 
 
-def controller_markers(t_s: float, target_xz: np.ndarray,
-                       predicted_xz: np.ndarray | None) -> MarkerArray:
-    """The station and (MPC) the predicted positions (N+1, 2) [m]."""
+def controller_markers(t_s: float, target_pose: np.ndarray,
+                       predicted: np.ndarray | None) -> MarkerArray:
+    """The station (pose (4,): x, y, z, yaw) and (MPC) the predicted poses (N+1, 4)."""
     target = _marker("target", Marker.SPHERE, t_s, (1.0, 0.2, 0.2, 0.8), (0.3, 0.3, 0.3))
-    target.pose.position.x, target.pose.position.z = float(target_xz[0]), float(target_xz[1])
+    p = target.pose.position
+    p.x, p.y, p.z = (float(v) for v in np.asarray(target_pose, dtype=float)[:3])
     markers = [target]
-    if predicted_xz is not None:
+    if predicted is not None:
         path = _marker("predicted_path", Marker.LINE_STRIP, t_s, (0.1, 0.9, 0.3, 1.0),
                        (0.05, 0.0, 0.0))
-        path.points = _points(np.asarray(predicted_xz))
+        path.points = _points(np.asarray(predicted, dtype=float)[:, :3])
         markers.append(path)
     return MarkerArray(markers=markers)
 
 
-def path_to_msg(t0_s: float, dt_s: float, xz: np.ndarray) -> Path:
-    """Predicted positions (N+1, 2) as a nav_msgs/Path in the world frame."""
+def path_to_msg(t0_s: float, dt_s: float, poses: np.ndarray) -> Path:
+    """Predicted poses (N+1, 4) (x, y, z, yaw) as a nav_msgs/Path in the world frame."""
     path = Path()
     path.header.stamp = seconds_to_time(t0_s)
     path.header.frame_id = WORLD_FRAME
-    for i, (x, z) in enumerate(xz):
+    for i, (x, y, z, yaw) in enumerate(np.asarray(poses, dtype=float)):
         pose = PoseStamped()
         pose.header.stamp = seconds_to_time(t0_s + i * dt_s)
         pose.header.frame_id = WORLD_FRAME
-        pose.pose.position.x = float(x)
-        pose.pose.position.z = float(z)
-        pose.pose.orientation.w = 1.0
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = \
+            float(x), float(y), float(z)
+        _set_yaw(pose.pose.orientation, float(yaw))
         path.poses.append(pose)
     return path
 

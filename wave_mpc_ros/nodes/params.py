@@ -93,14 +93,18 @@ def values(params: Sequence[Parameter[Any]]) -> dict[str, Any]:
     return {p.name: p.value for p in params}
 
 
+def declare_model_errors(node: Node) -> dict[str, float]:
+    """The declared ``model_*_error`` fractions (e.g. -0.2 = 20 % low), by kind."""
+    return {kind: declare_float(node, f"model_{kind}_error", 0.0, -0.9, 10.0,
+                                f"{what} of the prediction model, as a fraction of the "
+                                "plant's (0 = exact)")
+            for kind, what in (("added_mass", "added-mass error"),
+                               ("drag", "drag-coefficient error"),
+                               ("thrust", "thrust-per-command error"),
+                               ("dry_mass", "dry-mass error"))}
+
+
 def declare_model(node: Node) -> VehicleParams:
     """The vehicle a node predicts with: Table I wrong by the declared fractions
-    (``model_*_error``, e.g. -0.2 = 20 % low), never the plant's own parameters."""
-    errors = {kind: declare_float(node, f"model_{kind}_error", 0.0, -0.9, 10.0,
-                                  f"{what} of the prediction model, as a fraction of the "
-                                  "plant's (0 = exact)")
-              for kind, what in (("added_mass", "added-mass error"),
-                                 ("drag", "drag-coefficient error"),
-                                 ("thrust", "thrust-per-command error"),
-                                 ("dry_mass", "dry-mass error"))}
-    return TABLE_I.with_model_error(**errors)
+    (:func:`declare_model_errors`), never the plant's own parameters."""
+    return TABLE_I.with_model_error(**declare_model_errors(node))

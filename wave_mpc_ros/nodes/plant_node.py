@@ -40,6 +40,14 @@ are also armed: zero thrust until the ``arm`` service (std_srvs/SetBool) is
 called with true (or ``armed_at_start``), and again after any disarm; a
 lockstep run is always armed (the service says so).
 
+``model``: ``2d`` the paper's surge-heave plant (state ``[x, z, vx, vz]``, the vehicle
+level at heading 0 on y = 0); ``3d`` the vLBV300 in six degrees of freedom
+(:class:`core.vehicle.plants3d.SixDofPlant`, the whole sea's forcing, sway and yaw
+included) from the pose ``initial_x_m``, ``initial_y_m``, ``initial_z_m``,
+``initial_yaw_rad``: its odometry carries the full pose and twist, and
+``sim/wave_state`` the water's three axes. The 3-D plant has no sensor model yet
+(``sensors: off``).
+
 Its own timers run on the steady clock, whatever ``use_sim_time`` says: it is
 the source of sim time. After ``duration_s`` (0 = forever) it writes its
 statistics (``stats_file``) and exits with code 0.
@@ -76,7 +84,10 @@ from ..core.constants import (
 )
 from ..core.runs.closed_loop import arrivals, step_truth
 from ..core.sensing.sensors import SUITES, Measurement, SensorSimulator, SensorSuite
+from ..core.vehicle.frames import MODELS, YAW, Z, plane_to_6dof
 from ..core.vehicle.plants import LwtPlant, PaperPlant, Plant
+from ..core.vehicle.plants3d import SixDofPlant
+from ..core.vehicle.six_dof import VLBV300, state_at
 from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
@@ -101,6 +112,9 @@ class PlantNode(StackNode):
         super().__init__("plant_node")
         self.mode = declare_choice(self, "mode", "lockstep", ("lockstep", "realtime"),
                                    "advance on each command, or on the wall clock")
+        self.model = declare_choice(self, "model", "2d", MODELS,
+                                    "2d: the paper's surge-heave plant; 3d: the vLBV300 in six "
+                                    "degrees of freedom", read_only=True)
         self.dt = declare_float(self, "dt_s", CONTROL_DT_S, 0.001, 10.0,
                                 "integration / control step [s]", read_only=True)
         self.duration = declare_float(self, "duration_s", DURATION_S, 0.0, 1e7,
@@ -118,6 +132,11 @@ class PlantNode(StackNode):
                            read_only=True)
         z0 = declare_float(self, "initial_z_m", TARGET_XZ[1], -1e4, 0.0, "start position z [m]",
                            read_only=True)
+        y0 = declare_float(self, "initial_y_m", 0.0, -1e4, 1e4,
+                           "start position y [m] (model 3d; 2d: 0)", read_only=True)
+        yaw0 = declare_float(self, "initial_yaw_rad", 0.0, -7.0, 7.0,
+                             "start heading, from x towards y [rad] (model 3d; 2d: 0)",
+                             read_only=True)
         self.timeout = declare_float(self, "command_timeout_s", 10.0, 0.01, 3600.0,
                                      "wall time without a command before zero thrust [s]")
         fk = declare_bool(self, "froude_krylov", False, "add the Froude-Krylov force",
@@ -156,16 +175,30 @@ class PlantNode(StackNode):
         if self.sensors != "off" and physics == "paper":
             raise ParameterError("sensors need physics:=default (the paper's simulator "
                                  "has no sensor model)")
+        if self.model == "3d":
+            for name, bad, why in (
+                    ("physics", physics != "default", "the paper's simulator is 2-D"),
+                    ("integrator", integrator != "rk4", "the 6-DOF plant integrates by RK4"),
+                    ("convective_acceleration", conv, "the 6-DOF plant has no such option"),
+                    ("sensors", self.sensors != "off", "the 3-D plant has no sensor model "
+                     "yet: sensors:=off")):
+                if bad:
+                    raise ParameterError(f"parameter {name}: not with model:=3d ({why})")
+        elif y0 != 0.0 or yaw0 != 0.0:
+            raise ParameterError("parameters initial_y_m and initial_yaw_rad need model:=3d "
+                                 "(the 2-D vehicle stays on y = 0 at heading 0)")
         self.ack_timeout_s = 4.0
         self.waited_since = time.monotonic()
         self.physics, self.integrator, self.substeps = physics, integrator, substeps
         self.t0_ns, self.dt_ns = ns_from_seconds(self.t0), ns_from_seconds(self.dt)
         self.fk, self.conv = fk, conv
-        self.state = np.array([x0, z0, 0.0, 0.0])
+        self.three_d = self.model == "3d"
+        self.state = state_at((x0, y0, z0, yaw0)) if self.three_d else np.array([x0, z0, 0.0, 0.0])
+        self.z_index = Z if self.three_d else 1
         self.n_steps = round(self.duration / self.dt) if self.duration > 0 else 0
         self.progress_every = max(1, self.n_steps // 200)
         self.k = 0
-        self.plant: Plant | None = None
+        self.plant: Plant | SixDofPlant | None = None
         self.waiting = False
         self.sent_wall = 0.0
         self.latencies: list[float] = []
@@ -249,12 +282,16 @@ class PlantNode(StackNode):
         sea = self.true_sea(msg)
         if sea is None:
             return
-        if not -sea.depth_m < self.state[1] <= 0.0:
-            self.get_logger().error(f"the vehicle starts at z = {self.state[1]:g} m, outside "
+        z = float(self.state[self.z_index])
+        if not -sea.depth_m < z <= 0.0:
+            self.get_logger().error(f"the vehicle starts at z = {z:g} m, outside "
                                     f"the water column of this sea ({sea.depth_m:g} m deep)")
             self.finish(2)
             return
-        if self.physics == "paper":
+        if self.three_d:
+            self.plant = SixDofPlant(sea, VLBV300, substeps=self.substeps,
+                                     froude_krylov=self.fk)
+        elif self.physics == "paper":
             self.plant = PaperPlant(sea, kinematics="robot")
         else:
             self.plant = LwtPlant(sea, TABLE_I, integrator=self.integrator,  # type: ignore[arg-type]
@@ -264,7 +301,7 @@ class PlantNode(StackNode):
         if self.sensors != "off":
             self.sensor_sim = SensorSimulator(SensorSuite.named(self.sensors), self.plant.field,
                                               seed=self.sensor_seed)
-        self.get_logger().info(f"sea received: {sea.n_components} components, "
+        self.get_logger().info(f"sea received ({self.model} plant): {sea.n_components} components, "
                                f"depth {sea.depth_m:g} m")
 
     def _on_command(self, msg: Float64MultiArray, info: object) -> None:
@@ -400,17 +437,28 @@ class PlantNode(StackNode):
     def _publish_sample(self) -> None:
         assert self.plant is not None
         t = self.t
-        kin = self.plant.kinematics(t, self.state)
-        eta = float(self.plant.field.eta(self.state[0], t))
         if self.pub_sensors:
             self._publish_sensors(t)
         self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(t)))
-        self._publish(self.pub_odom, itf.state_to_odom(t, self.state))
-        self._publish(self.pub_wave, itf.wave_state_to_msg(t, eta, kin))
+        field = self.plant.field
+        if isinstance(self.plant, SixDofPlant):
+            full = self.state
+            eta = float(field.eta_xy(full[0], full[1], t))
+            self._publish(self.pub_odom, itf.state6_to_odom(t, full))
+            self._publish(self.pub_wave, itf.wave_state3d_to_msg(t, eta, self.plant.water(
+                t, full)))
+        else:
+            full = plane_to_6dof(self.state)
+            eta = float(field.eta(self.state[0], t))
+            self._publish(self.pub_odom, itf.state_to_odom(t, self.state))
+            self._publish(self.pub_wave, itf.wave_state_to_msg(
+                t, eta, self.plant.kinematics(t, self.state)))
         if self.markers:
-            xs = self.state[0] + self.surface_dx
+            # the surface along the vehicle's heading, through it
+            c, s = np.cos(full[YAW]), np.sin(full[YAW])
+            xy = np.column_stack([full[0] + c * self.surface_dx, full[1] + s * self.surface_dx])
             self._publish(self.pub_markers, itf.plant_markers(
-                t, self.state, xs, np.asarray(self.plant.field.eta(xs, t), dtype=float)))
+                t, full, xy, np.asarray(field.eta_xy(xy[:, 0], xy[:, 1], t), dtype=float)))
         if self.pub_step is not None:  # last: the estimator's barrier for this step
             self._publish(self.pub_step, itf.step_to_msg(t, self.zero_by_timeout,
                                                          self.sensor_counts))

@@ -17,6 +17,8 @@ node clock (sim time under ``use_sim_time``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
@@ -62,6 +64,10 @@ class WaveSpectrumNode(StackNode):
         self.directions = declare_int(self, "directions", 1, 1, 360,
                                       "directional NDBC spectra: directions per band (a "
                                       "short-crested sea; 1 = each band's mean direction)")
+        self.turn_deg = declare_float(self, "wave_direction_deg", 0.0, -360.0, 360.0,
+                                      "turn every component's direction by this, from x "
+                                      "towards y [deg] (the CLI's --wave-direction: waves "
+                                      "off the heading, for a 3-D plant)", read_only=True)
         self.period = declare_float(self, "publish_period_s", 1.0, 0.01, 3600.0,
                                     "republish period of the node clock [s]", read_only=True)
         self.sigma_h = declare_float(self, "noise_height_m", 0.0, 0.0, 10.0,
@@ -100,6 +106,9 @@ class WaveSpectrumNode(StackNode):
         sea, report = load_sea(src)
         for line in report.lines:
             self.get_logger().info(line)
+        if self.turn_deg:
+            sea = sea.with_(direction_rad=sea.direction_rad + math.radians(self.turn_deg))
+            self.get_logger().info(f"every direction turned {self.turn_deg:g} deg")
         return sea
 
     @property

@@ -16,6 +16,7 @@ from ...core.control.heading import HEADING_MODES
 from ...core.errors import InputError
 from ...core.runs.scenario3d import CONTROLLERS_3D, make_controller3d
 from ...core.sea.waves import SeaState
+from ...core.vehicle.frames import MODELS
 from ..progress import ProgressBar
 from .common import _load_sea, _out_path
 
@@ -24,7 +25,7 @@ def add_model_arguments(p: argparse.ArgumentParser, finite, *, bound: bool = Fal
                         heading: bool = True) -> None:
     """``--model`` and the 3-D model's options (``finite``: the CLI's number parser);
     ``heading``: with ``--heading-mode`` (commands whose runs keep a station)."""
-    p.add_argument("--model", choices=("3d", "2d"),
+    p.add_argument("--model", choices=MODELS,
                    help="3d: the vehicle in 6 DOF (default); 2d: the paper's surge-heave model "
                         "(the paper mode is always 2d)")
     p.add_argument("--wave-direction", type=finite, metavar="DEG",

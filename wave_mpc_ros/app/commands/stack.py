@@ -49,13 +49,21 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
     bag_file(args.bag)  # one-line error for a missing or odd bag before anything starts
     if args.offline:
+        from ...bag.bags import recorded_model
         from ...core.runs.scenario import make_controller
+        from ...core.runs.scenario3d import CONTROLLERS_3D, make_controller3d
         from ..offline import rerun
 
         if args.horizon is not None:
             _check_multiple(args.horizon, 0.2, "--horizon")
-        report = rerun(str(args.bag), make_controller(args.offline, horizon_s=args.horizon))
-        print(f"offline re-run of {args.offline} on {args.bag}: {report.ticks} ticks, "
+        model = recorded_model(args.bag)
+        if model == "3d" and args.offline not in CONTROLLERS_3D:
+            raise InputError(f"{args.offline!r} is 2-D only and {args.bag} is a 3-D run "
+                             f"(choose from {', '.join(CONTROLLERS_3D)})", field="--offline")
+        controller = (make_controller3d(args.offline, horizon_s=args.horizon) if model == "3d"
+                      else make_controller(args.offline, horizon_s=args.horizon))
+        report = rerun(str(args.bag), controller)
+        print(f"offline re-run of {args.offline} ({model}) on {args.bag}: {report.ticks} ticks, "
               f"thruster command |difference| max {report.max_abs_diff:.3g}, "
               f"mean {report.mean_abs_diff:.3g}")
         return 0
