@@ -20,12 +20,19 @@ from numpy.typing import NDArray
 
 from ..constants import CONTROL_DT_S, DURATION_S, ns_from_seconds, whole_steps
 from ..control.controllers import Controller
+from ..control.controllers3d import Controller3D
 from ..sea.waves import SeaState
 from ..sensing.estimator import StationEKF
+from ..sensing.estimator3d import StationEKF3D
 from ..sensing.sensors import KINDS, Measurement, SensorSimulator, SensorSuite, Truth, hermite
+from ..sensing.sensors3d import SensorSimulator3D, SensorSuite3D, step_truth6
+from ..vehicle.frames import wrap_angle
 from ..vehicle.plants import LwtPlant
+from ..vehicle.plants3d import SixDofPlant
+from ..vehicle.six_dof import state_at
 from ..vehicle.vehicle import VehicleParams, dynamics
-from .simulation import Progress, SimResult
+from .sim3d import SimResult3D
+from .simulation import Progress, SimResult, SimulationError
 
 FloatArray = NDArray[np.float64]
 
@@ -166,3 +173,98 @@ def simulate_with_sensors(
         dt_s=dt_s, meta={"sea": plant.field.sea.name, "plant": type(plant).__name__,
                          "sensors": "estimated"})
     return EstimatedRun(result, estimates, covs, delivered, est_time)
+
+
+@dataclass
+class EstimatedRun3D:
+    """A 6-DOF run's truth (``result``) with what the controller saw: ``estimate``
+    (K+1, 12) and ``covariance`` (K+1, 12, 12) at each control step, as
+    :class:`EstimatedRun`."""
+
+    result: SimResult3D
+    estimate: FloatArray
+    covariance: FloatArray
+    measurements: int
+    estimator_time_s: FloatArray
+
+    @property
+    def estimate_error(self) -> FloatArray:
+        """estimate - truth (K+1, 12), the angles wrapped."""
+        err = self.estimate - self.result.state
+        err[:, 3:6] = wrap_angle(err[:, 3:6])
+        return err
+
+
+def simulate_with_sensors3d(
+    controller: Controller3D,
+    plant: SixDofPlant,
+    estimator: StationEKF3D,
+    *,
+    suite: SensorSuite3D | None = None,
+    sea: SeaState | None = None,
+    duration_s: float = DURATION_S,
+    dt_s: float = CONTROL_DT_S,
+    seed: int = 0,
+    initial_state: FloatArray | None = None,
+    progress: Progress | None = None,
+    forecast: Callable[[float], SeaState] | None = None,
+) -> EstimatedRun3D:
+    """:func:`simulate_with_sensors` for the 6-DOF vehicle: ``controller`` on ``plant``
+    through :class:`~..sensing.sensors3d.SensorSimulator3D` and ``estimator``
+    (ideal thrusters: the plant's thrust is the command)."""
+    import time
+
+    n = whole_steps(duration_s, dt_s)
+    suite = suite if suite is not None else estimator.suite  # type: ignore[assignment]
+    state = (state_at(controller.target) if initial_state is None
+             else np.asarray(initial_state, dtype=float).copy())
+    told = sea if sea is not None else plant.field.sea
+    controller.reset()
+    plant.reset()
+    controller.set_sea(told)
+    estimator.set_sea(told)
+    sensors = SensorSimulator3D(suite, plant.field, seed=seed)  # type: ignore[arg-type]
+    t = (ns_from_seconds(0.0) + ns_from_seconds(dt_s) * np.arange(n + 1, dtype=np.int64)) / 1e9
+    estimator.reset(float(t[0]), state)
+    states, estimates = np.empty((n + 1, 12)), np.empty((n + 1, 12))
+    covs = np.empty((n + 1, 12, 12))
+    states[0] = state
+    commands, water = np.empty((n, 6)), np.empty((n, 6))
+    solve, cost, iters, est_time = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    pending: list[Measurement] = []
+    delivered = 0
+    for k in range(n):
+        tk, tk1 = float(t[k]), float(t[k + 1])
+        start = time.perf_counter()
+        if forecast is not None and (now := forecast(tk)) is not told:
+            told = now
+            controller.set_sea(told)
+            estimator.set_sea(told)
+        arrived, pending = arrivals(pending, tk)
+        for m in arrived:
+            estimator.feed(m)
+        delivered += len(arrived)
+        est, cov = estimator.estimate(tk)
+        est_time[k] = time.perf_counter() - start
+        estimates[k], covs[k] = est, cov
+        res = controller.compute(tk, est)
+        estimator.command(tk, res.command)
+        water[k] = plant.water(tk, state)
+        nxt = plant.step(tk, state, res.command, dt_s)
+        if not np.all(np.isfinite(nxt)):
+            raise SimulationError(f"non-finite vehicle state at t = {tk1:.2f} s")
+        pending.extend(sensors.sample(tk, tk1, step_truth6(plant.derivative, tk, tk1, state,
+                                                           nxt, res.command)))
+        state = nxt
+        states[k + 1] = state
+        commands[k] = res.command
+        solve[k], cost[k], iters[k] = res.solve_time_s, res.cost, res.iterations
+        if progress is not None:
+            progress(k + 1, n)
+    for m in arrivals(pending, float(t[n]))[0]:
+        estimator.feed(m)
+    estimates[n], covs[n] = estimator.estimate(float(t[n]))
+    result = SimResult3D(controller.name, t, states, commands, water, solve, cost, iters,
+                         controller.target.copy(), dt_s,
+                         meta={"sea": plant.field.sea.name, "sensors": "estimated"})
+    return EstimatedRun3D(result, estimates, covs, delivered, est_time)

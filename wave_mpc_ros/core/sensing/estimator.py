@@ -441,7 +441,7 @@ class StationEKF:
         S = H @ self.P @ H.T + R
         K = np.linalg.solve(S, H @ self.P).T
         self.s = self.s + K @ (m.value - y_hat)
-        I_KH = np.eye(N_STATE) - K @ H
+        I_KH = np.eye(self.s.size) - K @ H
         P = I_KH @ self.P @ I_KH.T + K @ R @ K.T  # Joseph form: stays symmetric PSD
         self.P = 0.5 * (P + P.T)
         self.updates += 1

@@ -16,6 +16,7 @@ from .six_dof import (
     ThrusterModel,
     pack_field3d,
     pack_vehicle6,
+    rhs6,
     step6,
     water3d,
 )
@@ -55,6 +56,14 @@ class SixDofPlant:
                                     setpoint, self.thrusters.time_constant_s, float(dt),
                                     self.substeps, self._W, self._V, self._cur)
         return state1
+
+    def derivative(self, t: float, state: FloatArray, thrust: FloatArray) -> FloatArray:
+        """The model's xdot (12,) at ``state`` under the thrust fractions (6,) ``thrust``
+        (the truth the sensors sample between steps)."""
+        out = np.empty(12)
+        rhs6(float(t), np.asarray(state, dtype=float), np.asarray(thrust, dtype=float),
+             self._W, self._V, self._cur, out, np.empty(12))
+        return out
 
     def water(self, t: float, state: FloatArray) -> FloatArray:
         """The water's (vx, vy, vz, ax, ay, az) at the vehicle (world frame), waves and

@@ -1,0 +1,185 @@
+"""The 6-DOF sensors and estimator (core, no ROS): what each instrument reads, late
+measurements, ideal sensors in closed loop, realistic ones, and the filter's
+consistency (NEES)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from wave_mpc_ros.core.constants import G
+from wave_mpc_ros.core.runs.closed_loop import simulate_with_sensors3d
+from wave_mpc_ros.core.runs.scenario3d import make_controller3d
+from wave_mpc_ros.core.sea.waves import SeaState, WaveField
+from wave_mpc_ros.core.sensing.estimator3d import (
+    EstimatorConfig3D,
+    StationEKF3D,
+    position_velocity_nees,
+)
+from wave_mpc_ros.core.sensing.sensors import P_ATM_PA, Measurement
+from wave_mpc_ros.core.sensing.sensors3d import (
+    SensorSimulator3D,
+    SensorSuite3D,
+    specific_force,
+    step_truth6,
+)
+from wave_mpc_ros.core.vehicle.frames import rotation_matrix
+from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+from wave_mpc_ros.core.vehicle.six_dof import state_at
+
+
+def _sea45(sea: SeaState) -> SeaState:
+    return sea.with_(direction_rad=sea.direction_rad + math.radians(45.0))
+
+
+def test_each_instrument_reads_the_6dof_motion_in_its_frame(table2):
+    field = WaveField(table2)
+    state = np.array([1.0, -2.0, -15.0, 0.1, -0.05, 0.8, 0.3, -0.2, 0.1, 0.01, 0.02, -0.03])
+    deriv = np.zeros(12)
+    deriv[6:9] = [0.5, -0.25, 0.125]
+    sim = SensorSimulator3D(SensorSuite3D.ideal(), field, seed=0)
+    ms = sim.sample(0.0, 0.25, lambda t: (state, deriv))
+    by_kind = {m.kind: m for m in ms}
+    assert {k: sum(m.kind == k for m in ms) for k in by_kind} == {
+        "dvl": 2, "pressure": 2, "imu": 25}  # 8, 10, 100 Hz; the USBL's 1 Hz not yet
+    np.testing.assert_array_equal(by_kind["dvl"].value, state[6:9])  # base_link
+    imu = by_kind["imu"].value
+    R = rotation_matrix(*state[3:6])
+    w, v = state[9:12], state[6:9]
+    # the accelerometer: body acceleration over ground, minus gravity, in base_link
+    np.testing.assert_allclose(imu[:3], deriv[6:9] + np.cross(w, v) + R.T @ [0, 0, G],
+                               rtol=1e-14)
+    np.testing.assert_array_equal(imu[3:6], w)
+    np.testing.assert_array_equal(imu[6:9], state[3:6])
+    p = by_kind["pressure"]
+    assert p.value[0] == pytest.approx(P_ATM_PA + 1030.0 * field.g * 15.0 + float(
+        field.dynamic_pressure_xyz(1.0, -2.0, -15.0, p.stamp_s)), rel=1e-12)
+    fix = sim.sample(0.75, 1.0, lambda t: (state, deriv))
+    np.testing.assert_array_equal(next(m for m in fix if m.kind == "usbl").value, state[0:3])
+    at_rest = specific_force(state_at((0, 0, -15, 0.7)), np.zeros(12))
+    np.testing.assert_allclose(at_rest, [0.0, 0.0, G], atol=1e-15)  # REP-145, level
+
+
+def test_the_truth_between_steps_is_the_plants_motion(table2):
+    plant = SixDofPlant(_sea45(table2))
+    s0 = state_at((0.0, 0.0, -15.0, 0.3))
+    u = np.full(6, 0.2)
+    s1 = plant.step(0.0, s0, u, 0.2)
+    truth = step_truth6(plant.derivative, 0.0, 0.2, s0, s1, u)
+    mid = plant.step(0.0, s0, u, 0.1)
+    s, f = truth(0.1)
+    hermite_err, linear_err = np.abs(s - mid).max(), np.abs(0.5 * (s0 + s1) - mid).max()
+    assert hermite_err < 1e-4 and hermite_err < 0.05 * linear_err, (hermite_err, linear_err)
+    np.testing.assert_array_equal(f, plant.derivative(0.1, s, u))
+
+
+def _stream(seed: int = 0) -> list[Measurement]:
+    rng = np.random.default_rng(seed)
+    level = np.array([0.0, 0.0, G, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2])
+    var9 = np.full(9, 1e-4)
+    ms = [Measurement("imu", round(0.01 * i, 2), round(0.01 * i, 2),
+                      level + np.concatenate([rng.normal(0, 0.01, 3), np.zeros(6)]), var9)
+          for i in range(1, 300)]
+    ms += [Measurement("dvl", 0.125 * i, 0.125 * i + 0.05, rng.normal(0, 0.01, 3),
+                       np.full(3, 1e-4)) for i in range(1, 24)]
+    ms += [Measurement("usbl", float(i), i + 0.5, np.array([0.0, 0.0, -15.0]) +
+                       rng.normal(0, 0.3, 3), np.full(3, 0.09)) for i in (1, 2)]
+    return ms
+
+
+def test_late_measurements_are_applied_as_if_they_had_come_in_time():
+    def run(order):
+        f = StationEKF3D(SensorSuite3D())
+        f.reset(0.0, state_at((0.0, 0.0, -15.0, 0.2)))
+        f.command(0.0, np.zeros(6))
+        f.command(1.3, np.full(6, 0.2))
+        for m in sorted(_stream(), key=order):
+            f.feed(m)
+        return f.estimate(3.5)
+
+    in_time = run(lambda m: m.stamp_s)
+    as_arrived = run(lambda m: (m.arrival_s, m.stamp_s))
+    np.testing.assert_allclose(as_arrived[0], in_time[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(as_arrived[1], in_time[1], rtol=0, atol=1e-15)
+
+
+def test_ideal_sensors_reproduce_the_truth_in_closed_loop(table2):
+    run = simulate_with_sensors3d(make_controller3d("pd-tuned"), SixDofPlant(_sea45(table2)),
+                                  StationEKF3D(SensorSuite3D.ideal()), duration_s=20.0)
+    err = run.estimate_error
+    assert np.abs(err[:, 0:3]).max() < 2e-3 and np.abs(err[:, 6:9]).max() < 2e-3
+    assert np.abs(err[1:, 3:6]).max() == 0.0  # the attitude as measured, one step late
+    assert run.measurements > 2000 and np.abs(run.result.state[:, 1]).max() > 0.01
+
+
+def test_realistic_sensors_estimate_to_centimetres(table2):
+    run = simulate_with_sensors3d(make_controller3d("pd-tuned"), SixDofPlant(_sea45(table2)),
+                                  StationEKF3D(SensorSuite3D()), duration_s=60.0, seed=1)
+    err = run.estimate_error[100:]  # after 20 s of USBL fixes
+    rms = np.sqrt(np.mean(err ** 2, axis=0))
+    assert np.all(rms[0:2] < 0.06) and rms[2] < 0.03  # x, y from the fixes; z from pressure
+    assert np.all(rms[6:9] < 0.02)
+    assert np.all(rms[3:5] < math.radians(1.5)) and rms[5] < math.radians(3.0)  # the AHRS
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("effort", [0.0, 0.1])
+def test_the_filter_is_consistent_nees_within_chi_square_bounds(effort):
+    """Monte Carlo as in 2-D: a truth driven by exactly the process noise the filter
+    assumes (calm sea, the filter's model plus a random-walk disturbance; at rest and
+    at steady 10 % thrust, heading 0.4 rad), measured by the realistic suite with its
+    attitude exact (the filter takes it as known) and the pressure offset left out;
+    the mean NEES of position and velocity at the end of each run lies in the
+    chi-square 95 % interval."""
+    base = SensorSuite3D()
+    imu = base.imu
+    suite = replace(base, pressure=replace(base.pressure, bias_std=(0.0,)),
+                    imu=replace(imu, noise_std=(*imu.noise_std[:3], *[0.0] * 6),
+                                bias_std=(*imu.bias_std[:3], *[0.0] * 6)))
+    cfg = EstimatorConfig3D(disturbance_walk_psd=(1e-4, 1e-4, 1e-4))
+    calm = WaveField(SeaState.from_components([8.0], [1e-9], depth_m=100.0))
+    q = np.asarray(cfg.accel_noise_psd)
+    runs, h, duration = 30, 0.01, 6.0
+    thrust = np.full(6, effort)
+    yaw = 0.4
+    R = rotation_matrix(0.0, 0.0, yaw)
+    values = []
+    for seed in range(runs):
+        rng = np.random.default_rng(200 + seed)
+        f = StationEKF3D(suite, config=cfg)
+        f.set_sea(calm.sea)
+        f.reset(0.0, state_at((0.0, 0.0, -15.0, yaw)))
+        f.command(0.0, thrust)
+        n = round(duration / h)
+        pv = np.empty((n + 1, 6))
+        pv[0] = f.s[:6] + rng.normal(0.0, cfg.initial_std[:6])
+        accs = np.zeros((n + 1, 3))
+        d = rng.normal(0.0, cfg.initial_std[9:12])
+        qd = np.asarray(cfg.disturbance_walk_psd)
+        att = f._att(0.0)
+        for k in range(n):
+            s = np.concatenate([pv[k], np.zeros(6)])
+            accs[k] = f._acc_world(s, thrust, k * h, att) + d
+            d = d + rng.normal(0.0, np.sqrt(qd * h))
+            w = rng.normal(0.0, np.sqrt(q * h))
+            pv[k + 1, 3:] = pv[k, 3:] + accs[k] * h + w
+            pv[k + 1, :3] = pv[k, :3] + 0.5 * (pv[k, 3:] + pv[k + 1, 3:]) * h
+        accs[n] = accs[n - 1]
+
+        def truth(t: float, pv=pv, accs=accs) -> tuple[np.ndarray, np.ndarray]:
+            k = round(t / h)
+            x12 = np.concatenate([pv[k, :3], [0.0, 0.0, yaw], R.T @ pv[k, 3:], np.zeros(3)])
+            deriv = np.zeros(12)
+            deriv[6:9] = R.T @ accs[k]
+            return x12, deriv
+
+        sim = SensorSimulator3D(suite, calm, seed=seed)
+        for m in sorted(sim.sample(0.0, duration, truth), key=lambda m: m.arrival_s):
+            f.feed(m)
+        values.append(position_velocity_nees(f, duration, truth(duration)[0]))
+    lo, hi = chi2.ppf([0.025, 0.975], 6 * runs) / runs
+    assert lo < np.mean(values) < hi, (np.mean(values), lo, hi)

@@ -1,0 +1,341 @@
+"""The 6-DOF vehicle's state from its instruments: the 2-D filter's EKF in three axes.
+
+Filter state ``s = [x, y, z, vx, vy, vz, b_fx, b_fy, b_fz, d_x, d_y, d_z]``: position
+and velocity over ground in ``world`` [m, m/s], the accelerometers' biases in
+``base_link`` [m/s^2] and a disturbance acceleration in ``world`` [m/s^2] (what the
+model leaves out), as :class:`estimator.StationEKF` has them in x and z.
+
+The attitude is not a filter state: the IMU's AHRS gives roll, pitch and yaw and its
+gyros the rates (:mod:`sensors3d`), which the filter takes as known inputs held from
+each IMU sample to the next, as a navigation filter fed by an AHRS does. The
+odometry it makes carries them as measured, their variance the AHRS's (its constant
+error included), and the body velocity ``R^T v``. Process model: the 6-DOF model
+(:func:`six_dof.rhs6`, the commanded thrust, the told sea's waves) at the estimated
+position and velocity and the measured attitude, its world acceleration ``R (v_b' + w x
+v_b)`` plus ``d``; its Jacobian by central differences (the model's own derivative
+is compiled, 12 calls a step cost about what the 2-D filter's analytic one does).
+Measurements: DVL ``R^T v`` (in ``base_link``), pressure at (x, y, z) with the told
+sea's dynamic pressure, the accelerometers ``R^T (a + d + g z) + b``, USBL (x, y, z).
+Late measurements are applied in their place (the 2-D filter's rewind, reused).
+
+The unmodelled pressure (:class:`estimator.UnmodelledPressure`) is the 2-D filter's
+only: here it is fixed (``unmodelled_pressure_std_pa``).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from ..constants import G
+from ..sea.current import NO_CURRENT
+from ..sea.waves import SeaState, WaveField
+from ..vehicle.frames import rotation_matrix
+from ..vehicle.six_dof import VLBV300, SixDofParams, pack_field3d, pack_vehicle6, rhs6
+from .estimator import R_FLOOR, StationEKF, _Checkpoint
+from .sensors import Measurement
+from .sensors3d import SensorSuite3D
+
+FloatArray = NDArray[np.float64]
+N_STATE_3D = 12
+_UP = np.array([0.0, 0.0, G])
+#: Central-difference steps of the model's Jacobian: position [m], velocity [m/s].
+_FD_STEPS = np.array([1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-4])
+
+
+@njit(cache=True)
+def _acc_world(t, s, euler, rates, R, u, W, V, cur, x12, out, work, acc):
+    """acc (3,) = the model's acceleration over ground in ``world`` at filter state
+    ``s`` (its first 6) and the attitude (euler, rates, R body to world)."""
+    for i in range(3):
+        x12[i] = s[i]
+        x12[3 + i] = euler[i]
+        x12[9 + i] = rates[i]
+        x12[6 + i] = R[0, i] * s[3] + R[1, i] * s[4] + R[2, i] * s[5]
+    rhs6(t, x12, u, W, V, cur, out, work)
+    p, q, r = rates[0], rates[1], rates[2]
+    ub, vb, wb = x12[6], x12[7], x12[8]
+    b0 = out[6] + q * wb - r * vb
+    b1 = out[7] + r * ub - p * wb
+    b2 = out[8] + p * vb - q * ub
+    for i in range(3):
+        acc[i] = R[i, 0] * b0 + R[i, 1] * b1 + R[i, 2] * b2
+
+
+@njit(cache=True)
+def _acc_jacobian(t, s, euler, rates, R, u, W, V, cur, steps, J):
+    """J (3, 6) = d acc_world / d [x, y, z, vx, vy, vz], central differences."""
+    x12, out, work = np.empty(12), np.empty(12), np.empty(12)
+    ap, am, sp = np.empty(3), np.empty(3), s.copy()
+    for j in range(6):
+        h = steps[j]
+        sp[j] = s[j] + h
+        _acc_world(t, sp, euler, rates, R, u, W, V, cur, x12, out, work, ap)
+        sp[j] = s[j] - h
+        _acc_world(t, sp, euler, rates, R, u, W, V, cur, x12, out, work, am)
+        sp[j] = s[j]
+        for i in range(3):
+            J[i, j] = (ap[i] - am[i]) / (2.0 * h)
+
+
+@dataclass(frozen=True)
+class EstimatorConfig3D:
+    """Tuning of the 3-D filter (all SI), per axis as the 2-D filter's
+    (:class:`estimator.EstimatorConfig`)."""
+
+    accel_noise_psd: tuple[float, float, float] = (2e-3, 2e-3, 2e-3)
+    bias_walk_psd: tuple[float, float, float] = (1e-8, 1e-8, 1e-8)
+    disturbance_walk_psd: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    #: initial std of the 12 filter states
+    initial_std: tuple[float, ...] = (1.0, 1.0, 0.5, 0.2, 0.2, 0.2, 0.15, 0.15, 0.15,
+                                      0.1, 0.1, 0.1)
+    max_step_s: float = 0.05
+    history_s: float = 2.0
+    #: std [Pa] of the dynamic pressure the told sea does not explain (see the 2-D one)
+    unmodelled_pressure_std_pa: float = 0.0
+    #: not measured in 3-D: must stay 0
+    unmodelled_pressure_window_s: float = 0.0
+
+
+@dataclass
+class _Attitude:
+    stamp_s: float
+    euler: FloatArray  # roll, pitch, yaw [rad]
+    rates: FloatArray  # p, q, r [rad/s]
+    R: FloatArray  # body to world (3, 3)
+
+
+@dataclass
+class StationEKF3D(StationEKF):
+    """EKF of the 6-DOF vehicle (see the module docstring). The 2-D filter's use:
+    ``reset(t, state12)``, ``command(t, u)``, ``feed(m)``; ``estimate(t)`` is the
+    12-state and its (12, 12) covariance."""
+
+    suite: SensorSuite3D = field(default_factory=SensorSuite3D)  # type: ignore[assignment]
+    vehicle6: SixDofParams = VLBV300
+    config: EstimatorConfig3D = field(default_factory=EstimatorConfig3D)  # type: ignore[assignment]
+    s: FloatArray = field(default_factory=lambda: np.zeros(N_STATE_3D))
+    P: FloatArray = field(default_factory=lambda: np.eye(N_STATE_3D))
+
+    def __post_init__(self) -> None:
+        if self.config.unmodelled_pressure_window_s:
+            raise ValueError("the 3-D filter's unmodelled pressure is fixed: "
+                             "unmodelled_pressure_window_s must be 0")
+        self._V = pack_vehicle6(self.vehicle6)
+        self._cur = NO_CURRENT.packed()
+        self._W = np.zeros((13, 0))
+        self._work, self._x12, self._out12 = np.empty(12), np.empty(12), np.empty(12)
+        self._commands: list[tuple[float, FloatArray]] = []
+        self._events: list[Measurement] = []
+        self._checkpoints: list[_Checkpoint] = []
+        self._attitude: list[_Attitude] = []
+        self.unmodelled = None
+        imu = self.suite.imu
+        #: the AHRS's and the gyros' variance (noise and constant error) [rad^2, rad^2/s^2]
+        self._att_var = np.asarray(imu.noise_std[6:9]) ** 2 + np.asarray(imu.bias_std[6:9]) ** 2
+        self._rate_var = np.asarray(imu.noise_std[3:6]) ** 2 + np.asarray(imu.bias_std[3:6]) ** 2
+        if self.wave_field is not None:
+            self.set_sea(self.wave_field.sea)
+
+    # -- set-up -----------------------------------------------------------------
+
+    def set_sea(self, sea: SeaState | None) -> None:
+        self.wave_field = WaveField(sea) if sea is not None else None
+        self._W = pack_field3d(self.wave_field) if self.wave_field is not None else \
+            np.zeros((13, 0))
+
+    def reset(self, t_s: float, state: FloatArray) -> None:
+        """Start at ``t_s`` from the 12-state with the configured uncertainty (its
+        attitude and rates the first attitude sample)."""
+        x = np.asarray(state, dtype=float)
+        R = rotation_matrix(*x[3:6])
+        self.t = float(t_s)
+        self.s = np.concatenate([x[0:3], R @ x[6:9], np.zeros(6)])
+        self.P = np.diag(np.asarray(self.config.initial_std, dtype=float) ** 2)
+        self._commands.clear()
+        self._events.clear()
+        self._attitude = [_Attitude(self.t, x[3:6].copy(), x[9:12].copy(), R)]
+        self._checkpoints = [_Checkpoint(self.t, self.s.copy(), self.P.copy())]
+
+    # -- the attitude, an input ---------------------------------------------------
+
+    def _att(self, t: float) -> _Attitude:
+        """The latest attitude sample at or before ``t`` (the first one before it)."""
+        i = bisect.bisect_right([a.stamp_s for a in self._attitude], t + 1e-12) - 1
+        return self._attitude[max(i, 0)]
+
+    def _take_attitude(self, m: Measurement) -> None:
+        euler, rates = np.asarray(m.value[6:9], dtype=float), np.asarray(m.value[3:6], dtype=float)
+        sample = _Attitude(m.stamp_s, euler, rates, rotation_matrix(*euler))
+        stamps = [a.stamp_s for a in self._attitude]
+        i = bisect.bisect_left(stamps, m.stamp_s)
+        if i < len(stamps) and stamps[i] == m.stamp_s:
+            self._attitude[i] = sample
+        else:
+            self._attitude.insert(i, sample)
+
+    # -- model -----------------------------------------------------------------
+
+    def command(self, t_s: float, u: FloatArray) -> None:
+        """The thruster command (6,) applied from ``t_s`` on (ideal thrusters: clamped)."""
+        super().command(t_s, np.clip(np.asarray(u, dtype=float), -1.0, 1.0))
+
+    def _acc_world(self, s: FloatArray, u: FloatArray, t: float, att: _Attitude) -> FloatArray:
+        """Model acceleration over ground (3,) in ``world`` [m/s^2] (no disturbance)."""
+        acc = np.empty(3)
+        _acc_world(float(t), s, att.euler, att.rates, att.R, u, self._W, self._V, self._cur,
+                   self._x12, self._out12, self._work, acc)
+        return acc
+
+    def _acc_jacobian3(self, s: FloatArray, u: FloatArray, t: float,
+                       att: _Attitude) -> FloatArray:
+        """d acc_world / d [x, y, z, vx, vy, vz] (3, 6), central differences."""
+        J = np.empty((3, 6))
+        _acc_jacobian(float(t), s, att.euler, att.rates, att.R, u, self._W, self._V,
+                      self._cur, _FD_STEPS, J)
+        return J
+
+    def _f3(self, s: FloatArray, u: FloatArray, t: float, att: _Attitude) -> FloatArray:
+        return np.concatenate([s[3:6], self._acc_world(s, u, t, att) + s[9:12], np.zeros(6)])
+
+    # -- filter steps -------------------------------------------------------------
+
+    def _propagate(self, s: FloatArray, P: FloatArray, t0: float, t1: float
+                   ) -> tuple[FloatArray, FloatArray]:
+        cfg = self.config
+        q = np.array([0.0, 0.0, 0.0, *cfg.accel_noise_psd, *cfg.bias_walk_psd,
+                      *cfg.disturbance_walk_psd])
+        t = t0
+        n = N_STATE_3D
+        while t1 - t > 1e-12:
+            # one sub-step: at most max_step_s, never across a command or attitude change
+            u = self._u(t)
+            att = self._att(t)
+            nxt = min(t1, t + cfg.max_step_s)
+            later = [c[0] for c in self._commands if t + 1e-12 < c[0] < nxt - 1e-12] + \
+                [a.stamp_s for a in self._attitude if t + 1e-12 < a.stamp_s < nxt - 1e-12]
+            if later:
+                nxt = min(later)
+            h = nxt - t
+            A = np.zeros((n, n))
+            A[0:3, 3:6] = np.eye(3)
+            A[3:6, 0:6] = self._acc_jacobian3(s, u, t, att)
+            A[3:6, 9:12] = np.eye(3)
+            k1 = self._f3(s, u, t, att)
+            k2 = self._f3(s + 0.5 * h * k1, u, t + 0.5 * h, att)
+            k3 = self._f3(s + 0.5 * h * k2, u, t + 0.5 * h, att)
+            k4 = self._f3(s + h * k3, u, t + h, att)
+            s = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+            Ah = A * h
+            Phi = np.eye(n) + Ah + 0.5 * Ah @ Ah
+            P = Phi @ P @ Phi.T + np.diag(q * h)
+            t = nxt
+        return s, 0.5 * (P + P.T)
+
+    def _model(self, m: Measurement, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(predicted measurement, H, R) of ``m`` at state ``s`` (the IMU: its
+        accelerometers; its rates and orientation are the attitude input)."""
+        kind = m.kind
+        att = self._att(m.stamp_s)
+        var = np.asarray(m.noise_var, dtype=float)
+        if kind == "imu":
+            var = var[:3]
+        H = np.zeros((var.size, N_STATE_3D))
+        R = np.diag(np.maximum(var, R_FLOOR[kind]))
+        if kind == "dvl":
+            H[:, 3:6] = att.R.T
+            return att.R.T @ s[3:6], H, R
+        if kind == "usbl":
+            H[:, 0:3] = np.eye(3)
+            return s[0:3].copy(), H, R
+        if kind == "imu":
+            u = self._u(m.stamp_s, left=True)
+            H[:, 0:6] = att.R.T @ self._acc_jacobian3(s, u, m.stamp_s, att)
+            H[:, 6:9] = np.eye(3)
+            H[:, 9:12] = att.R.T
+            a = self._acc_world(s, u, m.stamp_s, att) + s[9:12]
+            return att.R.T @ (a + _UP) + s[6:9], H, R
+        # pressure: hydrostatic + the told sea's dynamic pressure at the estimate
+        g = G if self.wave_field is None else self.wave_field.g
+        R = R + self.suite.pressure.bias_std[0] ** 2 + self.config.unmodelled_pressure_std_pa ** 2
+
+        def p(x: float, y: float, z: float) -> float:
+            dyn = 0.0 if self.wave_field is None else float(
+                self.wave_field.dynamic_pressure_xyz(x, y, z, m.stamp_s, self.rho_kg_m3))
+            return self.p_atm_pa - self.rho_kg_m3 * g * z + dyn
+
+        h = 1e-3
+        for j in range(3):
+            sp, sm = s[0:3].copy(), s[0:3].copy()
+            sp[j] += h
+            sm[j] -= h
+            H[0, j] = (p(*sp) - p(*sm)) / (2 * h)
+        return np.array([p(*s[0:3])]), H, R
+
+    @property
+    def unmodelled_pressure_std_pa(self) -> float:
+        return self.config.unmodelled_pressure_std_pa
+
+    def _update(self, m: Measurement) -> None:
+        if m.kind == "imu":  # the accelerometers are the measurement, the rest an input
+            m = replace(m, value=m.value[:3], noise_var=m.noise_var[:3])
+        super()._update(m)
+
+    def feed(self, m: Measurement) -> None:
+        """Apply a measurement in its place (the IMU's attitude taken first)."""
+        if m.kind == "imu" and m.stamp_s >= self.t - self.config.history_s:
+            self._take_attitude(m)
+        super().feed(m)
+
+    def _prune(self) -> None:
+        super()._prune()
+        floor = self._checkpoints[0].t
+        first = bisect.bisect_right([a.stamp_s for a in self._attitude], floor) - 1
+        self._attitude = self._attitude[max(0, first):]
+
+    def estimate(self, t_s: float) -> tuple[FloatArray, FloatArray]:
+        """The 12-state (pose, body velocities, rates) and its covariance (12, 12) at
+        ``t_s``: position and velocity the filter's, predicted; attitude and rates the
+        latest IMU sample's, with the AHRS's and the gyros' variance."""
+        s, P = (self.s, self.P) if t_s <= self.t else \
+            self._propagate(self.s.copy(), self.P.copy(), self.t, t_s)
+        att = self._att(t_s)
+        Rt = att.R.T
+        state = np.concatenate([s[0:3], att.euler, Rt @ s[3:6], att.rates])
+        cov = np.zeros((12, 12))
+        cov[0:3, 0:3] = P[0:3, 0:3]
+        cov[0:3, 6:9] = P[0:3, 3:6] @ att.R
+        cov[6:9, 0:3] = cov[0:3, 6:9].T
+        cov[6:9, 6:9] = Rt @ P[3:6, 3:6] @ att.R
+        cov[3:6, 3:6] = np.diag(self._att_var)
+        cov[9:12, 9:12] = np.diag(self._rate_var)
+        return state, cov
+
+    @property
+    def bias(self) -> FloatArray:
+        return self.s[6:9].copy()
+
+    @property
+    def disturbance(self) -> FloatArray:
+        """The estimated unmodelled acceleration (3,) in ``world`` [m/s^2]."""
+        return self.s[9:12].copy()
+
+    @property
+    def velocity_world(self) -> FloatArray:
+        return self.s[3:6].copy()
+
+
+def position_velocity_nees(filter_: StationEKF3D, t_s: float, truth12: FloatArray) -> float:
+    """NEES of the filter's own states (position, world velocity) against the truth."""
+    s, P = (filter_.s, filter_.P) if t_s <= filter_.t else \
+        filter_._propagate(filter_.s.copy(), filter_.P.copy(), filter_.t, t_s)
+    x = np.asarray(truth12, dtype=float)
+    true = np.concatenate([x[0:3], rotation_matrix(*x[3:6]) @ x[6:9]])
+    e = s[0:6] - true
+    return float(e @ np.linalg.solve(P[0:6, 0:6], e)) if math.isfinite(float(e @ e)) \
+        else math.inf

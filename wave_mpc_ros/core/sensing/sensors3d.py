@@ -1,0 +1,165 @@
+"""The vehicle's instruments in six degrees of freedom: what a vLBV300's drivers publish.
+
+The same four kinds as in 2-D (:data:`sensors.KINDS`), each with its rate, white noise,
+a constant per-run bias and a latency (:class:`sensors.SensorSpec`), now on the 6-DOF
+motion (the 12-state of :mod:`vehicle.six_dof`):
+
+* DVL bottom track: the velocity over ground in the DVL's frame, here ``base_link``
+  (u, v, w) [m/s];
+* pressure: absolute pressure [Pa] with the waves' dynamic pressure at (x, y, z);
+* IMU: the specific force in ``base_link`` (fx, fy, fz) [m/s^2] (REP-145: at rest,
+  level, it reads +g on z), the angular rates (p, q, r) [rad/s] and its AHRS's
+  orientation (roll, pitch, yaw) [rad], 9 values;
+* USBL: the acoustic position fix (x, y, z) in ``world`` [m].
+
+Figures: the 2-D suite's (:mod:`sensors`) where the kind is the same; the gyros are
+the Xsens MTi-1's, the orientation an AHRS of the MTi-30 class, each spec's
+``source`` says where a value comes from and what is assumed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..constants import NS_PER_S, RHO_SEA, G, ns_from_seconds, seconds_from_ns
+from ..sea.waves import WaveField
+from ..vehicle.frames import rotation_matrix
+from .sensors import BAR30, P_ATM_PA, SUITES, Measurement, SensorSpec, Truth, hermite
+from .sensors import KINDS as KINDS
+
+FloatArray = NDArray[np.float64]
+
+_DEG = math.pi / 180.0
+DVL_A50_3D = SensorSpec(
+    8.0, (0.01, 0.01, 0.01), (0.0, 0.0, 0.0), 0.05,
+    "Water Linked DVL A50, three axes: as the 2-D suite's DVL (sensors.DVL_A50), in "
+    "base_link (its mounting offset and rotation not modelled yet)")
+#: The IMU's 9 values: specific force (3), rates (3), AHRS roll, pitch, yaw (3).
+MTI_AHRS = SensorSpec(
+    100.0,
+    (8.3e-3, 8.3e-3, 8.3e-3, 8.64e-4, 8.64e-4, 8.64e-4, 0.05 * _DEG, 0.05 * _DEG,
+     0.05 * _DEG),
+    (3e-4, 3e-4, 3e-4, 4.85e-5, 4.85e-5, 4.85e-5, 0.5 * _DEG, 0.5 * _DEG, 1.0 * _DEG),
+    0.0,
+    "Xsens MTi-1 accelerometers (sensors.MTI_1) and gyros: noise density 0.007 deg/s/"
+    "sqrt(Hz) -> 8.64e-4 rad/s at 100 Hz (50 Hz bandwidth), bias instability 10 deg/h = "
+    "4.85e-5 rad/s; orientation of an MTi-30-class AHRS (Xsens MTi User Manual MT0605P, "
+    "sec. 4.3: roll/pitch 0.5 deg dynamic, yaw 1.0 deg, typical 1 sigma) taken as a "
+    "constant per-run error, plus 0.05 deg white noise (its angular resolution) assumed")
+USBL_X150_3D = SensorSpec(
+    1.0, (0.3, 0.3, 0.3), (0.0, 0.0, 0.0), 0.5,
+    "SeaTrac X150-class USBL, x, y, z: as the 2-D suite's x fix (sensors.USBL_X150); "
+    "the same 0.3 m std on every axis assumed")
+
+
+@dataclass(frozen=True)
+class SensorSuite3D:
+    """The 6-DOF vehicle's instruments (defaults: the figures above)."""
+
+    dvl: SensorSpec = DVL_A50_3D
+    pressure: SensorSpec = BAR30
+    imu: SensorSpec = MTI_AHRS
+    usbl: SensorSpec = USBL_X150_3D
+
+    @classmethod
+    def ideal(cls) -> SensorSuite3D:
+        """The same rates, no noise, no bias, no latency."""
+        def clean(s: SensorSpec) -> SensorSpec:
+            zero = tuple(0.0 for _ in s.noise_std)
+            return replace(s, noise_std=zero, bias_std=zero, latency_s=0.0,
+                           source="ideal: " + s.source)
+        base = cls()
+        return cls(*(clean(getattr(base, k)) for k in KINDS))
+
+    @classmethod
+    def named(cls, name: str) -> SensorSuite3D:
+        """``"realistic"`` (the datasheet figures) or ``"ideal"``."""
+        if name not in SUITES:
+            raise ValueError(f"sensors must be one of {', '.join(SUITES)}, got {name!r}")
+        return cls.ideal() if name == "ideal" else cls()
+
+    def spec(self, kind: str) -> SensorSpec:
+        return getattr(self, kind)
+
+    @property
+    def max_latency_s(self) -> float:
+        return max(self.spec(k).latency_s for k in KINDS)
+
+
+def specific_force(state: FloatArray, deriv: FloatArray) -> FloatArray:
+    """What an accelerometer at the CG reads (3,) [m/s^2], in ``base_link``: the
+    acceleration over ground minus gravity, ``v_b' + w x v_b + R^T (0, 0, g)``."""
+    R = rotation_matrix(*state[3:6])
+    return deriv[6:9] + np.cross(state[9:12], state[6:9]) + R.T @ np.array([0.0, 0.0, G])
+
+
+#: The 6-DOF model's derivative: (t [s], 12-state, thrust (6,)) -> (12,).
+Derivative = Callable[[float, FloatArray, FloatArray], FloatArray]
+
+
+def step_truth6(motion: Derivative, t0_s: float, t1_s: float, state0: FloatArray,
+                state1: FloatArray, thrust: FloatArray) -> Truth:
+    """The true motion inside one plant step (12-states at both ends, the thrust held;
+    ``motion`` the plant's :meth:`~..vehicle.plants3d.SixDofPlant.derivative`): cubic
+    Hermite in the state, the model's derivative at the interpolated state (the truth
+    at a time: (12-state, its derivative))."""
+    s0, s1, u = (np.array(a, dtype=float) for a in (state0, state1, thrust))
+    f0, f1 = motion(t0_s, s0, u), motion(t1_s, s1, u)
+
+    def truth(ts: float) -> tuple[FloatArray, FloatArray]:
+        s = hermite(t0_s, t1_s, s0, s1, f0, f1, ts)
+        return s, motion(ts, s, u)
+
+    return truth
+
+
+@dataclass
+class SensorSimulator3D:
+    """Samples a :class:`SensorSuite3D` from the true 6-DOF motion, seeded; sample
+    times are whole multiples of each sensor's period from t = 0, as in 2-D."""
+
+    suite: SensorSuite3D
+    wave_field: WaveField
+    seed: int = 0
+    rho_kg_m3: float = RHO_SEA
+    p_atm_pa: float = P_ATM_PA
+    _rng: np.random.Generator = field(init=False, repr=False)
+    bias: dict[str, FloatArray] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self._rng = np.random.default_rng(self.seed)
+        self.bias = {k: self._rng.normal(0.0, 1.0, len(self.suite.spec(k).bias_std))
+                     * np.asarray(self.suite.spec(k).bias_std) for k in KINDS}
+
+    def _ideal(self, kind: str, t: float, s: FloatArray, f: FloatArray) -> FloatArray:
+        if kind == "dvl":
+            return s[6:9].copy()
+        if kind == "pressure":
+            p_d = float(self.wave_field.dynamic_pressure_xyz(s[0], s[1], s[2], t,
+                                                             self.rho_kg_m3))
+            return np.array([self.p_atm_pa - self.rho_kg_m3 * self.wave_field.g * s[2] + p_d])
+        if kind == "imu":
+            return np.concatenate([specific_force(s, f), s[9:12], s[3:6]])
+        return s[0:3].copy()  # usbl
+
+    def sample(self, t0_s: float, t1_s: float, truth: Truth) -> list[Measurement]:
+        """Every measurement taken in (t0_s, t1_s], in stamp order."""
+        out = []
+        t0_ns, t1_ns = ns_from_seconds(t0_s), ns_from_seconds(t1_s)
+        for kind in KINDS:
+            spec = self.suite.spec(kind)
+            period_ns = round(NS_PER_S / spec.rate_hz)
+            std = np.asarray(spec.noise_std)
+            for i in range(t0_ns // period_ns + 1, t1_ns // period_ns + 1):
+                t = seconds_from_ns(i * period_ns)
+                s, f = truth(t)
+                value = self._ideal(kind, t, s, f) + self.bias[kind] + \
+                    std * self._rng.standard_normal(std.size)
+                out.append(Measurement(kind, t, t + spec.latency_s, value, std**2))
+        out.sort(key=lambda m: (m.stamp_s, KINDS.index(m.kind)))
+        return out
