@@ -179,6 +179,47 @@ def test_the_3d_stack_equals_simulate3d_exactly(tmp_path, table2, scenario, cont
         assert path.poses[5].pose.orientation.z != 0.0  # the predicted heading
 
 
+def test_the_3d_chain_through_sensors_and_estimator_equals_the_core_loop_exactly(tmp_path,
+                                                                                table2):
+    import math
+
+    from wave_mpc_ros.bag.bags import run3d_from_bag
+    from wave_mpc_ros.core.runs.closed_loop import simulate_with_sensors3d
+    from wave_mpc_ros.core.runs.scenario3d import make_controller3d
+    from wave_mpc_ros.core.sensing.estimator3d import StationEKF3D
+    from wave_mpc_ros.core.sensing.sensors import Measurement
+    from wave_mpc_ros.core.sensing.sensors3d import SensorSuite3D
+    from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+    from wave_mpc_ros.nodes import interfaces as itf
+
+    class ThroughMessages(StationEKF3D):
+        """The filter as the node runs it: each measurement read back from its message
+        (the AHRS's angles through the IMU message's quaternion)."""
+
+        def feed(self, m):
+            back = itf.msg_to_measurement(m.kind, itf.measurement_to_msg(m), "3d")
+            super().feed(Measurement(m.kind, m.stamp_s, m.arrival_s, back.value,
+                                     back.noise_var))
+
+    bag, out = bringup(tmp_path, "mpc_sensors_3d", 4.0, "--set", "mpc_node:time_budget_s:=0.0")
+    run = run3d_from_bag(bag)
+    assert run.meta["state_topic"] == "/sim/ground_truth"
+    sea = table2.with_(direction_rad=table2.direction_rad + math.radians(45.0))
+    ref = simulate_with_sensors3d(_ThroughOdometry(make_controller3d("mpc")), SixDofPlant(sea),
+                                  ThroughMessages(SensorSuite3D()), duration_s=4.0, seed=1)
+    np.testing.assert_array_equal(run.command, ref.result.command)
+    np.testing.assert_array_equal(run.state, [_through_odometry(x) for x in ref.result.state])
+    np.testing.assert_array_equal(run.meta["estimate"],
+                                  [_through_odometry(x) for x in ref.estimate])
+    err = np.abs(run.meta["estimate"] - run.state)
+    assert err[1:, 0].min() > 0 and err[1:, 5].max() > 0  # the controller saw an estimate
+    counts = {t: len(m) for t, m in decoded(bag, ["/sensors/imu", "/sensors/position"]).items()}
+    assert counts == {"/sensors/imu": 400, "/sensors/position": 3}
+    imu = decoded(bag, ["/sensors/imu"])["/sensors/imu"][0][1]
+    assert imu.orientation_covariance[0] > 0 and imu.angular_velocity_covariance[8] > 0
+    assert "estimator: RMS error" in out
+
+
 def test_the_chain_through_sensors_and_estimator_equals_the_core_loop_exactly(tmp_path, table2):
     # 4 s: USBL fixes (0.5 s late) arrive after later IMU samples, so the estimator's
     # rewind runs; the lockstep barrier makes the processes see what the core loop sees.
@@ -230,7 +271,8 @@ def _subscriptions(probe, node: str) -> set[str]:
 
 @pytest.mark.parametrize(("scenario", "controller"), [("mpc_sensors", "mpc_node"),
                                                     ("realistic", "mpc_node"),
-                                                    ("own_sensing", "mpc_node")])
+                                                    ("own_sensing", "mpc_node"),
+                                                    ("mpc_sensors_3d", "mpc_node")])
 def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, graph_probe,
                                                                  scenario, controller):
     """The ROS graph of a running chain: the truth (sim/) reaches the recorder only, and
@@ -271,7 +313,7 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, graph
                         f"{sorted(graph_probe.get_node_names())}; the bringup (exit "
                         f"{proc.returncode}) said:\n{out[-3000:]}")
         readers = ["state_estimator_node", controller] + (
-            ["wave_predictor_node"] if scenario != "mpc_sensors" else [])
+            ["wave_predictor_node"] if predictor_reads else [])
         for node in readers:  # in the graph that showed the whole chain
             assert not {t for t in seen[node] if t.startswith("/sim/")}, node
         truth = seen["truth"]

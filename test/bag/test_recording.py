@@ -283,7 +283,9 @@ def test_a_3d_plan_passes_the_plants_model_on_and_refuses_a_controller_of_anothe
     assert p.target() == (0.0, 2.0, -15.0, 0.0)
     assert stack.plan("pd", record=False).target() == (0.0, -15.0)
     assert stack.plan("mpc_3d", record=False).model == "3d"
-    with pytest.raises(InputError, match="pd_node has model 2d but plant_node 3d"):
+    sensed = stack.plan("mpc_sensors_3d", record=False)
+    assert sensed.params[stack.ESTIMATOR]["ros__parameters"]["model"] == "3d"
+    with pytest.raises(InputError, match="pd_node has model 2d but plant_node 3d: it must"):
         stack.plan("pd", record=False, overrides={"plant_node": ["model:=3d"],
                                                   "pd_node": ["model:=2d"]})
 

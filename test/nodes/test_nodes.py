@@ -141,6 +141,27 @@ def test_6dof_odometry_path_and_markers_carry_the_whole_pose():
     np.testing.assert_array_equal(itf.poses_of(np.array([[1.0, -15.0]])), [[1.0, 0.0, -15.0, 0.0]])
 
 
+def test_6dof_sensor_messages_carry_every_axis():
+    from wave_mpc_ros.core.sensing.sensors import KINDS, Measurement
+    from wave_mpc_ros.core.sensing.sensors3d import SIZES
+    from wave_mpc_ros.nodes import interfaces as itf
+
+    values = {"dvl": [0.1, -0.2, 0.05], "pressure": [2.5e5],
+              "imu": [0.1, -0.2, 9.8, 0.01, -0.02, 0.03, 0.05, -0.04, 2.5],
+              "usbl": [1.0, -2.0, -15.0]}
+    for kind in KINDS:
+        n = SIZES[kind]
+        m = Measurement(kind, 7.5, 7.5, np.array(values[kind]), np.arange(1, n + 1) * 1e-4)
+        back = itf.msg_to_measurement(kind, itf.measurement_to_msg(m), "3d")
+        np.testing.assert_allclose(back.value, m.value, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(back.noise_var, m.noise_var)
+    imu = itf.measurement_to_msg(Measurement("imu", 1.0, 1.0, np.array(values["imu"]),
+                                             np.full(9, 1e-4)))
+    imu.orientation.x = imu.orientation.y = imu.orientation.z = imu.orientation.w = 0.0
+    with pytest.raises(itf.MessageError, match="imu"):
+        itf.msg_to_measurement("imu", imu, "3d")
+
+
 def test_sensor_messages_carry_what_was_measured():
     from wave_mpc_ros.core.sensing.sensors import KINDS, Measurement
     from wave_mpc_ros.nodes import interfaces as itf
@@ -191,8 +212,9 @@ def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, pr
     ("wave_predictor_node", ["-p", "window_s:=20.0", "-p", "max_period_s:=30.0"],
      "max_period_s must not exceed the window"),
     ("buoy_node", ["-p", "rate_hz:=0.0"], "rate_hz"),
-    ("plant_node", ["-p", "model:=3d", "-p", "sensors:=ideal"],
-     "sensors: not with model:=3d (the 3-D plant has no sensor model yet"),
+    ("state_estimator_node", ["-p", "model:=3d", "-p", "unmodelled_pressure_window_s:=60.0"],
+     "unmodelled pressure is fixed (0 with model:=3d)"),
+    ("state_estimator_node", ["-p", "initial_yaw_rad:=1.0"], "initial_yaw_rad need model:=3d"),
     ("plant_node", ["-p", "model:=3d", "-p", "physics:=paper"], "physics: not with model:=3d"),
     ("plant_node", ["-p", "initial_y_m:=1.0"], "initial_y_m and initial_yaw_rad need model:=3d"),
     ("pd_node", ["-p", "target_yaw_rad:=0.5"], "target_y_m and target_yaw_rad need model:=3d"),

@@ -301,8 +301,14 @@ class Bringup:
             estimator = json.loads(estimator_stats.read_text())
             err = series.meta["estimate"] - series.state  # the truth's stamps
             err = err[np.all(np.isfinite(err), axis=1)]
-            estimator["rms_position_m"] = float(np.sqrt(np.mean(np.sum(err[:, :2]**2, axis=1))))
-            estimator["rms_velocity_m_s"] = float(np.sqrt(np.mean(np.sum(err[:, 2:]**2, axis=1))))
+            # the model's position and velocity columns: (x, z), (vx, vz) in 2-D;
+            # (x, y, z), the body (u, v, w) in 3-D
+            pos, vel = (slice(0, 3), slice(6, 9)) if self.plan.model == "3d" else \
+                (slice(0, 2), slice(2, 4))
+            estimator["rms_position_m"] = float(np.sqrt(np.mean(np.sum(err[:, pos]**2,
+                                                                       axis=1))))
+            estimator["rms_velocity_m_s"] = float(np.sqrt(np.mean(np.sum(err[:, vel]**2,
+                                                                         axis=1))))
         return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted, record,
                              first_solve_ms, estimator, hung)
 

@@ -41,7 +41,8 @@ from ..nodes.registry import CONTROLLER_NODES, NODES
 SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
              "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node",
              "mpc_sensors": "mpc_node", "pd_sensors": "pd_node", "realistic": "mpc_node",
-             "own_sensing": "mpc_node", "mpc_3d": "mpc_node", "pd_tuned_3d": "pd_node"}
+             "own_sensing": "mpc_node", "mpc_3d": "mpc_node", "pd_tuned_3d": "pd_node",
+             "mpc_sensors_3d": "mpc_node"}
 ESTIMATOR = "state_estimator_node"
 #: Started when the params file configures them (the sea from a buoy up-wave).
 WAVE_INFORMATION = ("buoy_node", "wave_predictor_node")
@@ -262,18 +263,18 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
         entry(node).update(dict(assignment(a) for a in items))
     if mode:
         entry("plant_node")["mode"] = mode
-    # The controller models what the plant is: the plant's model is passed on to it.
-    shared = (data.get(ALL_NODES) or {}).get("ros__parameters") or {}
-    model = str(entry("plant_node").get("model", shared.get("model", "2d")))
-    told = entry(controller).setdefault("model", model)
-    if str(told) != model:
-        raise InputError(f"{controller} has model {told} but plant_node {model}: a "
-                         "controller must model the plant it commands", source=source,
-                         field=f"{controller}: model")
     # With sensors on, the controllers read the estimator's odometry (same mode as the
     # plant: a lockstep estimator answers each step's /clock).
     sensors = str(entry("plant_node").get("sensors", "off")) != "off"
     estimator = [ESTIMATOR] if sensors else []
+    # The controller and the estimator model what the plant is: its model is passed on.
+    shared = (data.get(ALL_NODES) or {}).get("ros__parameters") or {}
+    model = str(entry("plant_node").get("model", shared.get("model", "2d")))
+    for node in (controller, *estimator):
+        told = entry(node).setdefault("model", model)
+        if str(told) != model:
+            raise InputError(f"{node} has model {told} but plant_node {model}: it must "
+                             "model the plant it serves", source=source, field=f"{node}: model")
     if sensors:
         entry(ESTIMATOR)["mode"] = entry("plant_node").get("mode", "lockstep")
         entry(ESTIMATOR).setdefault("sensors", entry("plant_node")["sensors"])

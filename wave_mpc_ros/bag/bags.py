@@ -769,22 +769,29 @@ def run3d_from_bag(path: str | os.PathLike[str], target_pose: Iterable[float] = 
     pose and twist of each odometry (``sim/ground_truth`` when the bag has it), paired
     by stamp as :func:`run_from_bag` pairs them; ``water`` from a 3-D plant's
     ``sim/wave_state`` (NaN where the bag has none, e.g. a 2-D plant's or a real
-    vehicle's). Any bag's odometry reads so: a 2-D run is the level vehicle on y = 0."""
+    vehicle's); with ground truth, ``meta['estimate']`` the estimator's ``odom`` (K+1,
+    12) at the same stamps. Any bag's odometry reads so: a 2-D run is the level
+    vehicle on y = 0."""
     names = {t: topics.qualified(t, namespace) for t in
              (topics.ODOM, topics.GROUND_TRUTH, topics.STATUS, topics.WAVE_STATE,
               topics.APPLIED_COMMAND)}
     found = decoded(path, names.values())
     msgs = {t: [m for _, m in found.get(q, [])] for t, q in names.items()}
     state_topic = topics.GROUND_TRUTH if msgs[topics.GROUND_TRUTH] else topics.ODOM
-    samples: dict[int, np.ndarray] = {}
-    for m in msgs[state_topic]:
-        ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-        if ns not in samples:
-            try:
-                samples[ns] = odometry_6dof_from(m)
-            except MessageError as exc:
-                raise InputError(f"{names[state_topic]} at {ns / 1e9:.3f} s: {exc}",
-                                 source=bag_file(path)) from None
+
+    def poses(topic: str) -> dict[int, np.ndarray]:
+        out: dict[int, np.ndarray] = {}
+        for m in msgs[topic]:
+            ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+            if ns not in out:
+                try:
+                    out[ns] = odometry_6dof_from(m)
+                except MessageError as exc:
+                    raise InputError(f"{names[topic]} at {ns / 1e9:.3f} s: {exc}",
+                                     source=bag_file(path)) from None
+        return out
+
+    samples = poses(state_topic)
     if not samples:
         raise InputError(f"the bag holds no odometry on {names[topics.ODOM]}",
                          source=bag_file(path))
@@ -802,7 +809,10 @@ def run3d_from_bag(path: str | os.PathLike[str], target_pose: Iterable[float] = 
         row[:, 0], row[:, 1], row[:, 2], np.asarray(list(target_pose), dtype=float),
         float(np.median(np.diff(stamps))) * 1e-9 if n else 0.0,
         meta={"bag": str(bag_file(path)), "state_topic": names[state_topic],
-              "pairing": "stamps"})
+              "pairing": "stamps", **({"estimate": np.array(
+                  [est.get(s, np.full(12, np.nan)) for s in stamps]).reshape(n + 1, 12)}
+                  if state_topic == topics.GROUND_TRUTH and (est := poses(topics.ODOM))
+                  else {})})
 
 
 def recorded_model(path: str | os.PathLike[str], namespace: str = "") -> str:

@@ -22,6 +22,11 @@ absolute pressure [Pa] and its variance. IMU: specific force in ``base_link``
 (REP-145: z up reads +g at rest), ``orientation_covariance[0] = -1`` and
 ``angular_velocity_covariance[0] = -1`` (not provided). Position: the acoustic
 fix of x in ``world`` (y = 0), z not measured (:data:`UNMEASURED_VAR`).
+
+With a 6-DOF plant (:mod:`core.sensing.sensors3d`, told by a measurement's size) every
+axis is filled: the DVL's u, v, w; the IMU's specific force, its angular rates and
+its AHRS's orientation (a quaternion; the angles' noise variance on the diagonals);
+the USBL's x, y, z. :func:`msg_to_measurement` reads a message as the model says.
 """
 
 from __future__ import annotations
@@ -50,7 +55,13 @@ from ..bag.layouts import MessageError
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
 from ..core.sea.waves import SeaState
 from ..core.sensing.sensors import Measurement
-from ..core.vehicle.frames import PLANE_IN_6DOF, plane_to_6dof, quaternion_from_euler
+from ..core.sensing.sensors3d import SIZES as SIZES_3D
+from ..core.vehicle.frames import (
+    PLANE_IN_6DOF,
+    euler_from_quaternion,
+    plane_to_6dof,
+    quaternion_from_euler,
+)
 
 TOPIC_SPECTRUM = topics.SPECTRUM
 TOPIC_SPECTRUM_TRUTH = topics.SPECTRUM_TRUTH
@@ -220,14 +231,26 @@ def state_is_valid(state: np.ndarray, depth_m: float | None = None) -> bool:
 # ------------------------------------------------------------------ sensors
 
 
+def _diagonal(n: int, var: list[float], fill: float = UNMEASURED_VAR) -> list[float]:
+    cov = np.diag(np.concatenate([var, np.full(n - len(var), fill)]))
+    return cov.ravel().tolist()
+
+
 def measurement_to_msg(m: Measurement) -> object:
-    """The message a driver of ``m.kind`` publishes for ``m`` (see the module docstring)."""
+    """The message a driver of ``m.kind`` publishes for ``m`` (see the module docstring);
+    a 6-DOF measurement (3-axis DVL and USBL, 9-value IMU) fills every axis."""
     stamp = seconds_to_time(m.stamp_s)
     v, var = [float(a) for a in m.value], [float(a) for a in m.noise_var]
+    three_d = len(v) == SIZES_3D[m.kind] and m.kind != "pressure"
     if m.kind == "dvl":
         msg = TwistWithCovarianceStamped()
         msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
-        msg.twist.twist.linear.x, msg.twist.twist.linear.z = v
+        lin = msg.twist.twist.linear
+        if three_d:
+            lin.x, lin.y, lin.z = v
+            msg.twist.covariance = _diagonal(6, var)
+            return msg
+        lin.x, lin.z = v
         cov = np.zeros((6, 6))
         cov[0, 0], cov[1, 1], cov[2, 2] = var[0], var[0], var[1]
         cov[3, 3] = cov[4, 4] = cov[5, 5] = UNMEASURED_VAR
@@ -240,17 +263,33 @@ def measurement_to_msg(m: Measurement) -> object:
     if m.kind == "imu":
         msg = Imu()
         msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
+        a = msg.linear_acceleration
+        if three_d:
+            a.x, a.y, a.z = v[0:3]
+            w = msg.angular_velocity
+            w.x, w.y, w.z = v[3:6]
+            o = msg.orientation
+            o.x, o.y, o.z, o.w = (float(q) for q in quaternion_from_euler(*v[6:9]))
+            msg.linear_acceleration_covariance = _diagonal(3, var[0:3])
+            msg.angular_velocity_covariance = _diagonal(3, var[3:6])
+            msg.orientation_covariance = _diagonal(3, var[6:9])
+            return msg
         msg.orientation_covariance[0] = -1.0
         msg.angular_velocity_covariance[0] = -1.0
-        msg.linear_acceleration.x, msg.linear_acceleration.z = v
+        a.x, a.z = v
         msg.linear_acceleration_covariance = [var[0], 0.0, 0.0, 0.0, var[0], 0.0,
                                               0.0, 0.0, var[1]]
         return msg
     if m.kind == "usbl":
         msg = PoseWithCovarianceStamped()
         msg.header.stamp, msg.header.frame_id = stamp, WORLD_FRAME
-        msg.pose.pose.position.x = v[0]
+        p = msg.pose.pose.position
         msg.pose.pose.orientation.w = 1.0
+        if three_d:
+            p.x, p.y, p.z = v
+            msg.pose.covariance = _diagonal(6, var)
+            return msg
+        p.x = v[0]
         cov = np.zeros((6, 6))
         cov[0, 0] = cov[1, 1] = var[0]
         cov[2, 2] = cov[3, 3] = cov[4, 4] = cov[5, 5] = UNMEASURED_VAR
@@ -259,20 +298,36 @@ def measurement_to_msg(m: Measurement) -> object:
     raise ValueError(f"unknown sensor kind {m.kind!r}")
 
 
-def msg_to_measurement(kind: str, msg: object) -> Measurement:
+def msg_to_measurement(kind: str, msg: object, model: str = "2d") -> Measurement:
     """A sensor message as the estimator's :class:`Measurement` (arrival unknown:
-    the stamp); a non-finite value or a negative variance is a :class:`MessageError`."""
+    the stamp), read for the ``model`` (``2d``: x and z; ``3d``: every axis, the IMU's
+    orientation as ZYX angles); a non-finite value, a negative variance or (3-D) a
+    zero quaternion is a :class:`MessageError`."""
     stamp = time_to_seconds(msg.header.stamp)  # type: ignore[attr-defined]
+    three_d = model == "3d"
     if kind == "dvl":
         lin, cov = msg.twist.twist.linear, msg.twist.covariance  # type: ignore[attr-defined]
-        value, var = [lin.x, lin.z], [cov[0], cov[14]]
+        value, var = ([lin.x, lin.y, lin.z], [cov[0], cov[7], cov[14]]) if three_d else \
+            ([lin.x, lin.z], [cov[0], cov[14]])
     elif kind == "pressure":
         value, var = [msg.fluid_pressure], [msg.variance]  # type: ignore[attr-defined]
     elif kind == "imu":
         a, cov = msg.linear_acceleration, msg.linear_acceleration_covariance  # type: ignore[attr-defined]
-        value, var = [a.x, a.z], [cov[0], cov[8]]
+        if three_d:
+            w, wc = msg.angular_velocity, msg.angular_velocity_covariance  # type: ignore[attr-defined]
+            o, oc = msg.orientation, msg.orientation_covariance  # type: ignore[attr-defined]
+            try:
+                angles = euler_from_quaternion([o.x, o.y, o.z, o.w])
+            except ValueError as exc:
+                raise MessageError(f"imu: {exc}") from None
+            value = [a.x, a.y, a.z, w.x, w.y, w.z, *angles]
+            var = [cov[0], cov[4], cov[8], wc[0], wc[4], wc[8], oc[0], oc[4], oc[8]]
+        else:
+            value, var = [a.x, a.z], [cov[0], cov[8]]
     elif kind == "usbl":
-        value, var = [msg.pose.pose.position.x], [msg.pose.covariance[0]]  # type: ignore[attr-defined]
+        p, cov = msg.pose.pose.position, msg.pose.covariance  # type: ignore[attr-defined]
+        value, var = ([p.x, p.y, p.z], [cov[0], cov[7], cov[14]]) if three_d else \
+            ([p.x], [cov[0]])
     else:
         raise ValueError(f"unknown sensor kind {kind!r}")
     value_a, var_a = np.array(value, dtype=float), np.array(var, dtype=float)

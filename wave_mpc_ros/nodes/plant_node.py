@@ -45,8 +45,8 @@ level at heading 0 on y = 0); ``3d`` the vLBV300 in six degrees of freedom
 (:class:`core.vehicle.plants3d.SixDofPlant`, the whole sea's forcing, sway and yaw
 included) from the pose ``initial_x_m``, ``initial_y_m``, ``initial_z_m``,
 ``initial_yaw_rad``: its odometry carries the full pose and twist, and
-``sim/wave_state`` the water's three axes. The 3-D plant has no sensor model yet
-(``sensors: off``).
+``sim/wave_state`` the water's three axes, and its sensors (``sensors`` on) are the
+6-DOF instruments (:mod:`core.sensing.sensors3d`: every axis of each).
 
 Its own timers run on the steady clock, whatever ``use_sim_time`` says: it is
 the source of sim time. After ``duration_s`` (0 = forever) it writes its
@@ -84,6 +84,7 @@ from ..core.constants import (
 )
 from ..core.runs.closed_loop import arrivals, step_truth
 from ..core.sensing.sensors import SUITES, Measurement, SensorSimulator, SensorSuite
+from ..core.sensing.sensors3d import SensorSimulator3D, SensorSuite3D, step_truth6
 from ..core.vehicle.frames import MODELS, YAW, Z, plane_to_6dof
 from ..core.vehicle.plants import LwtPlant, PaperPlant, Plant
 from ..core.vehicle.plants3d import SixDofPlant
@@ -179,9 +180,7 @@ class PlantNode(StackNode):
             for name, bad, why in (
                     ("physics", physics != "default", "the paper's simulator is 2-D"),
                     ("integrator", integrator != "rk4", "the 6-DOF plant integrates by RK4"),
-                    ("convective_acceleration", conv, "the 6-DOF plant has no such option"),
-                    ("sensors", self.sensors != "off", "the 3-D plant has no sensor model "
-                     "yet: sensors:=off")):
+                    ("convective_acceleration", conv, "the 6-DOF plant has no such option")):
                 if bad:
                     raise ParameterError(f"parameter {name}: not with model:=3d ({why})")
         elif y0 != 0.0 or yaw0 != 0.0:
@@ -229,7 +228,7 @@ class PlantNode(StackNode):
         self.pub_sensors = {} if self.sensors == "off" else {
             kind: self.create_publisher(cls, topic, itf.QOS_STREAM)
             for kind, (topic, cls) in itf.SENSOR_TOPICS.items()}
-        self.sensor_sim: SensorSimulator | None = None
+        self.sensor_sim: SensorSimulator | SensorSimulator3D | None = None
         self.in_flight: list[Measurement] = []
         self.sensor_counts = {kind: 0 for kind in self.pub_sensors}
         self.zero_by_timeout = False  # the step just taken had no command
@@ -298,7 +297,10 @@ class PlantNode(StackNode):
                                   substeps=self.substeps, froude_krylov=self.fk,
                                   convective_acceleration=self.conv)
         self.plant.reset()
-        if self.sensors != "off":
+        if self.sensors != "off" and self.three_d:
+            self.sensor_sim = SensorSimulator3D(SensorSuite3D.named(self.sensors),
+                                                self.plant.field, seed=self.sensor_seed)
+        elif self.sensors != "off":
             self.sensor_sim = SensorSimulator(SensorSuite.named(self.sensors), self.plant.field,
                                               seed=self.sensor_seed)
         self.get_logger().info(f"sea received ({self.model} plant): {sea.n_components} components, "
@@ -473,8 +475,11 @@ class PlantNode(StackNode):
             return False
         if self.sensor_sim is not None:
             t1 = seconds_from_ns(self.t0_ns + (self.k + 1) * self.dt_ns)
-            self.in_flight += self.sensor_sim.sample(self.t, t1, step_truth(
-                self.plant.params, self.t, t1, self.state, new, command))
+            truth = (step_truth6(self.plant.derivative, self.t, t1, self.state, new,
+                                 self.plant.thrusters.set_point(command))
+                     if isinstance(self.plant, SixDofPlant) else
+                     step_truth(self.plant.params, self.t, t1, self.state, new, command))
+            self.in_flight += self.sensor_sim.sample(self.t, t1, truth)
         self.state = new
         self.k += 1
         if self.progress_file and self.k % self.progress_every == 0:

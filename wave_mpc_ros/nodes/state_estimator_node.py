@@ -22,6 +22,11 @@ answers with what it has and says so.
 arrival time, and the estimate predicted to the node clock's now is published
 at ``rate_hz``.
 
+``model: 3d`` (a 6-DOF plant's instruments): the 6-DOF filter
+(:class:`core.sensing.estimator3d.StationEKF3D`, the attitude from the IMU's AHRS),
+its odometry the whole pose and twist with their covariance, and the start pose
+``initial_y_m`` and ``initial_yaw_rad`` too; its unmodelled pressure is fixed.
+
 ``/diagnostics`` once a second: updates, dropped (older than ``history_s``),
 compute per odometry, position std, the unmodelled pressure std it assumes
 (measured with ``unmodelled_pressure_window_s``). ``stats_file`` gets the same at exit.
@@ -45,12 +50,19 @@ from std_msgs.msg import Float64MultiArray
 from ..core.atomic import write_text_atomic
 from ..core.constants import TARGET_XZ
 from ..core.sensing.estimator import EstimatorConfig, StationEKF
+from ..core.sensing.estimator3d import EstimatorConfig3D, StationEKF3D
+from ..core.sensing.estimator3d import warm_up as warm_up3d
 from ..core.sensing.sensors import KINDS, SUITES, Measurement, SensorSuite
+from ..core.sensing.sensors3d import SensorSuite3D
+from ..core.vehicle.frames import MODELS
+from ..core.vehicle.six_dof import VLBV300, state_at
+from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
+    ParameterError,
     declare_choice,
     declare_float,
-    declare_model,
+    declare_model_errors,
     declare_string,
     declare_strings,
 )
@@ -69,10 +81,19 @@ class StateEstimatorNode(StackNode):
                                "the instruments' datasheet figures it assumes (the "
                                "pressure sensor's offset; noise comes with each message)",
                                read_only=True)
+        self.three_d = declare_choice(
+            self, "model", "2d", MODELS, "2d: the surge-heave filter; 3d: the 6-DOF one "
+            "(the plant's model)", read_only=True) == "3d"
         x0 = declare_float(self, "initial_x_m", TARGET_XZ[0], -1e4, 1e4,
                            "start estimate x [m]", read_only=True)
         z0 = declare_float(self, "initial_z_m", TARGET_XZ[1], -1e4, 0.0,
                            "start estimate z [m]", read_only=True)
+        y0 = declare_float(self, "initial_y_m", 0.0, -1e4, 1e4,
+                           "start estimate y [m] (model 3d)", read_only=True)
+        yaw0 = declare_float(self, "initial_yaw_rad", 0.0, -7.0, 7.0,
+                             "start estimate of the heading [rad] (model 3d)", read_only=True)
+        if not self.three_d and (y0 != 0.0 or yaw0 != 0.0):
+            raise ParameterError("parameters initial_y_m and initial_yaw_rad need model:=3d")
         defaults = EstimatorConfig()
         accel = declare_float(self, "accel_noise_psd", defaults.accel_noise_psd[0], 0.0, 1e3,
                               "white acceleration noise of the model [m^2/s^3]")
@@ -102,13 +123,28 @@ class StateEstimatorNode(StackNode):
         self.wait_for = declare_strings(
             self, "wait_for_nodes", [],
             "publish the first odometry only once these nodes listen to it")
-        model = declare_model(self)
-        config = EstimatorConfig(accel_noise_psd=(accel, accel),
-                                 disturbance_walk_psd=(walk, walk), history_s=history,
-                                 unmodelled_pressure_std_pa=unmodelled,
-                                 unmodelled_pressure_window_s=unmodelled_window)
-        self.ekf = StationEKF(SensorSuite.named(suite), vehicle=model, config=config)
-        self.initial = np.array([x0, z0, 0.0, 0.0])
+        errors = declare_model_errors(self)
+        if self.three_d:
+            if unmodelled_window:
+                raise ParameterError("parameter unmodelled_pressure_window_s: the 3-D filter's "
+                                     "unmodelled pressure is fixed (0 with model:=3d)")
+            self.ekf: StationEKF = StationEKF3D(
+                SensorSuite3D.named(suite), vehicle6=VLBV300.with_model_error(**errors),
+                config=EstimatorConfig3D(accel_noise_psd=(accel,) * 3,
+                                         disturbance_walk_psd=(walk,) * 3, history_s=history,
+                                         unmodelled_pressure_std_pa=unmodelled))
+            self.initial = state_at((x0, y0, z0, yaw0))
+            # compiled now, not on the first step (a real-time loop would miss it)
+            self.get_logger().info(f"6-DOF filter ready in {warm_up3d():.1f} s")
+        else:
+            config = EstimatorConfig(accel_noise_psd=(accel, accel),
+                                     disturbance_walk_psd=(walk, walk), history_s=history,
+                                     unmodelled_pressure_std_pa=unmodelled,
+                                     unmodelled_pressure_window_s=unmodelled_window)
+            self.ekf = StationEKF(SensorSuite.named(suite),
+                                  vehicle=TABLE_I.with_model_error(**errors), config=config)
+            self.initial = np.array([x0, z0, 0.0, 0.0])
+        self.model = "3d" if self.three_d else "2d"
         self.started = False  # the filter is reset at the first tick
         self.sea_data: tuple[float, ...] | None = None
         self.inbox: list[Measurement] = []
@@ -155,7 +191,7 @@ class StateEstimatorNode(StackNode):
     def _on_measurement(self, kind: str, msg: object) -> None:
         self.received[kind] += 1
         try:
-            m = itf.msg_to_measurement(kind, msg)
+            m = itf.msg_to_measurement(kind, msg, self.model)
         except itf.MessageError as exc:
             self.rejected += 1
             self.get_logger().warning(f"rejected {kind} message: {exc}",
@@ -272,7 +308,8 @@ class StateEstimatorNode(StackNode):
 
     def _publish(self, t: float, start: float) -> None:
         state, cov = self.ekf.estimate(t)
-        msg = itf.state_to_odom(t, state, cov)
+        msg = itf.state6_to_odom(t, state, cov) if self.three_d else \
+            itf.state_to_odom(t, state, cov)
         self.compute_s.append(time.perf_counter() - start)
         self.pub_odom.publish(msg)
         self.last_t, self.last_odom = t, msg
@@ -312,8 +349,10 @@ class StateEstimatorNode(StackNode):
         ms = np.asarray(self.compute_s) * 1e3
         pos_std = math.nan
         if self.last_odom is not None:
-            cov = itf.odom_covariance(self.last_odom)
-            pos_std = float(np.sqrt(cov[0, 0] + cov[1, 1]))
+            pose = np.asarray(self.last_odom.pose.covariance, dtype=float).reshape(6, 6)
+            # the model's position axes: x, z (2-D; y is not estimated) or x, y, z
+            pos_std = float(np.sqrt(np.trace(pose[:3, :3]) if self.three_d else
+                                    pose[0, 0] + pose[2, 2]))
         feed = np.asarray(self.feed_s) * 1e3
         return {
             "mode": self.mode, "odometry": int(ms.size),

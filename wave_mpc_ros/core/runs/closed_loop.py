@@ -210,8 +210,8 @@ def simulate_with_sensors3d(
     forecast: Callable[[float], SeaState] | None = None,
 ) -> EstimatedRun3D:
     """:func:`simulate_with_sensors` for the 6-DOF vehicle: ``controller`` on ``plant``
-    through :class:`~..sensing.sensors3d.SensorSimulator3D` and ``estimator``
-    (ideal thrusters: the plant's thrust is the command)."""
+    through :class:`~..sensing.sensors3d.SensorSimulator3D` and ``estimator`` (the
+    sensors see the motion under the thrusters' steady thrust, their lag aside)."""
     import time
 
     n = whole_steps(duration_s, dt_s)
@@ -253,8 +253,8 @@ def simulate_with_sensors3d(
         nxt = plant.step(tk, state, res.command, dt_s)
         if not np.all(np.isfinite(nxt)):
             raise SimulationError(f"non-finite vehicle state at t = {tk1:.2f} s")
-        pending.extend(sensors.sample(tk, tk1, step_truth6(plant.derivative, tk, tk1, state,
-                                                           nxt, res.command)))
+        pending.extend(sensors.sample(tk, tk1, step_truth6(
+            plant.derivative, tk, tk1, state, nxt, plant.thrusters.set_point(res.command))))
         state = nxt
         states[k + 1] = state
         commands[k] = res.command

@@ -339,3 +339,20 @@ def position_velocity_nees(filter_: StationEKF3D, t_s: float, truth12: FloatArra
     e = s[0:6] - true
     return float(e @ np.linalg.solve(P[0:6, 0:6], e)) if math.isfinite(float(e @ e)) \
         else math.inf
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the filter's kernels; the seconds it took."""
+    import time
+
+    from ..vehicle.six_dof import state_at
+
+    start = time.perf_counter()
+    f = StationEKF3D()
+    f.set_sea(SeaState.from_components([8.0], [1.0], depth_m=30.0))
+    f.reset(0.0, state_at((0.0, 0.0, -15.0, 0.0)))
+    f.command(0.0, np.zeros(6))
+    f.feed(Measurement("imu", 0.01, 0.01, np.array([0.0, 0.0, G, 0, 0, 0, 0, 0, 0]),
+                       np.full(9, 1e-4)))
+    f.estimate(0.05)
+    return time.perf_counter() - start

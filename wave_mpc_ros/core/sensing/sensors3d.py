@@ -91,6 +91,10 @@ class SensorSuite3D:
         return max(self.spec(k).latency_s for k in KINDS)
 
 
+#: Values of a 6-DOF measurement per kind.
+SIZES = {kind: len(SensorSuite3D().spec(kind).noise_std) for kind in KINDS}
+
+
 def specific_force(state: FloatArray, deriv: FloatArray) -> FloatArray:
     """What an accelerometer at the CG reads (3,) [m/s^2], in ``base_link``: the
     acceleration over ground minus gravity, ``v_b' + w x v_b + R^T (0, 0, g)``."""
