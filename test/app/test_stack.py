@@ -511,7 +511,8 @@ def test_foxglove_layout_plots_fields_the_bag_holds(pd_bag):
     fields = {"/controller/status": layouts.STATUS_FIELDS,
               "/sim/wave_state": layouts.WAVE_STATE_FIELDS}
     expected = {"error x": "error_x_m", "error z": "error_z_m", "effort x": "effort_x",
-                "effort z": "effort_z", "eta": "eta_m", "solve time": "solve_time_s"}
+                "effort z": "effort_z", "eta": "eta_m", "solve time": "solve_time_s",
+                "error y": "error_y_m", "yaw error": "error_yaw_rad"}
     in_bag = bag_topics(pd_bag[0])
     plotted = 0
     for panel, cfg in layout["configById"].items():
@@ -526,7 +527,7 @@ def test_foxglove_layout_plots_fields_the_bag_holds(pd_bag):
         if panel.startswith("3D!"):
             shown = [t for t, c in cfg["topics"].items() if c["visible"]]
             assert shown and all(t in in_bag for t in shown), shown
-    assert plotted == 6
+    assert plotted == 8
 
 
 def test_a_misspelt_parameter_fails_the_bringup_and_leaves_no_empty_bag(tmp_path):

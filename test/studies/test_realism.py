@@ -194,3 +194,20 @@ def test_the_3d_rows_run_the_6dof_chain_on_the_buoy_and_their_table():
 
     with pytest.raises(InputError, match="information: must be one of oracle"):
         realism.run_case3d("table2", 0.0, "none", "mpc", Path("/nonexistent"), 2.0)
+
+
+def test_the_3d_rows_through_the_6dof_sensors_average_their_seeds():
+    """The same rows on the estimate: realistic instruments, StationEKF3D, two seeds:
+    each seed's run differs, the table gives their mean, and it says how it was made."""
+    rows = [realism.run_case3d("table2", 45.0, "oracle", "pd-tuned", Path("/nonexistent"),
+                               6.0, "estimated", seed) for seed in (1, 2)]
+    assert rows[0].rms_m != rows[1].rms_m and {r.seed for r in rows} == {1, 2}
+    truth = realism.run_case3d("table2", 45.0, "oracle", "pd-tuned", Path("/nonexistent"), 6.0)
+    assert truth.state == "true" and truth.seed == 0
+    text = realism.format_study3d(rows)
+    assert "mean over sensor seeds 1, 2" in text
+    assert f"{np.mean([r.rms_m for r in rows]):>10.3e}" in text
+    from wave_mpc_ros.core.errors import InputError
+
+    with pytest.raises(InputError, match="state: must be one of true, estimated"):
+        realism.run_case3d("table2", 0.0, "oracle", "mpc", Path("/nonexistent"), 2.0, "exact")

@@ -251,10 +251,12 @@ def build_parser() -> argparse.ArgumentParser:
                       help="truth seas (default: all three; with --model 3d the "
                            "short-crested one)")
     real.add_argument("--model", choices=MODELS, default="2d",
-                      help="3d: instead, the vLBV300 in 6 DOF on its true state (no 3-D "
-                           "estimator yet), each sea turned 0, 45 and 90 deg off the "
-                           "heading, told the true sea or the buoy's; one run per case, no "
-                           "sensors, so --seeds changes nothing (doc/studies/off-oracle.md)")
+                      help="3d: instead, the vLBV300 in 6 DOF through its 6-DOF instruments "
+                           "and estimator, each sea turned 0, 45 and 90 deg off the "
+                           "heading, told the true sea or the buoy's (doc/studies/off-oracle.md)")
+    real.add_argument("--true-state", action="store_true",
+                      help="with --model 3d: the controllers get the true state (no sensors; "
+                           "one run per case, --seeds changes nothing)")
     real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
                       help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
     real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")

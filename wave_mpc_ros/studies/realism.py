@@ -549,9 +549,15 @@ TURNS_DEG = (0.0, 45.0, 90.0)
 INFORMATION_3D = ("oracle", "buoy 100 m", "buoy 100 m, 3-D")
 
 
+#: What the 3-D controllers know of the vehicle: its true state, or the 6-DOF
+#: estimator's from the realistic instruments (:mod:`..core.sensing.sensors3d`).
+STATES_3D = ("true", "estimated")
+
+
 @dataclass
 class Realism3DRow:
-    """One 3-D run: the 6-DOF vehicle on its true state (no 3-D estimator yet)."""
+    """One 3-D run: the 6-DOF vehicle on its true state or its estimate (``state``,
+    :data:`STATES_3D`; ``seed`` the sensors')."""
 
     sea: str
     turn_deg: float
@@ -562,22 +568,32 @@ class Realism3DRow:
     max_error_m: float
     wall_s: float
     duration_s: float
+    state: str = "true"
+    seed: int = 0
 
 
 def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str,
-               data_dir: Path, duration_s: float = 240.0) -> Realism3DRow:
+               data_dir: Path, duration_s: float = 240.0, state: str = "true",
+               seed: int = 0) -> Realism3DRow:
     """One run of the 3-D rows: ``sea_name`` (:data:`SEAS`) turned ``turn_deg`` off the
     station's heading 0, our 3-D MPC or the tuned 3-D PD told the true sea or the
     buoy's prediction (:data:`INFORMATION_3D`; refitted every second, its record
-    covering the window from the start). Deterministic (the buoy's noise is seeded)."""
+    covering the window from the start), on the true state or (``state`` "estimated")
+    through the realistic 6-DOF instruments (``seed``) and :class:`StationEKF3D`, told
+    the same sea. Deterministic (the buoy's and the sensors' noise are seeded)."""
     from ..core.constants import TARGET_POSE
+    from ..core.runs.closed_loop import simulate_with_sensors3d
     from ..core.runs.scenario3d import make_controller3d
     from ..core.runs.sim3d import metrics3d, simulate3d
+    from ..core.sensing.estimator3d import StationEKF3D
+    from ..core.sensing.sensors3d import SensorSuite3D
     from ..core.vehicle.plants3d import SixDofPlant
 
     if information not in INFORMATION_3D:
         raise InputError(f"must be one of {', '.join(INFORMATION_3D)}, got {information!r}",
                          field="information")
+    if state not in STATES_3D:
+        raise InputError(f"must be one of {', '.join(STATES_3D)}, got {state!r}", field="state")
     spec = SEAS[sea_name]
     sea = truth_sea(sea_name, Path(data_dir))
     sea = sea.with_(direction_rad=sea.direction_rad + math.radians(turn_deg))
@@ -590,26 +606,34 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
                                     config, vehicle_xy=(TARGET_POSE[0], TARGET_POSE[1]))
         told, forecast = forecaster(0.0), forecaster
     start = time.perf_counter()
-    run = simulate3d(make_controller3d(controller, TARGET_POSE), SixDofPlant(sea), sea=told,
-                     duration_s=duration_s, forecast=forecast)
+    ctl, plant = make_controller3d(controller, TARGET_POSE), SixDofPlant(sea)
+    if state == "estimated":
+        run = simulate_with_sensors3d(ctl, plant, StationEKF3D(SensorSuite3D()), sea=told,
+                                      duration_s=duration_s, forecast=forecast,
+                                      seed=seed).result
+    else:
+        run = simulate3d(ctl, plant, sea=told, duration_s=duration_s, forecast=forecast)
     m = metrics3d(run)
     return Realism3DRow(sea_name, turn_deg, information, controller, m.rms_m,
                         m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
-                        duration_s)
+                        duration_s, state, seed if state == "estimated" else 0)
 
 
 def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
                     turns_deg: Sequence[float] = TURNS_DEG, duration_s: float = 240.0,
+                    state: str = "estimated", seeds: Sequence[int] = (1,),
                     workers: int = 2, scheduler: str | None = None,
                     on_done: Callable[[Realism3DRow, int, int], None] | None = None
                     ) -> list[Realism3DRow]:
-    """Every 3-D case (sea x turn x information x controller) on the study's engine."""
+    """Every 3-D case (sea x turn x information x controller, x sensor seed when the
+    state is estimated) on the study's engine."""
     # the PD uses no sea: one run per turn (its information "oracle")
     jobs = [(s, turn, info, ctl) for s in seas for turn in turns_deg
             for ctl in CONTROLLERS for info in INFORMATION_3D
             if ctl == "mpc" or info == "oracle"]
-    return run_jobs(run_case3d, [(*job, data_dir, duration_s) for job in jobs],
-                    workers=workers, scheduler=scheduler, on_done=on_done)
+    runs = [(*job, data_dir, duration_s, state, seed) for job in jobs
+            for seed in (seeds if state == "estimated" else [0])]
+    return run_jobs(run_case3d, runs, workers=workers, scheduler=scheduler, on_done=on_done)
 
 
 def _versus(row: Realism3DRow, oracle: Realism3DRow) -> str:
@@ -619,14 +643,31 @@ def _versus(row: Realism3DRow, oracle: Realism3DRow) -> str:
         f"{100 * (ratio - 1):+.0f} % on the oracle's"
 
 
+def _mean_rows(rows: Sequence[Realism3DRow]) -> Realism3DRow:
+    """The mean over the seeds of one case's runs."""
+    first = rows[0]
+    return replace(first, rms_m=float(np.mean([r.rms_m for r in rows])),
+                   rms_heading_deg=float(np.mean([r.rms_heading_deg for r in rows])),
+                   max_error_m=max(r.max_error_m for r in rows),
+                   wall_s=sum(r.wall_s for r in rows), seed=-len(rows))
+
+
 def format_study3d(rows: Sequence[Realism3DRow]) -> str:
-    """The 3-D rows: RMS 3-D per controller and information, by turn."""
-    by = {(r.sea, r.turn_deg, r.information, r.controller): r for r in rows}
+    """The 3-D rows: RMS 3-D per controller and information, by turn (means over the
+    sensor seeds)."""
+    cases: dict[tuple, list[Realism3DRow]] = {}
+    for r in rows:
+        cases.setdefault((r.sea, r.turn_deg, r.information, r.controller), []).append(r)
+    by = {k: _mean_rows(v) for k, v in cases.items()}
     seas = list(dict.fromkeys(r.sea for r in rows))
     turns = sorted({r.turn_deg for r in rows})
-    lines = ["Realism in 3-D: the vLBV300 in 6 DOF on its true state (the 3-D estimator "
-             f"is not built yet), {rows[0].duration_s:g} s, station 15 m down, heading 0; "
-             "RMS 3-D [m] (heading RMS [deg])" if rows else "no runs"]
+    seeds = sorted({r.seed for r in rows})
+    how = ("through the realistic 6-DOF instruments and StationEKF3D, mean over sensor "
+           f"seeds {', '.join(map(str, seeds))}" if rows and rows[0].state == "estimated"
+           else "on its true state")
+    lines = [f"Realism in 3-D: the vLBV300 in 6 DOF {how}, {rows[0].duration_s:g} s, "
+             "station 15 m down, heading 0; RMS 3-D [m] (heading RMS [deg])" if rows
+             else "no runs"]
     for sea in seas:
         lines += ["", SEAS[sea].describe,
                   f"{'information':<18} {'controller':<10} " +

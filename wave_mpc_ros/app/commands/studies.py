@@ -51,6 +51,9 @@ def cmd_realism(args: argparse.Namespace) -> int:
     data = args.data
     if args.model == "3d":
         return _realism3d(args, data)
+    if args.true_state:
+        raise InputError("only with --model 3d (the 2-D rows are all through the EKF)",
+                         field="--true-state")
     args.seas = args.seas or ["table2", "broadband", "short-crested"]
     for sea in args.seas:
         if sea != "table2" and not data.is_dir():
@@ -128,6 +131,8 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
     try:
         rows = realism_study3d(data, seas=seas,
                                duration_s=args.duration,
+                               state="true" if args.true_state else "estimated",
+                               seeds=range(args.seed, args.seed + args.seeds),
                                workers=args.workers, scheduler=args.scheduler,
                                on_done=finished)
     finally:
