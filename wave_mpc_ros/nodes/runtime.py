@@ -116,6 +116,10 @@ class Newcomers:
         self.node, self.publisher, self.period_s = node, publisher, period_s
         self.readers: set[bytes] = set()
         self.checked = -math.inf
+        #: a reader was in the graph but not matched when the message went out: it
+        #: may have missed it, and will not show as new (the buoy missed the plant's
+        #: first clock so, then the run's first step waited for the command timeout)
+        self.unsure = False
 
     def _now_readers(self) -> set[bytes]:
         return {bytes(i.endpoint_gid) for i in
@@ -123,6 +127,7 @@ class Newcomers:
 
     def sent(self, now: float) -> None:
         self.readers, self.checked = self._now_readers(), now
+        self.unsure = self.publisher.get_subscription_count() < len(self.readers)
 
     def joined(self, now: float) -> bool:
         if now - self.checked < self.period_s:
@@ -131,8 +136,8 @@ class Newcomers:
         readers = self._now_readers()
         if self.publisher.get_subscription_count() < len(readers):
             return False  # one is in the graph but not matched yet: a repeat would miss it
-        new = bool(readers - self.readers)
-        self.readers = readers
+        new = bool(readers - self.readers) or self.unsure
+        self.readers, self.unsure = readers, False
         return new
 
 
