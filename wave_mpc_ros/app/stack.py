@@ -42,7 +42,7 @@ SCENARIOS = {"mpc": "mpc_node", "mpc_paper": "mpc_node", "pd": "pd_node",
              "pd_tuned": "pd_node", "drift": "drift_node", "noisy_mpc": "mpc_node",
              "mpc_sensors": "mpc_node", "pd_sensors": "pd_node", "realistic": "mpc_node",
              "own_sensing": "mpc_node", "mpc_3d": "mpc_node", "pd_tuned_3d": "pd_node",
-             "mpc_sensors_3d": "mpc_node"}
+             "mpc_sensors_3d": "mpc_node", "realistic_3d": "mpc_node"}
 ESTIMATOR = "state_estimator_node"
 #: Started when the params file configures them (the sea from a buoy up-wave).
 WAVE_INFORMATION = ("buoy_node", "wave_predictor_node")

@@ -76,7 +76,10 @@ class WavePredictorNode(StackNode):
             directional=declare_bool(self, "directional", False,
                                      "use the buoy's horizontal displacement too: each "
                                      "frequency's direction and spreading from the "
-                                     "record (direction_rad then unused)"))
+                                     "record (direction_rad then unused)"),
+            sway=declare_bool(self, "sway", False,
+                              "directional: predict the sway v at the vehicle too (three "
+                              "components per frequency, for a 3-D controller)"))
         self.depth = declare_float(self, "depth_m", 50.0, 0.1, 11_000.0, "water depth [m]")
         self.period = declare_float(self, "update_period_s", 1.0, 0.01, 3600.0,
                                     "sim time between fits [s]")
