@@ -64,6 +64,10 @@
     initial_z_m: -15.0
     initial_yaw_rad: 0.0
     spectrum_wait_s: 120.0
+    # the waves the predicted sea leaves out, measured over the last minute from the
+    # pressure and DVL records (as in config/realistic.yaml)
+    unmodelled_pressure_std_pa: 0.0
+    unmodelled_pressure_window_s: 60.0
 
 /**/mpc_node:
   ros__parameters:

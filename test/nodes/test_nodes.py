@@ -213,8 +213,6 @@ def test_recorder_subscribes_to_the_stack_and_closes_its_bag_on_sigint(procs, pr
      "max_period_s must not exceed the window"),
     ("buoy_node", ["-p", "rate_hz:=0.0"], "rate_hz"),
     ("wave_predictor_node", ["-p", "sway:=true"], "sway is the directional fit's option"),
-    ("state_estimator_node", ["-p", "model:=3d", "-p", "unmodelled_pressure_window_s:=60.0"],
-     "unmodelled pressure is fixed (0 with model:=3d)"),
     ("state_estimator_node", ["-p", "initial_yaw_rad:=1.0"], "initial_yaw_rad need model:=3d"),
     ("plant_node", ["-p", "model:=3d", "-p", "physics:=paper"], "physics: not with model:=3d"),
     ("plant_node", ["-p", "initial_y_m:=1.0"], "initial_y_m and initial_yaw_rad need model:=3d"),

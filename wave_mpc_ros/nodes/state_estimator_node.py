@@ -25,7 +25,7 @@ at ``rate_hz``.
 ``model: 3d`` (a 6-DOF plant's instruments): the 6-DOF filter
 (:class:`core.sensing.estimator3d.StationEKF3D`, the attitude from the IMU's AHRS),
 its odometry the whole pose and twist with their covariance, and the start pose
-``initial_y_m`` and ``initial_yaw_rad`` too; its unmodelled pressure is fixed.
+``initial_y_m`` and ``initial_yaw_rad`` too.
 
 ``/diagnostics`` once a second: updates, dropped (older than ``history_s``),
 compute per odometry, position std, the unmodelled pressure std it assumes
@@ -125,14 +125,12 @@ class StateEstimatorNode(StackNode):
             "publish the first odometry only once these nodes listen to it")
         errors = declare_model_errors(self)
         if self.three_d:
-            if unmodelled_window:
-                raise ParameterError("parameter unmodelled_pressure_window_s: the 3-D filter's "
-                                     "unmodelled pressure is fixed (0 with model:=3d)")
             self.ekf: StationEKF = StationEKF3D(
                 SensorSuite3D.named(suite), vehicle6=VLBV300.with_model_error(**errors),
                 config=EstimatorConfig3D(accel_noise_psd=(accel,) * 3,
                                          disturbance_walk_psd=(walk,) * 3, history_s=history,
-                                         unmodelled_pressure_std_pa=unmodelled))
+                                         unmodelled_pressure_std_pa=unmodelled,
+                                         unmodelled_pressure_window_s=unmodelled_window))
             self.initial = state_at((x0, y0, z0, yaw0))
             # compiled now, not on the first step (a real-time loop would miss it)
             self.get_logger().info(f"6-DOF filter ready in {warm_up3d():.1f} s")

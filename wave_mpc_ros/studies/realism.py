@@ -585,8 +585,8 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
     from ..core.runs.closed_loop import simulate_with_sensors3d
     from ..core.runs.scenario3d import make_controller3d
     from ..core.runs.sim3d import metrics3d, simulate3d
-    from ..core.sensing.estimator3d import StationEKF3D
-    from ..core.sensing.sensors3d import SensorSuite3D
+    from ..core.sensing.estimator3d import EstimatorConfig3D, StationEKF3D
+    from ..core.sensing.sensors3d import SensorSuite3D, station_samples3d
     from ..core.vehicle.plants3d import SixDofPlant
 
     if information not in INFORMATION_3D:
@@ -608,9 +608,20 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
     start = time.perf_counter()
     ctl, plant = make_controller3d(controller, TARGET_POSE), SixDofPlant(sea)
     if state == "estimated":
-        run = simulate_with_sensors3d(ctl, plant, StationEKF3D(SensorSuite3D()), sea=told,
-                                      duration_s=duration_s, forecast=forecast,
-                                      seed=seed).result
+        # the unmodelled pressure as the 2-D rows have it: none with the true sea,
+        # measured (from the sea's own std, with the record before the run) on the buoy's
+        true_field = WaveField(sea)
+        window = 0.0 if information == "oracle" else UNMODELLED_WINDOW_S
+        ekf = StationEKF3D(SensorSuite3D(), config=EstimatorConfig3D(
+            unmodelled_pressure_std_pa=0.0 if information == "oracle" else
+            true_field.dynamic_pressure_std(TARGET_POSE[2]),
+            unmodelled_pressure_window_s=window))
+        if window:
+            ekf.preroll_unmodelled(station_samples3d(
+                true_field, SensorSuite3D(), -window - 2.0, 0.0, TARGET_POSE, seed=seed + 2000),
+                told, TARGET_POSE[:3])
+        run = simulate_with_sensors3d(ctl, plant, ekf, sea=told, duration_s=duration_s,
+                                      forecast=forecast, seed=seed).result
     else:
         run = simulate3d(ctl, plant, sea=told, duration_s=duration_s, forecast=forecast)
     m = metrics3d(run)

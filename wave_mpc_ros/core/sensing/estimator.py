@@ -431,12 +431,18 @@ class StationEKF:
         return self.config.unmodelled_pressure_std_pa if self.unmodelled is None else \
             self.unmodelled.std_pa
 
+    def _observe_unmodelled(self, m: Measurement) -> None:
+        """A DVL sample for the unmodelled pressure's record; a pressure one measures it
+        again (its own told share is recorded by :meth:`_model`)."""
+        assert self.unmodelled is not None
+        if m.kind == "dvl":
+            self.unmodelled.observe(m)
+        elif m.kind == "pressure":
+            self.unmodelled.update(m.stamp_s)
+
     def _update(self, m: Measurement) -> None:
         if self.unmodelled is not None:
-            if m.kind == "dvl":
-                self.unmodelled.observe(m)
-            elif m.kind == "pressure":
-                self.unmodelled.update(m.stamp_s)
+            self._observe_unmodelled(m)
         y_hat, H, R = self._model(m, self.s)
         S = H @ self.P @ H.T + R
         K = np.linalg.solve(S, H @ self.P).T

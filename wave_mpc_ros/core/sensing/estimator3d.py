@@ -18,8 +18,10 @@ Measurements: DVL ``R^T v`` (in ``base_link``), pressure at (x, y, z) with the t
 sea's dynamic pressure, the accelerometers ``R^T (a + d + g z) + b``, USBL (x, y, z).
 Late measurements are applied in their place (the 2-D filter's rewind, reused).
 
-The unmodelled pressure (:class:`estimator.UnmodelledPressure`) is the 2-D filter's
-only: here it is fixed (``unmodelled_pressure_std_pa``).
+The unmodelled pressure (:class:`estimator.UnmodelledPressure`) is measured as in 2-D
+(``unmodelled_pressure_window_s`` > 0): the DVL's vertical velocity in ``world`` (``R
+v_b``, the AHRS's R) and the pressure against the told sea's dynamic pressure at the
+estimate.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from ..sea.current import NO_CURRENT
 from ..sea.waves import SeaState, WaveField
 from ..vehicle.frames import rotation_matrix
 from ..vehicle.six_dof import VLBV300, SixDofParams, pack_field3d, pack_vehicle6, rhs6
-from .estimator import R_FLOOR, StationEKF, _Checkpoint
+from .estimator import R_FLOOR, StationEKF, UnmodelledPressure, _Checkpoint
 from .sensors import Measurement
 from .sensors3d import SensorSuite3D
 
@@ -98,7 +100,7 @@ class EstimatorConfig3D:
     history_s: float = 2.0
     #: std [Pa] of the dynamic pressure the told sea does not explain (see the 2-D one)
     unmodelled_pressure_std_pa: float = 0.0
-    #: not measured in 3-D: must stay 0
+    #: > 0: it is measured over this window [s], as in 2-D; 0: fixed
     unmodelled_pressure_window_s: float = 0.0
 
 
@@ -123,9 +125,6 @@ class StationEKF3D(StationEKF):
     P: FloatArray = field(default_factory=lambda: np.eye(N_STATE_3D))
 
     def __post_init__(self) -> None:
-        if self.config.unmodelled_pressure_window_s:
-            raise ValueError("the 3-D filter's unmodelled pressure is fixed: "
-                             "unmodelled_pressure_window_s must be 0")
         self._V = pack_vehicle6(self.vehicle6)
         self._cur = NO_CURRENT.packed()
         self._W = np.zeros((13, 0))
@@ -134,7 +133,14 @@ class StationEKF3D(StationEKF):
         self._events: list[Measurement] = []
         self._checkpoints: list[_Checkpoint] = []
         self._attitude: list[_Attitude] = []
-        self.unmodelled = None
+        cfg = self.config
+        self.unmodelled: UnmodelledPressure | None = None
+        if cfg.unmodelled_pressure_window_s > 0:
+            self.unmodelled = UnmodelledPressure(
+                cfg.unmodelled_pressure_window_s, cfg.unmodelled_pressure_std_pa,
+                self.suite.pressure.noise_std[0] ** 2, self.rho_kg_m3,
+                G if self.wave_field is None else self.wave_field.g, self.p_atm_pa,
+                self.suite.dvl.noise_std[2] ** 2 / self.suite.dvl.rate_hz)
         imu = self.suite.imu
         #: the AHRS's and the gyros' variance (noise and constant error) [rad^2, rad^2/s^2]
         self._att_var = np.asarray(imu.noise_std[6:9]) ** 2 + np.asarray(imu.bias_std[6:9]) ** 2
@@ -262,12 +268,14 @@ class StationEKF3D(StationEKF):
             return att.R.T @ (a + _UP) + s[6:9], H, R
         # pressure: hydrostatic + the told sea's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
-        R = R + self.suite.pressure.bias_std[0] ** 2 + self.config.unmodelled_pressure_std_pa ** 2
+        R = R + self.suite.pressure.bias_std[0] ** 2 + self.unmodelled_pressure_std_pa ** 2
+
+        def dyn(x: float, y: float, z: float) -> float:
+            return 0.0 if self.wave_field is None else float(
+                self.wave_field.dynamic_pressure_xyz(x, y, z, m.stamp_s, self.rho_kg_m3))
 
         def p(x: float, y: float, z: float) -> float:
-            dyn = 0.0 if self.wave_field is None else float(
-                self.wave_field.dynamic_pressure_xyz(x, y, z, m.stamp_s, self.rho_kg_m3))
-            return self.p_atm_pa - self.rho_kg_m3 * g * z + dyn
+            return self.p_atm_pa - self.rho_kg_m3 * g * z + dyn(x, y, z)
 
         h = 1e-3
         for j in range(3):
@@ -275,11 +283,38 @@ class StationEKF3D(StationEKF):
             sp[j] += h
             sm[j] -= h
             H[0, j] = (p(*sp) - p(*sm)) / (2 * h)
-        return np.array([p(*s[0:3])]), H, R
+        here = dyn(*s[0:3])
+        if self.unmodelled is not None:  # the told sea's share, for the measure
+            self.unmodelled.observe(m, here)
+        return np.array([self.p_atm_pa - self.rho_kg_m3 * g * s[2] + here]), H, R
 
-    @property
-    def unmodelled_pressure_std_pa(self) -> float:
-        return self.config.unmodelled_pressure_std_pa
+    def _observe_unmodelled(self, m: Measurement) -> None:
+        """As in 2-D, the DVL's vertical velocity taken in ``world``."""
+        assert self.unmodelled is not None
+        if m.kind == "dvl":
+            v = self._att(m.stamp_s).R @ np.asarray(m.value, dtype=float)
+            self.unmodelled.observe(Measurement("dvl", m.stamp_s, m.arrival_s,
+                                                np.array([v[0], v[2]]), m.noise_var[[0, 2]]))
+        elif m.kind == "pressure":
+            self.unmodelled.update(m.stamp_s)
+
+    def preroll_unmodelled(self, measurements: list[Measurement], sea: SeaState,
+                           xz: tuple[float, ...]) -> None:
+        """Records from before the run (the vehicle held level at ``xz`` = (x, y, z)
+        under ``sea``, told at the start), as the 2-D filter's."""
+        if self.unmodelled is None:
+            return
+        told = WaveField(sea)
+        x, y, z = xz
+        for m in measurements:
+            if m.kind == "pressure":
+                self.unmodelled.observe(m, float(told.dynamic_pressure_xyz(
+                    x, y, z, m.stamp_s, self.rho_kg_m3)))
+            elif m.kind == "dvl":
+                self.unmodelled.observe(Measurement("dvl", m.stamp_s, m.arrival_s,
+                                                    m.value[[0, 2]], m.noise_var[[0, 2]]))
+        if measurements:
+            self.unmodelled.update(max(m.stamp_s for m in measurements))
 
     def _update(self, m: Measurement) -> None:
         if m.kind == "imu":  # the accelerometers are the measurement, the rest an input

@@ -167,3 +167,16 @@ class SensorSimulator3D:
                 out.append(Measurement(kind, t, t + spec.latency_s, value, std**2))
         out.sort(key=lambda m: (m.stamp_s, KINDS.index(m.kind)))
         return out
+
+
+def station_samples3d(field_: WaveField, suite: SensorSuite3D, t_start_s: float,
+                      t_end_s: float, pose: tuple[float, float, float, float],
+                      seed: int) -> list[Measurement]:
+    """Pressure and DVL samples of a vehicle held exactly at ``pose`` (x, y, z, yaw) in
+    ``field_`` (the record before a run, as :func:`own_sensing.station_samples`)."""
+    from ..vehicle.six_dof import state_at
+
+    sim = SensorSimulator3D(suite, field_, seed=seed)
+    state = state_at(pose)
+    return [m for m in sim.sample(t_start_s, t_end_s, lambda t: (state, np.zeros(12)))
+            if m.kind in ("pressure", "dvl")]
