@@ -663,6 +663,11 @@ def _mean_rows(rows: Sequence[Realism3DRow]) -> Realism3DRow:
                    wall_s=sum(r.wall_s for r in rows), seed=-len(rows))
 
 
+def _against(row: Realism3DRow, pd: Realism3DRow) -> str:
+    change = 100 * (1 - row.rms_m / pd.rms_m)
+    return f"{change:.0f} % below" if change >= 0 else f"{-change:.0f} % above"
+
+
 def format_study3d(rows: Sequence[Realism3DRow]) -> str:
     """The 3-D rows: RMS 3-D per controller and information, by turn (means over the
     sensor seeds)."""
@@ -694,9 +699,8 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
             pd = by.get((sea, t, "oracle", "pd-tuned"))
             if all(m) and pd:
                 lines.append(f"  {t:g} deg off: our MPC on the buoy {_versus(m[1], m[0])}, "
-                             f"with the sway {_versus(m[2], m[0])}; "
-                             f"{100 * (1 - m[1].rms_m / pd.rms_m):.0f} % and "
-                             f"{100 * (1 - m[2].rms_m / pd.rms_m):.0f} % below the tuned PD")
+                             f"with the sway {_versus(m[2], m[0])}; against the tuned PD "
+                             f"{_against(m[1], pd)} and {_against(m[2], pd)}")
     lines.append("buoy 100 m: the study's Spotter up-wave along the mean direction, its "
                  "directional fit (the sea's, SEAS) giving u, w on the x-z plane; ', 3-D': "
                  "also the sway v (PredictorConfig.sway)")

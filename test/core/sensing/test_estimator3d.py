@@ -183,3 +183,23 @@ def test_the_filter_is_consistent_nees_within_chi_square_bounds(effort):
         values.append(position_velocity_nees(f, duration, truth(duration)[0]))
     lo, hi = chi2.ppf([0.025, 0.975], 6 * runs) / runs
     assert lo < np.mean(values) < hi, (np.mean(values), lo, hi)
+
+
+def test_told_a_calm_sea_the_measured_unmodelled_pressure_keeps_the_depth(table2):
+    """As in 2-D: told calm, the 6-DOF filter measures the waves' dynamic pressure it
+    is not told (the DVL's vertical velocity taken into world) and keeps the depth as
+    well as with the sea's std fixed; told 0 Pa and fixed, it reads the waves as depth."""
+    sea = _sea45(table2)
+    calm = sea.with_(height_m=np.zeros(sea.n_components))
+    sigma = WaveField(sea).dynamic_pressure_std(-15.0)
+    z_err = []
+    for std, window in ((sigma, 0.0), (0.0, 30.0), (0.0, 0.0)):
+        ekf = StationEKF3D(SensorSuite3D(), config=EstimatorConfig3D(
+            unmodelled_pressure_std_pa=std, unmodelled_pressure_window_s=window))
+        run = simulate_with_sensors3d(make_controller3d("pd-tuned"), SixDofPlant(sea), ekf,
+                                      sea=calm, duration_s=45.0, seed=2)
+        z_err.append(float(np.std(run.estimate_error[-25:, 2])))
+        if window:
+            measured = ekf.unmodelled_pressure_std_pa
+    assert 0.3 * sigma < measured < 3.0 * sigma, (measured, sigma)
+    assert z_err[1] < 1.5 * z_err[0] + 0.01 and z_err[2] > 2.0 * z_err[1], z_err
