@@ -259,14 +259,19 @@ class StationEKF:
         self._events: list[Measurement] = []
         self._checkpoints: list[_Checkpoint] = []
         self._force_cache: tuple[int, FloatArray] | None = None
+        self.unmodelled = self._unmodelled_measure(self.suite.dvl.noise_std[1])
+
+    def _unmodelled_measure(self, dvl_vertical_std: float) -> UnmodelledPressure | None:
+        """The configured unmodelled-pressure measure (None: fixed), given the DVL's
+        vertical noise std [m/s]."""
         cfg = self.config
-        self.unmodelled: UnmodelledPressure | None = None
-        if cfg.unmodelled_pressure_window_s > 0:
-            self.unmodelled = UnmodelledPressure(
-                cfg.unmodelled_pressure_window_s, cfg.unmodelled_pressure_std_pa,
-                self.suite.pressure.noise_std[0] ** 2, self.rho_kg_m3,
-                G if self.wave_field is None else self.wave_field.g, self.p_atm_pa,
-                self.suite.dvl.noise_std[1] ** 2 / self.suite.dvl.rate_hz)
+        if not cfg.unmodelled_pressure_window_s > 0:
+            return None
+        return UnmodelledPressure(
+            cfg.unmodelled_pressure_window_s, cfg.unmodelled_pressure_std_pa,
+            self.suite.pressure.noise_std[0] ** 2, self.rho_kg_m3,
+            G if self.wave_field is None else self.wave_field.g, self.p_atm_pa,
+            dvl_vertical_std ** 2 / self.suite.dvl.rate_hz)
 
     # -- set-up -----------------------------------------------------------------
 

@@ -39,7 +39,7 @@ from ..sea.current import NO_CURRENT
 from ..sea.waves import SeaState, WaveField
 from ..vehicle.frames import rotation_matrix
 from ..vehicle.six_dof import VLBV300, SixDofParams, pack_field3d, pack_vehicle6, rhs6
-from .estimator import R_FLOOR, StationEKF, UnmodelledPressure, _Checkpoint
+from .estimator import R_FLOOR, StationEKF, _Checkpoint
 from .sensors import Measurement
 from .sensors3d import SensorSuite3D
 
@@ -133,14 +133,7 @@ class StationEKF3D(StationEKF):
         self._events: list[Measurement] = []
         self._checkpoints: list[_Checkpoint] = []
         self._attitude: list[_Attitude] = []
-        cfg = self.config
-        self.unmodelled: UnmodelledPressure | None = None
-        if cfg.unmodelled_pressure_window_s > 0:
-            self.unmodelled = UnmodelledPressure(
-                cfg.unmodelled_pressure_window_s, cfg.unmodelled_pressure_std_pa,
-                self.suite.pressure.noise_std[0] ** 2, self.rho_kg_m3,
-                G if self.wave_field is None else self.wave_field.g, self.p_atm_pa,
-                self.suite.dvl.noise_std[2] ** 2 / self.suite.dvl.rate_hz)
+        self.unmodelled = self._unmodelled_measure(self.suite.dvl.noise_std[2])
         imu = self.suite.imu
         #: the AHRS's and the gyros' variance (noise and constant error) [rad^2, rad^2/s^2]
         self._att_var = np.asarray(imu.noise_std[6:9]) ** 2 + np.asarray(imu.bias_std[6:9]) ** 2

@@ -21,15 +21,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..constants import NS_PER_S, RHO_SEA, G, ns_from_seconds, seconds_from_ns
+from ..constants import G
 from ..sea.waves import WaveField
 from ..vehicle.frames import rotation_matrix
-from .sensors import BAR30, P_ATM_PA, SUITES, Measurement, SensorSpec, Truth, hermite
+from .sensors import (
+    BAR30,
+    Measurement,
+    SensorSimulator,
+    SensorSpec,
+    SensorSuite,
+    Truth,
+    hermite,
+)
 from .sensors import KINDS as KINDS
 
 FloatArray = NDArray[np.float64]
@@ -58,37 +66,14 @@ USBL_X150_3D = SensorSpec(
 
 
 @dataclass(frozen=True)
-class SensorSuite3D:
-    """The 6-DOF vehicle's instruments (defaults: the figures above)."""
+class SensorSuite3D(SensorSuite):
+    """The 6-DOF vehicle's instruments (defaults: the figures above; ``ideal()`` and
+    ``named()`` as the 2-D suite's)."""
 
     dvl: SensorSpec = DVL_A50_3D
     pressure: SensorSpec = BAR30
     imu: SensorSpec = MTI_AHRS
     usbl: SensorSpec = USBL_X150_3D
-
-    @classmethod
-    def ideal(cls) -> SensorSuite3D:
-        """The same rates, no noise, no bias, no latency."""
-        def clean(s: SensorSpec) -> SensorSpec:
-            zero = tuple(0.0 for _ in s.noise_std)
-            return replace(s, noise_std=zero, bias_std=zero, latency_s=0.0,
-                           source="ideal: " + s.source)
-        base = cls()
-        return cls(*(clean(getattr(base, k)) for k in KINDS))
-
-    @classmethod
-    def named(cls, name: str) -> SensorSuite3D:
-        """``"realistic"`` (the datasheet figures) or ``"ideal"``."""
-        if name not in SUITES:
-            raise ValueError(f"sensors must be one of {', '.join(SUITES)}, got {name!r}")
-        return cls.ideal() if name == "ideal" else cls()
-
-    def spec(self, kind: str) -> SensorSpec:
-        return getattr(self, kind)
-
-    @property
-    def max_latency_s(self) -> float:
-        return max(self.spec(k).latency_s for k in KINDS)
 
 
 #: Values of a 6-DOF measurement per kind.
@@ -122,23 +107,9 @@ def step_truth6(motion: Derivative, t0_s: float, t1_s: float, state0: FloatArray
     return truth
 
 
-@dataclass
-class SensorSimulator3D:
-    """Samples a :class:`SensorSuite3D` from the true 6-DOF motion, seeded; sample
-    times are whole multiples of each sensor's period from t = 0, as in 2-D."""
-
-    suite: SensorSuite3D
-    wave_field: WaveField
-    seed: int = 0
-    rho_kg_m3: float = RHO_SEA
-    p_atm_pa: float = P_ATM_PA
-    _rng: np.random.Generator = field(init=False, repr=False)
-    bias: dict[str, FloatArray] = field(init=False)
-
-    def __post_init__(self) -> None:
-        self._rng = np.random.default_rng(self.seed)
-        self.bias = {k: self._rng.normal(0.0, 1.0, len(self.suite.spec(k).bias_std))
-                     * np.asarray(self.suite.spec(k).bias_std) for k in KINDS}
+class SensorSimulator3D(SensorSimulator):
+    """:class:`sensors.SensorSimulator` on the true 6-DOF motion (``truth(t)``: the
+    12-state and its derivative), sampling a :class:`SensorSuite3D`."""
 
     def _ideal(self, kind: str, t: float, s: FloatArray, f: FloatArray) -> FloatArray:
         if kind == "dvl":
@@ -150,23 +121,6 @@ class SensorSimulator3D:
         if kind == "imu":
             return np.concatenate([specific_force(s, f), s[9:12], s[3:6]])
         return s[0:3].copy()  # usbl
-
-    def sample(self, t0_s: float, t1_s: float, truth: Truth) -> list[Measurement]:
-        """Every measurement taken in (t0_s, t1_s], in stamp order."""
-        out = []
-        t0_ns, t1_ns = ns_from_seconds(t0_s), ns_from_seconds(t1_s)
-        for kind in KINDS:
-            spec = self.suite.spec(kind)
-            period_ns = round(NS_PER_S / spec.rate_hz)
-            std = np.asarray(spec.noise_std)
-            for i in range(t0_ns // period_ns + 1, t1_ns // period_ns + 1):
-                t = seconds_from_ns(i * period_ns)
-                s, f = truth(t)
-                value = self._ideal(kind, t, s, f) + self.bias[kind] + \
-                    std * self._rng.standard_normal(std.size)
-                out.append(Measurement(kind, t, t + spec.latency_s, value, std**2))
-        out.sort(key=lambda m: (m.stamp_s, KINDS.index(m.kind)))
-        return out
 
 
 def station_samples3d(field_: WaveField, suite: SensorSuite3D, t_start_s: float,
