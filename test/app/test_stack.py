@@ -300,7 +300,10 @@ def test_with_sensors_no_controller_or_estimator_reads_the_truth(tmp_path, graph
                 seen[node] = _subscriptions(graph_probe, node)
             seen["truth"] = {i.node_name for i in graph_probe.get_subscriptions_info_by_topic(
                 "/wave/spectrum/truth")}
+            # a reader whose node the probe has not named yet shows as _NODE_NAME_UNKNOWN_
+            # (seen once in CI, the truth's reader being the plant): wait for its name
             return sensors <= seen["state_estimator_node"] and "/odom" in seen[controller] \
+                and not any(name.startswith("_NODE_NAME_UNKNOWN") for name in seen["truth"]) \
                 and "/sim/ground_truth" in seen["recorder_node"] \
                 and (not predictor_reads or predictor_reads <= seen["wave_predictor_node"]) \
                 and (scenario != "realistic" or "buoy_node" in seen["truth"])
