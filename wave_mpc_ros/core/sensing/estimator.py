@@ -350,31 +350,54 @@ class StationEKF:
 
     # -- filter steps -------------------------------------------------------------
 
+    # -- the model's hooks of the propagation (the 6-DOF filter has its own) -------
+
+    def _process_noise(self) -> FloatArray:
+        """The process noise PSD per filter state."""
+        cfg = self.config
+        return np.array([0.0, 0.0, *cfg.accel_noise_psd, *cfg.bias_walk_psd,
+                         *cfg.disturbance_walk_psd])
+
+    def _breaks(self, t: float, nxt: float) -> list[float]:
+        """Times in (t, nxt) a sub-step must not cross: the command changes."""
+        return [c[0] for c in self._commands if t + 1e-12 < c[0] < nxt - 1e-12]
+
+    def _context(self, t: float) -> object:
+        """What the model holds over a sub-step from ``t`` (nothing in 2-D)."""
+        return None
+
+    def _jacobian(self, s: FloatArray, u: FloatArray, t: float, ctx: object) -> FloatArray:
+        A = np.zeros((N_STATE, N_STATE))
+        A[0, 2] = A[1, 3] = 1.0
+        A[2:4, :] = self._acc_jacobian(s, u, t)
+        A[2, 6] = A[3, 7] = 1.0
+        return A
+
+    def _rate(self, s: FloatArray, u: FloatArray, t: float, ctx: object) -> FloatArray:
+        return self._f(s, u, t)
+
     def _propagate(self, s: FloatArray, P: FloatArray, t0: float, t1: float
                    ) -> tuple[FloatArray, FloatArray]:
-        cfg = self.config
-        q = np.array([0.0, 0.0, *cfg.accel_noise_psd, *cfg.bias_walk_psd,
-                      *cfg.disturbance_walk_psd])
+        q = self._process_noise()
+        eye = np.eye(s.size)
         t = t0
         while t1 - t > 1e-12:
             # one sub-step: at most max_step_s, and never across a command change
             u = self._u(t)
-            nxt = min(t1, t + cfg.max_step_s)
-            later = [c[0] for c in self._commands if t + 1e-12 < c[0] < nxt - 1e-12]
+            ctx = self._context(t)
+            nxt = min(t1, t + self.config.max_step_s)
+            later = self._breaks(t, nxt)
             if later:
-                nxt = later[0]
+                nxt = min(later)
             h = nxt - t
-            A = np.zeros((N_STATE, N_STATE))
-            A[0, 2] = A[1, 3] = 1.0
-            A[2:4, :] = self._acc_jacobian(s, u, t)
-            A[2, 6] = A[3, 7] = 1.0
-            k1 = self._f(s, u, t)
-            k2 = self._f(s + 0.5 * h * k1, u, t + 0.5 * h)
-            k3 = self._f(s + 0.5 * h * k2, u, t + 0.5 * h)
-            k4 = self._f(s + h * k3, u, t + h)
+            A = self._jacobian(s, u, t, ctx)
+            k1 = self._rate(s, u, t, ctx)
+            k2 = self._rate(s + 0.5 * h * k1, u, t + 0.5 * h, ctx)
+            k3 = self._rate(s + 0.5 * h * k2, u, t + 0.5 * h, ctx)
+            k4 = self._rate(s + h * k3, u, t + h, ctx)
             s = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
             Ah = A * h
-            Phi = np.eye(N_STATE) + Ah + 0.5 * Ah @ Ah
+            Phi = eye + Ah + 0.5 * Ah @ Ah
             P = Phi @ P @ Phi.T + np.diag(q * h)
             t = nxt
         return s, 0.5 * (P + P.T)

@@ -204,37 +204,28 @@ class StationEKF3D(StationEKF):
 
     # -- filter steps -------------------------------------------------------------
 
-    def _propagate(self, s: FloatArray, P: FloatArray, t0: float, t1: float
-                   ) -> tuple[FloatArray, FloatArray]:
+    def _process_noise(self) -> FloatArray:
         cfg = self.config
-        q = np.array([0.0, 0.0, 0.0, *cfg.accel_noise_psd, *cfg.bias_walk_psd,
-                      *cfg.disturbance_walk_psd])
-        t = t0
-        n = N_STATE_3D
-        while t1 - t > 1e-12:
-            # one sub-step: at most max_step_s, never across a command or attitude change
-            u = self._u(t)
-            att = self._att(t)
-            nxt = min(t1, t + cfg.max_step_s)
-            later = [c[0] for c in self._commands if t + 1e-12 < c[0] < nxt - 1e-12] + \
-                [a.stamp_s for a in self._attitude if t + 1e-12 < a.stamp_s < nxt - 1e-12]
-            if later:
-                nxt = min(later)
-            h = nxt - t
-            A = np.zeros((n, n))
-            A[0:3, 3:6] = np.eye(3)
-            A[3:6, 0:6] = self._acc_jacobian3(s, u, t, att)
-            A[3:6, 9:12] = np.eye(3)
-            k1 = self._f3(s, u, t, att)
-            k2 = self._f3(s + 0.5 * h * k1, u, t + 0.5 * h, att)
-            k3 = self._f3(s + 0.5 * h * k2, u, t + 0.5 * h, att)
-            k4 = self._f3(s + h * k3, u, t + h, att)
-            s = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-            Ah = A * h
-            Phi = np.eye(n) + Ah + 0.5 * Ah @ Ah
-            P = Phi @ P @ Phi.T + np.diag(q * h)
-            t = nxt
-        return s, 0.5 * (P + P.T)
+        return np.array([0.0, 0.0, 0.0, *cfg.accel_noise_psd, *cfg.bias_walk_psd,
+                         *cfg.disturbance_walk_psd])
+
+    def _breaks(self, t: float, nxt: float) -> list[float]:
+        """The command changes and the attitude samples in (t, nxt)."""
+        return super()._breaks(t, nxt) + [a.stamp_s for a in self._attitude
+                                          if t + 1e-12 < a.stamp_s < nxt - 1e-12]
+
+    def _context(self, t: float) -> _Attitude:
+        return self._att(t)  # held over the sub-step
+
+    def _jacobian(self, s: FloatArray, u: FloatArray, t: float, ctx: object) -> FloatArray:
+        A = np.zeros((N_STATE_3D, N_STATE_3D))
+        A[0:3, 3:6] = np.eye(3)
+        A[3:6, 0:6] = self._acc_jacobian3(s, u, t, ctx)  # type: ignore[arg-type]
+        A[3:6, 9:12] = np.eye(3)
+        return A
+
+    def _rate(self, s: FloatArray, u: FloatArray, t: float, ctx: object) -> FloatArray:
+        return self._f3(s, u, t, ctx)  # type: ignore[arg-type]
 
     def _model(self, m: Measurement, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(predicted measurement, H, R) of ``m`` at state ``s`` (the IMU: its
