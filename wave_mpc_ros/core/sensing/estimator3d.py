@@ -133,6 +133,7 @@ class StationEKF3D(StationEKF):
         self._events: list[Measurement] = []
         self._checkpoints: list[_Checkpoint] = []
         self._attitude: list[_Attitude] = []
+        self._att_stamps: list[float] = []  # their stamps, for the lookups on the hot path
         self.unmodelled = self._unmodelled_measure(self.suite.dvl.noise_std[2])
         imu = self.suite.imu
         #: the AHRS's and the gyros' variance (noise and constant error) [rad^2, rad^2/s^2]
@@ -159,24 +160,26 @@ class StationEKF3D(StationEKF):
         self._commands.clear()
         self._events.clear()
         self._attitude = [_Attitude(self.t, x[3:6].copy(), x[9:12].copy(), R)]
+        self._att_stamps = [self.t]
         self._checkpoints = [_Checkpoint(self.t, self.s.copy(), self.P.copy())]
 
     # -- the attitude, an input ---------------------------------------------------
 
     def _att(self, t: float) -> _Attitude:
         """The latest attitude sample at or before ``t`` (the first one before it)."""
-        i = bisect.bisect_right([a.stamp_s for a in self._attitude], t + 1e-12) - 1
+        i = bisect.bisect_right(self._att_stamps, t + 1e-12) - 1
         return self._attitude[max(i, 0)]
 
     def _take_attitude(self, m: Measurement) -> None:
         euler, rates = np.asarray(m.value[6:9], dtype=float), np.asarray(m.value[3:6], dtype=float)
         sample = _Attitude(m.stamp_s, euler, rates, rotation_matrix(*euler))
-        stamps = [a.stamp_s for a in self._attitude]
+        stamps = self._att_stamps
         i = bisect.bisect_left(stamps, m.stamp_s)
         if i < len(stamps) and stamps[i] == m.stamp_s:
             self._attitude[i] = sample
         else:
             self._attitude.insert(i, sample)
+            stamps.insert(i, m.stamp_s)
 
     # -- model -----------------------------------------------------------------
 
@@ -211,8 +214,8 @@ class StationEKF3D(StationEKF):
 
     def _breaks(self, t: float, nxt: float) -> list[float]:
         """The command changes and the attitude samples in (t, nxt)."""
-        return super()._breaks(t, nxt) + [a.stamp_s for a in self._attitude
-                                          if t + 1e-12 < a.stamp_s < nxt - 1e-12]
+        return super()._breaks(t, nxt) + [a for a in self._att_stamps
+                                          if t + 1e-12 < a < nxt - 1e-12]
 
     def _context(self, t: float) -> _Attitude:
         return self._att(t)  # held over the sub-step
@@ -314,8 +317,8 @@ class StationEKF3D(StationEKF):
     def _prune(self) -> None:
         super()._prune()
         floor = self._checkpoints[0].t
-        first = bisect.bisect_right([a.stamp_s for a in self._attitude], floor) - 1
-        self._attitude = self._attitude[max(0, first):]
+        first = max(0, bisect.bisect_right(self._att_stamps, floor) - 1)
+        self._attitude, self._att_stamps = self._attitude[first:], self._att_stamps[first:]
 
     def estimate(self, t_s: float) -> tuple[FloatArray, FloatArray]:
         """The 12-state (pose, body velocities, rates) and its covariance (12, 12) at
