@@ -219,6 +219,7 @@ class PlantNode(StackNode):
         self.wall_start = 0.0
         self.started = False
         self.clock_running = False  # realtime: sim time runs from the first command
+        self.clock_resent = 0.0  # when the clock last went out again alone [s, perf_counter]
 
         # With sensors the exact state is the simulator's truth, not the vehicle's odometry.
         self.pub_odom = self.create_publisher(
@@ -512,8 +513,19 @@ class PlantNode(StackNode):
         if not self.pub_sensors and self.newcomers.joined(now):
             self._publish_sample()
             self.clock_newcomers.sent(now)  # the sample carried the clock
-        elif self.clock_newcomers.joined(now):
+        elif self.clock_newcomers.joined(now) or self._clock_due_at_start(now):
             self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(self.t)))
+            self.clock_resent = now
+
+    def _clock_due_at_start(self, now: float) -> bool:
+        """Lockstep step 0, no command yet, a second since the clock last went out: the
+        first command may wait (through the buoy and the predictor) for a clock one of
+        them missed, which the graph cannot always tell: a reader matched by count
+        while another was not (the buoy missed it so in 1 of 4 realistic bringups in
+        a fresh-clone CI, after ``Newcomers.unsure``). The clock alone is sent again;
+        a repeat of its stamp is harmless to every reader."""
+        return self.mode == "lockstep" and self.k == 0 and \
+            now - max(self.sent_wall, self.clock_resent) >= 1.0
 
     def _lockstep_watchdog(self) -> None:
         if self.unidentified and not self.done.done():
