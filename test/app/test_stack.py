@@ -140,20 +140,31 @@ def _through_odometry(state):
 @pytest.mark.parametrize(("scenario", "controller"), [("mpc_3d", "mpc"),
                                                       ("pd_tuned_3d", "pd-tuned")])
 def test_the_3d_stack_equals_simulate3d_exactly(tmp_path, table2, scenario, controller):
+    """The MPC at a fixed heading; the PD turning into the waves (heading_mode), fast
+    enough to turn in the 3 s."""
     import math
 
     from wave_mpc_ros.bag.bags import run3d_from_bag
+    from wave_mpc_ros.core.control.heading import HeadingSchedule
     from wave_mpc_ros.core.runs.scenario3d import make_controller3d
     from wave_mpc_ros.core.runs.sim3d import simulate3d
     from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
 
-    bag, out = bringup(tmp_path, scenario, 3.0, "--set", "mpc_node:time_budget_s:=0.0")
+    turn = controller == "pd-tuned"
+    extra = (["--set", "pd_node:heading_mode:=into_waves", "--set",
+              "pd_node:heading_rate_rad_s:=0.2"] if turn else [])
+    bag, out = bringup(tmp_path, scenario, 3.0, "--set", "mpc_node:time_budget_s:=0.0",
+                       *extra)
     assert "RMS 3-D" in out and "(6 DOF)" in out
     run = run3d_from_bag(bag)
     sea = table2.with_(direction_rad=table2.direction_rad + math.radians(45.0))
     ref = simulate3d(_ThroughOdometry(make_controller3d(controller)), SixDofPlant(sea),
-                     duration_s=3.0)
+                     duration_s=3.0,
+                     heading=HeadingSchedule("into_waves", 0.0, 0.2) if turn else None)
     assert run.state.shape == ref.state.shape == (16, 12)
+    np.testing.assert_array_equal(run.target, ref.target)
+    if turn:  # 0.04 rad a step towards -135 deg, the status' heading each tick's
+        np.testing.assert_allclose(run.target[:15, 3], -0.04 * np.arange(15), atol=1e-12)
     np.testing.assert_array_equal(run.command, ref.command)
     # the recorded pose's angles are the odometry's quaternion's, as the controller saw
     np.testing.assert_array_equal(run.state, np.array([_through_odometry(x) for x in ref.state]))
@@ -166,7 +177,8 @@ def test_the_3d_stack_equals_simulate3d_exactly(tmp_path, table2, scenario, cont
                        ["/controller/status"]])
     # error_y_m and error_yaw_rad: the ticks' target - pose, as the run's
     np.testing.assert_array_equal(status[:15, 9], -run.state[:15, 1])
-    np.testing.assert_allclose(status[:15, 10], -run.state[:15, 5], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(status[:15, 10], run.target[:15, 3] - run.state[:15, 5]
+                               if turn else -run.state[:15, 5], rtol=0, atol=1e-15)
     assert np.all(np.isnan(status[:, 5:7]))  # no 2-D efforts in 3-D
     from wave_mpc_ros.app.offline import rerun
     from wave_mpc_ros.bag.bags import recorded_model
@@ -201,12 +213,19 @@ def test_the_3d_chain_through_sensors_and_estimator_equals_the_core_loop_exactly
             super().feed(Measurement(m.kind, m.stamp_s, m.arrival_s, back.value,
                                      back.noise_var))
 
-    bag, out = bringup(tmp_path, "mpc_sensors_3d", 4.0, "--set", "mpc_node:time_budget_s:=0.0")
+    # the instruments mounted off base_link, the plant and the estimator told the same
+    offsets = {"dvl": [0.3, 0.0, -0.2], "pressure": [-0.25, 0.1, 0.15],
+               "imu": [0.1, 0.05, -0.1], "usbl": [0.0, 0.0, 0.3]}
+    mounts = [arg for kind, xyz in offsets.items() for node in ("plant_node",
+              "state_estimator_node") for arg in ("--set", f"{node}:{kind}_offset_m:={xyz}")]
+    bag, out = bringup(tmp_path, "mpc_sensors_3d", 4.0, "--set", "mpc_node:time_budget_s:=0.0",
+                       *mounts)
     run = run3d_from_bag(bag)
     assert run.meta["state_topic"] == "/sim/ground_truth"
     sea = table2.with_(direction_rad=table2.direction_rad + math.radians(45.0))
     ref = simulate_with_sensors3d(_ThroughOdometry(make_controller3d("mpc")), SixDofPlant(sea),
-                                  ThroughMessages(SensorSuite3D()), duration_s=4.0, seed=1)
+                                  ThroughMessages(SensorSuite3D().mounted(**offsets)),
+                                  duration_s=4.0, seed=1)
     np.testing.assert_array_equal(run.command, ref.result.command)
     np.testing.assert_array_equal(run.state, [_through_odometry(x) for x in ref.result.state])
     np.testing.assert_array_equal(run.meta["estimate"],
@@ -217,6 +236,10 @@ def test_the_3d_chain_through_sensors_and_estimator_equals_the_core_loop_exactly
     assert counts == {"/sensors/imu": 400, "/sensors/position": 3}
     imu = decoded(bag, ["/sensors/imu"])["/sensors/imu"][0][1]
     assert imu.orientation_covariance[0] > 0 and imu.angular_velocity_covariance[8] > 0
+    frames = {t: m[0][1].header.frame_id for t, m in decoded(
+        bag, ["/sensors/imu", "/sensors/dvl", "/sensors/pressure", "/sensors/position"]).items()}
+    assert frames == {"/sensors/imu": "imu_link", "/sensors/dvl": "dvl_link",
+                      "/sensors/pressure": "pressure_link", "/sensors/position": "world"}
     assert "estimator: RMS error" in out
 
 

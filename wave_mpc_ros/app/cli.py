@@ -20,7 +20,8 @@ from .entry import blas_environment
 
 blas_environment()
 
-from ..core.errors import InputError  # noqa: E402 - after the BLAS environment
+from ..core.control.heading import HEADING_MODES  # noqa: E402 - after the BLAS environment
+from ..core.errors import InputError  # noqa: E402
 from ..core.runs.scenario import CONTROLLERS  # noqa: E402
 from ..core.sea.decompose import DEFAULT_COMPONENTS  # noqa: E402
 from ..core.vehicle.frames import MODELS  # noqa: E402
@@ -234,8 +235,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     off = sub.add_parser("off-oracle", help="controllers on estimated state: sensors, EKF, "
                                            "model error (Table II)")
-    off.add_argument("--controller", nargs="+", default=["mpc", "pd-tuned", "mpc-paper"],
-                     choices=("mpc", "pd-tuned", "pd", "mpc-paper"))
+    off.add_argument("--controller", nargs="+",
+                     choices=("mpc", "pd-tuned", "pd", "mpc-paper"),
+                     help="default: mpc pd-tuned mpc-paper (--model 3d: mpc pd-tuned)")
+    off.add_argument("--model", choices=MODELS, default="2d",
+                     help="3d: the vLBV300 in 6 DOF on Table II from 45 deg through its "
+                          "6-DOF instruments and estimator, the model errors including each "
+                          "assumed 6-DOF value at 70 and 130 %%")
     off.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
     off.add_argument("--seed", type=_seed, default=1, help="the sensors' noise and biases")
     _engine_args(off)
@@ -257,6 +263,10 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--true-state", action="store_true",
                       help="with --model 3d: the controllers get the true state (no sensors; "
                            "one run per case, --seeds changes nothing)")
+    real.add_argument("--heading-modes", nargs="+", choices=HEADING_MODES,
+                      default=["fixed"], metavar="MODE",
+                      help="with --model 3d: fixed (heading 0, default) and/or into_waves "
+                           "(turned from 0 into the told sea, as heading_mode in the stack)")
     real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
                       help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
     real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")

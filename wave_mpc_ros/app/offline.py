@@ -10,7 +10,8 @@ loop. (With observation noise, which draw the live controller used at a tick
 is not recorded, so differences are expected.) No ROS runtime is needed.
 
 A 6-DOF controller (:class:`~..core.control.controllers3d.Controller3D`) re-runs a
-3-D run the same way, on the odometry's whole pose and twist.
+3-D run the same way, on the odometry's whole pose and twist, at the station
+heading each tick kept (recorded in its status; ``heading_mode: into_waves`` turns it).
 """
 
 from __future__ import annotations
@@ -79,6 +80,8 @@ def rerun(path: str, controller: Controller | Controller3D,
             if seas[i][1] is not current:
                 current = seas[i][1]
                 controller.set_sea(current)
+        if three_d and run.target.ndim == 2:  # a turning station: the tick's heading
+            controller.set_heading(float(run.target[k, 3]))  # type: ignore[union-attr]
         recomputed[k] = controller.compute(float(run.t_s[k]), states[k]).command
     diff = np.abs(recomputed - run.command[:ticks])
     return OfflineReport(ticks, float(diff.max()), float(diff.mean()), run.command[:ticks],

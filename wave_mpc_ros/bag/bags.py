@@ -42,7 +42,7 @@ from ..core.inputs import MAX_CONFIG_BYTES, read_text, regular_file
 from ..core.runs.sim3d import SimResult3D
 from ..core.runs.simulation import SimResult
 from ..core.vehicle.vehicle import TABLE_I, thrusters_to_axis_efforts
-from . import topics
+from . import layouts, topics
 from .layouts import WAVE_STATE_3D_LABEL, MessageError, odometry_6dof_from
 
 SEPARATOR = "=" * 80
@@ -802,17 +802,34 @@ def run3d_from_bag(path: str | os.PathLike[str], target_pose: Iterable[float] = 
     water = by_stamp([m for m in msgs[topics.WAVE_STATE]
                       if m.layout.dim and m.layout.dim[0].label == WAVE_STATE_3D_LABEL], 8)
     row = np.array([status.get(s, np.full(3, np.nan)) for s in stamps[:n]]).reshape(n, 3)
+    target = np.asarray(list(target_pose), dtype=float)
+    headings = station_headings(msgs[topics.STATUS], stamps[:n])
+    if headings is not None and np.any(headings != target[3]):
+        target = np.tile(target, (n + 1, 1))
+        target[:n, 3] = headings
+        target[n, 3] = headings[-1]
     return SimResult3D(
         controller, np.array(stamps) / 1e9, np.array([samples[s] for s in stamps]),
         np.array([applied.get(s, np.full(6, np.nan)) for s in stamps[:n]]).reshape(n, 6),
         np.array([water.get(s, np.full(7, np.nan))[1:] for s in stamps[:n]]).reshape(n, 6),
-        row[:, 0], row[:, 1], row[:, 2], np.asarray(list(target_pose), dtype=float),
+        row[:, 0], row[:, 1], row[:, 2], target,
         float(np.median(np.diff(stamps))) * 1e-9 if n else 0.0,
         meta={"bag": str(bag_file(path)), "state_topic": names[state_topic],
               "pairing": "stamps", **({"estimate": np.array(
                   [est.get(s, np.full(12, np.nan)) for s in stamps]).reshape(n + 1, 12)}
                   if state_topic == topics.GROUND_TRUTH and (est := poses(topics.ODOM))
                   else {})})
+
+
+def station_headings(status: list[Any], stamps: list[int]) -> np.ndarray | None:
+    """The station heading [rad] each tick kept (the status' ``target_yaw_rad``) at
+    ``stamps`` [ns]; None if a stamp has none (a bag from before the field, or a tick
+    not recorded): the target is then the caller's."""
+    width = layouts.STATUS_FIELDS.index("target_yaw_rad") + 1
+    kept = by_stamp(status, width)
+    if not stamps or any(s not in kept for s in stamps):
+        return None
+    return np.array([kept[s][-1] for s in stamps])
 
 
 def recorded_model(path: str | os.PathLike[str], namespace: str = "") -> str:

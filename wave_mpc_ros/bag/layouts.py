@@ -76,7 +76,8 @@ WAVE_STATE_3D_FIELDS = ("stamp_s", "eta_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_
                         "az_m_s2")
 WAVE_STATE_3D_LABEL = "wave_state_3d:" + ",".join(WAVE_STATE_3D_FIELDS)
 STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
-                 "effort_z", "error_x_m", "error_z_m", "error_y_m", "error_yaw_rad")
+                 "effort_z", "error_x_m", "error_z_m", "error_y_m", "error_yaw_rad",
+                 "target_yaw_rad")
 STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
 #: then one message count per sensor kind, in core.sensors.KINDS' order
 STEP_FIELDS = ("stamp_s", "zero_thrust_timeout", *SENSOR_KINDS)
@@ -179,12 +180,13 @@ def odometry_6dof_from(msg: Any) -> np.ndarray:
 def status_values(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
                   converged: bool, efforts: np.ndarray | None,
                   error_m: np.ndarray | tuple[float, ...] = (math.nan, math.nan),
-                  heading_error_rad: float = 0.0) -> list[float]:
+                  heading_error_rad: float = 0.0, target_yaw_rad: float = 0.0) -> list[float]:
     """The status layout's values; ``efforts`` (2,) or None (3-D), ``error_m`` (x, z) in
-    2-D or (x, y, z) in 3-D [m]."""
+    2-D or (x, y, z) in 3-D [m]; ``target_yaw_rad`` the station heading the tick kept
+    (it turns under ``heading_mode: into_waves``)."""
     e = [float(v) for v in error_m]
     ex, ey, ez = (e[0], 0.0, e[1]) if len(e) == 2 else e
     fx, fz = (math.nan, math.nan) if efforts is None else (float(efforts[0]), float(efforts[1]))
     return [stamp_s, solve_time_s, cost if math.isfinite(cost) else math.nan,
             float(iterations), 1.0 if converged else 0.0, fx, fz, ex, ez, ey,
-            float(heading_error_rad)]
+            float(heading_error_rad), float(target_yaw_rad)]

@@ -14,6 +14,12 @@ TARGET_POSE = (TARGET_XZ[0], 0.0, TARGET_XZ[1], 0.0)
 #: Our 3-D MPC's heading weight [m^2 per rad^2] against squared position errors:
 #: a 1 deg heading error costs as much as a 1.7 cm position error.
 FAST_MPC_HEADING_WEIGHT = 1.0
+#: ``heading_mode: into_waves``: the station heading turns at most this fast
+#: [rad/s] (about 3 deg/s: 135 deg in 47 s) towards the bow into the mean wave
+#: direction, which is low-passed with this time constant [s] (a buoy's fit
+#: moves by degrees from one update to the next).
+HEADING_RATE_RAD_S = 0.05
+HEADING_FILTER_S = 60.0
 #: Control / discretisation step [s] (Section VI).
 CONTROL_DT_S = 0.2
 #: Default simulated duration [s] (Section VI).

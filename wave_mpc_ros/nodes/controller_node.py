@@ -14,7 +14,8 @@ when good data returns; what each fault gets is decided by the ROS-free
 :class:`wave_mpc_ros.core.control.supervisor.Supervisor` (its table), which this node
 feeds with odometry, spectra and its clock. The node adds what only ROS has:
 it holds the first command until its outputs are matched (``wait_for_nodes``)
-and, for the MPC, up to ``spectrum_wait_s`` for a first spectrum.
+and, for the MPC or a controller turning into the waves, up to ``spectrum_wait_s``
+for a first spectrum.
 
 Tunable parameters (gains, horizon, iteration limits, budget, thresholds) may
 change at run time: they are checked, then applied between ticks; a bad value
@@ -28,6 +29,14 @@ odometry's whole pose and twist, the station a pose (``target_y_m`` and
 fallback. The status then carries the y and heading errors, the path and markers
 the predicted poses in x, y, z. The model must be the plant's (``wave-mpc bringup``
 and the launch file pass the plant's on).
+
+``heading_mode`` (3-D): ``fixed`` keeps ``target_yaw_rad``; ``into_waves`` turns the
+station, from ``target_yaw_rad``, towards the bow into the mean wave direction of the
+sea on ``wave/spectrum`` (a buoy's directional fit off the oracle), low-passed over
+``heading_filter_s`` and at most ``heading_rate_rad_s``
+(:class:`core.control.heading.HeadingSchedule`, which the core's runs take too); the
+status carries the heading each tick kept. A PD or drift node subscribes to the
+spectrum for it.
 """
 
 from __future__ import annotations
@@ -48,6 +57,8 @@ from ..core.constants import (
     FAST_MPC_HEADING_WEIGHT,
     FAST_MPC_HORIZON_S,
     FAST_MPC_INPUT_WEIGHT,
+    HEADING_FILTER_S,
+    HEADING_RATE_RAD_S,
     RK4_SUBSTEPS,
     TARGET_XZ,
     whole_steps,
@@ -64,6 +75,7 @@ from ..core.control.controllers import (
 )
 from ..core.control.controllers3d import PD3D, Controller3D, Drift3D
 from ..core.control.fast_mpc import FastMPC, warm_up
+from ..core.control.heading import HEADING_MODES, HeadingSchedule
 from ..core.control.mpc3d import MPC3D_MAX_ITERATIONS, FastMPC3D
 from ..core.control.mpc3d import warm_up as warm_up3d
 from ..core.control.supervisor import Decision, Limits, Supervisor, for_3d
@@ -115,18 +127,36 @@ class ControllerNode(StackNode):
         #: the station: (x, z) in 2-D, the pose (x, y, z, yaw) in 3-D
         self.target: tuple[float, ...] = (x, y, z, yaw) if self.three_d else (x, z)
         self.target_pose = np.array([x, y, z, yaw])
+        mode = declare_choice(
+            self, "heading_mode", "fixed", HEADING_MODES,
+            "model 3d: fixed (target_yaw_rad) or into_waves (the bow turned into the mean "
+            "wave direction of the sea on wave/spectrum, from target_yaw_rad)", read_only=True)
+        rate = declare_float(self, "heading_rate_rad_s", HEADING_RATE_RAD_S, 1e-4, 1.0,
+                             "into_waves: fastest turn of the station heading [rad/s]",
+                             read_only=True)
+        low_pass = declare_float(self, "heading_filter_s", HEADING_FILTER_S, 0.0, 3600.0,
+                                 "into_waves: time constant of the mean wave direction's "
+                                 "low-pass [s, sim]", read_only=True)
+        if mode != "fixed" and not self.three_d:
+            raise ParameterError("parameter heading_mode: the 2-D vehicle keeps heading 0 "
+                                 "(heading_mode:=fixed, or model:=3d)")
+        #: the station heading's schedule (into_waves; None: the target's yaw, fixed)
+        self.heading = (HeadingSchedule(mode, yaw, rate, low_pass) if mode != "fixed"
+                        else None)
         max_odom_age = declare_float(self, "max_odom_age_s", 1.0, 0.0, 3600.0,
                                      "oldest odometry a tick may use [s]", read_only=False)
         max_sea_age = (declare_float(self, "max_spectrum_age_s", 10.0, 0.0, 1e6,
                                      "oldest wave spectrum the MPC may use [s]",
                                      read_only=False) if self.needs_sea else math.inf)
+        #: the sea is read: for the MPC's prediction, or for the heading into it
+        self.wants_sea = self.needs_sea or self.heading is not None
         # A latched spectrum can reach a just-started node after its first odometry
         # (DDS matching); holding the first command keeps a lockstep run deterministic.
         self.sea_wait = StartupWait(
             declare_float(self, "spectrum_wait_s", 5.0, 0.0, 3600.0,
                           "at start-up, hold the first command up to this long for a wave "
                           "spectrum [s, wall, from when the node is ready] (0 = PD at once)",
-                          read_only=True) if self.needs_sea else 0.0)
+                          read_only=True) if self.wants_sea else 0.0)
         max_offset = declare_float(self, "max_offset_m", 50.0, 0.1, 1e4,
                                    "odometry farther than this from the target is invalid",
                                    read_only=False)
@@ -142,7 +172,8 @@ class ControllerNode(StackNode):
         # publishes what it decides.
         limits = Limits(max_odom_age, max_offset, max_sea_age)
         self.sup = (for_3d(self.make_controller(), self.period, self.target,  # type: ignore[arg-type]
-                           needs_sea=self.needs_sea, limits=limits) if self.three_d else
+                           needs_sea=self.needs_sea, limits=limits,
+                           heading=self.heading) if self.three_d else
                     Supervisor(self.make_controller(), self.period, self.target,  # type: ignore[arg-type]
                                needs_sea=self.needs_sea, limits=limits))
         self.pending: dict[str, Any] = {}
@@ -158,7 +189,7 @@ class ControllerNode(StackNode):
         self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
                                               itf.QOS_STREAM)
         self.create_subscription(Odometry, itf.TOPIC_ODOM, self._on_odom, itf.QOS_RELIABLE)
-        if self.needs_sea:
+        if self.wants_sea:
             self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
                                      itf.QOS_LATEST)
         self.add_on_set_parameters_callback(self._on_set)
@@ -241,7 +272,7 @@ class ControllerNode(StackNode):
             return
         first = self.sup.sea_stamp_s == -math.inf
         self.sup.set_sea(sea, self._now())
-        if first and self.sup.odom is None:
+        if first and self.sup.odom is None and self.needs_sea:
             self._prime(sea)
         self._maybe_compute()
 
@@ -293,7 +324,7 @@ class ControllerNode(StackNode):
                                        throttle_duration_sec=5.0)
                 return
             self.outputs_ok = True
-        if (self.sup.ticks == 0 and self.needs_sea and self.controller.sea is None
+        if (self.sup.ticks == 0 and self.wants_sea and self.controller.sea is None
                 and self.sea_wait.waiting()):
             self.get_logger().info("waiting for a wave spectrum", throttle_duration_sec=5.0)
             return
@@ -336,7 +367,8 @@ class ControllerNode(StackNode):
         res = decision.result
         stamp = decision.stamp_s
         self.pub_cmd.publish(itf.command_to_msg(decision.command))
-        errors = (decision.error_m, decision.heading_error_rad)
+        errors = (decision.error_m, decision.heading_error_rad,
+                  float(self.sup.target[3]) if self.three_d else 0.0)
         if res is None:  # zero thrust: no controller output
             efforts = None if self.three_d else np.zeros(2)
             self.pub_status.publish(itf.status_to_msg(stamp, 0.0, math.nan, 0, False,
@@ -355,8 +387,8 @@ class ControllerNode(StackNode):
         if self.pub_path is not None and predicted is not None:
             self.pub_path.publish(itf.path_to_msg(stamp, self.period, predicted))
         if self.markers:
-            self.pub_markers.publish(itf.controller_markers(stamp, self.target_pose,
-                                                            predicted))
+            station = self.sup.target if self.three_d else self.target_pose
+            self.pub_markers.publish(itf.controller_markers(stamp, station, predicted))
 
 
 class DriftNode(ControllerNode):

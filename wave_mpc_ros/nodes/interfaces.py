@@ -15,10 +15,13 @@ its heading, so the twist (child frame) equals the world velocity.
 
 Sensors (plant_node with ``sensors`` on; what a real driver publishes): each
 header stamp is when the sample was taken, the message goes out when it
-arrives (latency). DVL: bottom-track velocity in ``base_link`` (linear x, z;
-y = 0 in the 2-D model) with the instrument's variance on the diagonal, the
-unmeasured angular rates with variance :data:`UNMEASURED_VAR`. Pressure:
-absolute pressure [Pa] and its variance. IMU: specific force in ``base_link``
+arrives (latency). Each instrument's frame is its own (``dvl_link``,
+``pressure_link``, ``imu_link``: :data:`SENSOR_FRAMES`, aligned with ``base_link``;
+in 3-D at the mounting offsets the plant's and the estimator's ``<kind>_offset_m``
+give, 2-D at ``base_link``'s origin). DVL: bottom-track velocity in its frame
+(linear x, z; y = 0 in the 2-D model) with the instrument's variance on the
+diagonal, the unmeasured angular rates with variance :data:`UNMEASURED_VAR`.
+Pressure: absolute pressure [Pa] and its variance. IMU: specific force in its frame
 (REP-145: z up reads +g at rest), ``orientation_covariance[0] = -1`` and
 ``angular_velocity_covariance[0] = -1`` (not provided). Position: the acoustic
 fix of x in ``world`` (y = 0), z not measured (:data:`UNMEASURED_VAR`).
@@ -26,7 +29,8 @@ fix of x in ``world`` (y = 0), z not measured (:data:`UNMEASURED_VAR`).
 With a 6-DOF plant (:mod:`core.sensing.sensors3d`, told by a measurement's size) every
 axis is filled: the DVL's u, v, w; the IMU's specific force, its angular rates and
 its AHRS's orientation (a quaternion; the angles' noise variance on the diagonals);
-the USBL's x, y, z. :func:`msg_to_measurement` reads a message as the model says.
+the USBL's x, y, z (of its transponder, ``usbl_link``, in ``world``).
+:func:`msg_to_measurement` reads a message as the model says.
 """
 
 from __future__ import annotations
@@ -55,6 +59,7 @@ from ..bag.layouts import MessageError
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
 from ..core.sea.waves import SeaState
 from ..core.sensing.sensors import Measurement
+from ..core.sensing.sensors3d import FRAMES as SENSOR_FRAMES
 from ..core.sensing.sensors3d import SIZES as SIZES_3D
 from ..core.vehicle.frames import (
     PLANE_IN_6DOF,
@@ -244,7 +249,7 @@ def measurement_to_msg(m: Measurement) -> object:
     three_d = len(v) == SIZES_3D[m.kind] and m.kind != "pressure"
     if m.kind == "dvl":
         msg = TwistWithCovarianceStamped()
-        msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
+        msg.header.stamp, msg.header.frame_id = stamp, SENSOR_FRAMES["dvl"]
         lin = msg.twist.twist.linear
         if three_d:
             lin.x, lin.y, lin.z = v
@@ -258,11 +263,11 @@ def measurement_to_msg(m: Measurement) -> object:
         return msg
     if m.kind == "pressure":
         msg = FluidPressure(fluid_pressure=v[0], variance=var[0])
-        msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
+        msg.header.stamp, msg.header.frame_id = stamp, SENSOR_FRAMES["pressure"]
         return msg
     if m.kind == "imu":
         msg = Imu()
-        msg.header.stamp, msg.header.frame_id = stamp, BODY_FRAME
+        msg.header.stamp, msg.header.frame_id = stamp, SENSOR_FRAMES["imu"]
         a = msg.linear_acceleration
         if three_d:
             a.x, a.y, a.z = v[0:3]
@@ -381,11 +386,13 @@ def applied_to_msg(stamp_s: float, command: np.ndarray) -> Float64MultiArray:
 def status_to_msg(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
                   converged: bool, efforts: np.ndarray | None,
                   error_m: np.ndarray | tuple[float, ...] = (np.nan, np.nan),
-                  heading_error_rad: float = 0.0) -> Float64MultiArray:
+                  heading_error_rad: float = 0.0,
+                  target_yaw_rad: float = 0.0) -> Float64MultiArray:
     """The status layout (:mod:`layouts`): ``efforts`` (2,) or None in 3-D, ``error_m``
-    (x, z) or (x, y, z) [m]."""
+    (x, z) or (x, y, z) [m], the station heading [rad]."""
     return _labelled(layouts.status_values(stamp_s, solve_time_s, cost, iterations, converged,
-                                           efforts, error_m, heading_error_rad),
+                                           efforts, error_m, heading_error_rad,
+                                           target_yaw_rad),
                      layouts.STATUS_LABEL)
 
 

@@ -21,6 +21,8 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ..core.sensing.sensors import KINDS
+from ..core.sensing.sensors3d import FRAMES, MAX_OFFSET_M
 from ..core.vehicle.vehicle import TABLE_I, VehicleParams
 
 
@@ -108,3 +110,26 @@ def declare_model(node: Node) -> VehicleParams:
     """The vehicle a node predicts with: Table I wrong by the declared fractions
     (:func:`declare_model_errors`), never the plant's own parameters."""
     return TABLE_I.with_model_error(**declare_model_errors(node))
+
+
+def declare_offsets(node: Node) -> dict[str, tuple[float, float, float]]:
+    """The declared ``<kind>_offset_m`` mounting offsets (x, y, z) [m] of the 6-DOF
+    instruments in ``base_link``, by kind (:data:`core.sensing.sensors.KINDS`); a value
+    that is not three numbers within the range is a :class:`ParameterError`."""
+    out = {}
+    for kind in KINDS:
+        name = f"{kind}_offset_m"
+        desc = ParameterDescriptor(
+            description=f"model 3d: where {FRAMES[kind]} (aligned with base_link) is "
+                        f"mounted, (x forward, y left, z up) in base_link [m], each in "
+                        f"[{-MAX_OFFSET_M:g}, {MAX_OFFSET_M:g}]", read_only=True)
+        value = node.declare_parameter(name, [0.0, 0.0, 0.0], desc).value
+        try:
+            xyz = tuple(float(v) for v in value)
+        except (TypeError, ValueError):
+            xyz = ()
+        if len(xyz) != 3 or not all(abs(v) <= MAX_OFFSET_M for v in xyz):
+            raise ParameterError(f"parameter {name}: expected [x, y, z] within "
+                                 f"+-{MAX_OFFSET_M:g} m, got {value!r}")
+        out[kind] = xyz
+    return out

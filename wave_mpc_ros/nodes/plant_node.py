@@ -97,6 +97,7 @@ from .params import (
     declare_choice,
     declare_float,
     declare_int,
+    declare_offsets,
     declare_string,
     declare_strings,
 )
@@ -162,6 +163,7 @@ class PlantNode(StackNode):
             read_only=True)
         self.sensor_seed = declare_int(self, "sensor_seed", 1, 0, 2**31 - 1,
                                        "seed of the sensors' noise and biases", read_only=True)
+        self.offsets = declare_offsets(self)
         self.command_from = declare_strings(
             self, "command_publishers", list(CONTROLLER_NODES),
             "the nodes whose thruster commands are applied (in the plant's namespace unless "
@@ -186,6 +188,9 @@ class PlantNode(StackNode):
         elif y0 != 0.0 or yaw0 != 0.0:
             raise ParameterError("parameters initial_y_m and initial_yaw_rad need model:=3d "
                                  "(the 2-D vehicle stays on y = 0 at heading 0)")
+        elif any(any(v) for v in self.offsets.values()):
+            raise ParameterError("parameters *_offset_m need model:=3d (the 2-D instruments "
+                                 "are at base_link)")
         self.ack_timeout_s = 4.0
         self.waited_since = time.monotonic()
         self.physics, self.integrator, self.substeps = physics, integrator, substeps
@@ -299,8 +304,9 @@ class PlantNode(StackNode):
                                   convective_acceleration=self.conv)
         self.plant.reset()
         if self.sensors != "off" and self.three_d:
-            self.sensor_sim = SensorSimulator3D(SensorSuite3D.named(self.sensors),
-                                                self.plant.field, seed=self.sensor_seed)
+            self.sensor_sim = SensorSimulator3D(
+                SensorSuite3D.named(self.sensors).mounted(**self.offsets),  # type: ignore[union-attr]
+                self.plant.field, seed=self.sensor_seed)
         elif self.sensors != "off":
             self.sensor_sim = SensorSimulator(SensorSuite.named(self.sensors), self.plant.field,
                                               seed=self.sensor_seed)

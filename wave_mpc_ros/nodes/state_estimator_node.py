@@ -63,6 +63,7 @@ from .params import (
     declare_choice,
     declare_float,
     declare_model_errors,
+    declare_offsets,
     declare_string,
     declare_strings,
 )
@@ -124,9 +125,14 @@ class StateEstimatorNode(StackNode):
             self, "wait_for_nodes", [],
             "publish the first odometry only once these nodes listen to it")
         errors = declare_model_errors(self)
+        offsets = declare_offsets(self)
+        if not self.three_d and any(any(v) for v in offsets.values()):
+            raise ParameterError("parameters *_offset_m need model:=3d (the 2-D instruments "
+                                 "are at base_link)")
         if self.three_d:
             self.ekf: StationEKF = StationEKF3D(
-                SensorSuite3D.named(suite), vehicle6=VLBV300.with_model_error(**errors),
+                SensorSuite3D.named(suite).mounted(**offsets),  # type: ignore[union-attr]
+                vehicle6=VLBV300.with_model_error(**errors),
                 config=EstimatorConfig3D(accel_noise_psd=(accel,) * 3,
                                          disturbance_walk_psd=(walk,) * 3, history_s=history,
                                          unmodelled_pressure_std_pa=unmodelled,

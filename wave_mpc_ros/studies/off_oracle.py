@@ -3,7 +3,9 @@
 The controllers fed by the state estimator instead of the plant's exact state:
 ideal and realistic sensors against the truth-fed run, then model error (the
 MPCs' and the estimator's vehicle model wrong by the stated fractions, the
-plant unchanged). Metrics are the truth's. Runs go to the execution layer (:mod:`engine`, Dask).
+plant unchanged). Metrics are the truth's. In 3-D (:func:`off_oracle_study3d`)
+the same on the 6-DOF vehicle, the model errors including each value the 6-DOF
+model assumes. Runs go to the execution layer (:mod:`engine`, Dask).
 """
 
 from __future__ import annotations
@@ -15,14 +17,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.runs.closed_loop import simulate_with_sensors
+from ..core.errors import InputError
+from ..core.runs.closed_loop import simulate_with_sensors, simulate_with_sensors3d
 from ..core.runs.metrics import compute_metrics
 from ..core.runs.paper import table2_sea
 from ..core.runs.scenario import make_controller
+from ..core.runs.scenario3d import make_controller3d
+from ..core.runs.sim3d import metrics3d, simulate3d
 from ..core.runs.simulation import simulate
 from ..core.sensing.estimator import StationEKF
+from ..core.sensing.estimator3d import StationEKF3D
 from ..core.sensing.sensors import SensorSuite
+from ..core.sensing.sensors3d import SensorSuite3D
 from ..core.vehicle.plants import LwtPlant
+from ..core.vehicle.plants3d import SixDofPlant
+from ..core.vehicle.six_dof import ASSUMED, VLBV300, SixDofParams
 from ..core.vehicle.vehicle import TABLE_I
 from .engine import run_jobs
 
@@ -145,4 +154,111 @@ def format_study(rows: Sequence[OffOracleRow]) -> str:
                  f"(sum|ez|)^2)/N); sensor seed {rows[0].seed if rows else '-'}; the paper's "
                  f"MPC stops each step at {PAPER_MPC_BUDGET_S:g} s (the 5 Hz tick); "
                  f"{os.cpu_count()} cores")
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------ the 6-DOF vehicle
+
+#: The 3-D study's sea: Table II turned this far off the station's heading [deg].
+TURN_3D_DEG = 45.0
+#: The factors each assumed 6-DOF value (``six_dof.ASSUMED``) is wrong by, alone.
+ASSUMED_FACTORS = (0.7, 1.3)
+
+
+def model_errors3d() -> dict[str, Callable[[SixDofParams], SixDofParams]]:
+    """The 3-D model-error cases, by name: the 2-D study's fractions
+    (:data:`MODEL_ERRORS`; :meth:`SixDofParams.with_model_error` carries them to the
+    sway and rotational added mass and drag too), then each value the 6-DOF model
+    assumes (no source gives it) at :data:`ASSUMED_FACTORS` alone."""
+    out: dict[str, Callable[[SixDofParams], SixDofParams]] = {
+        name: (lambda v, e=errors: v.with_model_error(**e))
+        for name, errors in MODEL_ERRORS.items()}
+    for name in ASSUMED:
+        for f in ASSUMED_FACTORS:
+            out[f"{name} x{f:g}"] = lambda v, n=name, f=f: v.scaled(n, f)
+    return out
+
+
+def run_case3d(controller: str, sensors: str, model_error: str, seed: int = 1,
+               duration_s: float = 240.0) -> OffOracleRow:
+    """One run of the 6-DOF vehicle on Table II turned :data:`TURN_3D_DEG` (RMS 3-D): the
+    controller's and the 6-DOF estimator's vehicle ``model_error``
+    (:func:`model_errors3d`), the plant the nominal vLBV300, the state the plant's
+    (``truth``) or :class:`StationEKF3D`'s from the ideal or realistic 6-DOF instruments."""
+    cases = model_errors3d()
+    if model_error not in cases:
+        raise InputError(f"unknown model error {model_error!r}", field="model_error")
+    sea = table2_sea()
+    sea = sea.with_(direction_rad=sea.direction_rad + np.radians(TURN_3D_DEG))
+    model = cases[model_error](VLBV300)
+    ctl = make_controller3d(controller, vehicle=model)
+    start = time.perf_counter()
+    if sensors == "truth":
+        result = simulate3d(ctl, SixDofPlant(sea), duration_s=duration_s)
+        est_pos = est_vel = est_ms = 0.0
+    else:
+        suite = SensorSuite3D.ideal() if sensors == "ideal" else SensorSuite3D()
+        run = simulate_with_sensors3d(ctl, SixDofPlant(sea), StationEKF3D(suite, vehicle6=model),
+                                      duration_s=duration_s, seed=seed)
+        result, err = run.result, run.estimate_error
+        est_pos = float(np.sqrt(np.mean(np.sum(err[:, 0:3] ** 2, axis=1))))
+        est_vel = float(np.sqrt(np.mean(np.sum(err[:, 6:9] ** 2, axis=1))))
+        est_ms = 1e3 * float(np.mean(run.estimator_time_s))
+    m = metrics3d(result)
+    return OffOracleRow(controller, sensors, model_error, m.rms_m, m.paper_metric_m,
+                        m.max_error_m, est_pos, est_vel, est_ms, m.solve_ms_mean,
+                        time.perf_counter() - start, seed, duration_s)
+
+
+def off_oracle_study3d(controllers: Sequence[str] = ("mpc", "pd-tuned"), *, seed: int = 1,
+                       duration_s: float = 240.0, workers: int = 2,
+                       scheduler: str | None = None,
+                       on_done: Callable[[OffOracleRow, int, int], None] | None = None
+                       ) -> list[OffOracleRow]:
+    """:func:`off_oracle_study` for the 6-DOF vehicle: truth / ideal / realistic per
+    controller, then every 3-D model error with realistic instruments."""
+    jobs = [(c, s, "exact") for c in controllers for s in ("truth", "ideal", "realistic")]
+    jobs += [(c, "realistic", e) for e in model_errors3d() if e != "exact" for c in controllers]
+    return run_jobs(run_case3d, [(c, s, e, seed, duration_s) for c, s, e in jobs],
+                    workers=workers, scheduler=scheduler, on_done=on_done)
+
+
+def format_study3d(rows: Sequence[OffOracleRow]) -> str:
+    """The 3-D study's tables: the state's source, then the model errors (RMS 3-D)."""
+    by = {(r.controller, r.sensors, r.model_error): r for r in rows}
+    ctls = list(dict.fromkeys(r.controller for r in rows))
+    duration = rows[0].duration_s if rows else 0.0
+    lines = [f"Off the oracle in 3-D: the vLBV300 in 6 DOF, Table II from {TURN_3D_DEG:g} deg, "
+             f"{duration:g} s, metrics of the true motion; 6-DOF instruments -> StationEKF3D "
+             "-> controller", "",
+             f"{'controller':<10} {'state from':<24} {'RMS 3-D [m]':>11} {'vs truth-fed':>12} "
+             f"{'est. pos RMS':>12} {'est. vel RMS':>12} {'EKF ms/step':>11}"]
+    for c in ctls:
+        ref = by.get((c, "truth", "exact"))
+        for s, label in (("truth", "the plant (oracle)"), ("ideal", "EKF, ideal sensors"),
+                         ("realistic", "EKF, realistic sensors")):
+            r = by.get((c, s, "exact"))
+            if r is None:
+                continue
+            rel = f"{100 * (r.rms_m / ref.rms_m - 1):+.1f} %" if ref and s != "truth" else ""
+            est = (f"{r.estimate_rms_position_m:>12.4f} {r.estimate_rms_velocity_m_s:>12.4f} "
+                   f"{r.estimator_ms_per_step:>11.1f}" if s != "truth" else f"{'':>37}")
+            lines.append(f"{c:<10} {label:<24} {r.rms_m:>11.4f} {rel:>12} {est}")
+    lines += ["", "Model error (the controller's and the EKF's vehicle; the plant is the "
+              "nominal vLBV300), realistic instruments, RMS 3-D [m]:",
+              f"{'model error':<30}" + "".join(f"{c:>12}" for c in ctls) + f"{'ours vs PD':>12}"]
+    exact = {c: by.get((c, "realistic", "exact")) for c in ctls}
+    for e in model_errors3d():
+        vals = {c: r.rms_m for c in ctls if (r := by.get((c, "realistic", e)))}
+        if not vals:
+            continue
+        cells = "".join(f"{vals[c]:>12.4f}" if c in vals else f"{'-':>12}" for c in ctls)
+        gain = (f"{100 * (1 - vals['mpc'] / vals['pd-tuned']):>10.0f} %"
+                if "mpc" in vals and "pd-tuned" in vals else f"{'':>12}")
+        worst = (f"   (ours {100 * (vals['mpc'] / exact['mpc'].rms_m - 1):+.1f} %)"
+                 if "mpc" in vals and exact.get("mpc") and e != "exact" else "")
+        lines.append(f"{e:<30}{cells}{gain}{worst}")
+    lines.append("RMS 3-D = sqrt(mean(ex^2+ey^2+ez^2)); the fractions reach the sway and "
+                 "rotational values too; 'NAME xF': one assumed 6-DOF value times F; sensor "
+                 f"seed {rows[0].seed if rows else '-'}")
     return "\n".join(lines)

@@ -60,7 +60,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.constants import TARGET_XZ
-from ..core.control.heading import mean_travel_direction_rad
+from ..core.control.heading import HeadingSchedule, mean_travel_direction_rad
 from ..core.errors import InputError
 from ..core.runs.closed_loop import simulate_with_sensors
 from ..core.runs.metrics import compute_metrics
@@ -549,6 +549,10 @@ TURNS_DEG = (0.0, 45.0, 90.0)
 INFORMATION_3D = ("oracle", "buoy 100 m", "buoy 100 m, 3-D")
 
 
+#: How the heading modes read in the tables.
+HEADING_LABELS = {"fixed": "fixed at 0", "into_waves": "turned into the waves (from 0, "
+                  "heading_mode: into_waves)"}
+
 #: What the 3-D controllers know of the vehicle: its true state, or the 6-DOF
 #: estimator's from the realistic instruments (:mod:`..core.sensing.sensors3d`).
 STATES_3D = ("true", "estimated")
@@ -570,17 +574,22 @@ class Realism3DRow:
     duration_s: float
     state: str = "true"
     seed: int = 0
+    heading: str = "fixed"
 
 
 def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str,
                data_dir: Path, duration_s: float = 240.0, state: str = "true",
-               seed: int = 0) -> Realism3DRow:
+               seed: int = 0, heading: str = "fixed") -> Realism3DRow:
     """One run of the 3-D rows: ``sea_name`` (:data:`SEAS`) turned ``turn_deg`` off the
     station's heading 0, our 3-D MPC or the tuned 3-D PD told the true sea or the
     buoy's prediction (:data:`INFORMATION_3D`; refitted every second, its record
     covering the window from the start), on the true state or (``state`` "estimated")
     through the realistic 6-DOF instruments (``seed``) and :class:`StationEKF3D`, told
-    the same sea. Deterministic (the buoy's and the sensors' noise are seeded)."""
+    the same sea. ``heading`` (``fixed`` or ``into_waves``): ``into_waves`` starts the
+    vehicle at heading 0 and turns the station as the node stack does
+    (:class:`~..core.control.heading.HeadingSchedule`) by the sea the controller is told
+    (the tuned PD, which uses no sea, by the true one). Deterministic (the buoy's and
+    the sensors' noise are seeded)."""
     from ..core.constants import TARGET_POSE
     from ..core.runs.closed_loop import simulate_with_sensors3d
     from ..core.runs.scenario3d import make_controller3d
@@ -607,6 +616,8 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
         told, forecast = forecaster(0.0), forecaster
     start = time.perf_counter()
     ctl, plant = make_controller3d(controller, TARGET_POSE), SixDofPlant(sea)
+    schedule = HeadingSchedule(heading, TARGET_POSE[3])  # checks the mode
+    schedule = None if heading == "fixed" else schedule
     if state == "estimated":
         # the unmodelled pressure as the 2-D rows have it: none with the true sea,
         # measured (from the sea's own std, with the record before the run) on the buoy's
@@ -621,29 +632,33 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
                 true_field, SensorSuite3D(), -window - 2.0, 0.0, TARGET_POSE, seed=seed + 2000),
                 told, TARGET_POSE[:3])
         run = simulate_with_sensors3d(ctl, plant, ekf, sea=told, duration_s=duration_s,
-                                      forecast=forecast, seed=seed).result
+                                      forecast=forecast, seed=seed, heading=schedule).result
     else:
-        run = simulate3d(ctl, plant, sea=told, duration_s=duration_s, forecast=forecast)
+        run = simulate3d(ctl, plant, sea=told, duration_s=duration_s, forecast=forecast,
+                         heading=schedule)
     m = metrics3d(run)
     return Realism3DRow(sea_name, turn_deg, information, controller, m.rms_m,
                         m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
-                        duration_s, state, seed if state == "estimated" else 0)
+                        duration_s, state, seed if state == "estimated" else 0, heading)
 
 
 def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
                     turns_deg: Sequence[float] = TURNS_DEG, duration_s: float = 240.0,
                     state: str = "estimated", seeds: Sequence[int] = (1,),
+                    headings: Sequence[str] = ("fixed",),
                     workers: int = 2, scheduler: str | None = None,
                     on_done: Callable[[Realism3DRow, int, int], None] | None = None
                     ) -> list[Realism3DRow]:
-    """Every 3-D case (sea x turn x information x controller, x sensor seed when the
-    state is estimated) on the study's engine."""
+    """Every 3-D case (sea x turn x information x controller x heading mode, x sensor
+    seed when the state is estimated) on the study's engine."""
+    for mode in headings:
+        HeadingSchedule(mode)  # a bad mode fails here, not in a worker
     # the PD uses no sea: one run per turn (its information "oracle")
     jobs = [(s, turn, info, ctl) for s in seas for turn in turns_deg
             for ctl in CONTROLLERS for info in INFORMATION_3D
             if ctl == "mpc" or info == "oracle"]
-    runs = [(*job, data_dir, duration_s, state, seed) for job in jobs
-            for seed in (seeds if state == "estimated" else [0])]
+    runs = [(*job, data_dir, duration_s, state, seed, mode) for job in jobs
+            for seed in (seeds if state == "estimated" else [0]) for mode in headings]
     return run_jobs(run_case3d, runs, workers=workers, scheduler=scheduler, on_done=on_done)
 
 
@@ -670,37 +685,50 @@ def _against(row: Realism3DRow, pd: Realism3DRow) -> str:
 
 def format_study3d(rows: Sequence[Realism3DRow]) -> str:
     """The 3-D rows: RMS 3-D per controller and information, by turn (means over the
-    sensor seeds)."""
+    sensor seeds), a block per heading mode and what turning into the waves changed."""
     cases: dict[tuple, list[Realism3DRow]] = {}
     for r in rows:
-        cases.setdefault((r.sea, r.turn_deg, r.information, r.controller), []).append(r)
+        cases.setdefault((r.sea, r.heading, r.turn_deg, r.information, r.controller),
+                         []).append(r)
     by = {k: _mean_rows(v) for k, v in cases.items()}
     seas = list(dict.fromkeys(r.sea for r in rows))
+    headings = list(dict.fromkeys(r.heading for r in rows))
     turns = sorted({r.turn_deg for r in rows})
     seeds = sorted({r.seed for r in rows})
     how = ("through the realistic 6-DOF instruments and StationEKF3D, mean over sensor "
            f"seeds {', '.join(map(str, seeds))}" if rows and rows[0].state == "estimated"
            else "on its true state")
     lines = [f"Realism in 3-D: the vLBV300 in 6 DOF {how}, {rows[0].duration_s:g} s, "
-             "station 15 m down, heading 0; RMS 3-D [m] (heading RMS [deg])" if rows
-             else "no runs"]
+             "station 15 m down, starting at heading 0; RMS 3-D [m] (heading RMS [deg], "
+             "against the station's heading)" if rows else "no runs"]
+    cells = [(info, "mpc") for info in INFORMATION_3D] + [("oracle", "pd-tuned")]
     for sea in seas:
-        lines += ["", SEAS[sea].describe,
-                  f"{'information':<18} {'controller':<10} " +
-                  " ".join(f"{f'{t:g} deg off':>20}" for t in turns)]
-        cells = [(info, "mpc") for info in INFORMATION_3D] + [("oracle", "pd-tuned")]
-        for info, ctl in cells:
-            label = info if ctl == "mpc" else "(uses no sea)"
-            lines.append(f"{label:<18} {ctl:<10} " + " ".join(
-                f"{c.rms_m:>10.3e} ({c.rms_heading_deg:4.2f})" if c else f"{'-':>20}"
-                for c in (by.get((sea, t, info, ctl)) for t in turns)))
-        for t in turns:
-            m = [by.get((sea, t, i, "mpc")) for i in INFORMATION_3D]
-            pd = by.get((sea, t, "oracle", "pd-tuned"))
-            if all(m) and pd:
-                lines.append(f"  {t:g} deg off: our MPC on the buoy {_versus(m[1], m[0])}, "
-                             f"with the sway {_versus(m[2], m[0])}; against the tuned PD "
-                             f"{_against(m[1], pd)} and {_against(m[2], pd)}")
+        for mode in headings:
+            lines += ["", f"{SEAS[sea].describe}; heading {HEADING_LABELS[mode]}",
+                      f"{'information':<18} {'controller':<10} " +
+                      " ".join(f"{f'{t:g} deg off':>20}" for t in turns)]
+            for info, ctl in cells:
+                label = info if ctl == "mpc" else "(uses no sea)"
+                lines.append(f"{label:<18} {ctl:<10} " + " ".join(
+                    f"{c.rms_m:>10.3e} ({c.rms_heading_deg:4.2f})" if c else f"{'-':>20}"
+                    for c in (by.get((sea, mode, t, info, ctl)) for t in turns)))
+            for t in turns:
+                m = [by.get((sea, mode, t, i, "mpc")) for i in INFORMATION_3D]
+                pd = by.get((sea, mode, t, "oracle", "pd-tuned"))
+                if all(m) and pd:
+                    lines.append(f"  {t:g} deg off: our MPC on the buoy {_versus(m[1], m[0])}, "
+                                 f"with the sway {_versus(m[2], m[0])}; against the tuned PD "
+                                 f"{_against(m[1], pd)} and {_against(m[2], pd)}")
+        if len(headings) > 1:
+            lines.append("into the waves against fixed (RMS 3-D):")
+            for info, ctl in cells:
+                changes = []
+                for t in turns:
+                    a, b = (by.get((sea, h, t, info, ctl)) for h in ("fixed", "into_waves"))
+                    changes.append(f"{100 * (b.rms_m / a.rms_m - 1):+.0f} %" if a and b
+                                   else "-")
+                label = info if ctl == "mpc" else "(uses no sea)"
+                lines.append(f"{label:<18} {ctl:<10} " + " ".join(f"{c:>20}" for c in changes))
     lines.append("buoy 100 m: the study's Spotter up-wave along the mean direction, its "
                  "directional fit (the sea's, SEAS) giving u, w on the x-z plane; ', 3-D': "
                  "also the sway v (PredictorConfig.sway)")

@@ -120,3 +120,19 @@ def test_the_same_sea_told_again_keeps_the_problem_and_a_new_one_rebuilds_it():
     assert not sea.same_waves(other)
     ctl.set_sea(other)
     assert ctl.ocp is not ocp
+
+
+def test_a_station_turned_at_run_time_is_the_one_built_there(oblique):
+    """set_heading (heading_mode) reaches the built problem: the MPC turned to 0.7 rad
+    after its sea plans as one built at 0.7 rad; the fallback PD likewise."""
+    from wave_mpc_ros.core.vehicle.six_dof import state_at
+
+    state = state_at(np.array([0.1, -0.2, -15.1, 0.3]))
+    for make in (lambda yaw: FastMPC3D(horizon_s=2.0, target=(0.0, 0.0, -15.0, yaw)),
+                 lambda yaw: PD3D(target=(0.0, 0.0, -15.0, yaw))):
+        turned, built = make(0.0), make(0.7)
+        for ctl in (turned, built):
+            ctl.set_sea(oblique)
+        turned.set_heading(0.7)
+        np.testing.assert_array_equal(turned.compute(0.0, state).command,
+                                      built.compute(0.0, state).command)

@@ -12,6 +12,7 @@ import pytest
 from scipy.stats import chi2
 
 from wave_mpc_ros.core.constants import G
+from wave_mpc_ros.core.errors import InputError
 from wave_mpc_ros.core.runs.closed_loop import simulate_with_sensors3d
 from wave_mpc_ros.core.runs.scenario3d import make_controller3d
 from wave_mpc_ros.core.sea.waves import SeaState, WaveField
@@ -29,7 +30,7 @@ from wave_mpc_ros.core.sensing.sensors3d import (
 )
 from wave_mpc_ros.core.vehicle.frames import rotation_matrix
 from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
-from wave_mpc_ros.core.vehicle.six_dof import state_at
+from wave_mpc_ros.core.vehicle.six_dof import VLBV300, state_at
 
 
 def _sea45(sea: SeaState) -> SeaState:
@@ -62,6 +63,82 @@ def test_each_instrument_reads_the_6dof_motion_in_its_frame(table2):
     np.testing.assert_array_equal(next(m for m in fix if m.kind == "usbl").value, state[0:3])
     at_rest = specific_force(state_at((0, 0, -15, 0.7)), np.zeros(12))
     np.testing.assert_allclose(at_rest, [0.0, 0.0, G], atol=1e-15)  # REP-145, level
+
+
+def _pose(t: float) -> np.ndarray:
+    """A smooth pose (x, y, z, roll, pitch, yaw) in time: the lever arms' oracle."""
+    return np.array([0.3 * np.sin(0.7 * t), -0.2 * np.cos(0.5 * t), -15.0 + 0.1 * t,
+                     0.2 * np.sin(1.1 * t), -0.15 * np.cos(0.9 * t), 0.8 + 0.6 * np.sin(0.4 * t)])
+
+
+def _motion(t: float, h: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+    """The 12-state and its (body-rate) derivative of :func:`_pose` at ``t``, by central
+    differences: v_b = R^T p', skew(w) = R^T R'."""
+    def state(t):
+        pose = _pose(t)
+        R = rotation_matrix(*pose[3:6])
+        dR = (rotation_matrix(*_pose(t + h)[3:6]) - rotation_matrix(*_pose(t - h)[3:6])) / (2 * h)
+        W = R.T @ dR
+        w = np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]]) / 2
+        v = R.T @ (_pose(t + h)[:3] - _pose(t - h)[:3]) / (2 * h)
+        return np.concatenate([pose, v, w])
+
+    deriv = np.zeros(12)
+    deriv[6:12] = (state(t + 10 * h)[6:12] - state(t - 10 * h)[6:12]) / (20 * h)
+    return state(t), deriv
+
+
+def test_each_instrument_reads_at_its_mounting_offset_by_finite_differences(table2):
+    """The lever arms against the sensor's own point p_s = p + R r moved in time: the DVL
+    reads R^T p_s', the accelerometers R^T (p_s'' + g z), the pressure and the USBL
+    p_s; each instrument in its own frame (aligned with base_link)."""
+    offsets = {"dvl": (0.3, -0.1, -0.2), "pressure": (-0.25, 0.1, 0.15),
+               "imu": (0.1, 0.2, -0.1), "usbl": (0.0, -0.15, 0.3)}
+    suite = SensorSuite3D.ideal().mounted(**offsets)
+    field = WaveField(table2)
+    sim = SensorSimulator3D(suite, field, seed=0)
+    t, h = 2.0, 1e-3
+
+    def point(kind, t):
+        pose = _pose(t)
+        return pose[:3] + rotation_matrix(*pose[3:6]) @ np.asarray(offsets[kind])
+
+    state, deriv = _motion(t)
+    R = rotation_matrix(*state[3:6])
+    dvl = sim._ideal("dvl", t, state, deriv)
+    np.testing.assert_allclose(dvl, R.T @ (point("dvl", t + h) - point("dvl", t - h)) / (2 * h),
+                               rtol=0, atol=1e-6)
+    assert np.abs(dvl - state[6:9]).max() > 0.01  # the lever arm is seen
+    acc = (point("imu", t + h) - 2 * point("imu", t) + point("imu", t - h)) / h ** 2
+    np.testing.assert_allclose(sim._ideal("imu", t, state, deriv)[:3],
+                               R.T @ (acc + np.array([0.0, 0.0, G])), rtol=0, atol=1e-5)
+    np.testing.assert_allclose(sim._ideal("usbl", t, state, deriv), point("usbl", t),
+                               rtol=0, atol=1e-14)
+    x, y, z = point("pressure", t)
+    assert sim._ideal("pressure", t, state, deriv)[0] == pytest.approx(
+        P_ATM_PA - 1030.0 * field.g * z + float(field.dynamic_pressure_xyz(x, y, z, t)),
+        rel=1e-13)
+    with pytest.raises(InputError, match="usbl_offset_m: each of x, y, z must be within"):
+        SensorSuite3D().mounted(usbl=(0.0, 9.0, 0.0))
+
+
+def test_the_filter_that_knows_the_mounting_offsets_keeps_the_truth(table2):
+    """Instruments mounted off base_link (ideal, so only the geometry is wrong when it is
+    not known): the filter told the offsets reproduces the truth as with all at the
+    origin; told none, its depth is off by the pressure sensor's height."""
+    offsets = {"dvl": (0.3, 0.0, -0.2), "pressure": (-0.25, 0.1, 0.15),
+               "imu": (0.1, 0.05, -0.1), "usbl": (0.0, 0.0, 0.3)}
+    mounted = SensorSuite3D.ideal().mounted(**offsets)
+    runs = {}
+    for told in ("offsets", "none"):
+        runs[told] = simulate_with_sensors3d(
+            make_controller3d("pd-tuned"), SixDofPlant(_sea45(table2)),
+            StationEKF3D(mounted if told == "offsets" else SensorSuite3D.ideal()),
+            suite=mounted, duration_s=20.0)
+    err = runs["offsets"].estimate_error
+    assert np.abs(err[:, 0:3]).max() < 3e-3 and np.abs(err[:, 6:9]).max() < 3e-3
+    blind = np.abs(runs["none"].estimate_error[50:, 2]).mean()
+    assert blind > 0.1, blind  # 0.15 m of the pressure sensor's height, against the USBL's
 
 
 def test_the_truth_between_steps_is_the_plants_motion(table2):
@@ -203,3 +280,26 @@ def test_told_a_calm_sea_the_measured_unmodelled_pressure_keeps_the_depth(table2
             measured = ekf.unmodelled_pressure_std_pa
     assert 0.3 * sigma < measured < 3.0 * sigma, (measured, sigma)
     assert z_err[1] < 1.5 * z_err[0] + 0.01 and z_err[2] > 2.0 * z_err[1], z_err
+
+
+def test_the_3d_off_oracle_study_reports_the_runs_it_made():
+    from wave_mpc_ros.studies.off_oracle import format_study3d, model_errors3d, run_case3d
+
+    errors = model_errors3d()
+    assert "added mass -20 %" in errors and "area_y_m2 x1.3" in errors
+    # a fraction reaches the 6-DOF values too; an assumed value alone changes only itself
+    assert errors["drag +30 %"](VLBV300).drag_coeff_y == pytest.approx(1.3 * VLBV300.drag_coeff_y)
+    scaled = errors["area_y_m2 x0.7"](VLBV300)
+    assert scaled.area_y_m2 == pytest.approx(0.7 * VLBV300.area_y_m2)
+    assert scaled.drag_coeff_y == VLBV300.drag_coeff_y
+    rows = [run_case3d("pd-tuned", s, "exact", seed=3, duration_s=2.0)
+            for s in ("truth", "ideal", "realistic")]
+    rows.append(run_case3d("pd-tuned", "realistic", "area_y_m2 x1.3", seed=3, duration_s=2.0))
+    assert rows[1].estimate_rms_position_m < 1e-3 < rows[2].estimate_rms_position_m
+    assert rows[3].rms_m != rows[2].rms_m  # the wrong sway area moves the closed loop
+    text = format_study3d(rows)
+    assert "Table II from 45 deg, 2 s" in text
+    for r in rows[1:]:
+        assert f"{r.rms_m:.4f}" in text
+    with pytest.raises(InputError, match="model_error: unknown model error"):
+        run_case3d("pd-tuned", "truth", "hull x2")

@@ -16,20 +16,32 @@ from .common import (
 
 def cmd_off_oracle(args: argparse.Namespace) -> int:
     """Sensors -> EKF -> controllers, and model error (issue #9), on Table II."""
-    from ...studies.off_oracle import format_study, off_oracle_study
+    from ...studies.off_oracle import (
+        format_study,
+        format_study3d,
+        off_oracle_study,
+        off_oracle_study3d,
+    )
     from ...studies.results import write_rows_json
 
     if args.workers < 1:
         raise InputError("must be >= 1", field="--workers")
     _check_multiple(args.duration, 0.2, "--duration")
+    three_d = args.model == "3d"
+    controllers = args.controller or (["mpc", "pd-tuned"] if three_d else
+                                      ["mpc", "pd-tuned", "mpc-paper"])
+    if three_d and "mpc-paper" in controllers:
+        raise InputError("the paper's MPC is 2-D (surge and heave): not with --model 3d",
+                         field="--controller")
+    study = off_oracle_study3d if three_d else off_oracle_study
     bar = ProgressBar("off the oracle (runs)", enabled=not args.quiet)
     try:
-        rows = off_oracle_study(args.controller, seed=args.seed, duration_s=args.duration,
-                                workers=args.workers, scheduler=args.scheduler,
-                                on_done=lambda r, i, n: bar(i, n))
+        rows = study(controllers, seed=args.seed, duration_s=args.duration,
+                     workers=args.workers, scheduler=args.scheduler,
+                     on_done=lambda r, i, n: bar(i, n))
     finally:
         bar.close()
-    print(format_study(rows))
+    print(format_study3d(rows) if three_d else format_study(rows))
     if args.json:
         print(f"per-run results: {write_rows_json(rows, args.json)}")
     return 0
@@ -54,6 +66,9 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.true_state:
         raise InputError("only with --model 3d (the 2-D rows are all through the EKF)",
                          field="--true-state")
+    if args.heading_modes != ["fixed"]:
+        raise InputError("only with --model 3d (the 2-D vehicle keeps heading 0)",
+                         field="--heading-modes")
     args.seas = args.seas or ["table2", "broadband", "short-crested"]
     for sea in args.seas:
         if sea != "table2" and not data.is_dir():
@@ -133,6 +148,7 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
                                duration_s=args.duration,
                                state="true" if args.true_state else "estimated",
                                seeds=range(args.seed, args.seed + args.seeds),
+                               headings=args.heading_modes,
                                workers=args.workers, scheduler=args.scheduler,
                                on_done=finished)
     finally:

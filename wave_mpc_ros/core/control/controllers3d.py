@@ -98,6 +98,11 @@ class Controller3D(ABC):
             return thrust
         return self.thrusters.command_for(thrust)
 
+    def set_heading(self, yaw_rad: float) -> None:
+        """Turn the station to heading ``yaw_rad`` (``heading_mode``), its position kept."""
+        # in place: a predictive controller's problem holds this very array
+        self.target[3] = float(yaw_rad)
+
     def reset(self) -> None:
         """Forget run memory (call before each run)."""
 

@@ -43,6 +43,7 @@ from ..sea.waves import SeaState
 from ..vehicle.frames import wrap_angle
 from .controllers import Controller, ControlResult, PDController
 from .controllers3d import PD3D, Controller3D, ControlResult3D
+from .heading import HeadingSchedule
 
 FloatArray = NDArray[np.float64]
 
@@ -109,6 +110,8 @@ class Supervisor:
     position_index: tuple[int, ...] = (0, 1)
     #: where the yaw is in the state (None: the 2-D model's fixed heading)
     yaw_index: int | None = None
+    #: the station heading's schedule (3-D; None: the target's, fixed)
+    heading: HeadingSchedule | None = None
     odom: tuple[float, FloatArray] | None = None
     sea_stamp_s: float = -math.inf
     due_s: float = -math.inf
@@ -187,6 +190,12 @@ class Supervisor:
             wrap_angle(self.target[3] - state[self.yaw_index]))
         return self.target[:len(self._pos)] - state[self._pos], heading
 
+    def set_heading(self, yaw_rad: float) -> None:
+        """Turn the station (3-D): the controller's, the fallback's and this target."""
+        self.target[3] = yaw_rad
+        for law in (self.controller, self.fallback):
+            law.set_heading(yaw_rad)  # type: ignore[union-attr]
+
     def zero_thrust(self, stamp_s: float, reason: str) -> Decision:
         """The defined command when the vehicle's state is not known."""
         self.counts["zero_thrust_ticks"] += 1
@@ -197,6 +206,8 @@ class Supervisor:
         controller's, or the PD fallback's (and why)."""
         assert self.odom is not None, "control() before any valid odometry"
         stamp, state = self.odom
+        if self.heading is not None:
+            self.set_heading(self.heading.update(stamp, self.controller.sea))
         result, mode, reason = self._control(stamp, state, now_s)
         return Decision(stamp, result.command, mode, reason, result, *self._error())
 
@@ -256,11 +267,12 @@ class Supervisor:
 
 def for_3d(controller: Controller3D, period_s: float, target_pose: ArrayLike, *,
            needs_sea: bool = False, limits: Limits | None = None,
-           fallback: PD3D | None = None) -> Supervisor:
+           fallback: PD3D | None = None, heading: HeadingSchedule | None = None) -> Supervisor:
     """The supervisor of a 6-DOF controller: the 12-state, the target pose, and the
-    paper-gain :class:`PD3D` (on the controller's target) as the fallback."""
+    paper-gain :class:`PD3D` (on the controller's target) as the fallback; ``heading``
+    turns the station (the target's yaw is then the schedule's start)."""
     pose = tuple(float(v) for v in np.asarray(target_pose, dtype=float))
     return Supervisor(controller, period_s, pose, needs_sea=needs_sea,
                       limits=limits if limits is not None else Limits(),
                       fallback=fallback or PD3D(target=pose, dt_s=period_s),
-                      position_index=(0, 1, 2), yaw_index=5)
+                      position_index=(0, 1, 2), yaw_index=5, heading=heading)

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from ..constants import CONTROL_DT_S, DURATION_S, ns_from_seconds, whole_steps
 from ..control.controllers import Controller
 from ..control.controllers3d import Controller3D
+from ..control.heading import HeadingSchedule
 from ..sea.waves import SeaState
 from ..sensing.estimator import StationEKF
 from ..sensing.estimator3d import StationEKF3D
@@ -31,7 +32,7 @@ from ..vehicle.plants import LwtPlant
 from ..vehicle.plants3d import SixDofPlant
 from ..vehicle.six_dof import state_at
 from ..vehicle.vehicle import VehicleParams, dynamics
-from .sim3d import SimResult3D
+from .sim3d import SimResult3D, held_last
 from .simulation import Progress, SimResult, SimulationError
 
 FloatArray = NDArray[np.float64]
@@ -208,10 +209,12 @@ def simulate_with_sensors3d(
     initial_state: FloatArray | None = None,
     progress: Progress | None = None,
     forecast: Callable[[float], SeaState] | None = None,
+    heading: HeadingSchedule | None = None,
 ) -> EstimatedRun3D:
     """:func:`simulate_with_sensors` for the 6-DOF vehicle: ``controller`` on ``plant``
     through :class:`~..sensing.sensors3d.SensorSimulator3D` and ``estimator`` (the
-    sensors see the motion under the thrusters' steady thrust, their lag aside)."""
+    sensors see the motion under the thrusters' steady thrust, their lag aside);
+    ``heading`` as in :func:`~.sim3d.simulate3d`."""
     import time
 
     n = whole_steps(duration_s, dt_s)
@@ -233,6 +236,7 @@ def simulate_with_sensors3d(
     solve, cost, iters, est_time = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     pending: list[Measurement] = []
     delivered = 0
+    targets = np.tile(controller.target, (n + 1, 1))
     for k in range(n):
         tk, tk1 = float(t[k]), float(t[k + 1])
         start = time.perf_counter()
@@ -247,6 +251,9 @@ def simulate_with_sensors3d(
         est, cov = estimator.estimate(tk)
         est_time[k] = time.perf_counter() - start
         estimates[k], covs[k] = est, cov
+        if heading is not None:
+            controller.set_heading(heading.update(tk, told))
+            targets[k] = controller.target
         res = controller.compute(tk, est)
         estimator.command(tk, res.command)
         water[k] = plant.water(tk, state)
@@ -265,6 +272,7 @@ def simulate_with_sensors3d(
         estimator.feed(m)
     estimates[n], covs[n] = estimator.estimate(float(t[n]))
     result = SimResult3D(controller.name, t, states, commands, water, solve, cost, iters,
-                         controller.target.copy(), dt_s,
+                         controller.target.copy() if heading is None else held_last(targets),
+                         dt_s,
                          meta={"sea": plant.field.sea.name, "sensors": "estimated"})
     return EstimatedRun3D(result, estimates, covs, delivered, est_time)

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from ..constants import CONTROL_DT_S, DURATION_S, ns_from_seconds, whole_steps
 from ..control.controllers3d import Controller3D
+from ..control.heading import HeadingSchedule
 from ..sea.waves import SeaState
 from ..vehicle.frames import wrap_angle
 from ..vehicle.plants3d import SixDofPlant
@@ -41,6 +42,7 @@ class SimResult3D:
     solve_time_s: FloatArray
     cost: FloatArray
     iterations: FloatArray
+    #: the station pose (4,), or each step's (K+1, 4) when its heading turns
     target: FloatArray
     dt_s: float = CONTROL_DT_S
     meta: dict[str, object] = field(default_factory=dict)
@@ -48,11 +50,11 @@ class SimResult3D:
     @property
     def error_xyz(self) -> FloatArray:
         """target - position (K+1, 3) [m]."""
-        return self.target[:3] - self.state[:, :3]
+        return self.target[..., :3] - self.state[:, :3]
 
     @property
     def heading_error_rad(self) -> FloatArray:
-        return wrap_angle(self.target[3] - self.state[:, 5])
+        return wrap_angle(self.target[..., 3] - self.state[:, 5])
 
     @property
     def error_xz(self) -> FloatArray:
@@ -64,14 +66,17 @@ def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | 
                duration_s: float = DURATION_S, dt_s: float = CONTROL_DT_S, t0_s: float = 0.0,
                initial_state: FloatArray | None = None, progress: Progress | None = None,
                stop: Callable[[], bool] | None = None,
-               forecast: Callable[[float], SeaState] | None = None) -> SimResult3D:
+               forecast: Callable[[float], SeaState] | None = None,
+               heading: HeadingSchedule | None = None) -> SimResult3D:
     """Run ``controller`` on ``plant`` for ``duration_s`` (the controller sees ``sea``,
     default the plant's, and no current unless told); the vehicle starts at rest at
     the target pose unless ``initial_state`` (12,) is given. ``stop()``, checked after
     every step, ends the run early (the result holds the steps done). ``forecast(t)``,
     if given, is the sea the controller is told at each step instead (a buoy's
     prediction, :class:`~..sensing.predictor.BuoyForecaster`; passed on when it
-    changes), as in :func:`~.closed_loop.simulate_with_sensors`."""
+    changes), as in :func:`~.closed_loop.simulate_with_sensors`. ``heading`` turns the
+    station at each step from the sea the controller is told (the node stack's
+    ``heading_mode``); the result's target is then each step's."""
     n = whole_steps(duration_s, dt_s)
     if abs(controller.dt - dt_s) > 1e-12:
         raise ValueError(f"controller step {controller.dt} s differs from simulation {dt_s} s")
@@ -92,11 +97,15 @@ def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | 
     commands = np.empty((n, 6))
     water = np.empty((n, 6))
     solve, cost, iters = np.empty(n), np.empty(n), np.empty(n)
+    targets = np.tile(target, (n + 1, 1))
     for k in range(n):
         tk = float(t[k])
         if forecast is not None and (now := forecast(tk)) is not told:
             told = now
             controller.set_sea(told)
+        if heading is not None:
+            controller.set_heading(heading.update(tk, told))
+            targets[k] = controller.target
         res = controller.compute(tk, state)
         water[k] = plant.water(tk, state)
         state = plant.step(tk, state, res.command, dt_s)
@@ -113,7 +122,15 @@ def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | 
             solve, cost, iters = solve[:n], cost[:n], iters[:n]
             break
     return SimResult3D(controller.name, t, states, commands, water, solve, cost, iters,
-                       target.copy(), dt_s, meta={"sea": plant.field.sea.name})
+                       target.copy() if heading is None else held_last(targets[:n + 1]),
+                       dt_s, meta={"sea": plant.field.sea.name})
+
+
+def held_last(targets: FloatArray) -> FloatArray:
+    """Each step's target (K+1, 4), the last (after the run's last command) the one
+    before it."""
+    targets[-1] = targets[-2] if len(targets) > 1 else targets[-1]
+    return targets
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,10 @@ error included), and the body velocity ``R^T v``. Process model: the 6-DOF model
 position and velocity and the measured attitude, its world acceleration ``R (v_b' + w x
 v_b)`` plus ``d``; its Jacobian by central differences (the model's own derivative
 is compiled, 12 calls a step cost about what the 2-D filter's analytic one does).
-Measurements: DVL ``R^T v`` (in ``base_link``), pressure at (x, y, z) with the told
-sea's dynamic pressure, the accelerometers ``R^T (a + d + g z) + b``, USBL (x, y, z).
+Measurements, each at its mounting offset ``r`` (:class:`sensors3d.SensorSuite3D`):
+DVL ``R^T v + w x r``, pressure at ``p + R r`` with the told sea's dynamic pressure,
+the accelerometers ``R^T (a + d + g z) + b + w x (w x r)`` (the lever arm's ``w' x r``
+is left out: the angular acceleration is not measured), USBL ``p + R r``.
 Late measurements are applied in their place (the 2-D filter's rewind, reused).
 
 The unmodelled pressure (:class:`estimator.UnmodelledPressure`) is measured as in 2-D
@@ -240,19 +242,22 @@ class StationEKF3D(StationEKF):
             var = var[:3]
         H = np.zeros((var.size, N_STATE_3D))
         R = np.diag(np.maximum(var, R_FLOOR[kind]))
+        r = self.suite.offset(kind)
         if kind == "dvl":
             H[:, 3:6] = att.R.T
-            return att.R.T @ s[3:6], H, R
+            return att.R.T @ s[3:6] + np.cross(att.rates, r), H, R
         if kind == "usbl":
             H[:, 0:3] = np.eye(3)
-            return s[0:3].copy(), H, R
+            return s[0:3] + att.R @ r, H, R
         if kind == "imu":
             u = self._u(m.stamp_s, left=True)
             H[:, 0:6] = att.R.T @ self._acc_jacobian3(s, u, m.stamp_s, att)
             H[:, 6:9] = np.eye(3)
             H[:, 9:12] = att.R.T
             a = self._acc_world(s, u, m.stamp_s, att) + s[9:12]
-            return att.R.T @ (a + _UP) + s[6:9], H, R
+            # the lever arm's centripetal part; w' x r is left out (w' is not measured)
+            lever = np.cross(att.rates, np.cross(att.rates, r))
+            return att.R.T @ (a + _UP) + s[6:9] + lever, H, R
         # pressure: hydrostatic + the told sea's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
         R = R + self.suite.pressure.bias_std[0] ** 2 + self.unmodelled_pressure_std_pa ** 2
@@ -264,22 +269,25 @@ class StationEKF3D(StationEKF):
         def p(x: float, y: float, z: float) -> float:
             return self.p_atm_pa - self.rho_kg_m3 * g * z + dyn(x, y, z)
 
+        at = s[0:3] + att.R @ r  # the sensor's point
         h = 1e-3
         for j in range(3):
-            sp, sm = s[0:3].copy(), s[0:3].copy()
+            sp, sm = at.copy(), at.copy()
             sp[j] += h
             sm[j] -= h
             H[0, j] = (p(*sp) - p(*sm)) / (2 * h)
-        here = dyn(*s[0:3])
+        here = dyn(*at)
         if self.unmodelled is not None:  # the told sea's share, for the measure
             self.unmodelled.observe(m, here)
-        return np.array([self.p_atm_pa - self.rho_kg_m3 * g * s[2] + here]), H, R
+        return np.array([self.p_atm_pa - self.rho_kg_m3 * g * at[2] + here]), H, R
 
     def _observe_unmodelled(self, m: Measurement) -> None:
         """As in 2-D, the DVL's vertical velocity taken in ``world``."""
         assert self.unmodelled is not None
         if m.kind == "dvl":
-            v = self._att(m.stamp_s).R @ np.asarray(m.value, dtype=float)
+            att = self._att(m.stamp_s)
+            v = att.R @ (np.asarray(m.value, dtype=float)
+                         - np.cross(att.rates, self.suite.offset("dvl")))
             self.unmodelled.observe(Measurement("dvl", m.stamp_s, m.arrival_s,
                                                 np.array([v[0], v[2]]), m.noise_var[[0, 2]]))
         elif m.kind == "pressure":
@@ -287,12 +295,14 @@ class StationEKF3D(StationEKF):
 
     def preroll_unmodelled(self, measurements: list[Measurement], sea: SeaState,
                            xz: tuple[float, ...]) -> None:
-        """Records from before the run (the vehicle held level at ``xz`` = (x, y, z)
-        under ``sea``, told at the start), as the 2-D filter's."""
+        """Records from before the run (the vehicle held level at ``xz`` = (x, y, z[,
+        yaw]) under ``sea``, told at the start), as the 2-D filter's."""
         if self.unmodelled is None:
             return
         told = WaveField(sea)
-        x, y, z = xz
+        yaw = float(xz[3]) if len(xz) > 3 else 0.0
+        x, y, z = np.asarray(xz[:3], dtype=float) + rotation_matrix(0.0, 0.0, yaw) @ \
+            self.suite.offset("pressure")
         for m in measurements:
             if m.kind == "pressure":
                 self.unmodelled.observe(m, float(told.dynamic_pressure_xyz(

@@ -4,13 +4,18 @@ The same four kinds as in 2-D (:data:`sensors.KINDS`), each with its rate, white
 a constant per-run bias and a latency (:class:`sensors.SensorSpec`), now on the 6-DOF
 motion (the 12-state of :mod:`vehicle.six_dof`):
 
-* DVL bottom track: the velocity over ground in the DVL's frame, here ``base_link``
+* DVL bottom track: the velocity over ground of its own point in its frame
   (u, v, w) [m/s];
-* pressure: absolute pressure [Pa] with the waves' dynamic pressure at (x, y, z);
-* IMU: the specific force in ``base_link`` (fx, fy, fz) [m/s^2] (REP-145: at rest,
-  level, it reads +g on z), the angular rates (p, q, r) [rad/s] and its AHRS's
+* pressure: absolute pressure [Pa] with the waves' dynamic pressure at the sensor;
+* IMU: the specific force at its point in its frame (fx, fy, fz) [m/s^2] (REP-145: at
+  rest, level, it reads +g on z), the angular rates (p, q, r) [rad/s] and its AHRS's
   orientation (roll, pitch, yaw) [rad], 9 values;
-* USBL: the acoustic position fix (x, y, z) in ``world`` [m].
+* USBL: the acoustic position fix of the transponder (x, y, z) in ``world`` [m].
+
+Each instrument has its frame (:data:`FRAMES`: ``dvl_link``, ..., aligned with
+``base_link``) at its mounting offset (``SensorSuite3D.offsets_m``), so the lever
+arms are in every reading: ``w x r`` in the DVL's, ``R r`` in the pressure's depth and
+the USBL's fix, ``w' x r + w x (w x r)`` in the accelerometers'.
 
 Figures: the 2-D suite's (:mod:`sensors`) where the kind is the same; the gyros are
 the Xsens MTi-1's, the orientation an AHRS of the MTi-30 class, each spec's
@@ -21,12 +26,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..constants import G
+from ..errors import InputError
 from ..sea.waves import WaveField
 from ..vehicle.frames import rotation_matrix
 from .sensors import (
@@ -46,7 +52,7 @@ _DEG = math.pi / 180.0
 DVL_A50_3D = SensorSpec(
     8.0, (0.01, 0.01, 0.01), (0.0, 0.0, 0.0), 0.05,
     "Water Linked DVL A50, three axes: as the 2-D suite's DVL (sensors.DVL_A50), in "
-    "base_link (its mounting offset and rotation not modelled yet)")
+    "dvl_link (aligned with base_link, at its mounting offset)")
 #: The IMU's 9 values: specific force (3), rates (3), AHRS roll, pitch, yaw (3).
 MTI_AHRS = SensorSpec(
     100.0,
@@ -65,26 +71,66 @@ USBL_X150_3D = SensorSpec(
     "the same 0.3 m std on every axis assumed")
 
 
+#: Largest mounting offset accepted [m] per axis: the vLBV300 is 0.7 m long.
+MAX_OFFSET_M = 5.0
+#: Each instrument's frame (REP-105: aligned with ``base_link``, at its offset).
+FRAMES = {"dvl": "dvl_link", "pressure": "pressure_link", "imu": "imu_link",
+          "usbl": "usbl_link"}
+
+
 @dataclass(frozen=True)
 class SensorSuite3D(SensorSuite):
     """The 6-DOF vehicle's instruments (defaults: the figures above; ``ideal()`` and
-    ``named()`` as the 2-D suite's)."""
+    ``named()`` as the 2-D suite's) and where each is mounted: ``offsets_m`` (4, 3), the
+    origin of its frame (:data:`FRAMES`, aligned with ``base_link``) in ``base_link``
+    [m], in :data:`sensors.KINDS`' order (default: all at the origin)."""
 
     dvl: SensorSpec = DVL_A50_3D
     pressure: SensorSpec = BAR30
     imu: SensorSpec = MTI_AHRS
     usbl: SensorSpec = USBL_X150_3D
+    offsets_m: tuple[tuple[float, float, float], ...] = ((0.0, 0.0, 0.0),) * len(KINDS)
+
+    def __post_init__(self) -> None:
+        off = np.asarray(self.offsets_m, dtype=float)
+        if off.shape != (len(KINDS), 3):
+            raise InputError(f"expected {len(KINDS)} offsets (x, y, z), got shape "
+                             f"{off.shape}", field="offsets_m")
+        for kind, row in zip(KINDS, off, strict=True):
+            if not (np.all(np.isfinite(row)) and np.all(np.abs(row) <= MAX_OFFSET_M)):
+                raise InputError(f"each of x, y, z must be within +-{MAX_OFFSET_M:g} m, got "
+                                 f"{row.tolist()}", field=f"{kind}_offset_m")
+
+    def offset(self, kind: str) -> FloatArray:
+        """Where ``kind`` is mounted (3,) in ``base_link`` [m]."""
+        return np.asarray(self.offsets_m[KINDS.index(kind)], dtype=float)
+
+    def mounted(self, **offsets_m: tuple[float, float, float]) -> SensorSuite3D:
+        """The same instruments with ``<kind>=(x, y, z)`` mounting offsets [m]."""
+        unknown = set(offsets_m) - set(KINDS)
+        if unknown:
+            raise ValueError(f"unknown sensor kinds {sorted(unknown)}")
+        rows = tuple(tuple(float(v) for v in offsets_m.get(k, self.offsets_m[i]))
+                     for i, k in enumerate(KINDS))
+        return replace(self, offsets_m=rows)  # type: ignore[arg-type]
 
 
 #: Values of a 6-DOF measurement per kind.
 SIZES = {kind: len(SensorSuite3D().spec(kind).noise_std) for kind in KINDS}
 
 
-def specific_force(state: FloatArray, deriv: FloatArray) -> FloatArray:
-    """What an accelerometer at the CG reads (3,) [m/s^2], in ``base_link``: the
-    acceleration over ground minus gravity, ``v_b' + w x v_b + R^T (0, 0, g)``."""
+def specific_force(state: FloatArray, deriv: FloatArray,
+                   offset_m: FloatArray | None = None) -> FloatArray:
+    """What an accelerometer at ``offset_m`` (3,) in ``base_link`` (default: the origin)
+    reads (3,) [m/s^2], in ``base_link``: the acceleration over ground minus gravity,
+    ``v_b' + w x v_b + R^T (0, 0, g)``, plus the lever arm's ``w' x r + w x (w x r)``."""
     R = rotation_matrix(*state[3:6])
-    return deriv[6:9] + np.cross(state[9:12], state[6:9]) + R.T @ np.array([0.0, 0.0, G])
+    w = state[9:12]
+    f = deriv[6:9] + np.cross(w, state[6:9]) + R.T @ np.array([0.0, 0.0, G])
+    if offset_m is None or not np.any(offset_m):
+        return f
+    r = np.asarray(offset_m, dtype=float)
+    return f + np.cross(deriv[9:12], r) + np.cross(w, np.cross(w, r))
 
 
 #: The 6-DOF model's derivative: (t [s], 12-state, thrust (6,)) -> (12,).
@@ -112,15 +158,17 @@ class SensorSimulator3D(SensorSimulator):
     12-state and its derivative), sampling a :class:`SensorSuite3D`."""
 
     def _ideal(self, kind: str, t: float, s: FloatArray, f: FloatArray) -> FloatArray:
-        if kind == "dvl":
-            return s[6:9].copy()
-        if kind == "pressure":
-            p_d = float(self.wave_field.dynamic_pressure_xyz(s[0], s[1], s[2], t,
-                                                             self.rho_kg_m3))
-            return np.array([self.p_atm_pa - self.rho_kg_m3 * self.wave_field.g * s[2] + p_d])
+        r = self.suite.offset(kind)  # type: ignore[attr-defined]
+        w = s[9:12]
+        if kind == "dvl":  # the velocity of the DVL's own point
+            return s[6:9] + np.cross(w, r)
         if kind == "imu":
-            return np.concatenate([specific_force(s, f), s[9:12], s[3:6]])
-        return s[0:3].copy()  # usbl
+            return np.concatenate([specific_force(s, f, r), w, s[3:6]])
+        x, y, z = s[0:3] + rotation_matrix(*s[3:6]) @ r
+        if kind == "pressure":
+            p_d = float(self.wave_field.dynamic_pressure_xyz(x, y, z, t, self.rho_kg_m3))
+            return np.array([self.p_atm_pa - self.rho_kg_m3 * self.wave_field.g * z + p_d])
+        return np.array([x, y, z])  # usbl: the transponder's position
 
 
 def station_samples3d(field_: WaveField, suite: SensorSuite3D, t_start_s: float,
