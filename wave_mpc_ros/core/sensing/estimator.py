@@ -513,12 +513,16 @@ class StationEKF:
         self._prune()
 
     def _prune(self) -> None:
+        # checkpoints and events are in time order (appended in time, a replay sorted):
+        # bisect, as this runs at every measurement over the whole history window
         horizon = self.t - self.config.history_s
-        keep = [c for c in self._checkpoints if c.t >= horizon]
-        older = [c for c in self._checkpoints if c.t < horizon]
-        self._checkpoints = older[-1:] + keep  # one checkpoint before the window
+        i = bisect.bisect_left(self._checkpoints, horizon, key=lambda c: c.t)
+        if i > 1:
+            self._checkpoints = self._checkpoints[i - 1:]  # one checkpoint before the window
         floor = self._checkpoints[0].t
-        self._events = [e for e in self._events if e.stamp_s > floor]
+        j = bisect.bisect_right(self._events, floor, key=lambda e: e.stamp_s)
+        if j:
+            self._events = self._events[j:]
         if len(self._commands) > 1:
             first = bisect.bisect_right([c[0] for c in self._commands], floor) - 1
             self._commands = self._commands[max(0, first):]

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from ..constants import G
 from ..sea.current import NO_CURRENT
 from ..sea.waves import SeaState, WaveField
-from ..vehicle.frames import rotation_matrix
+from ..vehicle.frames import cross3, rotation_matrix
 from ..vehicle.six_dof import VLBV300, SixDofParams, pack_field3d, pack_vehicle6, rhs6
 from .estimator import R_FLOOR, StationEKF, _Checkpoint
 from .sensors import Measurement
@@ -216,8 +216,10 @@ class StationEKF3D(StationEKF):
 
     def _breaks(self, t: float, nxt: float) -> list[float]:
         """The command changes and the attitude samples in (t, nxt)."""
-        return super()._breaks(t, nxt) + [a for a in self._att_stamps
-                                          if t + 1e-12 < a < nxt - 1e-12]
+        stamps = self._att_stamps  # in time order
+        lo = bisect.bisect_right(stamps, t + 1e-12)
+        hi = bisect.bisect_left(stamps, nxt - 1e-12, lo)
+        return super()._breaks(t, nxt) + stamps[lo:hi]
 
     def _context(self, t: float) -> _Attitude:
         return self._att(t)  # held over the sub-step
@@ -245,7 +247,7 @@ class StationEKF3D(StationEKF):
         r = self.suite.offset(kind)
         if kind == "dvl":
             H[:, 3:6] = att.R.T
-            return att.R.T @ s[3:6] + np.cross(att.rates, r), H, R
+            return att.R.T @ s[3:6] + cross3(att.rates, r), H, R
         if kind == "usbl":
             H[:, 0:3] = np.eye(3)
             return s[0:3] + att.R @ r, H, R
@@ -256,7 +258,7 @@ class StationEKF3D(StationEKF):
             H[:, 9:12] = att.R.T
             a = self._acc_world(s, u, m.stamp_s, att) + s[9:12]
             # the lever arm's centripetal part; w' x r is left out (w' is not measured)
-            lever = np.cross(att.rates, np.cross(att.rates, r))
+            lever = cross3(att.rates, cross3(att.rates, r))
             return att.R.T @ (a + _UP) + s[6:9] + lever, H, R
         # pressure: hydrostatic + the told sea's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
@@ -287,7 +289,7 @@ class StationEKF3D(StationEKF):
         if m.kind == "dvl":
             att = self._att(m.stamp_s)
             v = att.R @ (np.asarray(m.value, dtype=float)
-                         - np.cross(att.rates, self.suite.offset("dvl")))
+                         - cross3(att.rates, self.suite.offset("dvl")))
             self.unmodelled.observe(Measurement("dvl", m.stamp_s, m.arrival_s,
                                                 np.array([v[0], v[2]]), m.noise_var[[0, 2]]))
         elif m.kind == "pressure":
@@ -328,7 +330,8 @@ class StationEKF3D(StationEKF):
         super()._prune()
         floor = self._checkpoints[0].t
         first = max(0, bisect.bisect_right(self._att_stamps, floor) - 1)
-        self._attitude, self._att_stamps = self._attitude[first:], self._att_stamps[first:]
+        if first:
+            self._attitude, self._att_stamps = self._attitude[first:], self._att_stamps[first:]
 
     def estimate(self, t_s: float) -> tuple[FloatArray, FloatArray]:
         """The 12-state (pose, body velocities, rates) and its covariance (12, 12) at

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from ..constants import G
 from ..errors import InputError
 from ..sea.waves import WaveField
-from ..vehicle.frames import rotation_matrix
+from ..vehicle.frames import cross3, rotation_matrix
 from .sensors import (
     BAR30,
     Measurement,
@@ -126,11 +126,11 @@ def specific_force(state: FloatArray, deriv: FloatArray,
     ``v_b' + w x v_b + R^T (0, 0, g)``, plus the lever arm's ``w' x r + w x (w x r)``."""
     R = rotation_matrix(*state[3:6])
     w = state[9:12]
-    f = deriv[6:9] + np.cross(w, state[6:9]) + R.T @ np.array([0.0, 0.0, G])
+    f = deriv[6:9] + cross3(w, state[6:9]) + R.T @ np.array([0.0, 0.0, G])
     if offset_m is None or not np.any(offset_m):
         return f
     r = np.asarray(offset_m, dtype=float)
-    return f + np.cross(deriv[9:12], r) + np.cross(w, np.cross(w, r))
+    return f + cross3(deriv[9:12], r) + cross3(w, cross3(w, r))
 
 
 #: The 6-DOF model's derivative: (t [s], 12-state, thrust (6,)) -> (12,).
@@ -161,7 +161,7 @@ class SensorSimulator3D(SensorSimulator):
         r = self.suite.offset(kind)  # type: ignore[attr-defined]
         w = s[9:12]
         if kind == "dvl":  # the velocity of the DVL's own point
-            return s[6:9] + np.cross(w, r)
+            return s[6:9] + cross3(w, r)
         if kind == "imu":
             return np.concatenate([specific_force(s, f, r), w, s[3:6]])
         x, y, z = s[0:3] + rotation_matrix(*s[3:6]) @ r
