@@ -263,6 +263,9 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--true-state", action="store_true",
                       help="with --model 3d: the controllers get the true state (no sensors; "
                            "one run per case, --seeds changes nothing)")
+    real.add_argument("--usbl-std", type=_positive, metavar="M",
+                      help="with --model 3d: the USBL fix's noise std per axis [m] instead of "
+                           "the datasheet's 0.3")
     real.add_argument("--heading-modes", nargs="+", choices=HEADING_MODES,
                       default=["fixed"], metavar="MODE",
                       help="with --model 3d: fixed (heading 0, default) and/or into_waves "

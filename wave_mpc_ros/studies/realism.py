@@ -575,11 +575,14 @@ class Realism3DRow:
     state: str = "true"
     seed: int = 0
     heading: str = "fixed"
+    #: the USBL's noise std per axis [m] when not the datasheet's
+    usbl_std_m: float | None = None
 
 
 def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str,
                data_dir: Path, duration_s: float = 240.0, state: str = "true",
-               seed: int = 0, heading: str = "fixed") -> Realism3DRow:
+               seed: int = 0, heading: str = "fixed",
+               usbl_std_m: float | None = None) -> Realism3DRow:
     """One run of the 3-D rows: ``sea_name`` (:data:`SEAS`) turned ``turn_deg`` off the
     station's heading 0, our 3-D MPC or the tuned 3-D PD told the true sea or the
     buoy's prediction (:data:`INFORMATION_3D`; refitted every second, its record
@@ -589,7 +592,8 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
     vehicle at heading 0 and turns the station as the node stack does
     (:class:`~..core.control.heading.HeadingSchedule`) by the sea the controller is told
     (the tuned PD, which uses no sea, by the true one). Deterministic (the buoy's and
-    the sensors' noise are seeded)."""
+    the sensors' noise are seeded). ``usbl_std_m``: the USBL fix's noise std per axis
+    [m] instead of the datasheet's (:data:`~..core.sensing.sensors3d.USBL_X150_3D`)."""
     from ..core.constants import TARGET_POSE
     from ..core.runs.closed_loop import simulate_with_sensors3d
     from ..core.runs.scenario3d import make_controller3d
@@ -623,7 +627,10 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
         # measured (from the sea's own std, with the record before the run) on the buoy's
         true_field = WaveField(sea)
         window = 0.0 if information == "oracle" else UNMODELLED_WINDOW_S
-        ekf = StationEKF3D(SensorSuite3D(), config=EstimatorConfig3D(
+        suite = SensorSuite3D()
+        if usbl_std_m is not None:
+            suite = replace(suite, usbl=replace(suite.usbl, noise_std=(usbl_std_m,) * 3))
+        ekf = StationEKF3D(suite, config=EstimatorConfig3D(
             unmodelled_pressure_std_pa=0.0 if information == "oracle" else
             true_field.dynamic_pressure_std(TARGET_POSE[2]),
             unmodelled_pressure_window_s=window))
@@ -639,13 +646,14 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
     m = metrics3d(run)
     return Realism3DRow(sea_name, turn_deg, information, controller, m.rms_m,
                         m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
-                        duration_s, state, seed if state == "estimated" else 0, heading)
+                        duration_s, state, seed if state == "estimated" else 0, heading,
+                        usbl_std_m)
 
 
 def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
                     turns_deg: Sequence[float] = TURNS_DEG, duration_s: float = 240.0,
                     state: str = "estimated", seeds: Sequence[int] = (1,),
-                    headings: Sequence[str] = ("fixed",),
+                    headings: Sequence[str] = ("fixed",), usbl_std_m: float | None = None,
                     workers: int = 2, scheduler: str | None = None,
                     on_done: Callable[[Realism3DRow, int, int], None] | None = None
                     ) -> list[Realism3DRow]:
@@ -657,7 +665,7 @@ def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
     jobs = [(s, turn, info, ctl) for s in seas for turn in turns_deg
             for ctl in CONTROLLERS for info in INFORMATION_3D
             if ctl == "mpc" or info == "oracle"]
-    runs = [(*job, data_dir, duration_s, state, seed, mode) for job in jobs
+    runs = [(*job, data_dir, duration_s, state, seed, mode, usbl_std_m) for job in jobs
             for seed in (seeds if state == "estimated" else [0]) for mode in headings]
     return run_jobs(run_case3d, runs, workers=workers, scheduler=scheduler, on_done=on_done)
 
@@ -698,6 +706,8 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
     how = ("through the realistic 6-DOF instruments and StationEKF3D, mean over sensor "
            f"seeds {', '.join(map(str, seeds))}" if rows and rows[0].state == "estimated"
            else "on its true state")
+    if rows and rows[0].usbl_std_m is not None:
+        how += f", the USBL's noise {rows[0].usbl_std_m:g} m per axis"
     lines = [f"Realism in 3-D: the vLBV300 in 6 DOF {how}, {rows[0].duration_s:g} s, "
              "station 15 m down, starting at heading 0; RMS 3-D [m] (heading RMS [deg], "
              "against the station's heading)" if rows else "no runs"]

@@ -69,6 +69,8 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.heading_modes != ["fixed"]:
         raise InputError("only with --model 3d (the 2-D vehicle keeps heading 0)",
                          field="--heading-modes")
+    if args.usbl_std is not None:
+        raise InputError("only with --model 3d", field="--usbl-std")
     args.seas = args.seas or ["table2", "broadband", "short-crested"]
     for sea in args.seas:
         if sea != "table2" and not data.is_dir():
@@ -135,6 +137,8 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
     if args.heave_only or args.window != 400.0:
         raise InputError("not with --model 3d (the study's buoy and its window)",
                          field="--heave-only/--window")
+    if args.true_state and args.usbl_std is not None:
+        raise InputError("not with --true-state (no instruments)", field="--usbl-std")
     bar = ProgressBar("realism 3-D (runs)", enabled=not args.quiet)
     done: list = []
 
@@ -148,7 +152,7 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
                                duration_s=args.duration,
                                state="true" if args.true_state else "estimated",
                                seeds=range(args.seed, args.seed + args.seeds),
-                               headings=args.heading_modes,
+                               headings=args.heading_modes, usbl_std_m=args.usbl_std,
                                workers=args.workers, scheduler=args.scheduler,
                                on_done=finished)
     finally:
