@@ -14,6 +14,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -66,6 +67,25 @@ class OffOracleRow:
     duration_s: float
 
 
+def _measured(sensors: str, on_truth: Callable[[], Any],
+              through_sensors: Callable[[bool], Any], position: slice,
+              velocity: slice) -> tuple[Any, float, float, float]:
+    """(the run's truth, the estimate's position RMS [m] and velocity RMS [m/s], the
+    estimator's mean compute per step [ms]) of a case: ``on_truth()`` for ``truth``
+    (no estimate: zeros), else ``through_sensors(ideal)`` (an estimated run whose
+    estimate's ``position`` and ``velocity`` columns are compared with the truth's)."""
+    if sensors == "truth":
+        return on_truth(), 0.0, 0.0, 0.0
+    run = through_sensors(sensors == "ideal")
+    err = run.estimate_error
+
+    def rms(e: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum(e ** 2, axis=1))))
+
+    return (run.result, rms(err[:, position]), rms(err[:, velocity]),
+            1e3 * float(np.mean(run.estimator_time_s)))
+
+
 def run_case(controller: str, sensors: str, model_error: str, seed: int = 1,
              duration_s: float = 240.0) -> OffOracleRow:
     """One 240 s run on Table II (see the module docstring)."""
@@ -76,17 +96,12 @@ def run_case(controller: str, sensors: str, model_error: str, seed: int = 1,
     options = {"time_budget_s": PAPER_MPC_BUDGET_S} if controller == "mpc-paper" else {}
     ctl = make_controller(controller, model=model, **options)
     start = time.perf_counter()
-    if sensors == "truth":
-        result = simulate(ctl, LwtPlant(sea), duration_s=duration_s)
-        est_pos = est_vel = est_ms = 0.0
-    else:
-        suite = SensorSuite.ideal() if sensors == "ideal" else SensorSuite()
-        run = simulate_with_sensors(ctl, LwtPlant(sea), StationEKF(suite, vehicle=model),
-                                    duration_s=duration_s, seed=seed)
-        result, err = run.result, run.estimate_error
-        est_pos = float(np.sqrt(np.mean(np.sum(err[:, :2] ** 2, axis=1))))
-        est_vel = float(np.sqrt(np.mean(np.sum(err[:, 2:] ** 2, axis=1))))
-        est_ms = 1e3 * float(np.mean(run.estimator_time_s))
+    result, est_pos, est_vel, est_ms = _measured(
+        sensors, lambda: simulate(ctl, LwtPlant(sea), duration_s=duration_s),
+        lambda ideal: simulate_with_sensors(
+            ctl, LwtPlant(sea), StationEKF(SensorSuite.ideal() if ideal else SensorSuite(),
+                                           vehicle=model), duration_s=duration_s, seed=seed),
+        slice(0, 2), slice(2, 4))
     m = compute_metrics(result)
     return OffOracleRow(controller, sensors, model_error, m.rms_m, m.paper_metric_m,
                         m.max_error_m, est_pos, est_vel, est_ms, m.solve_ms_mean,
@@ -110,15 +125,14 @@ def off_oracle_study(controllers: Sequence[str] = ("mpc", "pd-tuned", "mpc-paper
                     workers=workers, scheduler=scheduler, on_done=on_done)
 
 
-def format_study(rows: Sequence[OffOracleRow]) -> str:
-    by = {(r.controller, r.sensors, r.model_error): r for r in rows}
-    ctls = list(dict.fromkeys(r.controller for r in rows))
-    duration = rows[0].duration_s if rows else 0.0
-    lines = [f"Off the oracle: Table II, {duration:g} s, metrics of the true motion; sensors "
-             "→ EKF → controller", "",
-             f"{'controller':<10} {'state from':<24} {'RMS 2-D [m]':>11} {'vs truth-fed':>12} "
-             f"{'paper metric':>12} {'est. pos RMS':>12} {'est. vel RMS':>12} "
-             f"{'EKF ms/step':>11}"]
+def _state_source_lines(by: dict[tuple[str, str, str], OffOracleRow], ctls: Sequence[str],
+                        model: str) -> list[str]:
+    """The table of where the state comes from (truth / ideal / realistic sensors) per
+    controller; ``model`` "2-D" adds the paper's metric."""
+    paper = model == "2-D"
+    lines = [f"{'controller':<10} {'state from':<24} {f'RMS {model} [m]':>11} "
+             f"{'vs truth-fed':>12} " + (f"{'paper metric':>12} " if paper else "")
+             + f"{'est. pos RMS':>12} {'est. vel RMS':>12} {'EKF ms/step':>11}"]
     for c in ctls:
         ref = by.get((c, "truth", "exact"))
         for s, label in (("truth", "the plant (oracle)"), ("ideal", "EKF, ideal sensors"),
@@ -130,7 +144,16 @@ def format_study(rows: Sequence[OffOracleRow]) -> str:
             est = (f"{r.estimate_rms_position_m:>12.4f} {r.estimate_rms_velocity_m_s:>12.4f} "
                    f"{r.estimator_ms_per_step:>11.1f}" if s != "truth" else f"{'':>37}")
             lines.append(f"{c:<10} {label:<24} {r.rms_m:>11.4f} {rel:>12} "
-                         f"{r.paper_metric_m:>12.3f} {est}")
+                         + (f"{r.paper_metric_m:>12.3f} " if paper else "") + est)
+    return lines
+
+
+def format_study(rows: Sequence[OffOracleRow]) -> str:
+    by = {(r.controller, r.sensors, r.model_error): r for r in rows}
+    ctls = list(dict.fromkeys(r.controller for r in rows))
+    duration = rows[0].duration_s if rows else 0.0
+    lines = [f"Off the oracle: Table II, {duration:g} s, metrics of the true motion; sensors "
+             "→ EKF → controller", "", *_state_source_lines(by, ctls, "2-D")]
     mpc_real = by.get(("mpc", "realistic", "exact"))
     pd_real = by.get(("pd-tuned", "realistic", "exact"))
     if mpc_real and pd_real:
@@ -193,17 +216,13 @@ def run_case3d(controller: str, sensors: str, model_error: str, seed: int = 1,
     model = cases[model_error](VLBV300)
     ctl = make_controller3d(controller, vehicle=model)
     start = time.perf_counter()
-    if sensors == "truth":
-        result = simulate3d(ctl, SixDofPlant(sea), duration_s=duration_s)
-        est_pos = est_vel = est_ms = 0.0
-    else:
-        suite = SensorSuite3D.ideal() if sensors == "ideal" else SensorSuite3D()
-        run = simulate_with_sensors3d(ctl, SixDofPlant(sea), StationEKF3D(suite, vehicle6=model),
-                                      duration_s=duration_s, seed=seed)
-        result, err = run.result, run.estimate_error
-        est_pos = float(np.sqrt(np.mean(np.sum(err[:, 0:3] ** 2, axis=1))))
-        est_vel = float(np.sqrt(np.mean(np.sum(err[:, 6:9] ** 2, axis=1))))
-        est_ms = 1e3 * float(np.mean(run.estimator_time_s))
+    result, est_pos, est_vel, est_ms = _measured(
+        sensors, lambda: simulate3d(ctl, SixDofPlant(sea), duration_s=duration_s),
+        lambda ideal: simulate_with_sensors3d(
+            ctl, SixDofPlant(sea), StationEKF3D(SensorSuite3D.ideal() if ideal else
+                                                SensorSuite3D(), vehicle6=model),
+            duration_s=duration_s, seed=seed),
+        slice(0, 3), slice(6, 9))
     m = metrics3d(result)
     return OffOracleRow(controller, sensors, model_error, m.rms_m, m.paper_metric_m,
                         m.max_error_m, est_pos, est_vel, est_ms, m.solve_ms_mean,
@@ -230,20 +249,7 @@ def format_study3d(rows: Sequence[OffOracleRow]) -> str:
     duration = rows[0].duration_s if rows else 0.0
     lines = [f"Off the oracle in 3-D: the vLBV300 in 6 DOF, Table II from {TURN_3D_DEG:g} deg, "
              f"{duration:g} s, metrics of the true motion; 6-DOF instruments -> StationEKF3D "
-             "-> controller", "",
-             f"{'controller':<10} {'state from':<24} {'RMS 3-D [m]':>11} {'vs truth-fed':>12} "
-             f"{'est. pos RMS':>12} {'est. vel RMS':>12} {'EKF ms/step':>11}"]
-    for c in ctls:
-        ref = by.get((c, "truth", "exact"))
-        for s, label in (("truth", "the plant (oracle)"), ("ideal", "EKF, ideal sensors"),
-                         ("realistic", "EKF, realistic sensors")):
-            r = by.get((c, s, "exact"))
-            if r is None:
-                continue
-            rel = f"{100 * (r.rms_m / ref.rms_m - 1):+.1f} %" if ref and s != "truth" else ""
-            est = (f"{r.estimate_rms_position_m:>12.4f} {r.estimate_rms_velocity_m_s:>12.4f} "
-                   f"{r.estimator_ms_per_step:>11.1f}" if s != "truth" else f"{'':>37}")
-            lines.append(f"{c:<10} {label:<24} {r.rms_m:>11.4f} {rel:>12} {est}")
+             "-> controller", "", *_state_source_lines(by, ctls, "3-D")]
     lines += ["", "Model error (the controller's and the EKF's vehicle; the plant is the "
               "nominal vLBV300), realistic instruments, RMS 3-D [m]:",
               f"{'model error':<30}" + "".join(f"{c:>12}" for c in ctls) + f"{'ours vs PD':>12}"]
