@@ -55,8 +55,9 @@ def main() -> int:
                                    bag_name=f"run{i}"), quiet=True).run()
                 rows.append((i + 1, time.perf_counter() - start, run))
     short = [t.rsplit("/", 1)[-1] for t in STREAMS]
+    rms = "RMS 3-D" if plan(args.scenario, record=False).model == "3d" else "RMS 2-D"
     head = (f"{'run':>3} {'wall s':>7} " + " ".join(f"{s:>16}" for s in short)
-            + f" {'complete':>8} {'RMS 2-D':>8} {'paper':>7}")
+            + f" {'complete':>8} {rms:>8} {'paper':>7}")
     print(f"Recording under load: {args.scenario}, {args.duration:g} s lockstep, "
           f"{args.hogs} CPU hogs on {os.cpu_count()} cores; recorded/published samples")
     print(head)
