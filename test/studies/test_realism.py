@@ -211,3 +211,28 @@ def test_the_3d_rows_through_the_6dof_sensors_average_their_seeds():
 
     with pytest.raises(InputError, match="state: must be one of true, estimated"):
         realism.run_case3d("table2", 0.0, "oracle", "mpc", Path("/nonexistent"), 2.0, "exact")
+
+
+def test_the_3d_rows_turned_into_the_waves_and_what_it_changed():
+    """heading into_waves: the station turns from 0 towards -135 deg (Table II from 45),
+    so the run differs from the fixed one; the table has a block per mode and the
+    change into the waves against fixed, computed from the rows shown; a bad mode and a
+    worse USBL are the run's."""
+    rows = [realism.run_case3d("table2", 45.0, "oracle", "pd-tuned", Path("/nonexistent"),
+                               6.0, heading=mode) for mode in ("fixed", "into_waves")]
+    assert [r.heading for r in rows] == ["fixed", "into_waves"]
+    assert rows[0].rms_m != rows[1].rms_m
+    text = realism.format_study3d(rows)
+    assert "heading fixed at 0" in text and "turned into the waves" in text
+    change = f"{100 * (rows[1].rms_m / rows[0].rms_m - 1):+.0f} %"
+    assert "into the waves against fixed" in text and change in text.split(
+        "into the waves against fixed")[1]
+    from wave_mpc_ros.core.errors import InputError
+
+    with pytest.raises(InputError, match="heading_mode: must be one of fixed, into_waves"):
+        realism.run_case3d("table2", 0.0, "oracle", "mpc", Path("/nonexistent"), 2.0,
+                           heading="free")
+    noisy = [realism.run_case3d("table2", 45.0, "oracle", "pd-tuned", Path("/nonexistent"),
+                                6.0, "estimated", 1, usbl_std_m=std) for std in (None, 1.0)]
+    assert noisy[0].rms_m != noisy[1].rms_m and noisy[1].usbl_std_m == 1.0
+    assert "the USBL's noise 1 m per axis" in realism.format_study3d(noisy[1:])
