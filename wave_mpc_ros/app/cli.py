@@ -342,6 +342,14 @@ def build_parser() -> argparse.ArgumentParser:
                       help="3d: turn every record's components by DEG off the station's "
                            "heading; several: an axis of the campaign (each record at each "
                            "direction; the summary and the envelope per direction)")
+    camp.add_argument("--mwd", type=Path, metavar="STDMET",
+                      help="3d, with --sea: each record's waves from its MWD (mean wave "
+                           "direction, deg true) in this NDBC standard meteorological file, "
+                           "the nearest row within 30 min; the summary and the envelope per "
+                           "30 deg sector off the heading, and a polar figure")
+    camp.add_argument("--heading-deg", type=_finite, metavar="DEG",
+                      help="with --mwd: the vehicle's compass heading, held (default: into "
+                           "the records' mean MWD)")
     camp.add_argument("--quiet", action="store_true")
     camp.set_defaults(func=cmd_campaign)
 

@@ -99,6 +99,85 @@ def archive_records(path: str | Path, start: datetime | None = None,
     return chosen
 
 
+@dataclass(frozen=True)
+class MwdDirections:
+    """Each archive record's waves off a vehicle's heading, from the NDBC standard
+    meteorological file beside the archive (its MWD: where the waves come from, deg true).
+
+    ``turn_deg[time]`` is what :attr:`RunSpec.wave_direction_deg` turns the record's
+    components by (the spectral file gives none: they run along +x): towards MWD + 180,
+    seen from a bow at ``heading_deg`` (compass, clockwise; the model's angles run
+    counterclockwise, REP-103), wrapped to [-180, 180). ``missing``: records with no
+    MWD within :data:`buoy.MWD_WINDOW_S`."""
+
+    source: Path
+    heading_deg: float
+    turn_deg: dict[datetime, float]
+    missing: tuple[datetime, ...]
+
+
+def mwd_directions(stdmet: str | Path, times: Sequence[datetime],
+                   heading_deg: float | None = None) -> MwdDirections:
+    """The :class:`MwdDirections` of ``times`` from the stdmet file ``stdmet``; the
+    heading by default into the records' circular-mean MWD (the bow set into the
+    prevailing sea), to a whole degree."""
+    from ..core.sea.buoy import nearest_mwd, read_ndbc_stdmet
+
+    path = Path(stdmet)
+    rows = nearest_mwd(read_ndbc_stdmet(path), times)
+    given = {t: r.mwd_deg for t, r in zip(times, rows, strict=True) if r is not None}
+    if not given:
+        raise InputError("no MWD within 30 min of any record of the archive", source=path,
+                         field="--mwd")
+    if heading_deg is None:
+        a = np.radians(np.array(list(given.values())))
+        heading_deg = float(np.round(np.degrees(np.arctan2(np.sin(a).sum(), np.cos(a).sum()))))
+    heading_deg = float(heading_deg) % 360.0
+    turn = {t: _wrap_deg(heading_deg - (mwd + 180.0)) for t, mwd in given.items()}
+    return MwdDirections(path, heading_deg, turn,
+                         tuple(t for t in times if t not in given))
+
+
+def _wrap_deg(angle: float) -> float:
+    return float((angle + 180.0) % 360.0 - 180.0)
+
+
+#: A campaign with more distinct wave directions than this (one per record, from MWD)
+#: is summarised by sectors of :data:`SECTOR_DEG`, not direction by direction.
+MAX_EXACT_DIRECTIONS = 8
+SECTOR_DEG = 15.0
+
+
+def wave_direction_of(row: dict[str, Any]) -> float:
+    """A campaign row's waves off the heading [deg] (its inputs' ``wave_direction_deg``;
+    0 for rows stored before the 3-D model and rows without inputs)."""
+    return float(json.loads(row["inputs"]).get("wave_direction_deg", 0.0)) \
+        if "inputs" in row else 0.0
+
+
+def off_axis_deg(turn_deg: float) -> float:
+    """The angle [0, 90] deg between the waves' direction and the vehicle's fore-aft
+    axis: the vLBV300 model is mirror-symmetric port to starboard and fore to aft, so
+    seas at +-a and 180 -+ a deg off the heading move it alike (a test runs them)."""
+    return 90.0 - abs(abs(_wrap_deg(turn_deg)) - 90.0)
+
+
+def direction_groups(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    """Rows by their waves off the heading, labelled in degrees ("0", "90"; in order).
+    Beyond :data:`MAX_EXACT_DIRECTIONS` directions, by sectors of :func:`off_axis_deg`
+    ("15-30": within 15 to 30 deg of the bow-stern line, from either side, either end)."""
+    turns = [wave_direction_of(r) for r in rows]
+    distinct = sorted(set(turns))
+    if len(distinct) <= MAX_EXACT_DIRECTIONS:
+        return {f"{d:g}": [r for r, t in zip(rows, turns, strict=True) if t == d]
+                for d in distinct}
+    n = round(90.0 / SECTOR_DEG)
+    groups: dict[int, list[dict[str, Any]]] = {}
+    for r, t in zip(rows, turns, strict=True):
+        groups.setdefault(min(int(off_axis_deg(t) // SECTOR_DEG), n - 1), []).append(r)
+    return {f"{k * SECTOR_DEG:g}-{(k + 1) * SECTOR_DEG:g}": groups[k] for k in sorted(groups)}
+
+
 def grid_sea(hs_m: float, tp_s: float, gamma: float, depth_m: float, seed: int) -> str:
     """The parametric spec of one Hs x Tp grid cell (JONSWAP, 48 random-phase components)."""
     return f"jonswap:hs={hs_m:g},tp={tp_s:g},gamma={gamma:g},depth={depth_m:g},n=48,seed={seed}"

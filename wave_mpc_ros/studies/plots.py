@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -239,38 +238,66 @@ def limiting_hs(rows: Sequence[dict], tolerance_m: float) -> dict[str, list[tupl
     return out
 
 
-def wave_direction_of(row: dict) -> float:
-    """A campaign row's waves off the heading [deg] (its inputs' ``wave_direction_deg``;
-    0 for rows stored before the 3-D model and rows without inputs)."""
-    return float(json.loads(row["inputs"]).get("wave_direction_deg", 0.0)) \
-        if "inputs" in row else 0.0
-
-
 def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
                          title: str = "") -> Path:
     """The limiting Hs against Tp per controller (:func:`limiting_hs`); open triangles:
     no run of that period failed, the limit is at least there. Campaign rows of
-    several wave directions (their inputs' ``wave_direction_deg``) get a line per
-    controller and direction, one line style per direction."""
-    turns = sorted({wave_direction_of(r) for r in rows})
-    styles = ("-", "--", ":", "-.")
+    several wave directions get a line per controller and direction (or sector of
+    directions, :func:`campaign.direction_groups`), one line style per direction."""
+    from .campaign import direction_groups
+
+    groups = direction_groups(rows)
+    styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
     fig, ax = plt.subplots(figsize=(7, 4.2))
-    for i, d in enumerate(turns):
-        at = [r for r in rows if wave_direction_of(r) == d]
+    for i, (d, at) in enumerate(groups.items()):
         for ctl, line in limiting_hs(at, tolerance_m).items():
             if not line:
                 continue
             tp, hs, bounded = (np.array(v) for v in zip(*line, strict=True))
             color = COLORS.get(ctl, "tab:cyan")
-            label = f"{ctl}, waves {d:g}° off the heading" if len(turns) > 1 else ctl
-            ax.plot(tp, hs, styles[i % len(styles)], color=color, lw=1.4, label=label)
+            label = (ctl if len(groups) == 1 else
+                     f"{ctl}, waves {d}° off the bow-stern line" if "-" in d[1:] else
+                     f"{ctl}, waves {d}° off the heading")
+            ax.plot(tp, hs, linestyle=styles[i % len(styles)], color=color, lw=1.4,
+                    label=label)
             ax.plot(tp[bounded], hs[bounded], "o", color=color)
             ax.plot(tp[~bounded], hs[~bounded], "^", mfc="none", color=color)
     ax.set(xlabel="peak period Tp [s]", ylabel="limiting Hs [m]",
            title=title or f"Operability envelope: held within {tolerance_m:g} m "
                           "(● limit found, △ no failure up to there)")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=7 if len(groups) > 3 else None)
+    return _save(fig, path)
+
+
+def operability_directions(rows: Sequence[dict], tolerance_m: float, path: Path,
+                           title: str = "") -> Path:
+    """Where each run's waves came from, seen from the vehicle (bow up, starboard to the
+    right), at a radius of its Hs: green held within the tolerance, red not; one polar
+    panel per controller."""
+    from .campaign import wave_direction_of
+
+    ctls = sorted({r["controller"] for r in rows})
+    fig, axes = plt.subplots(1, len(ctls), figsize=(4.4 * len(ctls), 4.6), squeeze=False,
+                             subplot_kw={"projection": "polar"})
+    for ax, ctl in zip(axes[0], ctls, strict=True):
+        rs = [r for r in rows if r["controller"] == ctl]
+        # the model's direction of travel d (counterclockwise from the bow) comes from
+        # d + 180, clockwise on this compass-like dial
+        came_from = np.radians([-(wave_direction_of(r) + 180.0) for r in rs])
+        hs = np.array([r["hs_m"] for r in rs])
+        held = _held(rs, tolerance_m)
+        ax.set_theta_zero_location("N")
+        ax.set_theta_direction(-1)
+        ax.scatter(came_from[held], hs[held], s=6, c="tab:green", alpha=0.5, lw=0)
+        ax.scatter(came_from[~held], hs[~held], s=18, c="tab:red", zorder=3, lw=0)
+        ax.set_title(f"{ctl}: {int(held.sum())} of {len(rs)} held", fontsize=9)
+        ax.set_xticks(np.radians(np.arange(0, 360, 45)),
+                      ["bow", "45°", "stbd", "135°", "stern", "225°", "port", "315°"])
+        ax.set_rlabel_position(100)
+        ax.tick_params(labelsize=7)
+    fig.suptitle(title or f"Waves from, off the bow; radius Hs [m] (green held within "
+                          f"{tolerance_m:g} m, red not)", fontsize=9)
     return _save(fig, path)
 
 

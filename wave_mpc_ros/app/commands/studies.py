@@ -174,6 +174,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         code_version,
         execute,
         grid_sea,
+        mwd_directions,
     )
 
     if args.redo:
@@ -189,22 +190,34 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     if (args.sea is None) == (args.hs is None and args.tp is None):
         raise InputError("give either --sea ARCHIVE or a grid (--hs ... --tp ...)",
                          field="--sea/--hs/--tp")
+    model = args.model or "3d"
+    if model == "2d" and (args.wave_direction is not None or args.mwd is not None):
+        raise InputError("only with --model 3d", field="--wave-direction/--mwd")
+    if args.mwd is not None and (args.sea is None or args.wave_direction is not None):
+        raise InputError("--mwd gives each record of an archive (--sea) its own direction, "
+                         "instead of --wave-direction", field="--mwd")
+    if args.heading_deg is not None and args.mwd is None:
+        raise InputError("the vehicle's compass heading is for the MWD of --mwd",
+                         field="--heading-deg")
+    directions = list(dict.fromkeys(args.wave_direction or [0.0]))
+    mwd = None
     if args.sea is not None:
         times = archive_records(args.sea, parse_time(args.start) if args.start else None,
                                 parse_time(args.end) if args.end else None)
-        cases = [(str(args.sea), t.strftime("%Y-%m-%dT%H:%M"), d)
+        if args.mwd is not None:
+            mwd = mwd_directions(args.mwd, times, args.heading_deg)
+            times = [t for t in times if t in mwd.turn_deg]
+        cases = [(str(args.sea), t.strftime("%Y-%m-%dT%H:%M"), d,
+                  [mwd.turn_deg[t]] if mwd else directions)
                  for d in args.depth for t in times]
         what = f"{len(times)} records"
     else:
         if not args.hs or not args.tp:
             raise InputError("a grid needs both --hs and --tp", field="--hs/--tp")
 
-        cases = [(grid_sea(h, t, args.gamma, d, args.seed), "", d)
+        cases = [(grid_sea(h, t, args.gamma, d, args.seed), "", d, directions)
                  for d in args.depth for t in args.tp for h in args.hs]
         what = f"{len(args.hs)} Hs x {len(args.tp)} Tp grid"
-    model = args.model or "3d"
-    if model == "2d" and args.wave_direction is not None:
-        raise InputError("only with --model 3d", field="--wave-direction")
     if model == "3d":
         from ...core.runs.scenario3d import CONTROLLERS_3D
 
@@ -212,10 +225,16 @@ def cmd_campaign(args: argparse.Namespace) -> int:
             if c not in CONTROLLERS_3D:
                 raise InputError(f"{c!r} is 2-D only (the paper's MPC models surge and "
                                  "heave): use --model 2d", field="--controllers")
-    directions = list(dict.fromkeys(args.wave_direction or [0.0]))
     specs = [RunSpec(sea, rt, c, d, args.seed, args.duration, args.tolerance, version, model,
                      a)
-             for sea, rt, d in cases for a in directions for c in args.controllers]
+             for sea, rt, d, turns in cases for a in turns for c in args.controllers]
+    if mwd is not None:
+        print(f"wave directions: each record's MWD in {mwd.source.name}, the vehicle's bow "
+              f"at {mwd.heading_deg:g} deg true"
+              + (" (into the records' mean MWD)" if args.heading_deg is None else "")
+              + (f"; {len(mwd.missing)} records without an MWD within 30 min left out"
+                 f" (first {mwd.missing[0]:%Y-%m-%dT%H:%M})" if mwd.missing else ""),
+              file=sys.stderr, flush=True)
     check = ProgressBar("checking every record", enabled=not args.quiet)
     try:
         check_specs(specs, progress=check)  # before the store is touched or a run starts
@@ -252,26 +271,34 @@ def _campaign_outputs(rows: list[dict], tolerance_m: float, depth_m: float,
                       plots_dir: Path | None, head: str = "") -> None:
     """Print the summary of one depth's rows; write its figures into ``plots_dir``."""
     from ...studies import plots
-    from ...studies.campaign import summary
+    from ...studies.campaign import direction_groups, summary
 
     archive = bool(rows[0]["record_time"])
-    by_direction: dict[float, list[dict]] = {}
-    for r in rows:
-        by_direction.setdefault(plots.wave_direction_of(r), []).append(r)
-    several = len(by_direction) > 1
-    for turn, at in sorted(by_direction.items()):
+    groups = direction_groups(rows)
+    several = len(groups) > 1
+    sectors = any("-" in k[1:] for k in groups)
+    for turn, at in groups.items():
         where = f"station at 15 m, water depth {depth_m:g} m" + (
-            f", waves turned {turn:g} deg off the heading" if several or turn else "")
+            f", waves {turn} deg off the bow-stern line" if sectors else
+            f", waves turned {turn} deg off the heading" if several or turn != "0" else "")
         print(head + summary(at, tolerance_m, where, "records" if archive else "grid cells"))
     if plots_dir is None:
         return
     tag = f"depth{depth_m:g}"
     out = [plots.operability_envelope(rows, tolerance_m, plots_dir / f"envelope_{tag}.png")]
-    for turn, at in sorted(by_direction.items()):
-        dtag = f"{tag}_dir{turn:g}" if several else tag
+    if several:
+        out.append(plots.operability_directions(rows, tolerance_m,
+                                                plots_dir / f"directions_{tag}.png"))
+    # each record at one direction (its MWD): one time line of them all
+    one_each = len({(r["record_time"], r["controller"]) for r in rows}) == len(rows)
+    if archive and one_each:
+        out.append(plots.operability_timeline(rows, tolerance_m,
+                                              plots_dir / f"timeline_{tag}.png"))
+    for turn, at in groups.items():
+        dtag = f"{tag}_dir{turn}" if several else tag
         out.append(plots.operability_scatter(at, tolerance_m,
                                              plots_dir / f"scatter_{dtag}.png"))
-        if archive:
+        if archive and not one_each:
             out.append(plots.operability_timeline(at, tolerance_m,
                                                   plots_dir / f"timeline_{dtag}.png"))
     print("figures: " + ", ".join(str(p) for p in out))

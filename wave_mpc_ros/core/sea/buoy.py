@@ -28,6 +28,7 @@ import gzip
 import io
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -657,10 +658,37 @@ def read_ndbc_stdmet(path: str | Path) -> list[StdmetRecord]:
             continue
         check_hs(values["WVHT"], source=p, line=i, field="WVHT")
         check_period(values["DPD"], source=p, line=i, field="DPD")
+        if math.isfinite(values["MWD"]) and not 0.0 <= values["MWD"] <= 360.0:
+            raise InputError(f"a direction in degrees true (0-360), got {values['MWD']:g}",
+                             source=p, line=i, field="MWD")
         out.append(StdmetRecord(_time_of(tok, has_minute, source=p, line=i), values["WVHT"],
                                 values["DPD"], values["APD"], values["MWD"], i))
     if not out:
         raise InputError("no rows with both WVHT and DPD", source=p)
+    return out
+
+
+#: How far from a spectral record's time a stdmet row's MWD may be taken [s]: NDBC's
+#: rows are 10-60 min apart, its spectra 30-60 min.
+MWD_WINDOW_S = 1800.0
+
+
+def nearest_mwd(rows: Sequence[StdmetRecord], times: Sequence[datetime],
+                window_s: float = MWD_WINDOW_S) -> list[StdmetRecord | None]:
+    """For each of ``times``, the row of ``rows`` with an MWD nearest to it, if within
+    ``window_s``; None where no row is (MWD missing there, or the file does not reach)."""
+    given = [r for r in rows if math.isfinite(r.mwd_deg)]
+    if not given:
+        return [None] * len(times)
+    given.sort(key=lambda r: r.time)
+    stamps = np.array([r.time.timestamp() for r in given])
+    out: list[StdmetRecord | None] = []
+    for t in times:
+        ts = t.timestamp()
+        j = int(np.searchsorted(stamps, ts))
+        near = min((k for k in (j - 1, j) if 0 <= k < len(given)),
+                   key=lambda k: abs(stamps[k] - ts))
+        out.append(given[near] if abs(stamps[near] - ts) <= window_s else None)
     return out
 
 
