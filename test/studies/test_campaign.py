@@ -186,6 +186,116 @@ def test_wave_direction_is_an_axis_of_a_campaign(tmp_path, capsys):
         assert (plots / f"{name}.png").stat().st_size > 10_000, name
 
 
+STDMET = ARCHIVE.with_suffix(".txt")
+
+
+def _mwd_by_time() -> dict[str, float]:
+    """MWD per time straight from the file's columns (the reader's oracle)."""
+    out = {}
+    for line in STDMET.read_text().splitlines()[2:]:
+        tok = line.split()
+        if tok[11] != "MM":
+            out["{}-{}-{}T{}:{}".format(*tok[:5])] = float(tok[11])
+    return out
+
+
+def test_each_record_of_an_archive_from_its_own_mwd(tmp_path, capsys):
+    """--mwd: every record turned to come from its own MWD as seen from the held bow;
+    more directions than a grid's, so the summary goes by sector, and a polar figure."""
+    from wave_mpc_ros.app.cli import main
+
+    store, plots = tmp_path / "m.sqlite", tmp_path / "fig"
+    assert main(["campaign", "--sea", str(ARCHIVE), "--mwd", str(STDMET), "--heading-deg",
+                 "300", "--depth", "128", "--controllers", "pd-tuned", "--duration", "10",
+                 "--workers", "1", "--from", "2024-04-29T00:00", "--to", "2024-04-29T12:00",
+                 "--store", str(store), "--plots", str(plots), "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert "the vehicle's bow at 300 deg true" in err
+    with sqlite3.connect(store) as db:
+        rows = db.execute("SELECT record_time, inputs FROM runs").fetchall()
+    mwd = _mwd_by_time()
+    assert len(rows) == 24
+    for when, inputs in rows:  # towards MWD + 180, counterclockwise from a bow at 300
+        want = (300.0 - (mwd[when] + 180.0) + 180.0) % 360.0 - 180.0
+        assert json.loads(inputs)["wave_direction_deg"] == pytest.approx(want, abs=1e-9)
+    assert len({json.loads(i)["wave_direction_deg"] for _, i in rows}) > 8
+    lines = [x for x in out.splitlines() if x.startswith("held within")]
+    assert lines and all("deg off the bow-stern line" in x for x in lines)
+    assert sum(int(re.search(r"of (\d+) records", x)[1]) for x in lines) == 24
+    for name in ("directions_depth128", "timeline_depth128", "envelope_depth128"):
+        assert (plots / f"{name}.png").stat().st_size > 10_000, name
+
+
+def test_records_the_mwd_file_does_not_reach_are_left_out_and_counted(tmp_path, capsys):
+    from wave_mpc_ros.app.cli import main
+
+    lines = STDMET.read_text().splitlines()
+    short = tmp_path / "short.txt"  # the file's rows up to 2024-04-29 01:00 only
+    short.write_text("\n".join(lines[:2] + [x for x in lines[2:]
+                                            if "{}{}{}{}{}".format(*x.split()[:5])
+                                            <= "202404290100"]) + "\n")
+    store = tmp_path / "s.sqlite"
+    assert main(["campaign", "--sea", str(ARCHIVE), "--mwd", str(short), "--depth", "128",
+                 "--controllers", "pd-tuned", "--duration", "2", "--workers", "1",
+                 "--from", "2024-04-29T00:00", "--to", "2024-04-29T03:00", "--store",
+                 str(store), "--plots", str(tmp_path / "fig"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    # 00:20, 00:50 and 01:20 (30 min after the last row with an MWD) are run
+    assert "3 records without an MWD within 30 min left out (first 2024-04-29T01:50)" in err
+    with sqlite3.connect(store) as db:
+        assert [t for (t,) in db.execute("SELECT record_time FROM runs ORDER BY 1")] == [
+            "2024-04-29T00:20", "2024-04-29T00:50", "2024-04-29T01:20"]
+
+
+def test_seas_mirrored_about_either_axis_move_the_vehicle_alike():
+    """What folding the directions into sectors off the bow-stern line rests on."""
+    from wave_mpc_ros.studies.campaign import RunSpec, off_axis_deg, run_one
+
+    def run(ctl: str, turn: float) -> float:
+        spec = RunSpec(str(ARCHIVE), "2024-04-30T20:20", ctl, 128.0, 0, 20.0, 0.25, "t",
+                       "3d", turn)
+        return run_one(spec)["rms_m"]
+
+    for ctl in ("pd-tuned", "mpc"):
+        first = run(ctl, 35.0)
+        assert first > 0
+        for turn in (-35.0, 145.0, -145.0):
+            assert off_axis_deg(turn) == 35.0
+            assert run(ctl, turn) == pytest.approx(first, rel=1e-9), (ctl, turn)
+        assert abs(run(ctl, 80.0) - first) > 1e-3 * first  # the angle itself does matter
+
+
+def test_direction_groups_exact_then_by_sector():
+    from wave_mpc_ros.studies.campaign import direction_groups
+
+    def rows(turns):
+        return [{"inputs": json.dumps({"wave_direction_deg": t})} for t in turns]
+
+    assert list(direction_groups(rows([90.0, 0.0, 90.0]))) == ["0", "90"]
+    many = direction_groups(rows([-180.0, 170.0, -10.0, 20.0, 100.0, 136.0, 44.9, 89.0, 91.0]))
+    assert {k: len(v) for k, v in many.items()} == {"0-15": 3, "15-30": 1, "30-45": 2,
+                                                   "75-90": 3}
+
+
+def test_bad_mwd_requests(tmp_path):
+    bad_file = tmp_path / "bad.txt"
+    bad_file.write_text("#YY MM DD hh mm WVHT DPD APD\n2024 04 29 00 20 1.2 9 7\n")
+    archive = ["--sea", str(ARCHIVE)]
+    for bad, what in (
+            (["--hs", "1", "--tp", "8", "--mwd", str(STDMET)], "--mwd: --mwd gives each record"),
+            ([*archive, "--mwd", str(STDMET), "--wave-direction", "0"], "instead of "
+                                                                        "--wave-direction"),
+            ([*archive, "--mwd", str(STDMET), "--model", "2d"], "only with --model 3d"),
+            ([*archive, "--heading-deg", "10"], "--heading-deg: the vehicle's compass"),
+            ([*archive, "--mwd", str(bad_file)], f"{bad_file}:1: missing column 'MWD'")):
+        r = subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", "campaign", *bad,
+                            "--depth", "128", "--store", str(tmp_path / "x.sqlite"), "--quiet"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode != 0 and what in r.stderr, (bad, r.stderr)
+        assert "Traceback" not in r.stderr
+    assert not (tmp_path / "x.sqlite").exists()
+
+
 def test_summary_counts_runs_and_days_held():
     from wave_mpc_ros.studies.campaign import summary
 

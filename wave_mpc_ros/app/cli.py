@@ -345,8 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--mwd", type=Path, metavar="STDMET",
                       help="3d, with --sea: each record's waves from its MWD (mean wave "
                            "direction, deg true) in this NDBC standard meteorological file, "
-                           "the nearest row within 30 min; the summary and the envelope per "
-                           "30 deg sector off the heading, and a polar figure")
+                           "the nearest row within 30 min (records without one left out, "
+                           "counted); the summary and the envelope per 15 deg sector off "
+                           "the bow-stern line, and a polar figure")
     camp.add_argument("--heading-deg", type=_finite, metavar="DEG",
                       help="with --mwd: the vehicle's compass heading, held (default: into "
                            "the records' mean MWD)")

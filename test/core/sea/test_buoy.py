@@ -14,8 +14,10 @@ from hypothesis import strategies as st
 from wave_mpc_ros.core.errors import InputError
 from wave_mpc_ros.core.sea.buoy import (
     ElevationRecord,
+    StdmetRecord,
     attach_directions,
     band_widths,
+    nearest_mwd,
     pick_record,
     read_cdip_csv,
     read_cdip_netcdf,
@@ -61,6 +63,30 @@ def test_ndbc_46050_stdmet_and_its_agreement_with_the_spectrum():
     assert all(0.7 <= r.wvht_m <= 4.3 for r in recs)
     spec = pick_record(read_ndbc_spectrum(path.with_suffix(".data_spec")), newest.time)
     assert spec.hs_m == pytest.approx(newest.wvht_m, rel=0.1)
+
+
+def _at(hh: int, mm: int) -> datetime:
+    return datetime(2024, 5, 26, hh, mm, tzinfo=UTC)
+
+
+def test_each_time_takes_the_nearest_mwd_within_half_an_hour():
+    rows = [StdmetRecord(_at(10, 0), 1.0, 9.0, 7.0, 300.0, 3),
+            StdmetRecord(_at(10, 20), 1.0, 9.0, 7.0, math.nan, 4),  # MWD missing here
+            StdmetRecord(_at(10, 40), 1.0, 9.0, 7.0, 310.0, 5)]
+    got = nearest_mwd(rows, [_at(10, 0), _at(10, 19), _at(10, 21), _at(11, 10), _at(11, 11),
+                             _at(9, 29)])
+    assert [r.mwd_deg if r else None for r in got] == [300.0, 300.0, 310.0, 310.0, None,
+                                                       None]
+    assert nearest_mwd(rows[1:2], [_at(10, 20)]) == [None]
+
+
+def test_a_direction_outside_0_360_names_its_line(tmp_path):
+    path = tmp_path / "m.txt"
+    path.write_text("#YY MM DD hh mm WVHT DPD APD MWD\n2024 05 26 21 50 1.2 9 7 300\n"
+                    "2024 05 26 22 50 1.2 9 7 361\n")
+    with pytest.raises(InputError) as err:
+        read_ndbc_stdmet(path)
+    assert (err.value.line, err.value.field) == (3, "MWD") and "0-360" in err.value.reason
 
 
 def test_ndbc_41010_directional_set():
