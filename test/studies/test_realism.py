@@ -203,10 +203,17 @@ def test_the_3d_rows_through_the_6dof_sensors_average_their_seeds():
                                6.0, "estimated", seed) for seed in (1, 2)]
     assert rows[0].rms_m != rows[1].rms_m and {r.seed for r in rows} == {1, 2}
     truth = realism.run_case3d("table2", 45.0, "oracle", "pd-tuned", Path("/nonexistent"), 6.0)
-    assert truth.state == "true" and truth.seed == 0
+    assert truth.state == "true" and truth.seed == 0 and truth.estimate_rms_m is None
+    assert all(0 < r.estimate_rms_m < 1.0 for r in rows)
     text = realism.format_study3d(rows)
     assert "mean over sensor seeds 1, 2" in text
     assert f"{np.mean([r.rms_m for r in rows]):>10.3e}" in text
+    mpc = [realism.run_case3d("table2", 45.0, info, "mpc", Path("/nonexistent"), 6.0,
+                              "estimated", 1) for info in realism.INFORMATION_3D]
+    line = realism.format_study3d([*mpc, rows[0]]).splitlines()
+    own = next(x for x in line if "the position estimate's own error" in x)
+    assert f"{mpc[1].estimate_rms_m:.4f} m under our MPC on the buoy" in own
+    assert f"{rows[0].estimate_rms_m:.4f} m under the tuned PD" in own
     from wave_mpc_ros.core.errors import InputError
 
     with pytest.raises(InputError, match="state: must be one of true, estimated"):

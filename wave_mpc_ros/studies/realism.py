@@ -577,6 +577,10 @@ class Realism3DRow:
     heading: str = "fixed"
     #: the USBL's noise std per axis [m] when not the datasheet's
     usbl_std_m: float | None = None
+    #: estimated state: the position estimate's own error, RMS 3-D over the run [m]
+    estimate_rms_m: float | None = None
+    #: estimated state: the estimate's distance from the station, RMS 3-D [m]
+    estimate_offset_rms_m: float | None = None
 
 
 def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str,
@@ -638,16 +642,25 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
             ekf.preroll_unmodelled(station_samples3d(
                 true_field, SensorSuite3D(), -window - 2.0, 0.0, TARGET_POSE, seed=seed + 2000),
                 told, TARGET_POSE[:3])
-        run = simulate_with_sensors3d(ctl, plant, ekf, sea=told, duration_s=duration_s,
-                                      forecast=forecast, seed=seed, heading=schedule).result
+        chain = simulate_with_sensors3d(ctl, plant, ekf, sea=told, duration_s=duration_s,
+                                        forecast=forecast, seed=seed, heading=schedule)
+        run = chain.result
+        estimate_rms = _rms3(chain.estimate_error[:, :3])
+        offset_rms = _rms3(chain.estimate[:, :3] - chain.result.target[..., :3])
     else:
         run = simulate3d(ctl, plant, sea=told, duration_s=duration_s, forecast=forecast,
                          heading=schedule)
+        estimate_rms = offset_rms = None
     m = metrics3d(run)
     return Realism3DRow(sea_name, turn_deg, information, controller, m.rms_m,
                         m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
                         duration_s, state, seed if state == "estimated" else 0, heading,
-                        usbl_std_m)
+                        usbl_std_m, estimate_rms, offset_rms)
+
+
+def _rms3(a: np.ndarray) -> float:
+    """RMS of the rows' 3-D lengths, a (K, 3)."""
+    return float(np.sqrt(np.mean(np.sum(np.asarray(a) ** 2, axis=1))))
 
 
 def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
@@ -680,8 +693,12 @@ def _versus(row: Realism3DRow, oracle: Realism3DRow) -> str:
 def _mean_rows(rows: Sequence[Realism3DRow]) -> Realism3DRow:
     """The mean over the seeds of one case's runs."""
     first = rows[0]
+    est = [r.estimate_rms_m for r in rows]
+    off = [r.estimate_offset_rms_m for r in rows]
     return replace(first, rms_m=float(np.mean([r.rms_m for r in rows])),
                    rms_heading_deg=float(np.mean([r.rms_heading_deg for r in rows])),
+                   estimate_rms_m=None if None in est else float(np.mean(est)),
+                   estimate_offset_rms_m=None if None in off else float(np.mean(off)),
                    max_error_m=max(r.max_error_m for r in rows),
                    wall_s=sum(r.wall_s for r in rows), seed=-len(rows))
 
@@ -689,6 +706,21 @@ def _mean_rows(rows: Sequence[Realism3DRow]) -> Realism3DRow:
 def _against(row: Realism3DRow, pd: Realism3DRow) -> str:
     change = 100 * (1 - row.rms_m / pd.rms_m)
     return f"{change:.0f} % below" if change >= 0 else f"{-change:.0f} % above"
+
+
+def _estimates(row: Realism3DRow, pd: Realism3DRow) -> str:
+    """The position estimate's own error under each controller (where the sea barely
+    moves the station, what the true error is made of), and what the filter leaves
+    unused: an optimal filter's error is orthogonal to all the controller knows, the
+    estimate's offset from the station included, so the true error's mean square would
+    be the sum of the two's (here of the RMSs' means over the seeds)."""
+    assert row.estimate_rms_m is not None and row.estimate_offset_rms_m is not None
+    orthogonal = math.hypot(row.estimate_rms_m, row.estimate_offset_rms_m)
+    return (f"the position estimate's own error, RMS 3-D: {row.estimate_rms_m:.4f} m under "
+            f"our MPC on the buoy, {pd.estimate_rms_m:.4f} m under the tuned PD; our MPC's "
+            f"estimate {row.estimate_offset_rms_m:.4f} m RMS from the station: the true error "
+            f"{row.rms_m:.4f} m, {orthogonal:.4f} m were the filter's error orthogonal to "
+            "the estimate (an optimal filter's)")
 
 
 def format_study3d(rows: Sequence[Realism3DRow]) -> str:
@@ -729,6 +761,8 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
                     lines.append(f"  {t:g} deg off: our MPC on the buoy {_versus(m[1], m[0])}, "
                                  f"with the sway {_versus(m[2], m[0])}; against the tuned PD "
                                  f"{_against(m[1], pd)} and {_against(m[2], pd)}")
+                    if m[1].estimate_rms_m is not None and pd.estimate_rms_m is not None:
+                        lines.append(f"    {_estimates(m[1], pd)}")
         if len(headings) > 1:
             lines.append("into the waves against fixed (RMS 3-D):")
             for info, ctl in cells:
