@@ -220,6 +220,40 @@ def test_the_3d_rows_through_the_6dof_sensors_average_their_seeds():
         realism.run_case3d("table2", 0.0, "oracle", "mpc", Path("/nonexistent"), 2.0, "exact")
 
 
+def test_a_settled_3d_row_is_measured_after_the_filter_converged():
+    """--settle: the same chain run longer and measured after the settling time; the
+    filter's start (1 m of position uncertainty, which the first USBL fixes pull off by
+    their noise) is then out of the estimate's error, and the window is the later one."""
+    start, settled = (realism.run_case3d("table2", 45.0, "oracle", "pd-tuned",
+                                         Path("/nonexistent"), 6.0, "estimated", 1,
+                                         settle_s=s) for s in (0.0, 30.0))
+    assert settled.settle_s == 30.0 and settled.duration_s == 6.0
+    assert settled.estimate_rms_m < 0.5 * start.estimate_rms_m
+    assert "measured after 30 s on station" in realism.format_study3d([settled])
+    truth = realism.run_case3d("table2", 45.0, "oracle", "pd-tuned", Path("/nonexistent"),
+                               6.0, settle_s=30.0)
+    assert truth.rms_m != realism.run_case3d("table2", 45.0, "oracle", "pd-tuned",
+                                             Path("/nonexistent"), 6.0).rms_m
+
+
+def test_a_run_from_a_time_on():
+    from wave_mpc_ros.core.constants import TARGET_POSE
+    from wave_mpc_ros.core.runs.scenario3d import make_controller3d
+    from wave_mpc_ros.core.runs.sim3d import simulate3d
+    from wave_mpc_ros.core.sea.waves import SeaState
+    from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+
+    sea = SeaState.from_components([8.0], [1.0], [0.0], [0.5], depth_m=60.0)
+    run = simulate3d(make_controller3d("pd-tuned", TARGET_POSE), SixDofPlant(sea),
+                     duration_s=4.0)
+    later = run.since(1.0)
+    assert later.t_s[0] == pytest.approx(1.0) and later.t_s.size == run.t_s.size - 5
+    assert later.command.shape[0] == later.t_s.size - 1
+    np.testing.assert_array_equal(later.state, run.state[5:])
+    np.testing.assert_array_equal(later.command, run.command[5:])
+    assert run.since(0.0).t_s.size == run.t_s.size
+
+
 def test_the_3d_rows_turned_into_the_waves_and_what_it_changed():
     """heading into_waves: the station turns from 0 towards -135 deg (Table II from 45),
     so the run differs from the fixed one; the table has a block per mode and the

@@ -266,6 +266,10 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--usbl-std", type=_positive, metavar="M",
                       help="with --model 3d: the USBL fix's noise std per axis [m] instead of "
                            "the datasheet's 0.3")
+    real.add_argument("--settle", type=_finite, default=0.0, metavar="S",
+                      help="with --model 3d: each run S s longer, measured after them (the "
+                           "vehicle on station before, its filter converged); a multiple of "
+                           "the 0.2 s step")
     real.add_argument("--heading-modes", nargs="+", choices=HEADING_MODES,
                       default=["fixed"], metavar="MODE",
                       help="with --model 3d: fixed (heading 0, default) and/or into_waves "

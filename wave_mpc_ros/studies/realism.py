@@ -581,12 +581,14 @@ class Realism3DRow:
     estimate_rms_m: float | None = None
     #: estimated state: the estimate's distance from the station, RMS 3-D [m]
     estimate_offset_rms_m: float | None = None
+    #: the run's first seconds, on station and not measured (the filter settling)
+    settle_s: float = 0.0
 
 
 def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str,
                data_dir: Path, duration_s: float = 240.0, state: str = "true",
                seed: int = 0, heading: str = "fixed",
-               usbl_std_m: float | None = None) -> Realism3DRow:
+               usbl_std_m: float | None = None, settle_s: float = 0.0) -> Realism3DRow:
     """One run of the 3-D rows: ``sea_name`` (:data:`SEAS`) turned ``turn_deg`` off the
     station's heading 0, our 3-D MPC or the tuned 3-D PD told the true sea or the
     buoy's prediction (:data:`INFORMATION_3D`; refitted every second, its record
@@ -597,7 +599,11 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
     (:class:`~..core.control.heading.HeadingSchedule`) by the sea the controller is told
     (the tuned PD, which uses no sea, by the true one). Deterministic (the buoy's and
     the sensors' noise are seeded). ``usbl_std_m``: the USBL fix's noise std per axis
-    [m] instead of the datasheet's (:data:`~..core.sensing.sensors3d.USBL_X150_3D`)."""
+    [m] instead of the datasheet's (:data:`~..core.sensing.sensors3d.USBL_X150_3D`).
+    ``settle_s``: the run is ``settle_s`` longer and measured after it, as a vehicle
+    that has held station (its filter converged) before: the filter's start from its
+    configured uncertainty (1 m in x and y), which the first USBL fixes pull off by
+    their noise, is then not in the RMS (the sea's window moves by ``settle_s``)."""
     from ..core.constants import TARGET_POSE
     from ..core.runs.closed_loop import simulate_with_sensors3d
     from ..core.runs.scenario3d import make_controller3d
@@ -642,20 +648,21 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
             ekf.preroll_unmodelled(station_samples3d(
                 true_field, SensorSuite3D(), -window - 2.0, 0.0, TARGET_POSE, seed=seed + 2000),
                 told, TARGET_POSE[:3])
-        chain = simulate_with_sensors3d(ctl, plant, ekf, sea=told, duration_s=duration_s,
-                                        forecast=forecast, seed=seed, heading=schedule)
+        chain = simulate_with_sensors3d(ctl, plant, ekf, sea=told,
+                                        duration_s=settle_s + duration_s, forecast=forecast,
+                                        seed=seed, heading=schedule).since(settle_s)
         run = chain.result
         estimate_rms = _rms3(chain.estimate_error[:, :3])
         offset_rms = _rms3(chain.estimate[:, :3] - chain.result.target[..., :3])
     else:
-        run = simulate3d(ctl, plant, sea=told, duration_s=duration_s, forecast=forecast,
-                         heading=schedule)
+        run = simulate3d(ctl, plant, sea=told, duration_s=settle_s + duration_s,
+                         forecast=forecast, heading=schedule).since(settle_s)
         estimate_rms = offset_rms = None
     m = metrics3d(run)
     return Realism3DRow(sea_name, turn_deg, information, controller, m.rms_m,
                         m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
                         duration_s, state, seed if state == "estimated" else 0, heading,
-                        usbl_std_m, estimate_rms, offset_rms)
+                        usbl_std_m, estimate_rms, offset_rms, settle_s)
 
 
 def _rms3(a: np.ndarray) -> float:
@@ -667,7 +674,7 @@ def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
                     turns_deg: Sequence[float] = TURNS_DEG, duration_s: float = 240.0,
                     state: str = "estimated", seeds: Sequence[int] = (1,),
                     headings: Sequence[str] = ("fixed",), usbl_std_m: float | None = None,
-                    workers: int = 2, scheduler: str | None = None,
+                    settle_s: float = 0.0, workers: int = 2, scheduler: str | None = None,
                     on_done: Callable[[Realism3DRow, int, int], None] | None = None
                     ) -> list[Realism3DRow]:
     """Every 3-D case (sea x turn x information x controller x heading mode, x sensor
@@ -678,7 +685,8 @@ def realism_study3d(data_dir: Path, *, seas: Sequence[str] = ("short-crested",),
     jobs = [(s, turn, info, ctl) for s in seas for turn in turns_deg
             for ctl in CONTROLLERS for info in INFORMATION_3D
             if ctl == "mpc" or info == "oracle"]
-    runs = [(*job, data_dir, duration_s, state, seed, mode, usbl_std_m) for job in jobs
+    runs = [(*job, data_dir, duration_s, state, seed, mode, usbl_std_m, settle_s)
+            for job in jobs
             for seed in (seeds if state == "estimated" else [0]) for mode in headings]
     return run_jobs(run_case3d, runs, workers=workers, scheduler=scheduler, on_done=on_done)
 
@@ -740,6 +748,8 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
            else "on its true state")
     if rows and rows[0].usbl_std_m is not None:
         how += f", the USBL's noise {rows[0].usbl_std_m:g} m per axis"
+    if rows and rows[0].settle_s:
+        how += f", measured after {rows[0].settle_s:g} s on station"
     lines = [f"Realism in 3-D: the vLBV300 in 6 DOF {how}, {rows[0].duration_s:g} s, "
              "station 15 m down, starting at heading 0; RMS 3-D [m] (heading RMS [deg], "
              "against the station's heading)" if rows else "no runs"]

@@ -69,8 +69,9 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.heading_modes != ["fixed"]:
         raise InputError("only with --model 3d (the 2-D vehicle keeps heading 0)",
                          field="--heading-modes")
-    if args.usbl_std is not None:
-        raise InputError("only with --model 3d", field="--usbl-std")
+    for flag, given in (("--usbl-std", args.usbl_std is not None), ("--settle", args.settle)):
+        if given:
+            raise InputError("only with --model 3d", field=flag)
     args.seas = args.seas or ["table2", "broadband", "short-crested"]
     for sea in args.seas:
         if sea != "table2" and not data.is_dir():
@@ -139,6 +140,10 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
                          field="--heave-only/--window")
     if args.true_state and args.usbl_std is not None:
         raise InputError("not with --true-state (no instruments)", field="--usbl-std")
+    if args.settle < 0:
+        raise InputError(f"must be >= 0, got {args.settle:g}", field="--settle")
+    if args.settle:
+        _check_multiple(args.settle, 0.2, "--settle")
     bar = ProgressBar("realism 3-D (runs)", enabled=not args.quiet)
     done: list = []
 
@@ -153,6 +158,7 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
                                state="true" if args.true_state else "estimated",
                                seeds=range(args.seed, args.seed + args.seeds),
                                headings=args.heading_modes, usbl_std_m=args.usbl_std,
+                               settle_s=args.settle,
                                workers=args.workers, scheduler=args.scheduler,
                                on_done=finished)
     finally:

@@ -13,7 +13,7 @@ and their covariances are kept beside it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -194,6 +194,14 @@ class EstimatedRun3D:
         err = self.estimate - self.result.state
         err[:, 3:6] = wrap_angle(err[:, 3:6])
         return err
+
+    def since(self, t_s: float) -> EstimatedRun3D:
+        """The run from the first sample at or after ``t_s`` on (``measurements``: the
+        whole run's)."""
+        i = int(np.searchsorted(self.result.t_s, t_s - 1e-9))
+        return replace(self, result=self.result.since(t_s), estimate=self.estimate[i:],
+                       covariance=self.covariance[i:],
+                       estimator_time_s=self.estimator_time_s[i:])
 
 
 def simulate_with_sensors3d(

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,6 +60,14 @@ class SimResult3D:
     def error_xz(self) -> FloatArray:
         """(ex, ez), for the 2-D comparison."""
         return self.error_xyz[:, [0, 2]]
+
+    def since(self, t_s: float) -> SimResult3D:
+        """The run from the first sample at or after ``t_s`` on (samples and steps)."""
+        i = int(np.searchsorted(self.t_s, t_s - 1e-9))
+        target = self.target[i:] if self.target.ndim == 2 else self.target
+        return replace(self, t_s=self.t_s[i:], state=self.state[i:], command=self.command[i:],
+                       water=self.water[i:], solve_time_s=self.solve_time_s[i:],
+                       cost=self.cost[i:], iterations=self.iterations[i:], target=target)
 
 
 def simulate3d(controller: Controller3D, plant: SixDofPlant, *, sea: SeaState | None = None,
