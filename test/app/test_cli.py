@@ -125,6 +125,7 @@ def test_every_command_reads_every_sea(command, source, components):
      "--usbl-std: not with --true-state"),
     (["realism", "--heading-modes", "into_waves"], "--heading-modes: only with --model 3d"),
     (["realism", "--settle", "60"], "--settle: only with --model 3d"),
+    (["realism", "--turns", "45"], "--turns: only with --model 3d"),
     (["realism", "--model", "3d", "--settle", "-5"], "--settle: must be >= 0"),
     (["realism", "--model", "3d", "--settle", "0.3"], "--settle: 0.3 s is not a whole"),
     (["off-oracle", "--model", "3d", "--controller", "mpc-paper"],

@@ -266,6 +266,9 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--usbl-std", type=_positive, metavar="M",
                       help="with --model 3d: the USBL fix's noise std per axis [m] instead of "
                            "the datasheet's 0.3")
+    real.add_argument("--turns", type=_finite, nargs="+", metavar="DEG",
+                      help="with --model 3d: the seas' turns off the heading [deg] (default "
+                           "0 45 90)")
     real.add_argument("--settle", type=_finite, default=0.0, metavar="S",
                       help="with --model 3d: each run S s longer, measured after them (the "
                            "vehicle on station before, its filter converged); a multiple of "

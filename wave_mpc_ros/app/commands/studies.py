@@ -69,7 +69,8 @@ def cmd_realism(args: argparse.Namespace) -> int:
     if args.heading_modes != ["fixed"]:
         raise InputError("only with --model 3d (the 2-D vehicle keeps heading 0)",
                          field="--heading-modes")
-    for flag, given in (("--usbl-std", args.usbl_std is not None), ("--settle", args.settle)):
+    for flag, given in (("--usbl-std", args.usbl_std is not None), ("--settle", args.settle),
+                        ("--turns", args.turns is not None)):
         if given:
             raise InputError("only with --model 3d", field=flag)
     args.seas = args.seas or ["table2", "broadband", "short-crested"]
@@ -120,7 +121,7 @@ def cmd_realism(args: argparse.Namespace) -> int:
 
 def _realism3d(args: argparse.Namespace, data: Path) -> int:
     """realism --model 3d: the 6-DOF rows (sea x turn off the heading x information)."""
-    from ...studies.realism import format_study3d, realism_study3d
+    from ...studies.realism import TURNS_DEG, format_study3d, realism_study3d
     from ...studies.results import write_rows_json
 
     for flag in ("horizon", "fit"):
@@ -159,6 +160,7 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
                                seeds=range(args.seed, args.seed + args.seeds),
                                headings=args.heading_modes, usbl_std_m=args.usbl_std,
                                settle_s=args.settle,
+                               turns_deg=list(dict.fromkeys(args.turns or TURNS_DEG)),
                                workers=args.workers, scheduler=args.scheduler,
                                on_done=finished)
     finally:
