@@ -23,6 +23,7 @@ blas_environment()
 from ..core.control.heading import HEADING_MODES  # noqa: E402 - after the BLAS environment
 from ..core.errors import InputError  # noqa: E402
 from ..core.runs.scenario import CONTROLLERS  # noqa: E402
+from ..core.sea.buoy import MWD_WINDOW_S  # noqa: E402
 from ..core.sea.decompose import DEFAULT_COMPONENTS  # noqa: E402
 from ..core.vehicle.frames import MODELS  # noqa: E402
 from ..nodes.registry import NODES  # noqa: E402
@@ -352,9 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--mwd", type=Path, metavar="STDMET",
                       help="3d, with --sea: each record's waves from its MWD (mean wave "
                            "direction, deg true) in this NDBC standard meteorological file, "
-                           "the nearest row within 30 min (records without one left out, "
-                           "counted); the summary and the envelope per 15 deg sector off "
-                           "the bow-stern line, and a polar figure")
+                           f"the nearest row within {MWD_WINDOW_S / 60:g} min (records "
+                           "without one left out, counted); the summary and the envelope by "
+                           "sectors off the bow-stern line, and a polar figure")
     camp.add_argument("--heading-deg", type=_finite, metavar="DEG",
                       help="with --mwd: the vehicle's compass heading, held (default: into "
                            "the records' mean MWD)")

@@ -121,14 +121,14 @@ def mwd_directions(stdmet: str | Path, times: Sequence[datetime],
     """The :class:`MwdDirections` of ``times`` from the stdmet file ``stdmet``; the
     heading by default into the records' circular-mean MWD (the bow set into the
     prevailing sea), to a whole degree."""
-    from ..core.sea.buoy import nearest_mwd, read_ndbc_stdmet
+    from ..core.sea.buoy import MWD_WINDOW_S, nearest_mwd, read_ndbc_stdmet
 
     path = Path(stdmet)
     rows = nearest_mwd(read_ndbc_stdmet(path), times)
     given = {t: r.mwd_deg for t, r in zip(times, rows, strict=True) if r is not None}
     if not given:
-        raise InputError("no MWD within 30 min of any record of the archive", source=path,
-                         field="--mwd")
+        raise InputError(f"no MWD within {MWD_WINDOW_S / 60:g} min of any record of the "
+                         "archive", source=path, field="--mwd")
     if heading_deg is None:
         a = np.radians(np.array(list(given.values())))
         heading_deg = float(np.round(np.degrees(np.arctan2(np.sin(a).sum(), np.cos(a).sum()))))

@@ -173,7 +173,7 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
 def cmd_campaign(args: argparse.Namespace) -> int:
     """One run per record of a buoy archive (or Hs x Tp grid cell) x controller x depth,
     on Dask, into a resumable store; then the summary and the planner's figures."""
-    from ...core.sea.buoy import parse_time
+    from ...core.sea.buoy import MWD_WINDOW_S, parse_time
     from ...studies.campaign import (
         RunSpec,
         Store,
@@ -240,7 +240,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         print(f"wave directions: each record's MWD in {mwd.source.name}, the vehicle's bow "
               f"at {mwd.heading_deg:g} deg true"
               + (" (into the records' mean MWD)" if args.heading_deg is None else "")
-              + (f"; {len(mwd.missing)} records without an MWD within 30 min left out"
+              + (f"; {len(mwd.missing)} records without an MWD within "
+                 f"{MWD_WINDOW_S / 60:g} min left out"
                  f" (first {mwd.missing[0]:%Y-%m-%dT%H:%M})" if mwd.missing else ""),
               file=sys.stderr, flush=True)
     check = ProgressBar("checking every record", enabled=not args.quiet)
