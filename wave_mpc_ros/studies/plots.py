@@ -291,13 +291,13 @@ def operability_directions(rows: Sequence[dict], tolerance_m: float, path: Path,
         ax.set_theta_direction(-1)
         ax.scatter(came_from[held], hs[held], s=6, c="tab:green", alpha=0.5, lw=0)
         ax.scatter(came_from[~held], hs[~held], s=18, c="tab:red", zorder=3, lw=0)
-        ax.set_title(f"{ctl}: {int(held.sum())} of {len(rs)} held", fontsize=9)
+        ax.set_title(f"{ctl}: {int(held.sum())} of {len(rs)} held", fontsize=9, pad=12)
         ax.set_xticks(np.radians(np.arange(0, 360, 45)),
                       ["bow", "45°", "stbd", "135°", "stern", "225°", "port", "315°"])
         ax.set_rlabel_position(100)
         ax.tick_params(labelsize=7)
-    fig.suptitle(title or f"Waves from, off the bow; radius Hs [m] (green held within "
-                          f"{tolerance_m:g} m, red not)", fontsize=9)
+    fig.suptitle(title or f"Where the waves came from, off the bow; radius Hs [m] (green "
+                          f"held within {tolerance_m:g} m, red not)", fontsize=9, y=1.06)
     return _save(fig, path)
 
 
