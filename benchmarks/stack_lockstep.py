@@ -10,7 +10,9 @@ the latency is the whole chain: sensor messages -> state_estimator_node ->
 odometry -> controller -> command, which must fit the 5 Hz tick (200 ms); the
 estimator's own compute per odometry is a column of its own; with the buoy's
 prediction (``realistic``) so is the predictor's fit per update (from its
-``/diagnostics`` in the bag), which runs beside the tick at 1 Hz.
+``/diagnostics`` in the bag), which runs beside the tick at 1 Hz. A second table
+gives each node's CPU time per step while the plant stepped, beside the wall time
+per step: where a step's time goes.
 
     .venv/bin/python benchmarks/stack_lockstep.py [--scenarios pd mpc] [--duration 240]
 
@@ -65,7 +67,7 @@ def main() -> int:
             total = time.perf_counter() - start
             s = run.plant_stats
             rows.append((scenario, total, s, run.peak_rss_mb, run.first_solve_ms,
-                         run.estimator, fit_ms(run.bag)))
+                         run.estimator, fit_ms(run.bag), run.cpu_ms_per_step))
     nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller",
              "state_estimator_node", "wave_predictor_node", "buoy_node"]
     short = ["spectrum", "plant", "recorder", "controller", "estimator", "predictor", "buoy"]
@@ -78,7 +80,7 @@ def main() -> int:
     print(head)
     print("-" * len(head))
     nan = float("nan")
-    for scenario, total, s, rss, first, est, fit in rows:
+    for scenario, total, s, rss, first, est, fit, _ in rows:
         ctl = rss.get(SCENARIOS[scenario], nan)
         mem = [rss.get(n, nan) for n in nodes[:3]] + [ctl] + [rss.get(n, nan) for n in nodes[4:]]
         print(f"{scenario:<11} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
@@ -94,6 +96,19 @@ def main() -> int:
           "fit: the wave predictor's fit per update (1 Hz, beside the tick); "
           "1st solve: the controller's solve time on the run's "
           "first tick [ms] (its solver compiled and primed on the sea before).")
+    print()
+    print(f"CPU time per plant step [ms] (user + system, from /proc, while the plant "
+          f"stepped), per node; wall: wall time per step; {os.cpu_count()} cores")
+    head = (f"{'scenario':<14} {'wall':>7} {'all CPU':>8} "
+            + " ".join(f"{n:>10}" for n in short))
+    print(head)
+    print("-" * len(head))
+    for scenario, _, s, _, _, _, _, cpu in rows:
+        per = [cpu.get(n, nan) for n in nodes[:3]] + [cpu.get(SCENARIOS[scenario], nan)] + \
+            [cpu.get(n, nan) for n in nodes[4:]]
+        wall = 1e3 * s["wall_time_s"] / s["steps"] if s.get("steps") else nan
+        print(f"{scenario:<14} {wall:>7.1f} {sum(cpu.values()):>8.1f} "
+              + " ".join(f"{c:>10.1f}" for c in per))
     return 0
 
 

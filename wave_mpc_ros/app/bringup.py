@@ -72,6 +72,10 @@ class BringupResult:
     estimator: dict[str, float] = field(default_factory=dict)
     #: Nodes whose DDS teardown hung at exit (their files closed, their stacks logged).
     teardown_hung: list[str] = field(default_factory=list)
+    #: CPU time (user + system) of each node per plant step while the plant stepped
+    #: [ms], from /proc between the first and the last progress the plant reported
+    #: (start-up and shutdown left out); empty where /proc or the steps are missing.
+    cpu_ms_per_step: dict[str, float] = field(default_factory=dict)
 
 
 def _proc_status_mb(pid: int, key: str) -> float:
@@ -86,6 +90,30 @@ def _proc_status_mb(pid: int, key: str) -> float:
 
 def _peak_rss_mb(pid: int) -> float:
     return _proc_status_mb(pid, "VmHWM")
+
+
+_CLK_TCK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def _proc_cpu_s(pid: int) -> float:
+    """User + system CPU time [s] of process ``pid`` so far (nan if /proc has none)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return float("nan")
+    # after the command's ")" (which may hold spaces): state is field 3, utime 14, stime 15
+    fields = stat[stat.rindex(")") + 2:].split()
+    return (int(fields[11]) + int(fields[12])) / _CLK_TCK
+
+
+def cpu_per_step_ms(first: tuple[int, dict[str, float]],
+                    last: tuple[int, dict[str, float]]) -> dict[str, float]:
+    """Each process's CPU [ms] per step between two (steps done, {name: CPU s}) samples."""
+    steps = last[0] - first[0]
+    if steps <= 0:
+        return {}
+    return {n: 1e3 * (last[1][n] - first[1][n]) / steps for n in last[1] if n in first[1]
+            and last[1][n] == last[1][n] and first[1][n] == first[1][n]}
 
 
 def _tail(path: Path, lines: int = 5) -> str:
@@ -215,6 +243,9 @@ class Bringup:
 
             if not kernels_cached():
                 print(f"mpc_node: {COMPILE_NOTICE}", file=sys.stderr, flush=True)
+        #: (steps done, {node: CPU s}) at the plant's first and latest progress
+        cpu_first: tuple[int, dict[str, float]] | None = None
+        cpu_last: tuple[int, dict[str, float]] | None = None
         try:
             started_nodes = {n: self._start(n, params) for n in self.plan.nodes}
             recorder = started_nodes["recorder_node"]
@@ -236,6 +267,10 @@ class Bringup:
                 try:
                     done, total = map(int, progress_file.read_text().split())
                     bar(done, total)
+                    if cpu_last is None or done != cpu_last[0]:  # read as the steps move
+                        cpu_last = (done, {c.name: _proc_cpu_s(c.proc.pid)
+                                           for c in self.children})
+                        cpu_first = cpu_first or cpu_last
                 except (OSError, ValueError):
                     if not self.quiet and time.monotonic() >= next_wait_note:
                         # not stepping yet: say who is still getting ready
@@ -309,8 +344,9 @@ class Bringup:
                                                                        axis=1))))
             estimator["rms_velocity_m_s"] = float(np.sqrt(np.mean(np.sum(err[:, vel]**2,
                                                                          axis=1))))
+        cpu = cpu_per_step_ms(cpu_first, cpu_last) if cpu_first and cpu_last else {}
         return BringupResult(self.bag, metrics, stats, rss, codes, self.interrupted, record,
-                             first_solve_ms, estimator, hung)
+                             first_solve_ms, estimator, hung, cpu)
 
 
 def format_result(res: BringupResult, controller: str) -> str:
