@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from wave_mpc_ros.core.sea.waves import WaveField
+from wave_mpc_ros.core.sensing.sensors3d import dead_reckoning_floor_m
 from wave_mpc_ros.studies import realism
 
 
@@ -277,3 +278,8 @@ def test_the_3d_rows_turned_into_the_waves_and_what_it_changed():
                                 6.0, "estimated", 1, usbl_std_m=std) for std in (None, 1.0)]
     assert noisy[0].rms_m != noisy[1].rms_m and noisy[1].usbl_std_m == 1.0
     assert "the USBL's noise 1 m per axis" in realism.format_study3d(noisy[1:])
+    # the instruments' floor, of the instruments the rows ran with
+    for row in noisy:
+        floor = dead_reckoning_floor_m(realism.suite3d(row.usbl_std_m))
+        assert f"is off by {floor:.4f} m RMS in x and y" in realism.format_study3d([row])
+    assert "instruments' floor" not in realism.format_study3d(rows)  # on the true state

@@ -76,6 +76,7 @@ from ..core.sensing.predictor import (
     predict_from_buoy,
 )
 from ..core.sensing.sensors import SensorSuite
+from ..core.sensing.sensors3d import SensorSuite3D, dead_reckoning_floor_m
 from ..core.vehicle.plants import CompiledLwtPlant
 from .engine import run_jobs
 
@@ -609,7 +610,7 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
     from ..core.runs.scenario3d import make_controller3d
     from ..core.runs.sim3d import metrics3d, simulate3d
     from ..core.sensing.estimator3d import EstimatorConfig3D, StationEKF3D
-    from ..core.sensing.sensors3d import SensorSuite3D, station_samples3d
+    from ..core.sensing.sensors3d import station_samples3d
     from ..core.vehicle.plants3d import SixDofPlant
 
     if information not in INFORMATION_3D:
@@ -637,9 +638,7 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
         # measured (from the sea's own std, with the record before the run) on the buoy's
         true_field = WaveField(sea)
         window = 0.0 if information == "oracle" else UNMODELLED_WINDOW_S
-        suite = SensorSuite3D()
-        if usbl_std_m is not None:
-            suite = replace(suite, usbl=replace(suite.usbl, noise_std=(usbl_std_m,) * 3))
+        suite = suite3d(usbl_std_m)
         ekf = StationEKF3D(suite, config=EstimatorConfig3D(
             unmodelled_pressure_std_pa=0.0 if information == "oracle" else
             true_field.dynamic_pressure_std(TARGET_POSE[2]),
@@ -663,6 +662,15 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
                         m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
                         duration_s, state, seed if state == "estimated" else 0, heading,
                         usbl_std_m, estimate_rms, offset_rms, settle_s)
+
+
+def suite3d(usbl_std_m: float | None = None) -> SensorSuite3D:
+    """The study's 6-DOF instruments: the datasheets', the USBL's noise ``usbl_std_m``
+    per axis [m] if given."""
+    suite = SensorSuite3D()
+    if usbl_std_m is not None:
+        suite = replace(suite, usbl=replace(suite.usbl, noise_std=(usbl_std_m,) * 3))
+    return suite
 
 
 def _rms3(a: np.ndarray) -> float:
@@ -783,7 +791,20 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
                                    else "-")
                 label = info if ctl == "mpc" else "(uses no sea)"
                 lines.append(f"{label:<18} {ctl:<10} " + " ".join(f"{c:>20}" for c in changes))
+    if rows and rows[0].state == "estimated":
+        lines.append(_floor(suite3d(rows[0].usbl_std_m)))
     lines.append("buoy 100 m: the study's Spotter up-wave along the mean direction, its "
                  "directional fit (the sea's, SEAS) giving u, w on the x-z plane; ', 3-D': "
                  "also the sway v (PredictorConfig.sway)")
     return "\n".join(lines)
+
+
+def _floor(suite: SensorSuite3D) -> str:
+    """What the instruments allow a filter that takes the forcing as unknown."""
+    dvl, usbl = suite.dvl, suite.usbl
+    return (f"the instruments' floor: a position dead-reckoned on the DVL "
+            f"({dvl.noise_std[0]:g} m/s at {dvl.rate_hz:g} Hz) between USBL fixes "
+            f"({usbl.noise_std[0]:g} m at {usbl.rate_hz:g} Hz) is off by "
+            f"{dead_reckoning_floor_m(suite):.4f} m RMS in x and y, steady state: no filter "
+            "that takes the forcing as unknown does better, nor a controller's true error "
+            "through it (sensors3d.dead_reckoning_floor_m)")

@@ -25,6 +25,7 @@ from wave_mpc_ros.core.sensing.sensors import P_ATM_PA, Measurement
 from wave_mpc_ros.core.sensing.sensors3d import (
     SensorSimulator3D,
     SensorSuite3D,
+    dead_reckoning_floor_m,
     specific_force,
     step_truth6,
 )
@@ -303,3 +304,28 @@ def test_the_3d_off_oracle_study_reports_the_runs_it_made():
         assert f"{r.rms_m:.4f}" in text
     with pytest.raises(InputError, match="model_error: unknown model error"):
         run_case3d("pd-tuned", "truth", "hull x2")
+
+
+@pytest.mark.parametrize("usbl_std", [0.1, 0.3, 0.6])
+def test_dead_reckoning_floor_is_a_kalman_filters_error_on_dvl_and_usbl(usbl_std):
+    # oracle: a scalar Kalman filter per axis, run (its own covariance recursion) on a
+    # vehicle at rest, the DVL's velocity integrated at its rate and each USBL fix taken
+    suite = SensorSuite3D()
+    suite = replace(suite, usbl=replace(suite.usbl, noise_std=(usbl_std,) * 3))
+    rng = np.random.default_rng(7)
+    chains, per_fix = 4000, round(suite.dvl.rate_hz / suite.usbl.rate_hz)
+    dt, sv, r = 1.0 / suite.dvl.rate_hz, suite.dvl.noise_std[0], usbl_std ** 2
+    # the error's correlation time [s], about sqrt(R / q): settle for 5 of them, average 3
+    tau = math.sqrt(r / (sv ** 2 * dt))
+    settle, fixes = math.ceil(5 * tau), math.ceil(8 * tau)
+    err, var, sq = np.zeros((2, chains)), 1.0, []
+    for fix in range(fixes):
+        for _ in range(per_fix):
+            err += rng.normal(0.0, sv * dt, err.shape)
+            var += (sv * dt) ** 2
+            if fix >= settle:
+                sq.append(np.mean(np.sum(err ** 2, axis=0)))
+        gain = var / (var + r)
+        err += gain * (rng.normal(0.0, usbl_std, err.shape) - err)
+        var *= 1.0 - gain
+    assert dead_reckoning_floor_m(suite) == pytest.approx(math.sqrt(np.mean(sq)), rel=0.02)
