@@ -800,11 +800,10 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
 
 
 def _floor(suite: SensorSuite3D) -> str:
-    """What the instruments allow a filter that takes the forcing as unknown."""
+    """What the DVL and the USBL allow a filter that takes the forcing as unknown."""
     dvl, usbl = suite.dvl, suite.usbl
     return (f"the instruments' floor: a position dead-reckoned on the DVL "
             f"({dvl.noise_std[0]:g} m/s at {dvl.rate_hz:g} Hz) between USBL fixes "
             f"({usbl.noise_std[0]:g} m at {usbl.rate_hz:g} Hz) is off by "
-            f"{dead_reckoning_floor_m(suite):.4f} m RMS in x and y, steady state: no filter "
-            "that takes the forcing as unknown does better, nor a controller's true error "
-            "through it (sensors3d.dead_reckoning_floor_m)")
+            f"{dead_reckoning_floor_m(suite):.4f} m RMS in x and y, steady state (the IMU "
+            "and the model's forcing left out: sensors3d.dead_reckoning_floor_m)")

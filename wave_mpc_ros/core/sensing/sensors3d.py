@@ -187,15 +187,16 @@ def station_samples3d(field_: WaveField, suite: SensorSuite3D, t_start_s: float,
 def dead_reckoning_floor_m(suite: SensorSuite3D) -> float:
     """The horizontal RMS position error [m] (x and y together, steady state, time
     average) of a navigation filter that dead-reckons on the DVL's velocity and corrects
-    with each USBL fix, at the suite's rates and white noise (their biases, the IMU and
-    any trust in a dynamics model left out): the floor under every controller's true
-    error when the filter takes the model's forcing as unknown, as
-    :class:`~.estimator3d.StationEKF3D` nearly does. Per axis, the position's random walk
-    of ``q = sigma_v^2 / f_dvl`` [m^2/s] between fixes ``dt = 1 / f_usbl`` apart, the
-    fix's variance ``R``: the prior ``P- = (Q + sqrt(Q^2 + 4 Q R)) / 2`` with ``Q = q dt``
-    (the Riccati recursion's fixed point), the posterior ``P+ = P- R / (P- + R)`` and the
-    average over an interval ``P+ + Q / 2``; the fix's latency changes none of it (a late
-    fix applied in its place leaves the same cycle)."""
+    with each USBL fix, at the suite's rates and white noise (their biases left out):
+    what these two instruments allow a filter that takes the model's forcing as unknown,
+    as :class:`~.estimator3d.StationEKF3D` nearly does. The IMU is left out: its
+    accelerometers' noise, integrated, exceeds the DVL's at the low frequencies the fixes
+    average over. Per axis, the position's random walk of ``q = sigma_v^2 / f_dvl``
+    [m^2/s] between fixes ``dt = 1 / f_usbl`` apart, the fix's variance ``R``: the prior
+    ``P- = (Q + sqrt(Q^2 + 4 Q R)) / 2`` with ``Q = q dt`` (the Riccati recursion's fixed
+    point), the posterior ``P+ = P- R / (P- + R)`` and the average over an interval
+    ``P+ + Q / 2``; the fix's latency changes none of it (a late fix applied in its
+    place leaves the same cycle)."""
     dvl, usbl = suite.dvl, suite.usbl
     total = 0.0
     for axis in (0, 1):
