@@ -80,9 +80,14 @@ def main() -> int:
     print(head)
     print("-" * len(head))
     nan = float("nan")
+
+    def per_node(values: dict[str, float], scenario: str) -> list[float]:
+        """``values`` in the columns' order (the controller: the scenario's)."""
+        names = [SCENARIOS[scenario] if n == "controller" else n for n in nodes]
+        return [values.get(n, nan) for n in names]
+
     for scenario, total, s, rss, first, est, fit, _ in rows:
-        ctl = rss.get(SCENARIOS[scenario], nan)
-        mem = [rss.get(n, nan) for n in nodes[:3]] + [ctl] + [rss.get(n, nan) for n in nodes[4:]]
+        mem = per_node(rss, scenario)
         print(f"{scenario:<11} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
               f"{s['real_time_factor']:>7.1f} {first:>10.2f} "
               f"{s['latency_ms_median']:>10.2f} {s['latency_ms_p99']:>10.2f} "
@@ -104,8 +109,7 @@ def main() -> int:
     print(head)
     print("-" * len(head))
     for scenario, _, s, _, _, _, _, cpu in rows:
-        per = [cpu.get(n, nan) for n in nodes[:3]] + [cpu.get(SCENARIOS[scenario], nan)] + \
-            [cpu.get(n, nan) for n in nodes[4:]]
+        per = per_node(cpu, scenario)
         wall = 1e3 * s["wall_time_s"] / s["steps"] if s.get("steps") else nan
         print(f"{scenario:<14} {wall:>7.1f} {sum(cpu.values()):>8.1f} "
               + " ".join(f"{c:>10.1f}" for c in per))

@@ -11,6 +11,7 @@ and still finalises the bag. Node logs go to ``<bag>/logs/``.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import signal
@@ -112,8 +113,8 @@ def cpu_per_step_ms(first: tuple[int, dict[str, float]],
     steps = last[0] - first[0]
     if steps <= 0:
         return {}
-    return {n: 1e3 * (last[1][n] - first[1][n]) / steps for n in last[1] if n in first[1]
-            and last[1][n] == last[1][n] and first[1][n] == first[1][n]}
+    return {n: 1e3 * (cpu - first[1][n]) / steps for n, cpu in last[1].items()
+            if math.isfinite(cpu) and math.isfinite(first[1].get(n, math.nan))}
 
 
 def _tail(path: Path, lines: int = 5) -> str:

@@ -162,6 +162,12 @@ def off_axis_deg(turn_deg: float) -> float:
     return 90.0 - abs(abs(_wrap_deg(turn_deg)) - 90.0)
 
 
+def is_sector(label: str) -> bool:
+    """Whether a :func:`direction_groups` label is a sector ("15-30"), not one direction
+    ("-45", "90")."""
+    return "-" in label[1:]
+
+
 def direction_groups(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
     """Rows by their waves off the heading, labelled in degrees ("0", "90"; in order).
     Beyond :data:`MAX_EXACT_DIRECTIONS` directions, by sectors of :func:`off_axis_deg`

@@ -244,7 +244,7 @@ def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
     no run of that period failed, the limit is at least there. Campaign rows of
     several wave directions get a line per controller and direction (or sector of
     directions, :func:`campaign.direction_groups`), one line style per direction."""
-    from .campaign import direction_groups
+    from .campaign import direction_groups, is_sector
 
     groups = direction_groups(rows)
     styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
@@ -256,7 +256,7 @@ def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
             tp, hs, bounded = (np.array(v) for v in zip(*line, strict=True))
             color = COLORS.get(ctl, "tab:cyan")
             label = (ctl if len(groups) == 1 else
-                     f"{ctl}, waves {d}° off the bow-stern line" if "-" in d[1:] else
+                     f"{ctl}, waves {d}° off the bow-stern line" if is_sector(d) else
                      f"{ctl}, waves {d}° off the heading")
             ax.plot(tp, hs, linestyle=styles[i % len(styles)], color=color, lw=1.4,
                     label=label)

@@ -280,12 +280,12 @@ def _campaign_outputs(rows: list[dict], tolerance_m: float, depth_m: float,
                       plots_dir: Path | None, head: str = "") -> None:
     """Print the summary of one depth's rows; write its figures into ``plots_dir``."""
     from ...studies import plots
-    from ...studies.campaign import direction_groups, summary
+    from ...studies.campaign import direction_groups, is_sector, summary
 
     archive = bool(rows[0]["record_time"])
     groups = direction_groups(rows)
     several = len(groups) > 1
-    sectors = any("-" in k[1:] for k in groups)
+    sectors = any(is_sector(k) for k in groups)
     for turn, at in groups.items():
         where = f"station at 15 m, water depth {depth_m:g} m" + (
             f", waves {turn} deg off the bow-stern line" if sectors else

@@ -198,7 +198,7 @@ class EstimatedRun3D:
     def since(self, t_s: float) -> EstimatedRun3D:
         """The run from the first sample at or after ``t_s`` on (``measurements``: the
         whole run's)."""
-        i = int(np.searchsorted(self.result.t_s, t_s - 1e-9))
+        i = self.result.index_at(t_s)
         return replace(self, result=self.result.since(t_s), estimate=self.estimate[i:],
                        covariance=self.covariance[i:],
                        estimator_time_s=self.estimator_time_s[i:])

@@ -61,9 +61,13 @@ class SimResult3D:
         """(ex, ez), for the 2-D comparison."""
         return self.error_xyz[:, [0, 2]]
 
+    def index_at(self, t_s: float) -> int:
+        """The first sample at or after ``t_s`` (to a nanosecond)."""
+        return int(np.searchsorted(self.t_s, t_s - 1e-9))
+
     def since(self, t_s: float) -> SimResult3D:
         """The run from the first sample at or after ``t_s`` on (samples and steps)."""
-        i = int(np.searchsorted(self.t_s, t_s - 1e-9))
+        i = self.index_at(t_s)
         target = self.target[i:] if self.target.ndim == 2 else self.target
         return replace(self, t_s=self.t_s[i:], state=self.state[i:], command=self.command[i:],
                        water=self.water[i:], solve_time_s=self.solve_time_s[i:],
