@@ -78,6 +78,7 @@ def _keep_all(qos: QoSProfile) -> QoSProfile:
 
 class RecorderNode(StackNode):
     drains_on_stop = True  # a stop must not lose what DDS has delivered but we have not taken
+    batch_s = 0.005  # a lockstep step's samples in one or two wake-ups (KEEP_ALL holds them)
 
     def __init__(self) -> None:
         super().__init__("recorder_node")
@@ -127,8 +128,10 @@ class RecorderNode(StackNode):
             # Recorded under the name it resolves to (a vehicle's /clock is remapped).
             topic = self.resolve_topic_name(rel)
             self.writer.add_topic(topic, type_name, offered)
-            self.create_subscription(cls, rel, self._recorder_for(topic, own=not rel.startswith(
-                "/") or self._own(topic)), _keep_all(qos), raw=True)
+            self.create_draining_subscription(
+                cls, rel, self._recorder_for(topic, own=not rel.startswith("/")
+                                             or self._own(topic)),
+                _keep_all(qos), raw=True, with_info=True)
             self.subscribed.add(topic)
 
     def _own(self, topic: str) -> bool:
@@ -199,8 +202,8 @@ class RecorderNode(StackNode):
                 self.unknown.add(topic)
                 self.get_logger().warning(f"not recording {topic}: {exc}")
                 continue
-            self.create_subscription(cls, topic, self._recorder_for(topic, own=own), qos,
-                                     raw=True)
+            self.create_draining_subscription(cls, topic, self._recorder_for(topic, own=own),
+                                              qos, raw=True, with_info=True)
             self.tallies[topic].shared = len(infos) > 1
             self.subscribed.add(topic)
 

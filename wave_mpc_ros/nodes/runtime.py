@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import faulthandler
+import inspect
 import math
 import os
 import signal
@@ -12,17 +13,21 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from rclpy.exceptions import (
+    InvalidHandle,
     InvalidParameterTypeException,
     InvalidParameterValueException,
     ParameterException,
 )
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.publisher import Publisher
+from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
 from rclpy.task import Future
 
 from ..core.errors import InputError
@@ -33,6 +38,17 @@ from .registry import STACKS_SIGNAL, TEARDOWN_S
 
 #: What a ``/diagnostics`` status of the stack names as its hardware.
 HARDWARE_ID = "vLBV300"
+
+#: Names the executor nodes spin in: ``events`` (default; see :func:`make_executor`)
+#: or ``single`` (rclpy's SingleThreadedExecutor for every node).
+EXECUTOR_ENV = "WAVE_MPC_EXECUTOR"
+
+#: A spin that took this much more wall than CPU time waited [s] (``batch_s``).
+BLOCKED_S = 1e-3
+
+#: Most samples one wake-up of a draining subscription handles (then the executor
+#: serves the node's other entities before the rest).
+DRAIN_LIMIT = 256
 
 STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
                   ParameterException, ParameterError, InputError)
@@ -150,6 +166,11 @@ class StackNode(Node):
     """
 
     drains_on_stop = False
+    #: > 0: after a wait that blocked, sleep this long [s] before the next one, so that
+    #: a burst of samples over many topics (a lockstep step's) is taken in one or two
+    #: wake-ups of the SingleThreadedExecutor, not one per sample; for a node off the
+    #: control loop's critical path (the recorder), whose samples queue meanwhile
+    batch_s = 0.0
 
     def __init__(self, name: str, **kwargs: object) -> None:
         super().__init__(name, **kwargs)  # type: ignore[arg-type]
@@ -164,6 +185,46 @@ class StackNode(Node):
 
     def close(self) -> None:
         """Release resources (files); must not need a live ROS context."""
+
+    def create_draining_subscription(
+            self, msg_type: type, topic: str, callback: Callable[..., None],
+            qos: QoSProfile, *, raw: bool = False, with_info: bool = False,
+            limit: int = DRAIN_LIMIT) -> Subscription:
+        """``create_subscription`` whose wake-up handles every sample already queued
+        (up to ``limit``), not just one; ``callback(msg)``, or ``callback(msg, info)``
+        with ``with_info`` (the ``MessageInfo`` dict).
+
+        rclpy's SingleThreadedExecutor takes one sample per subscription per wake-up
+        and rebuilds its whole wait set each time (every timer, service and QoS event
+        handler of the node, in Python): a lockstep step's burst of 20 IMU samples cost
+        20 of those. Arrival order within the topic is kept; a topic's burst is handled
+        before the next topic's (what a node must not depend on anyway).
+        """
+        sub: Subscription | None = None
+
+        def take_all(msg: Any, info: Any) -> None:
+            assert sub is not None
+            for i in range(limit):
+                if i:  # the executor took the first; the next only if it will be handled
+                    try:
+                        with sub.handle:
+                            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                    except InvalidHandle:
+                        return  # destroyed by the callback (the node is closing)
+                    if taken is None:
+                        return
+                    msg, info = taken
+                if with_info:
+                    callback(msg, info)
+                else:
+                    callback(msg)
+
+        def take_all_msg(msg: Any) -> None:  # rclpy tells the two kinds by signature
+            take_all(msg, None)
+
+        sub = self.create_subscription(msg_type, topic, take_all if with_info else take_all_msg,
+                                       qos, raw=raw)
+        return sub
 
     def check_overrides(self) -> None:
         """Reject a parameter given to this node that it does not declare (a typo
@@ -318,15 +379,51 @@ def _on_stop_signals(stop: threading.Event | None) -> None:
         signal.signal(sig, handler)
 
 
+def _takes_info(callback: Callable[..., object]) -> bool:
+    """Whether a subscription callback takes a ``MessageInfo`` too (as rclpy tells it)."""
+    try:
+        inspect.signature(callback).bind(object())
+    except TypeError:
+        return True
+    return False
+
+
+def make_executor(node: Node) -> Executor:
+    """rclpy's EventsExecutor, unless the node has a subscription whose callback takes
+    a ``MessageInfo`` (Kilted's fails on those: "SystemError: null argument to
+    internal routine") or :data:`EXECUTOR_ENV` is ``single``: then the
+    SingleThreadedExecutor.
+
+    The EventsExecutor dispatches in C++; the SingleThreadedExecutor rebuilds its
+    wait set in Python at every wake-up, every timer, service and QoS event handler
+    of the node, which was most of a lockstep estimator's CPU time
+    (``benchmarks/stack_lockstep.py``)."""
+    choice = os.environ.get(EXECUTOR_ENV, "events")
+    if choice not in ("events", "single"):
+        raise ParameterError(f"{EXECUTOR_ENV}={choice!r}: use events or single")
+    if choice == "events" and not any(_takes_info(s.callback) for s in node.subscriptions):
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:  # an rclpy before Kilted's
+            pass
+        else:
+            return EventsExecutor(context=node.context)
+    return SingleThreadedExecutor(context=node.context)
+
+
 def _spin(node: StackNode, stop: threading.Event, drain: bool, quiet_s: float = 0.5,
           limit_s: float = 10.0) -> None:
     """Spin until ``node.done`` or ``stop``; with ``drain``, then until ``quiet_s`` pass with
     no message handled (at most ``limit_s``). Every wait is short so that a stop signal's
-    Python handler runs (it cannot while rcl waits)."""
-    executor = SingleThreadedExecutor()
+    Python handler runs (it cannot while rcl waits). A node with ``batch_s`` sleeps that
+    long after each wait that blocked (see :attr:`StackNode.batch_s`)."""
+    executor = make_executor(node)
     executor.add_node(node)
     while not stop.is_set() and not node.done.done():
+        wall, cpu = time.monotonic(), time.thread_time()
         executor.spin_once(timeout_sec=0.1)
+        if node.batch_s and (time.monotonic() - wall) - (time.thread_time() - cpu) > BLOCKED_S:
+            time.sleep(node.batch_s)
     if drain:
         last, quiet_since = node.activity(), time.monotonic()
         deadline = time.monotonic() + limit_s
