@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -47,7 +47,6 @@ from .sensors3d import SensorSuite3D
 
 FloatArray = NDArray[np.float64]
 N_STATE_3D = 12
-_UP = np.array([0.0, 0.0, G])
 #: Central-difference steps of the model's Jacobian: position [m], velocity [m/s].
 _FD_STEPS = np.array([1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-4])
 
@@ -85,6 +84,86 @@ def _acc_jacobian(t, s, euler, rates, R, u, W, V, cur, steps, J):
         sp[j] = s[j]
         for i in range(3):
             J[i, j] = (ap[i] - am[i]) / (2.0 * h)
+
+
+@njit(cache=True)
+def _rates(t, s, euler, rates, R, u, W, V, cur, x12, out, work, acc, k):
+    """k (12,) = ds/dt of the filter state: [v, acc_world + d, 0 (biases, d)]."""
+    _acc_world(t, s, euler, rates, R, u, W, V, cur, x12, out, work, acc)
+    for i in range(3):
+        k[i] = s[3 + i]
+        k[3 + i] = acc[i] + s[9 + i]
+    for i in range(6, 12):
+        k[i] = 0.0
+
+
+@njit(cache=True)
+def _substep(t, h, s, P, euler, rates, R, u, W, V, cur, steps, q):
+    """One sub-step of ``h`` [s] from ``t``, attitude and command held: the state (12,)
+    by RK4, the covariance (12, 12) by the Jacobian's second-order transition plus
+    ``diag(q h)`` (not symmetrized); new arrays."""
+    n = s.size
+    x12, out, work, acc = np.empty(12), np.empty(12), np.empty(12), np.empty(3)
+    J = np.empty((3, 6))
+    _acc_jacobian(t, s, euler, rates, R, u, W, V, cur, steps, J)
+    A = np.zeros((n, n))
+    for i in range(3):
+        A[i, 3 + i] = 1.0
+        A[3 + i, 9 + i] = 1.0
+        for j in range(6):
+            A[3 + i, j] = J[i, j]
+    k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    _rates(t, s, euler, rates, R, u, W, V, cur, x12, out, work, acc, k1)
+    _rates(t + 0.5 * h, s + 0.5 * h * k1, euler, rates, R, u, W, V, cur, x12, out, work,
+           acc, k2)
+    _rates(t + 0.5 * h, s + 0.5 * h * k2, euler, rates, R, u, W, V, cur, x12, out, work,
+           acc, k3)
+    _rates(t + h, s + h * k3, euler, rates, R, u, W, V, cur, x12, out, work, acc, k4)
+    s_new = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    Ah = A * h
+    Phi = np.eye(n) + Ah + 0.5 * (Ah @ Ah)
+    P_new = Phi @ P @ np.ascontiguousarray(Phi.T)
+    for i in range(n):
+        P_new[i, i] += q[i] * h
+    return s_new, P_new
+
+
+@njit(cache=True)
+def _accelerometers(t, s, euler, rates, R, u, W, V, cur, steps, r):
+    """The accelerometers' prediction (3,) at their offset ``r`` and its H (3, 12)."""
+    J = np.empty((3, 6))
+    _acc_jacobian(t, s, euler, rates, R, u, W, V, cur, steps, J)
+    Rt = np.ascontiguousarray(R.T)
+    H = np.zeros((3, s.size))
+    H[:, 0:6] = Rt @ J
+    for i in range(3):
+        H[i, 6 + i] = 1.0
+        for j in range(3):
+            H[i, 9 + j] = Rt[i, j]
+    x12, out, work, acc = np.empty(12), np.empty(12), np.empty(12), np.empty(3)
+    _acc_world(t, s, euler, rates, R, u, W, V, cur, x12, out, work, acc)
+    a = acc + s[9:12]
+    a[2] += G
+    # the lever arm's centripetal part; w' x r is left out (w' is not measured)
+    wr = np.array([rates[1] * r[2] - rates[2] * r[1], rates[2] * r[0] - rates[0] * r[2],
+                   rates[0] * r[1] - rates[1] * r[0]])
+    lever = np.array([rates[1] * wr[2] - rates[2] * wr[1], rates[2] * wr[0] - rates[0] * wr[2],
+                      rates[0] * wr[1] - rates[1] * wr[0]])
+    return Rt @ a + s[6:9] + lever, H
+
+
+@njit(cache=True)
+def _joseph(s, P, H, Rm, innovation):
+    """The Kalman update of state (n,) and covariance (n, n) by a measurement of
+    model H (m, n), noise Rm (m, m) and innovation (m,), Joseph form, symmetrized."""
+    Ht = np.ascontiguousarray(H.T)
+    HP = H @ P
+    S = HP @ Ht + Rm
+    K = np.ascontiguousarray(np.linalg.solve(S, HP).T)
+    s_new = s + K @ innovation
+    I_KH = np.eye(s.size) - K @ H
+    P_new = I_KH @ P @ np.ascontiguousarray(I_KH.T) + K @ Rm @ np.ascontiguousarray(K.T)
+    return s_new, 0.5 * (P_new + np.ascontiguousarray(P_new.T))
 
 
 @dataclass(frozen=True)
@@ -196,17 +275,6 @@ class StationEKF3D(StationEKF):
                    self._x12, self._out12, self._work, acc)
         return acc
 
-    def _acc_jacobian3(self, s: FloatArray, u: FloatArray, t: float,
-                       att: _Attitude) -> FloatArray:
-        """d acc_world / d [x, y, z, vx, vy, vz] (3, 6), central differences."""
-        J = np.empty((3, 6))
-        _acc_jacobian(float(t), s, att.euler, att.rates, att.R, u, self._W, self._V,
-                      self._cur, _FD_STEPS, J)
-        return J
-
-    def _f3(self, s: FloatArray, u: FloatArray, t: float, att: _Attitude) -> FloatArray:
-        return np.concatenate([s[3:6], self._acc_world(s, u, t, att) + s[9:12], np.zeros(6)])
-
     # -- filter steps -------------------------------------------------------------
 
     def _process_noise(self) -> FloatArray:
@@ -221,18 +289,22 @@ class StationEKF3D(StationEKF):
         hi = bisect.bisect_left(stamps, nxt - 1e-12, lo)
         return super()._breaks(t, nxt) + stamps[lo:hi]
 
-    def _context(self, t: float) -> _Attitude:
-        return self._att(t)  # held over the sub-step
-
-    def _jacobian(self, s: FloatArray, u: FloatArray, t: float, ctx: object) -> FloatArray:
-        A = np.zeros((N_STATE_3D, N_STATE_3D))
-        A[0:3, 3:6] = np.eye(3)
-        A[3:6, 0:6] = self._acc_jacobian3(s, u, t, ctx)  # type: ignore[arg-type]
-        A[3:6, 9:12] = np.eye(3)
-        return A
-
-    def _rate(self, s: FloatArray, u: FloatArray, t: float, ctx: object) -> FloatArray:
-        return self._f3(s, u, t, ctx)  # type: ignore[arg-type]
+    def _propagate(self, s: FloatArray, P: FloatArray, t0: float, t1: float
+                   ) -> tuple[FloatArray, FloatArray]:
+        """The 2-D filter's sub-steps (at most ``max_step_s``, none across a command
+        change or an attitude sample), each one compiled call."""
+        q = self._process_noise()
+        t = t0
+        while t1 - t > 1e-12:
+            u, att = self._u(t), self._att(t)
+            nxt = min(t1, t + self.config.max_step_s)
+            later = self._breaks(t, nxt)
+            if later:
+                nxt = min(later)
+            s, P = _substep(float(t), nxt - t, s, P, att.euler, att.rates, att.R, u, self._W,
+                            self._V, self._cur, _FD_STEPS, q)
+            t = nxt
+        return s, 0.5 * (P + P.T)
 
     def _model(self, m: Measurement, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(predicted measurement, H, R) of ``m`` at state ``s`` (the IMU: its
@@ -252,14 +324,10 @@ class StationEKF3D(StationEKF):
             H[:, 0:3] = np.eye(3)
             return s[0:3] + att.R @ r, H, R
         if kind == "imu":
-            u = self._u(m.stamp_s, left=True)
-            H[:, 0:6] = att.R.T @ self._acc_jacobian3(s, u, m.stamp_s, att)
-            H[:, 6:9] = np.eye(3)
-            H[:, 9:12] = att.R.T
-            a = self._acc_world(s, u, m.stamp_s, att) + s[9:12]
-            # the lever arm's centripetal part; w' x r is left out (w' is not measured)
-            lever = cross3(att.rates, cross3(att.rates, r))
-            return att.R.T @ (a + _UP) + s[6:9] + lever, H, R
+            y, H = _accelerometers(float(m.stamp_s), s, att.euler, att.rates, att.R,
+                                   self._u(m.stamp_s, left=True), self._W, self._V,
+                                   self._cur, _FD_STEPS, r)
+            return y, H, R
         # pressure: hydrostatic + the told sea's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
         R = R + self.suite.pressure.bias_std[0] ** 2 + self.unmodelled_pressure_std_pa ** 2
@@ -316,9 +384,13 @@ class StationEKF3D(StationEKF):
             self.unmodelled.update(max(m.stamp_s for m in measurements))
 
     def _update(self, m: Measurement) -> None:
-        if m.kind == "imu":  # the accelerometers are the measurement, the rest an input
-            m = replace(m, value=m.value[:3], noise_var=m.noise_var[:3])
-        super()._update(m)
+        if self.unmodelled is not None:
+            self._observe_unmodelled(m)
+        y_hat, H, R = self._model(m, self.s)
+        # the IMU: the accelerometers are the measurement, the rest an input
+        value = m.value[:3] if m.kind == "imu" else m.value
+        self.s, self.P = _joseph(self.s, self.P, H, R, np.asarray(value, dtype=float) - y_hat)
+        self.updates += 1
 
     def feed(self, m: Measurement) -> None:
         """Apply a measurement in its place (the IMU's attitude taken first)."""
