@@ -49,12 +49,13 @@ from geometry_msgs.msg import (
 )
 from nav_msgs.msg import Odometry, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..bag import layouts, topics
+from ..bag import cdr, layouts, topics
 from ..bag.layouts import MessageError
 from ..core.constants import NS_PER_S, ns_from_seconds, seconds_from_ns
 from ..core.sea.waves import SeaState
@@ -236,109 +237,118 @@ def state_is_valid(state: np.ndarray, depth_m: float | None = None) -> bool:
 # ------------------------------------------------------------------ sensors
 
 
-def _diagonal(n: int, var: list[float], fill: float = UNMEASURED_VAR) -> list[float]:
-    cov = np.diag(np.concatenate([var, np.full(n - len(var), fill)]))
-    return cov.ravel().tolist()
+def _type_name(cls: type) -> str:
+    return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+
+
+#: How many float64 each sensor kind's message holds after its header (bag.cdr).
+SENSOR_DOUBLES = {kind: cdr.DOUBLES[_type_name(cls)] for kind, (_, cls) in SENSOR_TOPICS.items()}
+# where each field sits among them (the .msg's order)
+_IMU_Q, _IMU_QCOV, _IMU_W, _IMU_WCOV, _IMU_A, _IMU_ACOV = (
+    slice(0, 4), slice(4, 13), slice(13, 16), slice(16, 25), slice(25, 28), slice(28, 37))
+_TWIST_LINEAR, _TWIST_COV = slice(0, 3), slice(6, 42)
+_POSE_POSITION, _POSE_QW, _POSE_COV = slice(0, 3), 6, slice(7, 43)
+_DIAGONAL_3, _DIAGONAL_6 = [0, 4, 8], [0, 7, 14]  # x, y, z variances of a 3x3 / 6x6
+
+
+def _sensor_fields(m: Measurement) -> tuple[str, np.ndarray]:
+    """(frame_id, the float64 fields) of the message a driver of ``m.kind`` publishes
+    for ``m`` (see the module docstring); a 6-DOF measurement (3-axis DVL and USBL,
+    9-value IMU) fills every axis."""
+    v = np.asarray(m.value, dtype=float)
+    var = np.asarray(m.noise_var, dtype=float)
+    three_d = v.size == SIZES_3D[m.kind] and m.kind != "pressure"
+    u = UNMEASURED_VAR
+    if m.kind not in SENSOR_DOUBLES:
+        raise ValueError(f"unknown sensor kind {m.kind!r}")
+    if m.kind == "pressure":
+        return SENSOR_FRAMES["pressure"], np.array([v[0], var[0]])
+    d = np.zeros(SENSOR_DOUBLES[m.kind])
+    if m.kind == "dvl":
+        d[_TWIST_LINEAR] = v if three_d else (v[0], 0.0, v[1])
+        d[_TWIST_COV] = np.diag([*var, u, u, u] if three_d else
+                                [var[0], var[0], var[1], u, u, u]).ravel()
+        return SENSOR_FRAMES["dvl"], d
+    if m.kind == "imu":
+        if three_d:
+            d[_IMU_Q] = quaternion_from_euler(*v[6:9])
+            d[_IMU_QCOV] = np.diag(var[6:9]).ravel()
+            d[_IMU_W], d[_IMU_WCOV] = v[3:6], np.diag(var[3:6]).ravel()
+            d[_IMU_A], d[_IMU_ACOV] = v[0:3], np.diag(var[0:3]).ravel()
+        else:
+            d[_IMU_Q] = (0.0, 0.0, 0.0, 1.0)  # not provided: covariance[0] = -1
+            d[_IMU_QCOV.start] = d[_IMU_WCOV.start] = -1.0
+            d[_IMU_A] = (v[0], 0.0, v[1])
+            d[_IMU_ACOV] = np.diag([var[0], var[0], var[1]]).ravel()
+        return SENSOR_FRAMES["imu"], d
+    # usbl
+    d[_POSE_POSITION] = v if three_d else (v[0], 0.0, 0.0)
+    d[_POSE_QW] = 1.0
+    d[_POSE_COV] = np.diag([*var, u, u, u] if three_d else [var[0], var[0], u, u, u, u]).ravel()
+    return WORLD_FRAME, d
+
+
+def measurement_to_cdr(m: Measurement) -> bytes:
+    """The serialized message a driver of ``m.kind`` publishes for ``m`` (what
+    :func:`measurement_to_msg` is, without building it: a publisher sends the bytes)."""
+    frame, fields = _sensor_fields(m)
+    sec, nanosec = divmod(ns_from_seconds(m.stamp_s), NS_PER_S)
+    return cdr.encode_stamped(sec, nanosec, frame, fields)
 
 
 def measurement_to_msg(m: Measurement) -> object:
-    """The message a driver of ``m.kind`` publishes for ``m`` (see the module docstring);
-    a 6-DOF measurement (3-axis DVL and USBL, 9-value IMU) fills every axis."""
-    stamp = seconds_to_time(m.stamp_s)
-    v, var = [float(a) for a in m.value], [float(a) for a in m.noise_var]
-    three_d = len(v) == SIZES_3D[m.kind] and m.kind != "pressure"
-    if m.kind == "dvl":
-        msg = TwistWithCovarianceStamped()
-        msg.header.stamp, msg.header.frame_id = stamp, SENSOR_FRAMES["dvl"]
-        lin = msg.twist.twist.linear
+    """The message a driver of ``m.kind`` publishes for ``m`` (see the module docstring)."""
+    return deserialize_message(measurement_to_cdr(m), SENSOR_TOPICS[m.kind][1])
+
+
+def cdr_to_measurement(kind: str, data: bytes, model: str = "2d") -> Measurement:
+    """A serialized sensor message (a raw subscription's bytes) as the estimator's
+    :class:`Measurement` (arrival unknown: the stamp), read for the ``model`` (``2d``:
+    x and z; ``3d``: every axis, the IMU's orientation as ZYX angles); a non-finite
+    value, a negative variance or (3-D) a zero quaternion is a :class:`MessageError`."""
+    if kind not in SENSOR_DOUBLES:
+        raise ValueError(f"unknown sensor kind {kind!r}")
+    try:
+        sec, nanosec, _, d = cdr.decode_stamped(data, SENSOR_DOUBLES[kind])
+    except cdr.CdrError:
+        # another rmw's encapsulation: through rclpy once (its typesupport reads it)
+        try:
+            data = serialize_message(deserialize_message(data, SENSOR_TOPICS[kind][1]))
+        except Exception as exc:  # rclpy raises several kinds on bad bytes
+            raise MessageError(f"{kind}: {' '.join(str(exc).split())}") from None
+        sec, nanosec, _, d = cdr.decode_stamped(data, SENSOR_DOUBLES[kind])
+    stamp = seconds_from_ns(sec * NS_PER_S + nanosec)
+    three_d = model == "3d"
+    if kind == "dvl":
+        cov = d[_TWIST_COV]
+        value, var = (d[0:3], cov[_DIAGONAL_6]) if three_d else (d[[0, 2]], cov[[0, 14]])
+    elif kind == "pressure":
+        value, var = d[0:1], d[1:2]
+    elif kind == "imu":
+        acov = d[_IMU_ACOV]
         if three_d:
-            lin.x, lin.y, lin.z = v
-            msg.twist.covariance = _diagonal(6, var)
-            return msg
-        lin.x, lin.z = v
-        cov = np.zeros((6, 6))
-        cov[0, 0], cov[1, 1], cov[2, 2] = var[0], var[0], var[1]
-        cov[3, 3] = cov[4, 4] = cov[5, 5] = UNMEASURED_VAR
-        msg.twist.covariance = cov.ravel().tolist()
-        return msg
-    if m.kind == "pressure":
-        msg = FluidPressure(fluid_pressure=v[0], variance=var[0])
-        msg.header.stamp, msg.header.frame_id = stamp, SENSOR_FRAMES["pressure"]
-        return msg
-    if m.kind == "imu":
-        msg = Imu()
-        msg.header.stamp, msg.header.frame_id = stamp, SENSOR_FRAMES["imu"]
-        a = msg.linear_acceleration
-        if three_d:
-            a.x, a.y, a.z = v[0:3]
-            w = msg.angular_velocity
-            w.x, w.y, w.z = v[3:6]
-            o = msg.orientation
-            o.x, o.y, o.z, o.w = (float(q) for q in quaternion_from_euler(*v[6:9]))
-            msg.linear_acceleration_covariance = _diagonal(3, var[0:3])
-            msg.angular_velocity_covariance = _diagonal(3, var[3:6])
-            msg.orientation_covariance = _diagonal(3, var[6:9])
-            return msg
-        msg.orientation_covariance[0] = -1.0
-        msg.angular_velocity_covariance[0] = -1.0
-        a.x, a.z = v
-        msg.linear_acceleration_covariance = [var[0], 0.0, 0.0, 0.0, var[0], 0.0,
-                                              0.0, 0.0, var[1]]
-        return msg
-    if m.kind == "usbl":
-        msg = PoseWithCovarianceStamped()
-        msg.header.stamp, msg.header.frame_id = stamp, WORLD_FRAME
-        p = msg.pose.pose.position
-        msg.pose.pose.orientation.w = 1.0
-        if three_d:
-            p.x, p.y, p.z = v
-            msg.pose.covariance = _diagonal(6, var)
-            return msg
-        p.x = v[0]
-        cov = np.zeros((6, 6))
-        cov[0, 0] = cov[1, 1] = var[0]
-        cov[2, 2] = cov[3, 3] = cov[4, 4] = cov[5, 5] = UNMEASURED_VAR
-        msg.pose.covariance = cov.ravel().tolist()
-        return msg
-    raise ValueError(f"unknown sensor kind {m.kind!r}")
+            try:
+                angles = euler_from_quaternion(d[_IMU_Q])
+            except ValueError as exc:
+                raise MessageError(f"imu: {exc}") from None
+            value = np.concatenate([d[_IMU_A], d[_IMU_W], angles])
+            var = np.concatenate([acov[_DIAGONAL_3], d[_IMU_WCOV][_DIAGONAL_3],
+                                  d[_IMU_QCOV][_DIAGONAL_3]])
+        else:
+            value, var = d[_IMU_A][[0, 2]], acov[[0, 8]]
+    else:  # usbl
+        cov = d[_POSE_COV]
+        value, var = (d[_POSE_POSITION], cov[_DIAGONAL_6]) if three_d else (d[0:1], cov[0:1])
+    value, var = np.array(value, dtype=float), np.array(var, dtype=float)
+    if not (np.all(np.isfinite(value)) and np.all(np.isfinite(var)) and np.all(var >= 0)):
+        raise MessageError(f"{kind}: non-finite value or negative variance")
+    return Measurement(kind, stamp, stamp, value, var)
 
 
 def msg_to_measurement(kind: str, msg: object, model: str = "2d") -> Measurement:
-    """A sensor message as the estimator's :class:`Measurement` (arrival unknown:
-    the stamp), read for the ``model`` (``2d``: x and z; ``3d``: every axis, the IMU's
-    orientation as ZYX angles); a non-finite value, a negative variance or (3-D) a
-    zero quaternion is a :class:`MessageError`."""
-    stamp = time_to_seconds(msg.header.stamp)  # type: ignore[attr-defined]
-    three_d = model == "3d"
-    if kind == "dvl":
-        lin, cov = msg.twist.twist.linear, msg.twist.covariance  # type: ignore[attr-defined]
-        value, var = ([lin.x, lin.y, lin.z], [cov[0], cov[7], cov[14]]) if three_d else \
-            ([lin.x, lin.z], [cov[0], cov[14]])
-    elif kind == "pressure":
-        value, var = [msg.fluid_pressure], [msg.variance]  # type: ignore[attr-defined]
-    elif kind == "imu":
-        a, cov = msg.linear_acceleration, msg.linear_acceleration_covariance  # type: ignore[attr-defined]
-        if three_d:
-            w, wc = msg.angular_velocity, msg.angular_velocity_covariance  # type: ignore[attr-defined]
-            o, oc = msg.orientation, msg.orientation_covariance  # type: ignore[attr-defined]
-            try:
-                angles = euler_from_quaternion([o.x, o.y, o.z, o.w])
-            except ValueError as exc:
-                raise MessageError(f"imu: {exc}") from None
-            value = [a.x, a.y, a.z, w.x, w.y, w.z, *angles]
-            var = [cov[0], cov[4], cov[8], wc[0], wc[4], wc[8], oc[0], oc[4], oc[8]]
-        else:
-            value, var = [a.x, a.z], [cov[0], cov[8]]
-    elif kind == "usbl":
-        p, cov = msg.pose.pose.position, msg.pose.covariance  # type: ignore[attr-defined]
-        value, var = ([p.x, p.y, p.z], [cov[0], cov[7], cov[14]]) if three_d else \
-            ([p.x], [cov[0]])
-    else:
-        raise ValueError(f"unknown sensor kind {kind!r}")
-    value_a, var_a = np.array(value, dtype=float), np.array(var, dtype=float)
-    if not (np.all(np.isfinite(value_a)) and np.all(np.isfinite(var_a)) and np.all(var_a >= 0)):
-        raise MessageError(f"{kind}: non-finite value or negative variance")
-    return Measurement(kind, stamp, stamp, value_a, var_a)
+    """A sensor message as the estimator's :class:`Measurement`:
+    :func:`cdr_to_measurement` of its bytes."""
+    return cdr_to_measurement(kind, serialize_message(msg), model)
 
 
 def buoy_to_msg(stamp_s: float, x_m: float, y_m: float, heave_m: float) -> PointStamped:

@@ -440,7 +440,7 @@ class PlantNode(StackNode):
         """The measurements arrived by ``t``, in stamp order."""
         due, self.in_flight = arrivals(self.in_flight, t)
         for m in due:
-            self._publish(self.pub_sensors[m.kind], itf.measurement_to_msg(m))
+            self._publish(self.pub_sensors[m.kind], itf.measurement_to_cdr(m))
             self.sensor_counts[m.kind] += 1
 
     def _publish_sample(self) -> None:

@@ -170,9 +170,11 @@ class StateEstimatorNode(StackNode):
                                               itf.QOS_STREAM)
         self.subs: dict[str, Subscription] = {}
         for kind, (topic, cls) in itf.SENSOR_TOPICS.items():
-            self.subs[kind] = self.create_subscription(
-                cls, topic, lambda msg, kind=kind: self._on_measurement(kind, msg),
-                itf.QOS_STREAM)
+            # raw (read straight from the bytes) and draining: a lockstep step's samples
+            # come in one burst (20 of the IMU's)
+            self.subs[kind] = self.create_draining_subscription(
+                cls, topic, lambda data, kind=kind: self._on_measurement(kind, data),
+                itf.QOS_STREAM, raw=True)
         self.sub_cmd = self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND,
                                                 self._on_command, itf.QOS_STREAM)
         self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM, self._on_sea,
@@ -192,10 +194,10 @@ class StateEstimatorNode(StackNode):
 
     # -- inputs ------------------------------------------------------------------
 
-    def _on_measurement(self, kind: str, msg: object) -> None:
+    def _on_measurement(self, kind: str, data: bytes) -> None:
         self.received[kind] += 1
         try:
-            m = itf.msg_to_measurement(kind, msg, self.model)
+            m = itf.cdr_to_measurement(kind, data, self.model)
         except itf.MessageError as exc:
             self.rejected += 1
             self.get_logger().warning(f"rejected {kind} message: {exc}",
