@@ -130,12 +130,6 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
     if args.lead or args.skill:
         raise InputError("not with --model 3d (--lead measures u, v, w already)",
                          field="--lead/--skill")
-    seas = args.seas or ["short-crested"]
-    for sea in seas:
-        if sea != "table2" and not data.is_dir():
-            raise InputError("the buoy files of the broadband and short-crested seas are "
-                             "not here (give --data, or set WAVE_MPC_SHARED_DATA)",
-                             source=data, field="--data")
     if args.heave_only or args.window != 400.0:
         raise InputError("not with --model 3d (the study's buoy and its window)",
                          field="--heave-only/--window")
@@ -145,6 +139,12 @@ def _realism3d(args: argparse.Namespace, data: Path) -> int:
         raise InputError(f"must be >= 0, got {args.settle:g}", field="--settle")
     if args.settle:
         _check_multiple(args.settle, 0.2, "--settle")
+    seas = args.seas or ["short-crested"]
+    for sea in seas:  # after the flags: a mistake in them is said first
+        if sea != "table2" and not data.is_dir():
+            raise InputError("the buoy files of the broadband and short-crested seas are "
+                             "not here (give --data, or set WAVE_MPC_SHARED_DATA)",
+                             source=data, field="--data")
     bar = ProgressBar("realism 3-D (runs)", enabled=not args.quiet)
     done: list = []
 
