@@ -5,13 +5,15 @@ Two tables in one run:
 
 1. In one process, no ROS: per 0.2 s step of our vLBV300 on Table II from 45 deg
    (constant 10 % thrust, realistic 6-DOF instruments), the plant's step, the
-   instruments' sampling, the step's measurements to their ROS messages and back
-   (``interfaces.measurement_to_msg`` / ``msg_to_measurement``) and
-   :class:`StationEKF3D`'s updates and prediction (mean ms per step).
+   instruments' sampling, the step's measurements to the bytes the plant publishes
+   and back as the estimator reads them (``interfaces.measurement_to_cdr`` /
+   ``cdr_to_measurement``), beside them the same through rclpy's message objects
+   (``measurement_to_msg`` / ``msg_to_measurement``), and :class:`StationEKF3D`'s
+   updates and prediction (mean ms per step).
 2. rclpy's cost per message: a publisher and a subscriber in one process (8 topics,
    a 20-value Float64MultiArray), received in batches of 25 as a step's sensor
    messages are, with each executor rclpy has (the stack's nodes use the
-   SingleThreadedExecutor).
+   EventsExecutor where they can: ``nodes.runtime.make_executor``).
 
     .venv/bin/python benchmarks/sensor_step_costs.py [--steps 300] [--messages 4000]
 
@@ -53,8 +55,8 @@ def step_costs(steps: int) -> dict[str, float]:
     ekf.set_sea(sea)
     state, u = state_at((0.0, 0.0, -15.0, 0.0)), np.full(6, 0.1)
     ekf.reset(0.0, state)
-    spent = dict.fromkeys(("plant step", "instruments", "to messages", "from messages",
-                           "6-DOF filter"), 0.0)
+    spent = dict.fromkeys(("plant step", "instruments", "to bytes", "from bytes",
+                           "to rclpy objects", "from rclpy objects", "6-DOF filter"), 0.0)
     per_step = 0
     for k in range(steps):
         t0, t1 = 0.2 * k, 0.2 * (k + 1)
@@ -64,16 +66,21 @@ def step_costs(steps: int) -> dict[str, float]:
         ms = sim.sample(t0, t1, step_truth6(plant.derivative, t0, t1, state, nxt,
                                             plant.thrusters.set_point(u)))
         c = time.perf_counter()
-        msgs = [(m.kind, itf.measurement_to_msg(m)) for m in ms]
+        raw = [(m.kind, itf.measurement_to_cdr(m)) for m in ms]
         d = time.perf_counter()
-        [itf.msg_to_measurement(kind, msg, "3d") for kind, msg in msgs]
+        [itf.cdr_to_measurement(kind, data, "3d") for kind, data in raw]
         e = time.perf_counter()
+        msgs = [(m.kind, itf.measurement_to_msg(m)) for m in ms]
+        f = time.perf_counter()
+        [itf.msg_to_measurement(kind, msg, "3d") for kind, msg in msgs]
+        g = time.perf_counter()
         ekf.command(t0, u)
         for m in ms:
             ekf.feed(m)
         ekf.estimate(t1)
-        f = time.perf_counter()
-        for key, dt in zip(spent, (b - a, c - b, d - c, e - d, f - e), strict=True):
+        h = time.perf_counter()
+        for key, dt in zip(spent, (b - a, c - b, d - c, e - d, f - e, g - f, h - g),
+                           strict=True):
             spent[key] += dt
         per_step += len(ms)
         state = nxt
@@ -137,7 +144,7 @@ def main() -> int:
           f"mean of {args.steps} steps; {os.cpu_count()} cores")
     for key, value in costs.items():
         unit = "" if key == "messages per step" else " ms"
-        print(f"  {key:<18} {value:8.2f}{unit}")
+        print(f"  {key:<20} {value:8.2f}{unit}")
     print(f"rclpy, publish to callback in one process, {args.messages} messages, batches of 25")
     for executor in ("single", "events"):
         # each in a fresh process: rclpy is initialised once per process here

@@ -12,9 +12,12 @@ estimator's own compute per odometry is a column of its own; with the buoy's
 prediction (``realistic``) so is the predictor's fit per update (from its
 ``/diagnostics`` in the bag), which runs beside the tick at 1 Hz. A second table
 gives each node's CPU time per step while the plant stepped, beside the wall time
-per step: where a step's time goes.
+per step: where a step's time goes. ``--executors events single`` runs each scenario
+with the nodes' default executors and again with ``WAVE_MPC_EXECUTOR=single`` (every
+node on rclpy's SingleThreadedExecutor), rows side by side.
 
     .venv/bin/python benchmarks/stack_lockstep.py [--scenarios pd mpc] [--duration 240]
+        [--executors events single]
 
 Not a test: the numbers depend on the machine and its load.
 """
@@ -37,6 +40,7 @@ from _common import isolate
 from wave_mpc_ros.app.bringup import Bringup
 from wave_mpc_ros.app.stack import SCENARIOS, plan
 from wave_mpc_ros.bag.bags import decoded
+from wave_mpc_ros.nodes.runtime import EXECUTOR_ENV
 
 
 def fit_ms(bag: Path) -> tuple[float, float]:
@@ -54,24 +58,31 @@ def main() -> int:
     parser.add_argument("--scenarios", nargs="+", default=["drift", "pd", "mpc", "mpc_sensors"],
                         choices=sorted(SCENARIOS))
     parser.add_argument("--duration", type=float, default=240.0)
+    parser.add_argument("--executors", nargs="+", default=["events"],
+                        choices=["events", "single"],
+                        help="WAVE_MPC_EXECUTOR of each run (default: %(default)s)")
     args = parser.parse_args()
     isolate()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for scenario in args.scenarios:
-            print(f"running {scenario} ({args.duration:g} s sim time) ...", file=sys.stderr,
-                  flush=True)
-            start = time.perf_counter()
-            run = Bringup(plan(scenario, duration_s=args.duration, bag_dir=Path(tmp),
-                               bag_name=scenario), quiet=True).run()
-            total = time.perf_counter() - start
-            s = run.plant_stats
-            rows.append((scenario, total, s, run.peak_rss_mb, run.first_solve_ms,
-                         run.estimator, fit_ms(run.bag), run.cpu_ms_per_step))
+            for executor in args.executors:
+                label = scenario if args.executors == ["events"] else f"{scenario} {executor}"
+                print(f"running {label} ({args.duration:g} s sim time) ...", file=sys.stderr,
+                      flush=True)
+                os.environ[EXECUTOR_ENV] = executor  # the bringup's children inherit it
+                start = time.perf_counter()
+                run = Bringup(plan(scenario, duration_s=args.duration, bag_dir=Path(tmp),
+                                   bag_name=label.replace(" ", "_")), quiet=True).run()
+                total = time.perf_counter() - start
+                s = run.plant_stats
+                rows.append((label, scenario, total, s, run.peak_rss_mb, run.first_solve_ms,
+                             run.estimator, fit_ms(run.bag), run.cpu_ms_per_step))
     nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller",
              "state_estimator_node", "wave_predictor_node", "buoy_node"]
     short = ["spectrum", "plant", "recorder", "controller", "estimator", "predictor", "buoy"]
-    head = (f"{'scenario':<11} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
+    width = max([11] + [len(r[0]) for r in rows])  # the scenario column
+    head = (f"{'scenario':<{width}} {'steps':>6} {'wall s':>7} {'incl. start':>11} {'RTF':>7} "
             f"{'1st solve':>10} {'lat p50 ms':>10} {'lat p99 ms':>10} {'est p50 ms':>10} "
             f"{'est p99 ms':>10} {'fit p50 ms':>10} {'fit p99 ms':>10} "
             + " ".join(f"{n:>10}" for n in short))
@@ -86,9 +97,9 @@ def main() -> int:
         names = [SCENARIOS[scenario] if n == "controller" else n for n in nodes]
         return [values.get(n, nan) for n in names]
 
-    for scenario, total, s, rss, first, est, fit, _ in rows:
+    for label, scenario, total, s, rss, first, est, fit, _ in rows:
         mem = per_node(rss, scenario)
-        print(f"{scenario:<11} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
+        print(f"{label:<{width}} {s['steps']:>6} {s['wall_time_s']:>7.1f} {total:>11.1f} "
               f"{s['real_time_factor']:>7.1f} {first:>10.2f} "
               f"{s['latency_ms_median']:>10.2f} {s['latency_ms_p99']:>10.2f} "
               f"{est.get('compute_ms_median', nan):>10.2f} {est.get('compute_ms_p99', nan):>10.2f} "
@@ -104,14 +115,14 @@ def main() -> int:
     print()
     print(f"CPU time per plant step [ms] (user + system, from /proc, while the plant "
           f"stepped), per node; wall: wall time per step; {os.cpu_count()} cores")
-    head = (f"{'scenario':<14} {'wall':>7} {'all CPU':>8} "
+    head = (f"{'scenario':<{width}} {'wall':>7} {'all CPU':>8} "
             + " ".join(f"{n:>10}" for n in short))
     print(head)
     print("-" * len(head))
-    for scenario, _, s, _, _, _, _, cpu in rows:
+    for label, scenario, _, s, _, _, _, _, cpu in rows:
         per = per_node(cpu, scenario)
         wall = 1e3 * s["wall_time_s"] / s["steps"] if s.get("steps") else nan
-        print(f"{scenario:<14} {wall:>7.1f} {sum(cpu.values()):>8.1f} "
+        print(f"{label:<{width}} {wall:>7.1f} {sum(cpu.values()):>8.1f} "
               + " ".join(f"{c:>10.1f}" for c in per))
     return 0
 
