@@ -255,12 +255,12 @@ def _sensor_fields(m: Measurement) -> tuple[str, np.ndarray]:
     """(frame_id, the float64 fields) of the message a driver of ``m.kind`` publishes
     for ``m`` (see the module docstring); a 6-DOF measurement (3-axis DVL and USBL,
     9-value IMU) fills every axis."""
+    if m.kind not in SENSOR_DOUBLES:
+        raise ValueError(f"unknown sensor kind {m.kind!r}")
     v = np.asarray(m.value, dtype=float)
     var = np.asarray(m.noise_var, dtype=float)
     three_d = v.size == SIZES_3D[m.kind] and m.kind != "pressure"
     u = UNMEASURED_VAR
-    if m.kind not in SENSOR_DOUBLES:
-        raise ValueError(f"unknown sensor kind {m.kind!r}")
     if m.kind == "pressure":
         return SENSOR_FRAMES["pressure"], np.array([v[0], var[0]])
     d = np.zeros(SENSOR_DOUBLES[m.kind])
