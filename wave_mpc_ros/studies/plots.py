@@ -278,8 +278,9 @@ def operability_directions(rows: Sequence[dict], tolerance_m: float, path: Path,
     from .campaign import wave_direction_of
 
     ctls = sorted({r["controller"] for r in rows})
-    fig, axes = plt.subplots(1, len(ctls), figsize=(4.4 * len(ctls), 4.6), squeeze=False,
+    fig, axes = plt.subplots(1, len(ctls), figsize=(5.2 * len(ctls), 4.8), squeeze=False,
                              subplot_kw={"projection": "polar"})
+    fig.subplots_adjust(wspace=0.45)  # one panel's "stbd" clear of the next one's "port"
     for ax, ctl in zip(axes[0], ctls, strict=True):
         rs = [r for r in rows if r["controller"] == ctl]
         # the model's direction of travel d (counterclockwise from the bow) comes from
@@ -294,7 +295,7 @@ def operability_directions(rows: Sequence[dict], tolerance_m: float, path: Path,
         ax.set_title(f"{ctl}: {int(held.sum())} of {len(rs)} held", fontsize=9, pad=12)
         ax.set_xticks(np.radians(np.arange(0, 360, 45)),
                       ["bow", "45°", "stbd", "135°", "stern", "225°", "port", "315°"])
-        ax.set_rlabel_position(100)
+        ax.set_rlabel_position(157.5)  # the Hs scale between 135° and the stern, off "stbd"
         ax.tick_params(labelsize=7)
     fig.suptitle(title or f"Where the waves came from, off the bow; radius Hs [m] (green "
                           f"held within {tolerance_m:g} m, red not)", fontsize=9, y=1.06)
