@@ -237,12 +237,13 @@ def state_is_valid(state: np.ndarray, depth_m: float | None = None) -> bool:
 # ------------------------------------------------------------------ sensors
 
 
-def _type_name(cls: type) -> str:
+def type_name(cls: type) -> str:
+    """A message class's ROS type name (``sensor_msgs/msg/Imu``)."""
     return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
 
 
 #: How many float64 each sensor kind's message holds after its header (bag.cdr).
-SENSOR_DOUBLES = {kind: cdr.DOUBLES[_type_name(cls)] for kind, (_, cls) in SENSOR_TOPICS.items()}
+SENSOR_DOUBLES = {kind: cdr.DOUBLES[type_name(cls)] for kind, (_, cls) in SENSOR_TOPICS.items()}
 # where each field sits among them (the .msg's order)
 _IMU_Q, _IMU_QCOV, _IMU_W, _IMU_WCOV, _IMU_A, _IMU_ACOV = (
     slice(0, 4), slice(4, 13), slice(13, 16), slice(16, 25), slice(25, 28), slice(28, 37))

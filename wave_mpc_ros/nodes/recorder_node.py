@@ -46,6 +46,7 @@ from ..bag.bags import (
     qos_profiles_yaml,
 )
 from .interfaces import documented_topics
+from .interfaces import type_name as msg_type_name
 from .params import ParameterError, declare_float, declare_int, declare_string, declare_strings
 from .runtime import PublisherNames, StackNode, main_for, publisher_gid
 
@@ -121,13 +122,13 @@ class RecorderNode(StackNode):
         for rel, (cls, qos) in documented_topics().items():
             if not self._wanted(self.resolve_topic_name(rel)):
                 continue
-            type_name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+            name = msg_type_name(cls)
             offered = qos_profiles_yaml([{"history": qos.history.value, "depth": qos.depth,
                                           "reliability": qos.reliability.value,
                                           "durability": qos.durability.value}])
             # Recorded under the name it resolves to (a vehicle's /clock is remapped).
             topic = self.resolve_topic_name(rel)
-            self.writer.add_topic(topic, type_name, offered)
+            self.writer.add_topic(topic, name, offered)
             self.create_draining_subscription(
                 cls, rel, self._recorder_for(topic, own=not rel.startswith("/")
                                              or self._own(topic)),

@@ -314,20 +314,20 @@ class StationEKF3D(StationEKF):
         var = np.asarray(m.noise_var, dtype=float)
         if kind == "imu":
             var = var[:3]
-        H = np.zeros((var.size, N_STATE_3D))
         R = np.diag(np.maximum(var, R_FLOOR[kind]))
         r = self.suite.offset(kind)
+        if kind == "imu":
+            y, H = _accelerometers(float(m.stamp_s), s, att.euler, att.rates, att.R,
+                                   self._u(m.stamp_s, left=True), self._W, self._V,
+                                   self._cur, _FD_STEPS, r)
+            return y, H, R
+        H = np.zeros((var.size, N_STATE_3D))
         if kind == "dvl":
             H[:, 3:6] = att.R.T
             return att.R.T @ s[3:6] + cross3(att.rates, r), H, R
         if kind == "usbl":
             H[:, 0:3] = np.eye(3)
             return s[0:3] + att.R @ r, H, R
-        if kind == "imu":
-            y, H = _accelerometers(float(m.stamp_s), s, att.euler, att.rates, att.R,
-                                   self._u(m.stamp_s, left=True), self._W, self._V,
-                                   self._cur, _FD_STEPS, r)
-            return y, H, R
         # pressure: hydrostatic + the told sea's dynamic pressure at the estimate
         g = G if self.wave_field is None else self.wave_field.g
         R = R + self.suite.pressure.bias_std[0] ** 2 + self.unmodelled_pressure_std_pa ** 2
