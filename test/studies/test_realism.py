@@ -213,12 +213,30 @@ def test_the_3d_rows_through_the_6dof_sensors_average_their_seeds():
                               "estimated", 1) for info in realism.INFORMATION_3D]
     line = realism.format_study3d([*mpc, rows[0]]).splitlines()
     own = next(x for x in line if "the position estimate's own error" in x)
-    assert f"{mpc[1].estimate_rms_m:.4f} m under our MPC on the buoy" in own
+    assert f"{mpc[0].estimate_rms_m:.4f} m under our MPC told the true sea" in own
+    assert f"{mpc[1].estimate_rms_m:.4f} m on the buoy" in own
     assert f"{rows[0].estimate_rms_m:.4f} m under the tuned PD" in own
+    shares = ", ".join(f"{100 * r.estimate_slow_share:.0f}" for r in (mpc[0], mpc[1], rows[0]))
+    assert f"{shares} % below 0.03 Hz" in own
+    assert all(0.0 <= r.estimate_slow_share <= 1.0 for r in rows)
+    assert truth.estimate_slow_share is None
     from wave_mpc_ros.core.errors import InputError
 
     with pytest.raises(InputError, match="state: must be one of true, estimated"):
         realism.run_case3d("table2", 0.0, "oracle", "mpc", Path("/nonexistent"), 2.0, "exact")
+
+
+def test_the_slow_share_of_an_error_by_parseval():
+    """A constant is all slow, a 0.2 Hz sine none of it, the two of equal mean square
+    half; the share is of every column's together."""
+    t = np.arange(1200) * 0.2  # 240 s, 48 periods of 5 s
+    sine = math.sqrt(2.0) * np.sin(2 * math.pi * 0.2 * t)
+    one = np.ones_like(t)
+    assert realism.slow_share(one[:, None], 0.2) == pytest.approx(1.0, abs=1e-12)
+    assert realism.slow_share(sine[:, None], 0.2) == pytest.approx(0.0, abs=1e-12)
+    assert realism.slow_share(np.column_stack([one, sine]), 0.2) == pytest.approx(0.5, abs=1e-12)
+    assert realism.slow_share((one + sine)[:-1, None], 0.2) == pytest.approx(0.5, abs=2e-3)
+    assert realism.slow_share(np.zeros((10, 2)), 0.2) == 0.0
 
 
 def test_a_settled_3d_row_is_measured_after_the_filter_converged():

@@ -584,6 +584,9 @@ class Realism3DRow:
     estimate_offset_rms_m: float | None = None
     #: the run's first seconds, on station and not measured (the filter settling)
     settle_s: float = 0.0
+    #: estimated state: the share of the horizontal estimate error's mean square below
+    #: :data:`SLOW_HZ` (its mean included)
+    estimate_slow_share: float | None = None
 
 
 def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str,
@@ -653,15 +656,36 @@ def run_case3d(sea_name: str, turn_deg: float, information: str, controller: str
         run = chain.result
         estimate_rms = _rms3(chain.estimate_error[:, :3])
         offset_rms = _rms3(chain.estimate[:, :3] - chain.result.target[..., :3])
+        slow = slow_share(chain.estimate_error[:, :2], float(np.mean(np.diff(run.t_s))))
     else:
         run = simulate3d(ctl, plant, sea=told, duration_s=settle_s + duration_s,
                          forecast=forecast, heading=schedule).since(settle_s)
-        estimate_rms = offset_rms = None
+        estimate_rms = offset_rms = slow = None
     m = metrics3d(run)
     return Realism3DRow(sea_name, turn_deg, information, controller, m.rms_m,
                         m.rms_heading_deg, m.max_error_m, time.perf_counter() - start,
                         duration_s, state, seed if state == "estimated" else 0, heading,
-                        usbl_std_m, estimate_rms, offset_rms, settle_s)
+                        usbl_std_m, estimate_rms, offset_rms, settle_s, slow)
+
+
+#: Below it [Hz], an estimate's error is the USBL's and the DVL's to tell (the filter's
+#: averaging of the fixes); the waves' band is above.
+SLOW_HZ = 0.03
+
+
+def slow_share(error: np.ndarray, dt_s: float, below_hz: float = SLOW_HZ) -> float:
+    """The share of the mean square of ``error`` (K, m), samples ``dt_s`` apart, in its
+    frequencies below ``below_hz`` (the mean included; Parseval over the rows' DFT)."""
+    e = np.asarray(error, dtype=float)
+    spectrum = np.sum(np.abs(np.fft.rfft(e, axis=0)) ** 2, axis=1)
+    weight = np.full(spectrum.size, 2.0)  # each bin but the mean and Nyquist twice
+    weight[0] = 1.0
+    if e.shape[0] % 2 == 0:
+        weight[-1] = 1.0
+    power = weight * spectrum
+    f = np.fft.rfftfreq(e.shape[0], dt_s)
+    total = float(np.sum(power))
+    return float(np.sum(power[f < below_hz]) / total) if total > 0 else 0.0
 
 
 def suite3d(usbl_std_m: float | None = None) -> SensorSuite3D:
@@ -711,10 +735,12 @@ def _mean_rows(rows: Sequence[Realism3DRow]) -> Realism3DRow:
     first = rows[0]
     est = [r.estimate_rms_m for r in rows]
     off = [r.estimate_offset_rms_m for r in rows]
+    slow = [r.estimate_slow_share for r in rows]
     return replace(first, rms_m=float(np.mean([r.rms_m for r in rows])),
                    rms_heading_deg=float(np.mean([r.rms_heading_deg for r in rows])),
                    estimate_rms_m=None if None in est else float(np.mean(est)),
                    estimate_offset_rms_m=None if None in off else float(np.mean(off)),
+                   estimate_slow_share=None if None in slow else float(np.mean(slow)),
                    max_error_m=max(r.max_error_m for r in rows),
                    wall_s=sum(r.wall_s for r in rows), seed=-len(rows))
 
@@ -724,19 +750,25 @@ def _against(row: Realism3DRow, pd: Realism3DRow) -> str:
     return f"{change:.0f} % below" if change >= 0 else f"{-change:.0f} % above"
 
 
-def _estimates(row: Realism3DRow, pd: Realism3DRow) -> str:
+def _estimates(row: Realism3DRow, oracle: Realism3DRow, pd: Realism3DRow) -> str:
     """The position estimate's own error under each controller (where the sea barely
-    moves the station, what the true error is made of), and what the filter leaves
-    unused: an optimal filter's error is orthogonal to all the controller knows, the
-    estimate's offset from the station included, so the true error's mean square would
-    be the sum of the two's (here of the RMSs' means over the seeds)."""
+    moves the station, what the true error is made of), how much of it is slow (below
+    :data:`SLOW_HZ`), and what the filter leaves unused: an optimal filter's error is
+    orthogonal to all the controller knows, the estimate's offset from the station
+    included, so the true error's mean square would be the sum of the two's (here of
+    the RMSs' means over the seeds)."""
     assert row.estimate_rms_m is not None and row.estimate_offset_rms_m is not None
     orthogonal = math.hypot(row.estimate_rms_m, row.estimate_offset_rms_m)
-    return (f"the position estimate's own error, RMS 3-D: {row.estimate_rms_m:.4f} m under "
-            f"our MPC on the buoy, {pd.estimate_rms_m:.4f} m under the tuned PD; our MPC's "
-            f"estimate {row.estimate_offset_rms_m:.4f} m RMS from the station: the true error "
-            f"{row.rms_m:.4f} m, {orthogonal:.4f} m were the filter's error orthogonal to "
-            "the estimate (an optimal filter's)")
+    slow = [r.estimate_slow_share for r in (oracle, row, pd)]
+    shares = "" if None in slow else (
+        f"; of its horizontal mean square, {', '.join(f'{100 * s:.0f}' for s in slow)} % "
+        f"below {SLOW_HZ:g} Hz")
+    return (f"the position estimate's own error, RMS 3-D: {oracle.estimate_rms_m:.4f} m "
+            f"under our MPC told the true sea, {row.estimate_rms_m:.4f} m on the buoy, "
+            f"{pd.estimate_rms_m:.4f} m under the tuned PD{shares}; our MPC's estimate on "
+            f"the buoy {row.estimate_offset_rms_m:.4f} m RMS from the station: the true "
+            f"error {row.rms_m:.4f} m, {orthogonal:.4f} m were the filter's error orthogonal "
+            "to the estimate (an optimal filter's)")
 
 
 def format_study3d(rows: Sequence[Realism3DRow]) -> str:
@@ -779,8 +811,9 @@ def format_study3d(rows: Sequence[Realism3DRow]) -> str:
                     lines.append(f"  {t:g} deg off: our MPC on the buoy {_versus(m[1], m[0])}, "
                                  f"with the sway {_versus(m[2], m[0])}; against the tuned PD "
                                  f"{_against(m[1], pd)} and {_against(m[2], pd)}")
-                    if m[1].estimate_rms_m is not None and pd.estimate_rms_m is not None:
-                        lines.append(f"    {_estimates(m[1], pd)}")
+                    if None not in (m[0].estimate_rms_m, m[1].estimate_rms_m,
+                                    pd.estimate_rms_m):
+                        lines.append(f"    {_estimates(m[1], m[0], pd)}")
         if len(headings) > 1:
             lines.append("into the waves against fixed (RMS 3-D):")
             for info, ctl in cells:
