@@ -82,7 +82,10 @@ def test_node_advertises_documented_topics_and_stops_on_sigint(procs: Procs, pro
     pubs, subs = EXPECTED[name]
     assert wait_until(lambda: pubs.items() <= _graph(probe, node, "pub").items(), 20), \
         f"{name} publishers: {_graph(probe, node, 'pub')}\n{log_text(proc)}"
-    assert subs.items() <= _graph(probe, node, "sub").items()
+    # each endpoint reaches the probe's graph on its own: the subscriptions can come
+    # after the publishers (drift_node's and the estimator's did, with both cores busy)
+    assert wait_until(lambda: subs.items() <= _graph(probe, node, "sub").items(), 20), \
+        f"{name} subscriptions: {_graph(probe, node, 'sub')}\n{log_text(proc)}"
     # asked where it is (what the bringup asks before killing a node that does not stop),
     # it writes its threads' stacks to its log and runs on
     proc.send_signal(STACKS_SIGNAL)
