@@ -67,7 +67,7 @@ from ..core.runs.metrics import compute_metrics
 from ..core.runs.paper import table2_sea
 from ..core.runs.scenario import make_controller
 from ..core.sea.waves import SeaState, WaveField
-from ..core.sensing.estimator import EstimatorConfig, StationEKF
+from ..core.sensing.estimator import EstimatorConfig, StationEKF, band_pass
 from ..core.sensing.own_sensing import OWN_CONFIG, OwnSensingForecaster, station_samples
 from ..core.sensing.predictor import (
     BuoyForecaster,
@@ -675,17 +675,14 @@ SLOW_HZ = 0.03
 
 def slow_share(error: np.ndarray, dt_s: float, below_hz: float = SLOW_HZ) -> float:
     """The share of the mean square of ``error`` (K, m), samples ``dt_s`` apart, in its
-    frequencies below ``below_hz`` (the mean included; Parseval over the rows' DFT)."""
+    frequencies up to ``below_hz``, its mean included (the estimator's FFT mask: the
+    slow part is orthogonal to the rest, so the shares add up)."""
     e = np.asarray(error, dtype=float)
-    spectrum = np.sum(np.abs(np.fft.rfft(e, axis=0)) ** 2, axis=1)
-    weight = np.full(spectrum.size, 2.0)  # each bin but the mean and Nyquist twice
-    weight[0] = 1.0
-    if e.shape[0] % 2 == 0:
-        weight[-1] = 1.0
-    power = weight * spectrum
-    f = np.fft.rfftfreq(e.shape[0], dt_s)
-    total = float(np.sum(power))
-    return float(np.sum(power[f < below_hz]) / total) if total > 0 else 0.0
+    total = float(np.sum(e ** 2))
+    if not total > 0:
+        return 0.0
+    slow = band_pass(e, dt_s, (0.0, below_hz)) + e.mean(axis=0)
+    return float(np.sum(slow ** 2)) / total
 
 
 def suite3d(usbl_std_m: float | None = None) -> SensorSuite3D:
