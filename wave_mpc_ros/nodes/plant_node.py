@@ -257,8 +257,9 @@ class PlantNode(StackNode):
         self.published = {pub.topic_name: 0 for pub in self.outputs}
         self.sub_sea = self.create_subscription(Float64MultiArray, itf.TOPIC_SPECTRUM_TRUTH,
                                                 self._on_sea, itf.QOS_LATEST)
-        self.sub_cmd = self.create_subscription(Float64MultiArray, itf.TOPIC_COMMAND,
-                                                self._on_command, itf.QOS_RELIABLE)
+        self.sub_cmd = self.create_draining_subscription(
+            Float64MultiArray, itf.TOPIC_COMMAND, self._on_command, itf.QOS_RELIABLE,
+            with_info=True)
         self.pub_diag = self.create_publisher(DiagnosticArray, itf.TOPIC_DIAGNOSTICS,
                                               itf.QOS_STREAM)
         self.create_service(SetBool, "arm", self._on_arm)
@@ -443,12 +444,21 @@ class PlantNode(StackNode):
             self._publish(self.pub_sensors[m.kind], itf.measurement_to_cdr(m))
             self.sensor_counts[m.kind] += 1
 
-    def _publish_sample(self) -> None:
+    def _publish_sample(self) -> float:
+        """Publish step ``k``'s sample; return when [s, perf_counter] everything the
+        next command depends on was out (the latency counts from there)."""
         assert self.plant is not None
         t = self.t
         if self.pub_sensors:
             self._publish_sensors(t)
         self._publish(self.pub_clock, ClockMsg(clock=itf.seconds_to_time(t)))
+        if self.pub_step is not None:
+            # The estimator's barrier: all it reads went out above. The truth below is
+            # for the recorder alone: it goes out while the estimator and the
+            # controller answer, off the loop's critical path.
+            self._publish(self.pub_step, itf.step_to_msg(t, self.zero_by_timeout,
+                                                         self.sensor_counts))
+        out = time.perf_counter()
         field = self.plant.field
         if isinstance(self.plant, SixDofPlant):
             full = self.state
@@ -468,9 +478,7 @@ class PlantNode(StackNode):
             xy = np.column_stack([full[0] + c * self.surface_dx, full[1] + s * self.surface_dx])
             self._publish(self.pub_markers, itf.plant_markers(
                 t, full, xy, np.asarray(field.eta_xy(xy[:, 0], xy[:, 1], t), dtype=float)))
-        if self.pub_step is not None:  # last: the estimator's barrier for this step
-            self._publish(self.pub_step, itf.step_to_msg(t, self.zero_by_timeout,
-                                                         self.sensor_counts))
+        return out if self.pub_step is not None else time.perf_counter()
 
     def _integrate(self, command: np.ndarray) -> bool:
         assert self.plant is not None
@@ -503,9 +511,8 @@ class PlantNode(StackNode):
             self._send()
 
     def _send(self) -> None:
-        self._publish_sample()
+        self.sent_wall = self._publish_sample()
         self.waiting = True
-        self.sent_wall = time.perf_counter()
         self.newcomers.sent(self.sent_wall)
         self.clock_newcomers.sent(self.sent_wall)
 

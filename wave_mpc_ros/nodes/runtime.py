@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import (
     InvalidHandle,
     InvalidParameterTypeException,
@@ -23,12 +24,15 @@ from rclpy.exceptions import (
     ParameterException,
 )
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.task import Future
+from rclpy.type_support import check_is_valid_msg_type
+from rclpy.waitable import NumberOfEntities, Waitable
 
 from ..core.errors import InputError
 from ..core.paths import config_path
@@ -157,6 +161,86 @@ class Newcomers:
         return new
 
 
+class InfoSubscription(Waitable[list[tuple[Any, Any]]]):
+    """A subscription whose callback takes the ``MessageInfo`` too (the sender's GID
+    and sequence number), as a :class:`~rclpy.waitable.Waitable` of its own: rclpy's
+    EventsExecutor fails on a subscription callback that takes one (Kilted: "SystemError:
+    null argument to internal routine") but serves waitables, so a node that needs
+    the info (the plant, the recorder) still spins in it. Each wake-up takes every
+    sample queued, up to ``limit``, in arrival order. The QoS event handlers are
+    rclpy's own (an incompatible publisher is logged as for ``create_subscription``).
+    Not in ``node.subscriptions``: ``node.destroy_node()`` of a :class:`StackNode`
+    destroys it."""
+
+    def __init__(self, node: Node, msg_type: type, topic: str,
+                 callback: Callable[[Any, Any], None], qos: QoSProfile, *, raw: bool = False,
+                 limit: int = DRAIN_LIMIT) -> None:
+        super().__init__(node.default_callback_group)
+        check_is_valid_msg_type(msg_type)
+        try:
+            with node.handle:
+                self.handle = _rclpy.Subscription(node.handle, msg_type, topic,
+                                                  qos.get_c_qos_profile())
+        except ValueError:
+            node._validate_topic_or_service_name(topic)  # the message rclpy gives
+            raise
+        self.node, self.msg_type, self.raw, self.limit = node, msg_type, raw, limit
+        self.callback = callback
+        self.index = 0
+        self.event_handlers = SubscriptionEventCallbacks().create_event_handlers(
+            node.default_callback_group, self.handle, topic)
+        node.add_waitable(self)
+        for handler in self.event_handlers:
+            node.add_waitable(handler)
+
+    @property
+    def topic_name(self) -> str:
+        """The topic's fully qualified name (remaps applied)."""
+        with self.handle:
+            return self.handle.get_topic_name()
+
+    def __enter__(self) -> None:
+        self.handle.__enter__()
+
+    def __exit__(self, *exc: object) -> None:
+        self.handle.__exit__(*exc)
+
+    def get_num_entities(self) -> NumberOfEntities:
+        return NumberOfEntities(num_subs=1)
+
+    def add_to_wait_set(self, wait_set: Any) -> None:
+        self.index = wait_set.add_subscription(self.handle)
+
+    def is_ready(self, wait_set: Any) -> bool:
+        return wait_set.is_ready("subscription", self.index)
+
+    def take_data(self) -> list[tuple[Any, Any]]:
+        taken = []
+        try:
+            with self.handle:
+                for _ in range(self.limit):
+                    sample = self.handle.take_message(self.msg_type, self.raw)
+                    if sample is None:
+                        break
+                    taken.append(sample)
+        except InvalidHandle:
+            pass  # destroyed (the node is closing)
+        return taken
+
+    async def execute(self, taken_data: list[tuple[Any, Any]]) -> None:
+        for msg, info in taken_data:
+            self.callback(msg, info)
+
+    def destroy(self) -> None:
+        """Remove it from its node and release its rcl subscription."""
+        for waitable in (self, *self.event_handlers):
+            if waitable in self.node.waitables:
+                self.node.remove_waitable(waitable)
+        for handler in self.event_handlers:
+            handler.destroy()
+        self.handle.destroy_when_not_in_use()
+
+
 class StackNode(Node):
     """A node of the stack: ``close()`` runs on every exit path; ``done`` ends the spin.
 
@@ -189,10 +273,10 @@ class StackNode(Node):
     def create_draining_subscription(
             self, msg_type: type, topic: str, callback: Callable[..., None],
             qos: QoSProfile, *, raw: bool = False, with_info: bool = False,
-            limit: int = DRAIN_LIMIT) -> Subscription:
+            limit: int = DRAIN_LIMIT) -> Subscription | InfoSubscription:
         """``create_subscription`` whose wake-up handles every sample already queued
         (up to ``limit``), not just one; ``callback(msg)``, or ``callback(msg, info)``
-        with ``with_info`` (the ``MessageInfo`` dict).
+        with ``with_info`` (the ``MessageInfo`` dict): then an :class:`InfoSubscription`.
 
         rclpy's SingleThreadedExecutor takes one sample per subscription per wake-up
         and rebuilds its whole wait set each time (every timer, service and QoS event
@@ -200,9 +284,11 @@ class StackNode(Node):
         20 of those. Arrival order within the topic is kept; a topic's burst is handled
         before the next topic's (what a node must not depend on anyway).
         """
+        if with_info:
+            return InfoSubscription(self, msg_type, topic, callback, qos, raw=raw, limit=limit)
         sub: Subscription | None = None
 
-        def take_all(msg: Any, info: Any) -> None:
+        def take_all(msg: Any) -> None:
             assert sub is not None
             for i in range(limit):
                 if i:  # the executor took the first; the next only if it will be handled
@@ -213,18 +299,17 @@ class StackNode(Node):
                         return  # destroyed by the callback (the node is closing)
                     if taken is None:
                         return
-                    msg, info = taken
-                if with_info:
-                    callback(msg, info)
-                else:
-                    callback(msg)
+                    msg = taken[0]
+                callback(msg)
 
-        def take_all_msg(msg: Any) -> None:  # rclpy tells the two kinds by signature
-            take_all(msg, None)
-
-        sub = self.create_subscription(msg_type, topic, take_all if with_info else take_all_msg,
-                                       qos, raw=raw)
+        sub = self.create_subscription(msg_type, topic, take_all, qos, raw=raw)
         return sub
+
+    def destroy_node(self) -> None:
+        for waitable in list(self.waitables):
+            if isinstance(waitable, InfoSubscription):
+                waitable.destroy()
+        super().destroy_node()
 
     def check_overrides(self) -> None:
         """Reject a parameter given to this node that it does not declare (a typo
