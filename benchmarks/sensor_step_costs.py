@@ -13,7 +13,9 @@ Two tables in one run:
 2. rclpy's cost per message: a publisher and a subscriber in one process (8 topics,
    a 20-value Float64MultiArray), received in batches of 25 as a step's sensor
    messages are, with each executor rclpy has (the stack's nodes use the
-   EventsExecutor where they can: ``nodes.runtime.make_executor``).
+   EventsExecutor: ``nodes.runtime.make_executor``), through a plain subscription and
+   through the plant's and the recorder's kind, which hands the callback each
+   sample's ``MessageInfo`` too (``nodes.runtime.InfoSubscription``).
 
     .venv/bin/python benchmarks/sensor_step_costs.py [--steps 300] [--messages 4000]
 
@@ -54,6 +56,8 @@ def step_costs(steps: int) -> dict[str, float]:
     ekf = StationEKF3D(SensorSuite3D())
     ekf.set_sea(sea)
     state, u = state_at((0.0, 0.0, -15.0, 0.0)), np.full(6, 0.1)
+    plant.step(0.0, state, u, 0.2)  # compiled here, not in the first timed step (no cache yet)
+    plant.reset()
     ekf.reset(0.0, state)
     spent = dict.fromkeys(("plant step", "instruments", "to bytes", "from bytes",
                            "to rclpy objects", "from rclpy objects", "6-DOF filter"), 0.0)
@@ -89,16 +93,18 @@ def step_costs(steps: int) -> dict[str, float]:
     return out
 
 
-def message_cost_us(executor: str, n: int) -> float:
+def message_cost_us(executor: str, n: int, with_info: bool = False) -> float:
     """rclpy's µs per message, publish to callback (see the module docstring)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray
 
+    from wave_mpc_ros.nodes.runtime import StackNode
+
     rclpy.init()
     try:
-        pub_node, sub_node = rclpy.create_node("bench_pub"), rclpy.create_node("bench_sub")
+        pub_node, sub_node = rclpy.create_node("bench_pub"), StackNode("bench_sub")
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)
         got = [0]
@@ -106,8 +112,15 @@ def message_cost_us(executor: str, n: int) -> float:
         def received(_msg: Float64MultiArray) -> None:
             got[0] += 1
 
+        def received_with_info(_msg: Float64MultiArray, _info: object) -> None:
+            got[0] += 1
+
         for i in range(8):
-            sub_node.create_subscription(Float64MultiArray, f"bench{i}", received, qos)
+            if with_info:
+                sub_node.create_draining_subscription(Float64MultiArray, f"bench{i}",
+                                                      received_with_info, qos, with_info=True)
+            else:
+                sub_node.create_subscription(Float64MultiArray, f"bench{i}", received, qos)
         pubs = [pub_node.create_publisher(Float64MultiArray, f"bench{i}", qos)
                 for i in range(8)]
         if executor == "events":
@@ -146,20 +159,23 @@ def main() -> int:
         unit = "" if key == "messages per step" else " ms"
         print(f"  {key:<20} {value:8.2f}{unit}")
     print(f"rclpy, publish to callback in one process, {args.messages} messages, batches of 25")
-    for executor in ("single", "events"):
-        # each in a fresh process: rclpy is initialised once per process here
-        out = subprocess.run([sys.executable, __file__, "--executor-child", executor,
-                              str(args.messages)], capture_output=True, text=True, timeout=300)
-        value = out.stdout.strip().splitlines()[-1] if out.returncode == 0 else \
-            f"failed: {out.stderr.strip().splitlines()[-1:]}"
-        label = "SingleThreadedExecutor" if executor == "single" else "EventsExecutor"
-        print(f"  {label:<22} {value} µs per message")
+    for kind in ("plain", "info"):
+        for executor in ("single", "events"):
+            # each in a fresh process: rclpy is initialised once per process here
+            out = subprocess.run([sys.executable, __file__, "--executor-child", executor,
+                                  str(args.messages), kind], capture_output=True, text=True,
+                                 timeout=300)
+            value = out.stdout.strip().splitlines()[-1] if out.returncode == 0 else \
+                f"failed: {out.stderr.strip().splitlines()[-1:]}"
+            label = ("SingleThreadedExecutor" if executor == "single" else "EventsExecutor") \
+                + (", with MessageInfo" if kind == "info" else "")
+            print(f"  {label:<41} {value} µs per message")
     return 0
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 4 and sys.argv[1] == "--executor-child":
+    if len(sys.argv) == 5 and sys.argv[1] == "--executor-child":
         isolate()
-        print(f"{message_cost_us(sys.argv[2], int(sys.argv[3])):.0f}")
+        print(f"{message_cost_us(sys.argv[2], int(sys.argv[3]), sys.argv[4] == 'info'):.0f}")
         sys.exit(0)
     sys.exit(main())

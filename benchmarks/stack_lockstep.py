@@ -14,10 +14,12 @@ prediction (``realistic``) so is the predictor's fit per update (from its
 gives each node's CPU time per step while the plant stepped, beside the wall time
 per step: where a step's time goes. ``--executors events single`` runs each scenario
 with the nodes' default executors and again with ``WAVE_MPC_EXECUTOR=single`` (every
-node on rclpy's SingleThreadedExecutor), rows side by side.
+node on rclpy's SingleThreadedExecutor), rows side by side. ``--repeat N`` runs the
+whole list N times, one round after the other (so a change in the machine's speed
+meets every row alike), and adds a table of each row's RTF over the rounds.
 
     .venv/bin/python benchmarks/stack_lockstep.py [--scenarios pd mpc] [--duration 240]
-        [--executors events single]
+        [--executors events single] [--repeat N]
 
 Not a test: the numbers depend on the machine and its load.
 """
@@ -53,6 +55,19 @@ def fit_ms(bag: Path) -> tuple[float, float]:
     return float(np.median(ms)), float(np.percentile(ms, 99))
 
 
+def run_one(args: argparse.Namespace, tmp: str, scenario: str, executor: str,
+            label: str) -> tuple:
+    """One bringup of ``scenario`` with ``executor``: the row's raw figures."""
+    print(f"running {label} ({args.duration:g} s sim time) ...", file=sys.stderr, flush=True)
+    os.environ[EXECUTOR_ENV] = executor  # the bringup's children inherit it
+    start = time.perf_counter()
+    run = Bringup(plan(scenario, duration_s=args.duration, bag_dir=Path(tmp),
+                       bag_name=label.replace(" ", "_").replace("#", "")), quiet=True).run()
+    total = time.perf_counter() - start
+    return (label, scenario, total, run.plant_stats, run.peak_rss_mb, run.first_solve_ms,
+            run.estimator, fit_ms(run.bag), run.cpu_ms_per_step)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", nargs="+", default=["drift", "pd", "mpc", "mpc_sensors"],
@@ -61,23 +76,22 @@ def main() -> int:
     parser.add_argument("--executors", nargs="+", default=["events"],
                         choices=["events", "single"],
                         help="WAVE_MPC_EXECUTOR of each run (default: %(default)s)")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="rounds over the whole list (default: %(default)s)")
     args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error("--repeat must be at least 1")
     isolate()
     rows = []
+    rtf: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for scenario in args.scenarios:
-            for executor in args.executors:
-                label = scenario if args.executors == ["events"] else f"{scenario} {executor}"
-                print(f"running {label} ({args.duration:g} s sim time) ...", file=sys.stderr,
-                      flush=True)
-                os.environ[EXECUTOR_ENV] = executor  # the bringup's children inherit it
-                start = time.perf_counter()
-                run = Bringup(plan(scenario, duration_s=args.duration, bag_dir=Path(tmp),
-                                   bag_name=label.replace(" ", "_")), quiet=True).run()
-                total = time.perf_counter() - start
-                s = run.plant_stats
-                rows.append((label, scenario, total, s, run.peak_rss_mb, run.first_solve_ms,
-                             run.estimator, fit_ms(run.bag), run.cpu_ms_per_step))
+        for round_ in range(1, args.repeat + 1):
+            for scenario in args.scenarios:
+                for executor in args.executors:
+                    base = scenario if args.executors == ["events"] else f"{scenario} {executor}"
+                    label = base if args.repeat == 1 else f"{base} #{round_}"
+                    rows.append(run_one(args, tmp, scenario, executor, label))
+                    rtf.setdefault(base, []).append(rows[-1][3]["real_time_factor"])
     nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller",
              "state_estimator_node", "wave_predictor_node", "buoy_node"]
     short = ["spectrum", "plant", "recorder", "controller", "estimator", "predictor", "buoy"]
@@ -124,6 +138,15 @@ def main() -> int:
         wall = 1e3 * s["wall_time_s"] / s["steps"] if s.get("steps") else nan
         print(f"{label:<{width}} {wall:>7.1f} {sum(cpu.values()):>8.1f} "
               + " ".join(f"{c:>10.1f}" for c in per))
+    if args.repeat > 1:
+        print()
+        print(f"RTF over {args.repeat} rounds (one after the other)")
+        head = f"{'scenario':<{width}} {'min':>7} {'median':>7} {'max':>7}"
+        print(head)
+        print("-" * len(head))
+        for base, values in rtf.items():
+            print(f"{base:<{width}} {min(values):>7.1f} {float(np.median(values)):>7.1f} "
+                  f"{max(values):>7.1f}")
     return 0
 
 
