@@ -168,8 +168,8 @@ def test_a_grid_campaign_and_bad_requests(tmp_path):
 
 def test_wave_direction_is_an_axis_of_a_campaign(tmp_path, capsys):
     """Each cell at each direction off the heading: one stored run each, a summary line
-    per direction, one envelope with a line per controller and direction, a scatter per
-    direction; the beam sea moves the vehicle otherwise than the head sea."""
+    per direction, one envelope (a panel per direction), a scatter per direction; the
+    beam sea moves the vehicle otherwise than the head sea."""
     from wave_mpc_ros.app.cli import main
 
     store, plots = tmp_path / "d.sqlite", tmp_path / "fig"
@@ -184,6 +184,36 @@ def test_wave_direction_is_an_axis_of_a_campaign(tmp_path, capsys):
     assert set(turns) == {0.0, 90.0} and turns[0.0] != turns[90.0]
     for name in ("envelope_depth60", "scatter_depth60_dir0", "scatter_depth60_dir90"):
         assert (plots / f"{name}.png").stat().st_size > 10_000, name
+
+
+def test_the_envelope_has_a_panel_per_direction_each_with_every_controller(tmp_path,
+                                                                          monkeypatch):
+    from wave_mpc_ros.studies import plots
+
+    shown = []
+
+    def keep(fig, path):
+        shown.append([(ax.get_title(), len(ax.get_lines())) for ax in fig.axes
+                      if ax.get_visible()])
+        plots.plt.close(fig)
+        return path
+
+    monkeypatch.setattr(plots, "_save", keep)
+    rows = [{"controller": ctl, "tp_s": tp, "hs_m": hs, "max_error_m": 0.1 * hs,
+             "inputs": json.dumps({"wave_direction_deg": d})}
+            for ctl in ("mpc", "pd-tuned") for d in (0.0, 45.0, 90.0, 135.0)
+            for tp in (6.0, 8.0) for hs in (1.0, 2.0, 3.0)]
+    plots.operability_envelope(rows, 0.25, tmp_path / "e.png")
+    # 4 directions: 4 panels of a 2 x 3 grid shown, each a line + limits + open limits
+    # per controller (3 artists each); a limit found at 2 m (3 m fails 0.25 m)
+    assert [t for t, _ in shown[0]] == [f"waves {d} off the heading" for d in
+                                       ("0°", "45°", "90°", "135°")]
+    assert all(n == 6 for _, n in shown[0])
+    one = [r for r in rows if json.loads(r["inputs"])["wave_direction_deg"] == 0.0]
+    plots.operability_envelope(one, 0.25, tmp_path / "one.png")
+    assert len(shown[1]) == 1 and shown[1][0][0].startswith("Operability envelope")
+    limits = plots.limiting_hs(one, 0.25)["mpc"]
+    assert len(limits) == 2 and all(limit == 2.0 and bounded for _, limit, bounded in limits)
 
 
 STDMET = ARCHIVE.with_suffix(".txt")

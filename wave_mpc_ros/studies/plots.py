@@ -242,31 +242,48 @@ def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
                          title: str = "") -> Path:
     """The limiting Hs against Tp per controller (:func:`limiting_hs`); open triangles:
     no run of that period failed, the limit is at least there. Campaign rows of
-    several wave directions get a line per controller and direction (or sector of
-    directions, :func:`campaign.direction_groups`), one line style per direction."""
+    several wave directions get one panel per direction (or sector of directions,
+    :func:`campaign.direction_groups`), the same axes in each, a line per controller."""
     from .campaign import direction_groups, is_sector
 
     groups = direction_groups(rows)
-    styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for i, (d, at) in enumerate(groups.items()):
-        for ctl, line in limiting_hs(at, tolerance_m).items():
+    ncols = min(3, len(groups))
+    nrows = -(-len(groups) // ncols)
+    size = (7.0, 4.2) if len(groups) == 1 else (4.0 * ncols, 3.0 * nrows)
+    fig, axes = plt.subplots(nrows, ncols, figsize=size, sharex=True, sharey=True,
+                             squeeze=False)
+    for ax, (d, at) in zip(axes.flat[:len(groups)], groups.items(), strict=True):
+        lines = limiting_hs(at, tolerance_m)
+        for i, (ctl, line) in enumerate(lines.items()):
             if not line:
                 continue
             tp, hs, bounded = (np.array(v) for v in zip(*line, strict=True))
             color = COLORS.get(ctl, "tab:cyan")
-            label = (ctl if len(groups) == 1 else
-                     f"{ctl}, waves {d}° off the bow-stern line" if is_sector(d) else
-                     f"{ctl}, waves {d}° off the heading")
-            ax.plot(tp, hs, linestyle=styles[i % len(styles)], color=color, lw=1.4,
-                    label=label)
+            # each earlier line wider, so one that another covers still shows beneath
+            ax.plot(tp, hs, color=color, lw=1.4 * (len(lines) - i), label=ctl)
             ax.plot(tp[bounded], hs[bounded], "o", color=color)
             ax.plot(tp[~bounded], hs[~bounded], "^", mfc="none", color=color)
-    ax.set(xlabel="peak period Tp [s]", ylabel="limiting Hs [m]",
-           title=title or f"Operability envelope: held within {tolerance_m:g} m "
-                          "(● limit found, △ no failure up to there)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7 if len(groups) > 3 else None)
+        if len(groups) > 1:
+            ax.set_title(f"waves {d}° off the bow-stern line" if is_sector(d) else
+                         f"waves {d}° off the heading", fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(groups):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("peak period Tp [s]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("limiting Hs [m]")
+    heading = title or (f"Operability envelope: held within {tolerance_m:g} m "
+                        "(● limit found, △ no failure up to there)")
+    if len(groups) == 1:
+        axes[0][0].set_title(heading)
+        axes[0][0].legend()
+    else:
+        fig.tight_layout()
+        fig.suptitle(heading, fontsize=10, y=1.02)
+        handles, labels = axes.flat[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+                   ncol=len(labels), fontsize=9, frameon=False)  # below the x labels
     return _save(fig, path)
 
 
