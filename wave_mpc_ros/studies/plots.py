@@ -269,8 +269,10 @@ def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
         ax.grid(alpha=0.3)
     for ax in axes.flat[len(groups):]:
         ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("peak period Tp [s]")
+    for col in range(ncols):  # the lowest panel shown in each column
+        bottom = [r for r in range(nrows) if axes[r][col].get_visible()][-1]
+        axes[bottom][col].xaxis.set_tick_params(labelbottom=True)
+        axes[bottom][col].set_xlabel("peak period Tp [s]")
     for ax in axes[:, 0]:
         ax.set_ylabel("limiting Hs [m]")
     heading = title or (f"Operability envelope: held within {tolerance_m:g} m "
@@ -281,9 +283,13 @@ def operability_envelope(rows: Sequence[dict], tolerance_m: float, path: Path,
     else:
         fig.tight_layout()
         fig.suptitle(heading, fontsize=10, y=1.02)
-        handles, labels = axes.flat[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0),
-                   ncol=len(labels), fontsize=9, frameon=False)  # below the x labels
+        legend: dict[str, object] = {}  # every controller, whichever panels it is in
+        for ax in axes.flat:
+            for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+                legend.setdefault(label, handle)
+        fig.legend(list(legend.values()), list(legend), loc="upper center",
+                   bbox_to_anchor=(0.5, 0.0), ncol=len(legend), fontsize=9,
+                   frameon=False)  # below the x labels
     return _save(fig, path)
 
 
