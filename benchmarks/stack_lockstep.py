@@ -83,7 +83,6 @@ def main() -> int:
         parser.error("--repeat must be at least 1")
     isolate()
     rows = []
-    rtf: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for round_ in range(1, args.repeat + 1):
             for scenario in args.scenarios:
@@ -91,7 +90,6 @@ def main() -> int:
                     base = scenario if args.executors == ["events"] else f"{scenario} {executor}"
                     label = base if args.repeat == 1 else f"{base} #{round_}"
                     rows.append(run_one(args, tmp, scenario, executor, label))
-                    rtf.setdefault(base, []).append(rows[-1][3]["real_time_factor"])
     nodes = ["wave_spectrum_node", "plant_node", "recorder_node", "controller",
              "state_estimator_node", "wave_predictor_node", "buoy_node"]
     short = ["spectrum", "plant", "recorder", "controller", "estimator", "predictor", "buoy"]
@@ -144,6 +142,9 @@ def main() -> int:
         head = f"{'scenario':<{width}} {'min':>7} {'median':>7} {'max':>7}"
         print(head)
         print("-" * len(head))
+        rtf: dict[str, list[float]] = {}  # a row's label without its round
+        for label, _, _, s, *_ in rows:
+            rtf.setdefault(label.rsplit(" #", 1)[0], []).append(s["real_time_factor"])
         for base, values in rtf.items():
             print(f"{base:<{width}} {min(values):>7.1f} {float(np.median(values)):>7.1f} "
                   f"{max(values):>7.1f}")
