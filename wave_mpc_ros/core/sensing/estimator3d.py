@@ -42,7 +42,7 @@ from ..sea.waves import SeaState, WaveField
 from ..vehicle.frames import cross3, rotation_matrix
 from ..vehicle.six_dof import VLBV300, SixDofParams, pack_field3d, pack_vehicle6, rhs6
 from .estimator import R_FLOOR, StationEKF, _Checkpoint
-from .sensors import Measurement
+from .sensors import KINDS, Measurement
 from .sensors3d import SensorSuite3D
 
 FloatArray = NDArray[np.float64]
@@ -166,6 +166,15 @@ def _joseph(s, P, H, Rm, innovation):
     return s_new, 0.5 * (P_new + np.ascontiguousarray(P_new.T))
 
 
+@njit(cache=True)
+def _imu_update(t, s, P, euler, rates, R, u, W, V, cur, steps, r, accel, var, floor):
+    """The accelerometers' update of state (12,) and covariance (12, 12): their
+    reading ``accel`` (3,) [m/s^2], its variance ``var`` (3,) held to ``floor``; the
+    IMU's path in one compiled call (20 of a 0.2 s step's ~24 measurements)."""
+    y, H = _accelerometers(t, s, euler, rates, R, u, W, V, cur, steps, r)
+    return _joseph(s, P, H, np.diag(np.maximum(var, floor)), accel - y)
+
+
 @dataclass(frozen=True)
 class EstimatorConfig3D:
     """Tuning of the 3-D filter (all SI), per axis as the 2-D filter's
@@ -216,6 +225,8 @@ class StationEKF3D(StationEKF):
         self._attitude: list[_Attitude] = []
         self._att_stamps: list[float] = []  # their stamps, for the lookups on the hot path
         self.unmodelled = self._unmodelled_measure(self.suite.dvl.noise_std[2])
+        self._offsets = {kind: self.suite.offset(kind) for kind in KINDS}
+        self._q = self._process_noise()
         imu = self.suite.imu
         #: the AHRS's and the gyros' variance (noise and constant error) [rad^2, rad^2/s^2]
         self._att_var = np.asarray(imu.noise_std[6:9]) ** 2 + np.asarray(imu.bias_std[6:9]) ** 2
@@ -293,7 +304,7 @@ class StationEKF3D(StationEKF):
                    ) -> tuple[FloatArray, FloatArray]:
         """The 2-D filter's sub-steps (at most ``max_step_s``, none across a command
         change or an attitude sample), each one compiled call."""
-        q = self._process_noise()
+        q = self._q
         t = t0
         while t1 - t > 1e-12:
             u, att = self._u(t), self._att(t)
@@ -307,20 +318,13 @@ class StationEKF3D(StationEKF):
         return s, 0.5 * (P + P.T)
 
     def _model(self, m: Measurement, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(predicted measurement, H, R) of ``m`` at state ``s`` (the IMU: its
-        accelerometers; its rates and orientation are the attitude input)."""
+        """(predicted measurement, H, R) of a DVL, USBL or pressure ``m`` at state
+        ``s``; the IMU's update is :func:`_imu_update`, one compiled call."""
         kind = m.kind
         att = self._att(m.stamp_s)
         var = np.asarray(m.noise_var, dtype=float)
-        if kind == "imu":
-            var = var[:3]
         R = np.diag(np.maximum(var, R_FLOOR[kind]))
-        r = self.suite.offset(kind)
-        if kind == "imu":
-            y, H = _accelerometers(float(m.stamp_s), s, att.euler, att.rates, att.R,
-                                   self._u(m.stamp_s, left=True), self._W, self._V,
-                                   self._cur, _FD_STEPS, r)
-            return y, H, R
+        r = self._offsets[kind]
         H = np.zeros((var.size, N_STATE_3D))
         if kind == "dvl":
             H[:, 3:6] = att.R.T
@@ -332,21 +336,22 @@ class StationEKF3D(StationEKF):
         g = G if self.wave_field is None else self.wave_field.g
         R = R + self.suite.pressure.bias_std[0] ** 2 + self.unmodelled_pressure_std_pa ** 2
 
-        def dyn(x: float, y: float, z: float) -> float:
-            return 0.0 if self.wave_field is None else float(
-                self.wave_field.dynamic_pressure_xyz(x, y, z, m.stamp_s, self.rho_kg_m3))
-
-        def p(x: float, y: float, z: float) -> float:
-            return self.p_atm_pa - self.rho_kg_m3 * g * z + dyn(x, y, z)
-
         at = s[0:3] + att.R @ r  # the sensor's point
         h = 1e-3
+        # the sea at the point and +-h along each axis, in one call (rows 2j, 2j+1: +-h)
+        points = np.tile(at, (7, 1))
         for j in range(3):
-            sp, sm = at.copy(), at.copy()
-            sp[j] += h
-            sm[j] -= h
-            H[0, j] = (p(*sp) - p(*sm)) / (2 * h)
-        here = dyn(*at)
+            points[2 * j, j] += h
+            points[2 * j + 1, j] -= h
+        dyn = np.zeros(7) if self.wave_field is None else self.wave_field.dynamic_pressure_xyz(
+            points[:, 0], points[:, 1], points[:, 2], m.stamp_s, self.rho_kg_m3)
+
+        def p(i: int) -> float:
+            return self.p_atm_pa - self.rho_kg_m3 * g * float(points[i, 2]) + float(dyn[i])
+
+        for j in range(3):
+            H[0, j] = (p(2 * j) - p(2 * j + 1)) / (2 * h)
+        here = float(dyn[6])
         if self.unmodelled is not None:  # the told sea's share, for the measure
             self.unmodelled.observe(m, here)
         return np.array([self.p_atm_pa - self.rho_kg_m3 * g * at[2] + here]), H, R
@@ -357,7 +362,7 @@ class StationEKF3D(StationEKF):
         if m.kind == "dvl":
             att = self._att(m.stamp_s)
             v = att.R @ (np.asarray(m.value, dtype=float)
-                         - cross3(att.rates, self.suite.offset("dvl")))
+                         - cross3(att.rates, self._offsets["dvl"]))
             self.unmodelled.observe(Measurement("dvl", m.stamp_s, m.arrival_s,
                                                 np.array([v[0], v[2]]), m.noise_var[[0, 2]]))
         elif m.kind == "pressure":
@@ -386,10 +391,19 @@ class StationEKF3D(StationEKF):
     def _update(self, m: Measurement) -> None:
         if self.unmodelled is not None:
             self._observe_unmodelled(m)
-        y_hat, H, R = self._model(m, self.s)
-        # the IMU: the accelerometers are the measurement, the rest an input
-        value = m.value[:3] if m.kind == "imu" else m.value
-        self.s, self.P = _joseph(self.s, self.P, H, R, np.asarray(value, dtype=float) - y_hat)
+        if m.kind == "imu":
+            # the accelerometers are the measurement, their rates and orientation the
+            # attitude input; one compiled call (20 of a 0.2 s step's ~24 samples)
+            att = self._att(m.stamp_s)
+            self.s, self.P = _imu_update(
+                float(m.stamp_s), self.s, self.P, att.euler, att.rates, att.R,
+                self._u(m.stamp_s, left=True), self._W, self._V, self._cur, _FD_STEPS,
+                self._offsets["imu"], np.asarray(m.value[:3], dtype=float),
+                np.asarray(m.noise_var[:3], dtype=float), R_FLOOR["imu"])
+        else:
+            y_hat, H, R = self._model(m, self.s)
+            self.s, self.P = _joseph(self.s, self.P, H, R,
+                                     np.asarray(m.value, dtype=float) - y_hat)
         self.updates += 1
 
     def feed(self, m: Measurement) -> None:

@@ -179,11 +179,13 @@ class SensorSimulator:
             # from a message is the very float the simulator used
             period_ns = round(NS_PER_S / spec.rate_hz)
             std = np.asarray(spec.noise_std)
-            for i in range(t0_ns // period_ns + 1, t1_ns // period_ns + 1):
+            first, end = t0_ns // period_ns + 1, t1_ns // period_ns + 1
+            # the kind's draws in one call: the generator's stream, in the same order
+            noise = self._rng.standard_normal((max(end - first, 0), std.size))
+            for i, draw in zip(range(first, end), noise, strict=True):
                 t = seconds_from_ns(i * period_ns)
                 state, acc = truth(t)
-                value = self._ideal(kind, t, state, acc) + self.bias[kind] + \
-                    std * self._rng.standard_normal(std.size)
+                value = self._ideal(kind, t, state, acc) + self.bias[kind] + std * draw
                 out.append(Measurement(kind, t, t + spec.latency_s, value, std**2))
         out.sort(key=lambda m: (m.stamp_s, KINDS.index(m.kind)))
         return out

@@ -157,13 +157,21 @@ class SensorSimulator3D(SensorSimulator):
     """:class:`sensors.SensorSimulator` on the true 6-DOF motion (``truth(t)``: the
     12-state and its derivative), sampling a :class:`SensorSuite3D`."""
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        #: each instrument's offset (3,), None where it is at the origin
+        self._offsets = {kind: r if np.any(r) else None for kind in KINDS
+                         for r in [self.suite.offset(kind)]}  # type: ignore[attr-defined]
+
     def _ideal(self, kind: str, t: float, s: FloatArray, f: FloatArray) -> FloatArray:
-        r = self.suite.offset(kind)  # type: ignore[attr-defined]
+        r = self._offsets[kind]
         w = s[9:12]
         if kind == "dvl":  # the velocity of the DVL's own point
-            return s[6:9] + cross3(w, r)
+            return s[6:9] + cross3(w, r) if r is not None else s[6:9].copy()
         if kind == "imu":
             return np.concatenate([specific_force(s, f, r), w, s[3:6]])
+        if r is None:
+            r = np.zeros(3)
         x, y, z = s[0:3] + rotation_matrix(*s[3:6]) @ r
         if kind == "pressure":
             p_d = float(self.wave_field.dynamic_pressure_xyz(x, y, z, t, self.rho_kg_m3))

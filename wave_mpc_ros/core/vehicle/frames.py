@@ -63,8 +63,8 @@ def euler_from_quaternion(q: ArrayLike) -> FloatArray:
 
 def cross3(a: ArrayLike, b: ArrayLike) -> FloatArray:
     """a x b of two 3-vectors: np.cross's result, several times cheaper for one pair."""
-    a0, a1, a2 = (float(v) for v in a)
-    b0, b1, b2 = (float(v) for v in b)
+    a0, a1, a2 = np.asarray(a, dtype=float).tolist()  # Python floats: fast scalar math
+    b0, b1, b2 = np.asarray(b, dtype=float).tolist()
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
