@@ -377,7 +377,7 @@ class StationEKF3D(StationEKF):
         told = WaveField(sea)
         yaw = float(xz[3]) if len(xz) > 3 else 0.0
         x, y, z = np.asarray(xz[:3], dtype=float) + rotation_matrix(0.0, 0.0, yaw) @ \
-            self.suite.offset("pressure")
+            self._offsets["pressure"]
         for m in measurements:
             if m.kind == "pressure":
                 self.unmodelled.observe(m, float(told.dynamic_pressure_xyz(
@@ -393,7 +393,7 @@ class StationEKF3D(StationEKF):
             self._observe_unmodelled(m)
         if m.kind == "imu":
             # the accelerometers are the measurement, their rates and orientation the
-            # attitude input; one compiled call (20 of a 0.2 s step's ~24 samples)
+            # attitude input
             att = self._att(m.stamp_s)
             self.s, self.P = _imu_update(
                 float(m.stamp_s), self.s, self.P, att.euler, att.rates, att.R,

@@ -160,8 +160,8 @@ class SensorSimulator3D(SensorSimulator):
     def __post_init__(self) -> None:
         super().__post_init__()
         #: each instrument's offset (3,), None where it is at the origin
-        self._offsets = {kind: r if np.any(r) else None for kind in KINDS
-                         for r in [self.suite.offset(kind)]}  # type: ignore[attr-defined]
+        offsets = {kind: self.suite.offset(kind) for kind in KINDS}  # type: ignore[attr-defined]
+        self._offsets = {kind: r if np.any(r) else None for kind, r in offsets.items()}
 
     def _ideal(self, kind: str, t: float, s: FloatArray, f: FloatArray) -> FloatArray:
         r = self._offsets[kind]
@@ -170,9 +170,7 @@ class SensorSimulator3D(SensorSimulator):
             return s[6:9] + cross3(w, r) if r is not None else s[6:9].copy()
         if kind == "imu":
             return np.concatenate([specific_force(s, f, r), w, s[3:6]])
-        if r is None:
-            r = np.zeros(3)
-        x, y, z = s[0:3] + rotation_matrix(*s[3:6]) @ r
+        x, y, z = s[0:3] if r is None else s[0:3] + rotation_matrix(*s[3:6]) @ r
         if kind == "pressure":
             p_d = float(self.wave_field.dynamic_pressure_xyz(x, y, z, t, self.rho_kg_m3))
             return np.array([self.p_atm_pa - self.rho_kg_m3 * self.wave_field.g * z + p_d])
