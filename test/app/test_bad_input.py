@@ -41,7 +41,7 @@ def one_line_error(proc: subprocess.CompletedProcess, message: str) -> None:
     (["simulate", "--sea", "test/fixtures/ndbc_small.txt"], "NDBC files do not give the "
                                                            "water depth: give it (--depth)"),
     (["bound", "--sea", "test/fixtures/elevation_small.csv", "--components", "0"],
-     "--components: must be >= 1"),
+     "--components: must be 1 to 2048 or 'all'"),
     (["simulate", "--sea", "jonswap:hs=2,tp=nine,depth=50"], "tp: not a number: 'nine'"),
 ])
 def test_command_line_mistakes(args, message):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 
@@ -107,11 +108,11 @@ def test_every_command_reads_every_sea(command, source, components):
     (["simulate", "--horizon", "0.7"], "--horizon: 0.7 s is not a whole multiple"),
     (["simulate", "--duration", "10.1"], "--duration: 10.1 s is not a whole multiple"),
     (["simulate", "--sea", "/no/such/sea.yaml"], "/no/such/sea.yaml: no such file"),
-    (["simulate", "--out", "run.txt"], "--out: output file must end in .npz or .csv"),
+    (["simulate", "--out", "run.txt"], "--out: run.txt: a file ending in .npz or .csv is wanted"),
     (["simulate", "--paper-mode", "--dt", "0.1"], "--dt: the paper mode runs"),
-    (["simulate", "--horizon", "-1"], "must be a finite number > 0"),
+    (["simulate", "--horizon", "-1"], "--horizon: must be in (0, 60] s"),
     (["simulate", "--controller", "lqr"], "invalid choice"),
-    (["simulate", "--kp", "1", "nan"], "must be finite"),
+    (["simulate", "--kp", "1", "nan"], "--kp: must be in [0, 10000]"),
     (["simulate", "--controller", "mpc-paper"], "--controller: 'mpc-paper' is 2-D only"),
     (["simulate", "--model", "2d", "--wave-direction", "45"], "--wave-direction: only with"),
     (["simulate", "--model", "3d", "--paper-mode"], "--model: the paper-faithful mode"),
@@ -126,7 +127,7 @@ def test_every_command_reads_every_sea(command, source, components):
     (["realism", "--heading-modes", "into_waves"], "--heading-modes: only with --model 3d"),
     (["realism", "--settle", "60"], "--settle: only with --model 3d"),
     (["realism", "--turns", "45"], "--turns: only with --model 3d"),
-    (["realism", "--model", "3d", "--settle", "-5"], "--settle: must be >= 0"),
+    (["realism", "--model", "3d", "--settle", "-5"], "--settle: must be in [0, 3600] s"),
     (["realism", "--model", "3d", "--settle", "0.3"], "--settle: 0.3 s is not a whole"),
     (["off-oracle", "--model", "3d", "--controller", "mpc-paper"],
      "--controller: the paper's MPC is 2-D"),
@@ -141,8 +142,8 @@ def test_user_mistakes_give_one_line_and_exit_2(args, message):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert message in proc.stderr
-    assert proc.stderr.strip().splitlines()[-1].startswith(("wave-mpc: error:", "usage:",
-                                                            "wave-mpc simulate: error:"))
+    lines = proc.stderr.strip().splitlines()  # one line: no usage block before it
+    assert len(lines) == 1 and re.match(r"wave-mpc( [a-z-]+)?: error: ", lines[0]), lines
 
 
 def test_a_bad_vehicle_file_names_the_line_and_field_and_exits_2(tmp_path):
@@ -200,8 +201,8 @@ def test_sea_command_describes_a_buoy_record(tmp_path, capsys):
     (["sea", "--from", "test/fixtures/ndbc_small.data_spec", "--depth", "50", "--time",
       "yesterday"], "--time: not a time"),
     (["sea", "--from", "test/fixtures/cdip_small.csv", "--depth", "9", "--components", "0"],
-     "--components: must be >= 1"),
-    (["noise-study", "--runs", "0"], "--runs: must be >= 1"),
+     "--components: must be 1 to 2048 or 'all'"),
+    (["noise-study", "--runs", "0"], "--runs: must be 1 to 10000"),
 ])
 def test_sea_mistakes_give_one_line(args, message):
     proc = run_cli(*args)

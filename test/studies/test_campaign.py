@@ -158,7 +158,7 @@ def test_a_grid_campaign_and_bad_requests(tmp_path):
     assert not (plots / "timeline_depth60.png").exists()  # a grid has no time line
     for bad, what in ((["--depth", "60"], "either --sea ARCHIVE or a grid"),
                       (["--hs", "1", "--depth", "60"], "needs both --hs and --tp"),
-                      (["--hs", "40", "--tp", "8", "--depth", "60"], "beyond any real sea")):
+                      (["--hs", "40", "--tp", "8", "--depth", "60"], "--hs: must be in (0, 30] m")):
         r = subprocess.run([sys.executable, "-m", "wave_mpc_ros.app.cli", "campaign", *bad,
                             "--store", str(tmp_path / "bad.sqlite"), "--quiet"],
                            capture_output=True, text=True, timeout=120)

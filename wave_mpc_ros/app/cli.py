@@ -7,7 +7,6 @@ multiple of the step) ends with one line on stderr and exit code 2.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 from collections.abc import Sequence
@@ -25,8 +24,25 @@ from ..core.errors import InputError  # noqa: E402
 from ..core.runs.scenario import CONTROLLERS  # noqa: E402
 from ..core.sea.buoy import MWD_WINDOW_S  # noqa: E402
 from ..core.sea.decompose import DEFAULT_COMPONENTS  # noqa: E402
+from ..core.sea.limits import (  # noqa: E402
+    MAX_COMPONENTS,
+    MAX_DEPTH_M,
+    MAX_HS_M,
+    MIN_DEPTH_M,
+    PERIOD_RANGE_S,
+)
 from ..core.vehicle.frames import MODELS  # noqa: E402
 from ..nodes.registry import NODES  # noqa: E402
+from .arguments import (  # noqa: E402
+    Parser,
+    annotate,
+    folder_name,
+    number,
+    output_dir,
+    output_file,
+    whole,
+    workers,
+)
 from .commands.common import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR  # noqa: E402
 from .commands.model3d import add_model_arguments, cmd_sensitivity3d  # noqa: E402
 from .commands.paper import (  # noqa: E402
@@ -43,61 +59,17 @@ from .commands.stack import cmd_bag, cmd_bringup, cmd_describe, cmd_replay  # no
 from .commands.studies import cmd_campaign, cmd_off_oracle, cmd_realism  # noqa: E402
 from .stack import MODES, SCENARIOS  # noqa: E402
 
-
-def _positive(value: str) -> float:
-    try:
-        out = float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {value!r}") from None
-    if not (math.isfinite(out) and out > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {value!r}")
-    return out
-
-
-def _count(value: str) -> int:
-    try:
-        out = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {value!r}") from None
-    if out < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value!r}")
-    return out
-
-
-def _seed(value: str) -> int:
-    try:
-        out = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {value!r}") from None
-    if not 0 <= out < 2**32:
-        raise argparse.ArgumentTypeError(f"a seed is 0 to 2^32 - 1, got {value!r}")
-    return out
-
-
-def _finite(value: str) -> float:
-    try:
-        out = float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {value!r}") from None
-    if not math.isfinite(out):
-        raise argparse.ArgumentTypeError(f"must be finite, got {value!r}")
-    return out
-
-
-def _show_defaults(parser: argparse.ArgumentParser) -> None:
-    """Every option with a default says it in ``--help`` (options without a help
-    text get one that is just the default)."""
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            for sub in action.choices.values():
-                _show_defaults(sub)
-            continue
-        if not action.option_strings or action.default in (None, False, argparse.SUPPRESS):
-            continue
-        if action.help is None:
-            action.help = "(default: %(default)s)"
-        elif "%(default)" not in action.help:
-            action.help += " (default: %(default)s)"
+#: The ranges every run can honour (what a type says, ``--help`` says).
+DURATION = number(0.0, 86_400.0, lo_open=True, unit="s")
+STEP = number(0.01, 1.0, unit="s")
+HORIZON = number(0.0, 60.0, lo_open=True, unit="s")
+GAIN = number(0.0, 1e4)
+ANGLE = number(-360.0, 360.0, unit="deg")
+SEED = whole(0, 2**32 - 1)
+RUNS = whole(1, 10_000)
+HS = number(0.0, MAX_HS_M, lo_open=True, unit="m")
+TP = number(*PERIOD_RANGE_S, unit="s")
+DEPTH = number(MIN_DEPTH_M, MAX_DEPTH_M, unit="m")
 
 
 SEA_HELP = ("a sea: buoy file (CDIP .nc/.csv, Spotter _FLT.csv, CSV, NDBC .data_spec/swden/"
@@ -106,13 +78,13 @@ SEA_HELP = ("a sea: buoy file (CDIP .nc/.csv, Spotter _FLT.csv, CSV, NDBC .data_
 
 def _engine_args(parser: argparse.ArgumentParser) -> None:
     """--workers and --scheduler: where a multi-run command's runs go (:mod:`engine`)."""
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+    parser.add_argument("--workers", type=workers, default=os.cpu_count() or 1,
                         help="worker processes of the embedded Dask cluster")
     parser.add_argument("--scheduler", help="address of a running Dask scheduler instead")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="wave-mpc", description=__doc__.splitlines()[0])
+    parser = Parser(prog="wave-mpc", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="run controllers on a sea and print the results table")
@@ -120,26 +92,28 @@ def build_parser() -> argparse.ArgumentParser:
     _sea_options(sim)
     sim.add_argument("--controller", nargs="+", choices=CONTROLLERS,
                      help="default: all (paper mode: drift pd mpc-paper)")
-    sim.add_argument("--horizon", type=_positive,
+    sim.add_argument("--horizon", type=HORIZON,
                      help="MPC horizon [s] (default: 0.8 for mpc-paper, 6 for mpc)")
-    sim.add_argument("--duration", type=_positive, default=240.0, help="simulated time [s]")
-    sim.add_argument("--dt", type=_positive, default=0.2, help="control step [s]")
+    sim.add_argument("--duration", type=DURATION, default=240.0, help="simulated time [s]")
+    sim.add_argument("--dt", type=STEP, default=0.2, help="control step [s]")
     sim.add_argument("--paper-mode", action="store_true",
                      help="the paper's original model and time vector instead of corrected physics")
-    sim.add_argument("--kp", type=_finite, nargs=2, metavar=("X", "Z"), help="PD gains Kp")
-    sim.add_argument("--kd", type=_finite, nargs=2, metavar=("X", "Z"), help="PD gains Kd")
-    sim.add_argument("--plots", type=Path, metavar="DIR", help="write Fig. 3-6 style PNGs here")
-    sim.add_argument("--out", type=Path, metavar="FILE", help="time series to .npz or .csv")
+    sim.add_argument("--kp", type=GAIN, nargs=2, metavar=("X", "Z"), help="PD gains Kp")
+    sim.add_argument("--kd", type=GAIN, nargs=2, metavar=("X", "Z"), help="PD gains Kd")
+    sim.add_argument("--plots", type=output_dir, metavar="DIR",
+                     help="write Fig. 3-6 style PNGs here")
+    sim.add_argument("--out", type=output_file(".npz", ".csv"), metavar="FILE",
+                     help="time series to .npz or .csv")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
-    add_model_arguments(sim, _finite)
+    add_model_arguments(sim)
     sim.set_defaults(func=cmd_simulate)
 
     cmp_ = sub.add_parser("compare", help="every controller and the bound on one sea")
     cmp_.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
     _sea_options(cmp_)
-    cmp_.add_argument("--plots", type=Path, metavar="DIR")
+    cmp_.add_argument("--plots", type=output_dir, metavar="DIR")
     cmp_.add_argument("--quiet", action="store_true")
-    add_model_arguments(cmp_, _finite)
+    add_model_arguments(cmp_)
     cmp_.set_defaults(func=cmd_compare)
 
     rep = sub.add_parser("reproduce", help="paper mode against the saved MATLAB runs")
@@ -147,11 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="folder with MPC.mat, PDX.mat, drift.mat (default: "
                           "$WAVE_MPC_SHARED_DATA/wavesmpc-results, else ../shared/data/...)")
     rep.add_argument("--skip-mpc", action="store_true", help="only drift and PD (fast)")
-    rep.add_argument("--roundoff", type=float, metavar="REL",
+    rep.add_argument("--roundoff", type=number(0.0, 0.1, lo_open=True), metavar="REL",
                      help="instead: the MPC run with each integrator step perturbed by this "
                           "relative amount, once per seed (how much the run depends on the "
                           "arithmetic)")
-    rep.add_argument("--seeds", type=int, default=4, help="with --roundoff: how many runs")
+    rep.add_argument("--seeds", type=RUNS, default=4, help="with --roundoff: how many runs")
     _engine_args(rep)
     rep.add_argument("--quiet", action="store_true")
     rep.set_defaults(func=cmd_reproduce)
@@ -159,35 +133,37 @@ def build_parser() -> argparse.ArgumentParser:
     bnd = sub.add_parser("bound", help="the clairvoyant optimum of a 240 s run")
     bnd.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
     _sea_options(bnd, window_alias=False)
-    bnd.add_argument("--window", type=_positive,
+    bnd.add_argument("--window", type=number(0.0, 600.0, lo_open=True, unit="s"),
                      help="window length [s] (default 40 in 2d, 20 in 3d)")
-    bnd.add_argument("--commit", type=_positive, help="committed part [s] (default: half)")
+    bnd.add_argument("--commit", type=number(0.0, 600.0, lo_open=True, unit="s"),
+                     help="committed part [s] (default: half)")
     bnd.add_argument("--check-windows", action="store_true",
                      help="also solve with half and double windows (the windowing error)")
     bnd.add_argument("--quiet", action="store_true")
-    add_model_arguments(bnd, _finite, bound=True)
+    add_model_arguments(bnd, bound=True)
     bnd.set_defaults(func=cmd_bound)
 
     sens = sub.add_parser("sensitivity-3d", help="the 6-DOF model's assumed values at +-30 %%: "
                           "what they do to our MPC and the tuned PD")
     sens.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
     _sea_options(sens)
-    sens.add_argument("--duration", type=_positive, default=240.0, help="simulated time [s]")
+    sens.add_argument("--duration", type=DURATION, default=240.0, help="simulated time [s]")
     sens.add_argument("--quiet", action="store_true")
-    add_model_arguments(sens, _finite, bound=True, heading=False)
+    add_model_arguments(sens, bound=True, heading=False)
     sens.set_defaults(func=cmd_sensitivity3d)
 
     sea_p = sub.add_parser("sea", help="a sea from buoy data or a parametric spectrum")
     sea_p.add_argument("--from", "--sea", dest="source", required=True,
                        metavar="FILE|jonswap:...", help=SEA_HELP.split(" (default")[0])
     _sea_options(sea_p)
-    sea_p.add_argument("--show", type=int, default=20, help="components to list")
-    sea_p.add_argument("--out", type=Path, metavar="SEA.yaml", help="write the sea as YAML")
-    sea_p.add_argument("--plots", type=Path, metavar="DIR")
+    sea_p.add_argument("--show", type=whole(0, 100_000), default=20, help="components to list")
+    sea_p.add_argument("--out", type=output_file(".yaml", ".yml"), metavar="SEA.yaml",
+                       help="write the sea as YAML")
+    sea_p.add_argument("--plots", type=output_dir, metavar="DIR")
     sea_p.set_defaults(func=cmd_sea)
 
     ns = sub.add_parser("noise-study", help="Table IV: MPC with noisy wave observations")
-    ns.add_argument("--runs", type=int, default=50)
+    ns.add_argument("--runs", type=RUNS, default=50)
     _engine_args(ns)
     ns.add_argument("--controller", choices=("mpc-paper", "mpc"), default="mpc-paper")
     ns.add_argument("--noise", choices=("params", "kinematics", "blind"), default="params",
@@ -199,33 +175,33 @@ def build_parser() -> argparse.ArgumentParser:
                     help="noise the periods every step (the original did on the first only)")
     ns.add_argument("--default-mode", action="store_true",
                     help="mpc-paper on the corrected physics instead of the paper mode")
-    ns.add_argument("--noise-seed", type=int, default=1,
+    ns.add_argument("--noise-seed", type=whole(0, 4_000_000), default=1,
                     help="noisy run i uses noise_seed*1000 + i")
     ns.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
     _sea_options(ns)
-    ns.add_argument("--json", type=Path, help="write every run's metrics and seed here")
-    ns.add_argument("--plots", type=Path, metavar="DIR")
+    ns.add_argument("--json", type=output_file(), help="write every run's metrics and seed here")
+    ns.add_argument("--plots", type=output_dir, metavar="DIR")
     ns.add_argument("--quiet", action="store_true")
     ns.set_defaults(func=cmd_noise_study)
 
     swp = sub.add_parser("sweep", help="Table III: the paper's MPC and ours over horizons")
-    swp.add_argument("--horizons", type=_positive, nargs="+",
+    swp.add_argument("--horizons", type=HORIZON, nargs="+",
                      default=[0.2, 0.4, 0.8, 1.0, 1.6, 2.0, 3.0, 5.0, 10.0])
     _engine_args(swp)
-    swp.add_argument("--budget", type=_positive, default=600.0,
+    swp.add_argument("--budget", type=DURATION, default=600.0,
                      help="wall-time budget per run [s]; capped runs are marked")
     swp.add_argument("--paper-mode", action="store_true",
                      help="the paper's MPC on the original code's model (ours stays corrected)")
-    swp.add_argument("--json", type=Path, help="write every run's results here")
-    swp.add_argument("--plots", type=Path, metavar="DIR")
+    swp.add_argument("--json", type=output_file(), help="write every run's results here")
+    swp.add_argument("--plots", type=output_dir, metavar="DIR")
     swp.add_argument("--quiet", action="store_true")
-    add_model_arguments(swp, _finite, bound=True, heading=False)
+    add_model_arguments(swp, bound=True, heading=False)
     swp.set_defaults(func=cmd_sweep)
 
     tune = sub.add_parser("tune-pd", help="search PD gains on a JONSWAP sea")
-    tune.add_argument("--seed", type=_seed, default=2026, help="seed of the JONSWAP phases")
-    tune.add_argument("--evaluations", type=int, default=200)
-    tune.add_argument("--out", type=Path, default=Path("out/pd_tuned.yaml"),
+    tune.add_argument("--seed", type=SEED, default=2026, help="seed of the JONSWAP phases")
+    tune.add_argument("--evaluations", type=whole(1, 10_000), default=200)
+    tune.add_argument("--out", type=output_file(), default="out/pd_tuned.yaml",
                       help="params file to write (default: %(default)s; the shipped "
                            "config/pd_tuned.yaml is what `--scenario pd_tuned` runs)")
     tune.add_argument("--model", choices=MODELS, default="2d",
@@ -243,10 +219,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="3d: the vLBV300 in 6 DOF on Table II from 45 deg through its "
                           "6-DOF instruments and estimator, the model errors including each "
                           "assumed 6-DOF value at 70 and 130 %%")
-    off.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
-    off.add_argument("--seed", type=_seed, default=1, help="the sensors' noise and biases")
+    off.add_argument("--duration", type=DURATION, default=240.0, help="per run [s]")
+    off.add_argument("--seed", type=SEED, default=1, help="the sensors' noise and biases")
     _engine_args(off)
-    off.add_argument("--json", type=Path, metavar="FILE", help="write every run's numbers")
+    off.add_argument("--json", type=output_file(), metavar="FILE", help="write every run's numbers")
     off.add_argument("--quiet", action="store_true")
     off.set_defaults(func=cmd_off_oracle)
 
@@ -264,13 +240,13 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--true-state", action="store_true",
                       help="with --model 3d: the controllers get the true state (no sensors; "
                            "one run per case, --seeds changes nothing)")
-    real.add_argument("--usbl-std", type=_positive, metavar="M",
+    real.add_argument("--usbl-std", type=number(0.0, 10.0, lo_open=True, unit="m"), metavar="M",
                       help="with --model 3d: the USBL fix's noise std per axis [m] instead of "
                            "the datasheet's 0.3")
-    real.add_argument("--turns", type=_finite, nargs="+", metavar="DEG",
+    real.add_argument("--turns", type=ANGLE, nargs="+", metavar="DEG",
                       help="with --model 3d: the seas' turns off the heading [deg] (default "
                            "0 45 90)")
-    real.add_argument("--settle", type=_finite, default=0.0, metavar="S",
+    real.add_argument("--settle", type=number(0.0, 3600.0, unit="s"), default=0.0, metavar="S",
                       help="with --model 3d: each run S s longer, measured after them (the "
                            "vehicle on station before, its filter converged); a multiple of "
                            "the 0.2 s step")
@@ -280,20 +256,21 @@ def build_parser() -> argparse.ArgumentParser:
                            "(turned from 0 into the told sea, as heading_mode in the stack)")
     real.add_argument("--data", type=Path, default=DEFAULT_BUOY_DIR,
                       help="folder of the shared buoy files (cdip_067_xyz, ndbc_41010_...)")
-    real.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
-    real.add_argument("--seed", type=_seed, default=1,
+    real.add_argument("--duration", type=DURATION, default=240.0, help="per run [s]")
+    real.add_argument("--seed", type=SEED, default=1,
                       help="the first sensor seed (the sensors' noise and biases)")
-    real.add_argument("--seeds", type=int, default=4, metavar="N",
+    real.add_argument("--seeds", type=whole(1, 1000), default=4, metavar="N",
                       help="realistic sensors: run every case with N seeds from --seed and "
                            "give the means (one 240 s run's RMS depends on its seed by tens "
                            "of percent); ideal sensors run once")
     _engine_args(real)
-    real.add_argument("--json", type=Path, default=Path("out/realism.json"),
+    real.add_argument("--json", type=output_file(), default="out/realism.json",
                       help="every run's numbers")
-    real.add_argument("--horizon", type=_positive, metavar="S",
+    real.add_argument("--horizon", type=HORIZON, metavar="S",
                       help="our MPC's horizon [s] (default 6; e.g. the buoy's predictable "
                            "zone, to see what planning beyond it costs)")
-    real.add_argument("--window", type=_positive, default=400.0, metavar="S",
+    real.add_argument("--window", type=number(0.0, 3600.0, lo_open=True, unit="s"), default=400.0,
+                      metavar="S",
                       help="the buoy predictor's fitted window [s]")
     real.add_argument("--fit", choices=("grid", "regularized", "fitted"),
                       help="the buoy predictor's frequencies on every sea (default: fitted "
@@ -309,7 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--skill", action="store_true",
                       help="instead: the own-sensing forecasters' skill on each sea (open "
                            "loop, the evidence for the method's choice)")
-    real.add_argument("--plots", type=Path, default=Path("out"),
+    real.add_argument("--plots", type=output_dir, default="out",
                       help="folder for the figure of error against buoy distance")
     real.add_argument("--quiet", action="store_true")
     real.set_defaults(func=cmd_realism)
@@ -319,25 +296,27 @@ def build_parser() -> argparse.ArgumentParser:
                                            "Dask, resumable")
     camp.add_argument("--sea", type=Path,
                       help="an NDBC spectral archive (every record is a run)")
-    camp.add_argument("--hs", type=_positive, nargs="+",
+    camp.add_argument("--hs", type=HS, nargs="+",
                       help="grid instead of --sea: significant heights [m] (JONSWAP)")
-    camp.add_argument("--tp", type=_positive, nargs="+", help="grid: peak periods [s]")
-    camp.add_argument("--gamma", type=float, default=3.3, help="grid: JONSWAP peak factor")
-    camp.add_argument("--depth", type=_positive, nargs="+",
+    camp.add_argument("--tp", type=TP, nargs="+", help="grid: peak periods [s]")
+    camp.add_argument("--gamma", type=number(1.0, 20.0), default=3.3,
+                      help="grid: JONSWAP peak factor")
+    camp.add_argument("--depth", type=DEPTH, nargs="+",
                       help="water depth(s) [m] (the station is at 15 m below the surface)")
     camp.add_argument("--from", dest="start", help="first record time (UTC, ISO)")
     camp.add_argument("--to", dest="end", help="last record time (UTC, ISO)")
     camp.add_argument("--controllers", nargs="+", default=["pd-tuned", "mpc"],
                       choices=("drift", "pd", "pd-tuned", "mpc", "mpc-paper"))
-    camp.add_argument("--duration", type=_positive, default=240.0, help="per run [s]")
-    camp.add_argument("--tolerance", type=_positive, default=0.25,
+    camp.add_argument("--duration", type=number(0.0, 3600.0, lo_open=True, unit="s"), default=240.0,
+                      help="per run [s]")
+    camp.add_argument("--tolerance", type=number(0.0, 100.0, lo_open=True, unit="m"), default=0.25,
                       help="station-keeping tolerance [m]: a run holds if its error never "
                            "exceeds it")
-    camp.add_argument("--seed", type=_seed, default=0, help="random phases of the spectra")
+    camp.add_argument("--seed", type=SEED, default=0, help="random phases of the spectra")
     _engine_args(camp)
-    camp.add_argument("--store", type=Path, default=Path("out/campaign.sqlite"),
+    camp.add_argument("--store", type=output_file(), default="out/campaign.sqlite",
                       help="results (SQLite; a rerun resumes)")
-    camp.add_argument("--plots", type=Path, default=Path("out/campaign"),
+    camp.add_argument("--plots", type=output_dir, default="out/campaign",
                       help="folder for the scatter, envelope and time-line figures")
     camp.add_argument("--report", action="store_true",
                       help="no runs: the summary and figures of every row in --store "
@@ -346,7 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                     "its row's inputs, and compare")
     camp.add_argument("--model", choices=MODELS,
                       help="3d: the vehicle in 6 DOF, 3-D error (default); 2d: surge and heave")
-    camp.add_argument("--wave-direction", type=_finite, nargs="+", metavar="DEG",
+    camp.add_argument("--wave-direction", type=ANGLE, nargs="+", metavar="DEG",
                       help="3d: turn every record's components by DEG off the station's "
                            "heading; several: an axis of the campaign (each record at each "
                            "direction; the summary and the envelope per direction)")
@@ -356,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
                            f"the nearest row within {MWD_WINDOW_S / 60:g} min (records "
                            "without one left out, counted); the summary and the envelope by "
                            "sectors off the bow-stern line, and a polar figure")
-    camp.add_argument("--heading-deg", type=_finite, metavar="DEG",
+    camp.add_argument("--heading-deg", type=ANGLE, metavar="DEG",
                       help="with --mwd: the vehicle's compass heading, held (default: into "
                            "the records' mean MWD)")
     camp.add_argument("--quiet", action="store_true")
@@ -366,45 +345,50 @@ def build_parser() -> argparse.ArgumentParser:
     bring.add_argument("--scenario", default="mpc", choices=tuple(SCENARIOS))
     bring.add_argument("--params", help="a ROS 2 params file instead of the scenario's")
     bring.add_argument("--mode", choices=MODES, help="override plant mode")
-    bring.add_argument("--duration", type=_positive, help="override simulated time [s]")
+    bring.add_argument("--duration", type=DURATION, help="override simulated time [s]")
     bring.add_argument("--set", action="append", metavar="NODE:NAME:=VALUE",
                        help="override one node parameter (repeatable)")
     bring.add_argument("--namespace", metavar="NS",
                        help="run the stack in this ROS namespace (e.g. rov1): its own clock, "
                             "bag and commands, beside other vehicles in the domain")
-    bring.add_argument("--bag-dir", type=Path, default=Path("bags"))
-    bring.add_argument("--bag-name", help="bag folder name (default <scenario>_<UTC time>)")
+    bring.add_argument("--bag-dir", type=output_dir, default="bags",
+                       help="folder the bag folder goes into")
+    bring.add_argument("--bag-name", type=folder_name,
+                       help="bag folder name (default <scenario>_<UTC time>)")
     bring.add_argument("--quiet", action="store_true")
     bring.set_defaults(func=cmd_bringup)
 
     play = sub.add_parser("replay", help="play a rosbag2 MCAP bag back onto topics")
     play.add_argument("bag", type=Path, help="bag folder or .mcap file")
-    play.add_argument("--rate", type=_positive, default=1.0, help="speed factor")
+    play.add_argument("--rate", type=number(0.001, 1000.0), default=1.0, help="speed factor")
     play.add_argument("--loop", action="store_true")
-    play.add_argument("--loops", type=int, default=0, help="with --loop: stop after N passes")
+    play.add_argument("--loops", type=whole(0, 1_000_000), default=0,
+                      help="with --loop: stop after N passes")
     play.add_argument("--topics", nargs="+", help="only these topics")
-    play.add_argument("--clock", type=_positive, nargs="?", const=100.0, default=0.0,
+    play.add_argument("--clock", type=number(0.0, 10_000.0, lo_open=True, unit="Hz"), nargs="?",
+                      const=100.0, default=0.0,
                       metavar="HZ", help="publish /clock from the bag time (default 100 Hz)")
-    play.add_argument("--wait-for-subscribers", type=float, default=5.0, metavar="S",
+    play.add_argument("--wait-for-subscribers", type=number(0.0, 3600.0, unit="s"), default=5.0,
+                      metavar="S",
                       help="before playing, wait up to S seconds for a subscriber on every "
                            "topic (0: start at once) (default: %(default)s)")
     play.add_argument("--offline", choices=CONTROLLERS, metavar="CONTROLLER",
                       help="re-run this controller against the recorded run instead")
-    play.add_argument("--horizon", type=_positive, help="with --offline mpc / mpc-paper")
+    play.add_argument("--horizon", type=HORIZON, help="with --offline mpc / mpc-paper")
     play.add_argument("--quiet", action="store_true", help="no progress")
     play.set_defaults(func=cmd_replay)
 
     bagp = sub.add_parser("bag", help="inspect a bag, or repair an unfinished one")
     bagp.add_argument("action", choices=("info", "repair"))
     bagp.add_argument("bag", type=Path, help="bag folder or .mcap file")
-    bagp.add_argument("--out", type=Path, help="repair: the new bag folder")
+    bagp.add_argument("--out", type=output_dir, help="repair: the new bag folder")
     bagp.set_defaults(func=cmd_bag)
 
     desc = sub.add_parser("describe", help="list a node's parameters with ranges")
     desc.add_argument("node", choices=tuple(NODES))
     desc.add_argument("--markdown", action="store_true")
     desc.set_defaults(func=cmd_describe)
-    _show_defaults(parser)
+    annotate(parser)
     return parser
 
 
@@ -416,33 +400,54 @@ def _sea_options(p: argparse.ArgumentParser, window_alias: bool = True) -> None:
     p.add_argument("--format", default="auto", choices=FORMATS)
     p.add_argument("--time", help="UTC time of the record / window start (ISO)")
     p.add_argument("--components", default=str(DEFAULT_COMPONENTS),
-                   help=f"components kept from a time series (default {DEFAULT_COMPONENTS}; "
-                        "'all')")
-    p.add_argument("--depth", type=_positive, help="water depth [m] (NDBC files lack it)")
-    p.add_argument("--seed", type=_seed, default=0, help="random phases for spectra")
-    p.add_argument("--directions", type=_count, default=1,
+                   help=f"components kept from a time series, 1 to {MAX_COMPONENTS} or 'all' "
+                        f"(default {DEFAULT_COMPONENTS})")
+    p.add_argument("--depth", type=DEPTH, help="water depth [m] (NDBC files lack it)")
+    p.add_argument("--seed", type=SEED, default=0, help="random phases for spectra")
+    p.add_argument("--directions", type=whole(1, 36), default=1,
                    help="a directional NDBC spectrum (.swdir/.swr1 beside it): spread each "
                         "band over N directions, a short-crested sea (1 = mean direction)")
     p.add_argument("--record-window", *(["--window"] if window_alias else []),
-                   dest="record_window", type=_positive, default=1200.0,
+                   dest="record_window", type=number(0.0, 172_800.0, lo_open=True, unit="s"),
+                   default=1200.0,
                    help="analysed window of a time-series record [s]")
     p.add_argument("--gap-policy", choices=("interpolate", "longest"), default="interpolate")
-    p.add_argument("--max-gap", type=_positive, default=5.0,
+    p.add_argument("--max-gap", type=number(0.0, 3600.0, lo_open=True, unit="s"), default=5.0,
                    help="longest gap bridged by interpolation [s]")
     p.add_argument("--resample", action="store_true", help="accept uneven sampling")
     p.add_argument("--preserve-energy", action="store_true",
                    help="scale the kept components to the record's variance")
 
 
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` is, or was raised while handling, a Ctrl-C: numba's compiled
+    code turns a KeyboardInterrupt during a solve into a SystemError."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__  # type: ignore[assignment]
+    return False
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help (0), or a refusal the parser printed as one line
+            return exc.code if isinstance(exc.code, int) else 0 if exc.code is None else 2
         return int(args.func(args))
     except InputError as exc:
         print(f"wave-mpc: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print("wave-mpc: interrupted", file=sys.stderr)
+        return 130
+    except SystemError as exc:
+        if not _interrupted(exc):
+            raise
         print("wave-mpc: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader (e.g. `| head`) closed the pipe: not an error

@@ -8,6 +8,15 @@ from pathlib import Path
 MAX_REASON = 300
 
 
+def printable(text: str) -> str:
+    """``text`` with every character a terminal would act on (escape sequences,
+    newlines, lone surrogates) written as its Python escape: a name read from a
+    file can neither forge a line of output nor fail to print."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class InputError(ValueError):
     """Bad user input (file, parameter, argument).
 
@@ -25,11 +34,15 @@ class InputError(ValueError):
     ) -> None:
         # One line whatever the underlying library wrote (YAML errors span lines), of a
         # readable length whatever the file held (a line of 1.2 MB was quoted whole once).
-        text = " ".join(str(reason).split())
+        text = printable(" ".join(str(reason).split()))
         self.reason = text if len(text) <= MAX_REASON else text[:MAX_REASON - 12] + " ... (cut)"
+        if field is not None:
+            field = printable(field)
         if field is not None and len(field) > 80:
             field = field[:68] + " ... (cut)"
-        self.source = str(source) if source is not None else None
+        self.source = printable(str(source)) if source is not None else None
+        if self.source is not None and len(self.source) > 200:
+            self.source = self.source[:188] + " ... (cut)"
         self.line = line
         self.field = field
         super().__init__(self.__str__())

@@ -293,33 +293,89 @@ def warm_worker() -> None:
     mpc3d.warm_up()
 
 
+#: The first bytes of every SQLite 3 database file.
+SQLITE_HEADER = b"SQLite format 3\x00"
+_COLUMNS = ("key", "controller", "record_time", "inputs", *RESULT_FIELDS, "finished_utc")
+
+
+def check_store(path: str | Path, *, must_exist: bool = False) -> None:
+    """An InputError (one line, naming ``--store``) unless ``path`` is a campaign
+    store or a place for a new one: a regular file that is an undamaged SQLite
+    database whose ``runs`` table has the campaign's columns, or an empty file, or
+    (unless ``must_exist``) no file yet. Read only; nothing is created."""
+    p = Path(path)
+    if not p.exists():
+        if must_exist:
+            raise InputError("no such store", source=p, field="--store")
+        return
+    if not p.is_file():
+        raise InputError("a store is a regular file (SQLite)", source=p, field="--store")
+    with open(p, "rb") as f:
+        head = f.read(len(SQLITE_HEADER))
+    if not head:
+        return
+    if head != SQLITE_HEADER:
+        raise InputError("not an SQLite database (not a campaign store)", source=p,
+                         field="--store")
+    try:
+        db = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            ok = db.execute("PRAGMA quick_check").fetchone()
+            cols = [r[1] for r in db.execute("PRAGMA table_info(runs)")]
+        finally:
+            db.close()
+    except sqlite3.Error as exc:
+        raise InputError(f"a damaged database ({exc})", source=p, field="--store") from None
+    if not ok or ok[0] != "ok":
+        raise InputError(f"a damaged database ({ok[0] if ok else 'no answer'})", source=p,
+                         field="--store")
+    if cols and not set(_COLUMNS) <= set(cols):
+        missing = [c for c in _COLUMNS if c not in cols]
+        raise InputError(f"its runs table lacks {', '.join(missing)}: another program's "
+                         "database, not a campaign store", source=p, field="--store")
+
+
 class Store:
-    """The campaign's results, one SQLite row per run (see the module docstring)."""
+    """The campaign's results, one SQLite row per run (see the module docstring).
+
+    ``path`` is checked first (:func:`check_store`); a store this object created
+    and that holds no row when closed is removed (a campaign that failed before
+    its first run leaves nothing)."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.db = sqlite3.connect(self.path)
-        self.db.execute("PRAGMA journal_mode=WAL")
-        cols = ", ".join(f"{f} REAL" for f in RESULT_FIELDS)
-        self.db.execute(f"CREATE TABLE IF NOT EXISTS runs (key TEXT PRIMARY KEY, "
-                        f"controller TEXT, record_time TEXT, inputs TEXT, {cols}, "
-                        f"finished_utc TEXT)")
-        self.db.commit()
+        check_store(self.path)
+        self.created = not self.path.exists()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.db = sqlite3.connect(self.path)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            cols = ", ".join(f"{f} REAL" for f in RESULT_FIELDS)
+            self.db.execute(f"CREATE TABLE IF NOT EXISTS runs (key TEXT PRIMARY KEY, "
+                            f"controller TEXT, record_time TEXT, inputs TEXT, {cols}, "
+                            f"finished_utc TEXT)")
+            self.db.commit()
+        except (sqlite3.Error, OSError) as exc:
+            raise InputError(f"cannot be opened as a store ({exc})", source=self.path,
+                             field="--store") from None
 
     def keys(self) -> set[str]:
         return {k for (k,) in self.db.execute("SELECT key FROM runs")}
 
     def put(self, spec: RunSpec, result: dict[str, float]) -> bool:
         """Store a run's result (committed at once); False if its key was there."""
-        cur = self.db.execute(
-            f"INSERT OR IGNORE INTO runs (key, controller, record_time, inputs, "
-            f"{', '.join(RESULT_FIELDS)}, finished_utc) VALUES "
-            f"({', '.join('?' * (5 + len(RESULT_FIELDS)))})",
-            (spec.key, spec.controller, spec.record_time, json.dumps(asdict(spec)),
-             *(float(result[f]) for f in RESULT_FIELDS),
-             datetime.now(UTC).isoformat(timespec="seconds")))
-        self.db.commit()
+        try:
+            cur = self.db.execute(
+                f"INSERT OR IGNORE INTO runs (key, controller, record_time, inputs, "
+                f"{', '.join(RESULT_FIELDS)}, finished_utc) VALUES "
+                f"({', '.join('?' * (5 + len(RESULT_FIELDS)))})",
+                (spec.key, spec.controller, spec.record_time, json.dumps(asdict(spec)),
+                 *(float(result[f]) for f in RESULT_FIELDS),
+                 datetime.now(UTC).isoformat(timespec="seconds")))
+            self.db.commit()
+        except sqlite3.OperationalError as exc:  # a full disk: the rows so far are kept
+            raise InputError(f"cannot store a run ({exc}); rerun to resume",
+                             source=self.path, field="--store") from None
         return cur.rowcount == 1
 
     def rows(self) -> list[dict[str, Any]]:
@@ -328,7 +384,11 @@ class Store:
         return [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
 
     def close(self) -> None:
+        empty = self.created and not self.db.execute("SELECT 1 FROM runs LIMIT 1").fetchone()
         self.db.close()
+        if empty:
+            for suffix in ("", "-wal", "-shm", "-journal"):
+                Path(f"{self.path}{suffix}").unlink(missing_ok=True)
 
 
 @dataclass

@@ -13,6 +13,7 @@ from ...core.errors import InputError
 from ...core.paths import config_path
 from ...core.runs.metrics import format_table
 from ...core.runs.scenario import Run, run_controller
+from ...core.sea.limits import MAX_COMPONENTS
 from ...core.sea.seastate_io import load_sea_yaml
 from ...core.sea.sources import SeaSource
 from ...core.sea.waves import SeaState
@@ -88,8 +89,9 @@ def _sea_source(args: argparse.Namespace, spec: str) -> SeaSource:
         raise InputError(f"expected a whole number >= 1 or 'all', got {args.components!r}",
                          field="--components")
     components = None if text == "all" else int(text)
-    if components is not None and components < 1:
-        raise InputError("must be >= 1 or 'all'", field="--components")
+    if components is not None and not 1 <= components <= MAX_COMPONENTS:
+        raise InputError(f"must be 1 to {MAX_COMPONENTS} or 'all', got {text}",
+                         field="--components")
     return SeaSource(spec, format=args.format, time=parse_time(args.time) if args.time else None,
                      components=components, depth_m=args.depth, seed=args.seed,
                      window_s=args.record_window, gap_policy=args.gap_policy,

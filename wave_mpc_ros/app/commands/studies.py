@@ -24,8 +24,6 @@ def cmd_off_oracle(args: argparse.Namespace) -> int:
     )
     from ...studies.results import write_rows_json
 
-    if args.workers < 1:
-        raise InputError("must be >= 1", field="--workers")
     _check_multiple(args.duration, 0.2, "--duration")
     three_d = args.model == "3d"
     controllers = args.controller or (["mpc", "pd-tuned"] if three_d else
@@ -53,8 +51,6 @@ def cmd_realism(args: argparse.Namespace) -> int:
     from ...studies.realism import format_study, realism_study
     from ...studies.results import write_rows_json
 
-    if args.workers < 1:
-        raise InputError("must be >= 1", field="--workers")
     if args.seeds < 1:
         raise InputError(f"must be >= 1, got {args.seeds}", field="--seeds")
     _check_multiple(args.duration, 0.2, "--duration")
@@ -179,18 +175,18 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         Store,
         archive_records,
         check_specs,
+        check_store,
         code_version,
         execute,
         grid_sea,
         mwd_directions,
     )
 
+    check_store(args.store, must_exist=bool(args.redo or args.report))
     if args.redo:
         return _redo_campaign_run(args.store, args.redo)
     if args.report:
         return _report_campaign(args.store, args.tolerance, args.plots)
-    if args.workers < 1:
-        raise InputError("must be >= 1", field="--workers")
     if not args.depth:
         raise InputError("a campaign needs the water depth", field="--depth")
     _check_multiple(args.duration, 0.2, "--duration")
@@ -337,8 +333,6 @@ def _redo_campaign_run(store_path: Path, key: str) -> int:
     """Run one stored run again, alone, from the inputs its row carries."""
     from ...studies.campaign import RESULT_FIELDS, RunSpec, Store, run_one
 
-    if not store_path.is_file():
-        raise InputError("no such store", source=store_path, field="--store")
     store = Store(store_path)
     try:
         row = next((r for r in store.rows() if r["key"] == key), None)

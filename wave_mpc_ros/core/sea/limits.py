@@ -20,6 +20,10 @@ MAX_ELEVATION_M = 30.0
 PERIOD_RANGE_S = (0.5, 40.0)
 MAX_DEPTH_M = 11_000.0
 MIN_DEPTH_M = 1.0
+#: The most components a sea may have: a 20-minute record at 1.28 Hz gives 768, a
+#: directional NDBC spectrum 47 bands x 36 directions 1692; beyond this the MPC's
+#: sums dominate every step and a run does not finish in reasonable time.
+MAX_COMPONENTS = 2048
 
 
 def check_depth(depth_m: float, *, source: str | Path | None = None,

@@ -1,0 +1,127 @@
+"""The command line's argument types, in one place: numbers within the range a run
+can honour (said in ``--help``), outputs checked before any work, names that are
+one folder's name; and a parser whose every refusal is one line.
+
+A type function carries its range as ``range_text``; :func:`annotate` adds it and
+the default to each option's help.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, NoReturn
+
+from ..core.atomic import NAME_MAX, check_output
+from ..core.errors import InputError, printable
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose refusal is one line (the usage stays in ``--help``)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {printable(' '.join(message.split()))} "
+                     f"(see {self.prog} --help)\n")
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}"
+
+
+def number(lo: float, hi: float, *, lo_open: bool = False,
+           unit: str = "") -> Callable[[str], float]:
+    """A float in ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``)."""
+    text = f"{'(' if lo_open else '['}{_fmt(lo)}, {_fmt(hi)}]" + (f" {unit}" if unit else "")
+
+    def parse(value: str) -> float:
+        try:
+            out = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {value!r}") from None
+        if not (math.isfinite(out) and (lo < out if lo_open else lo <= out) and out <= hi):
+            raise argparse.ArgumentTypeError(f"must be in {text}, got {value!r}")
+        return out
+
+    parse.range_text = text  # type: ignore[attr-defined]
+    parse.__name__ = "number"
+    return parse
+
+
+def whole(lo: int, hi: int) -> Callable[[str], int]:
+    """A whole number in ``[lo, hi]`` (``1e3`` and ``5.0`` are refused: a count is exact)."""
+    text = f"{lo} to {hi}"
+
+    def parse(value: str) -> int:
+        try:
+            out = int(value.strip(), 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {value!r}") from None
+        if not lo <= out <= hi:
+            raise argparse.ArgumentTypeError(f"must be {text}, got {value!r}")
+        return out
+
+    parse.range_text = text  # type: ignore[attr-defined]
+    parse.__name__ = "whole number"
+    return parse
+
+
+def _output(folder: bool, suffixes: tuple[str, ...]) -> Callable[[str], Path]:
+    def parse(value: str) -> Path:
+        try:
+            check_output(value, folder=folder, suffixes=suffixes)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        return Path(value)
+
+    parse.__name__ = "output folder" if folder else "output file"
+    return parse
+
+
+def output_file(*suffixes: str) -> Callable[[str], Path]:
+    """A file the command writes, checked before any work (:func:`check_output`)."""
+    return _output(False, tuple(s.lower() for s in suffixes))
+
+
+#: A folder the command writes files into, checked before any work.
+output_dir = _output(True, ())
+
+
+def folder_name(value: str) -> str:
+    """One folder's name (a bag's): not '.', '..', no slash, printable, not too long."""
+    if value in ("", ".", "..") or "/" in value or "\0" in value:
+        raise argparse.ArgumentTypeError(f"a bag name is one folder's name (no '/', not "
+                                         f"'.' or '..'), got {printable(value)!r}")
+    if not value.isprintable():
+        raise argparse.ArgumentTypeError(f"a bag name is printable text, got "
+                                         f"{printable(value)!r}")
+    if len(os.fsencode(value)) > NAME_MAX - 64:  # room for "_0.mcap" and a temporary prefix
+        raise argparse.ArgumentTypeError(f"a bag name is at most {NAME_MAX - 64} bytes, "
+                                         f"got {len(os.fsencode(value))}")
+    return value
+
+
+#: ``--workers``: 1 to 4 per core (each worker of the embedded cluster is a process).
+workers = whole(1, max(4, 4 * (os.cpu_count() or 1)))
+
+
+def annotate(parser: argparse.ArgumentParser) -> None:
+    """Every option says its range (from its type) and its default in ``--help``."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                annotate(sub)
+            continue
+        if not action.option_strings:
+            continue
+        extra: list[Any] = []
+        rng = getattr(action.type, "range_text", None)
+        if rng and "range" not in (action.help or ""):
+            extra.append(f"range {rng}")
+        if action.default not in (None, False, argparse.SUPPRESS) and \
+                "%(default)" not in (action.help or ""):
+            extra.append("default: %(default)s")
+        if extra:
+            action.help = ((action.help + " ") if action.help else "") + f"({'; '.join(extra)})"
