@@ -510,3 +510,52 @@ def test_the_bringup_tells_a_hung_teardown_from_a_failure(tmp_path, code, line, 
                                  f"file=sys.stderr); sys.exit({code})"], stderr=fh)
         proc.wait(timeout=60)
     assert _teardown_hung(Child("plant_node", proc, log)) is hung
+
+
+def test_what_another_node_publishes_is_refused_counted_and_survived(procs, harness, probe):
+    """A second publisher on /clock (a negative time: rclpy's time source raised on it
+    and ended every node) and on the spectrum (a sea of million-metre waves, a broken
+    layout): the node refuses each sample, keeps its last good input, counts them on
+    /diagnostics and goes on answering."""
+    from rosgraph_msgs.msg import Clock
+
+    proc = procs.node("mpc_node", "-p", "use_sim_time:=true")
+    pub_clock = probe.create_publisher(Clock, "/clock", 10)
+    try:
+        assert wait_until(lambda: pub_clock.get_subscription_count() > 0
+                          and harness.pub_sea.get_subscription_count() > 0, 30), log_text(proc)
+        good = Clock()
+        good.clock.sec = 100
+        pub_clock.publish(good)
+        sea = table2_sea()
+        absurd = itf.spectrum_to_msg(sea.with_(height_m=sea.height_m * 1e6))
+        broken = itf.spectrum_to_msg(sea)
+        broken.layout.data_offset = 0
+        bad_clock = Clock()
+        bad_clock.clock.sec = -5
+
+        def refused() -> dict[str, str]:
+            found = [v for msg, v in harness.diags if msg.endswith("input samples refused")]
+            return found[-1] if found else {}
+
+        # One sample at a time: /clock is best-effort of depth 1 (rclpy's) and the
+        # spectrum latched of depth 1, so a burst may reach the node as its last sample.
+        sent = {"/clock": 0, itf.TOPIC_SPECTRUM: 0}
+        for _ in range(2):
+            for topic, pub, msg in (("/clock", pub_clock, bad_clock),
+                                    (itf.TOPIC_SPECTRUM, harness.pub_sea, absurd),
+                                    (itf.TOPIC_SPECTRUM, harness.pub_sea, broken)):
+                sent[topic] += 1
+                pub.publish(msg)
+                assert wait_until(lambda t=topic: refused().get(t) == str(sent[t]), 20), \
+                    (refused(), log_text(proc))
+        assert proc.poll() is None, log_text(proc)
+        text = log_text(proc)
+        assert "refused sample 1 on /clock" in text and "Traceback" not in text
+        assert "beyond any real sea" in text  # the sea's refusal says why
+        harness.pub_sea.publish(itf.spectrum_to_msg(sea))  # a good sea is still taken
+        assert wait_until(lambda: "solver primed on the sea" in log_text(proc), 20), \
+            log_text(proc)
+    finally:
+        probe.destroy_publisher(pub_clock)
+    assert Procs.stop(proc) == 0

@@ -320,7 +320,8 @@ class Bringup:
         first_solve_ms = float("nan")
         if (self.bag / "metadata.yaml").is_file():
             try:
-                record = completeness(self.bag, stats.get("published"))  # type: ignore[arg-type]
+                record = completeness(self.bag, stats.get("published"),  # type: ignore[arg-type]
+                                      stats.get("node"))  # type: ignore[arg-type]
                 if self.plan.model == "3d":
                     series = run3d_from_bag(self.bag, self.plan.target(),
                                             controller=self.controller)
@@ -330,8 +331,9 @@ class Bringup:
                     metrics = compute_metrics(series)
                 if series.solve_time_s.size:
                     first_solve_ms = 1e3 * float(series.solve_time_s[0])
-            except InputError:
+            except InputError as exc:
                 metrics = None
+                print(f"bringup: no metrics from the bag: {exc}", file=sys.stderr)
         estimator: dict[str, float] = {}
         if estimator_stats.is_file() and metrics is not None and "estimate" in series.meta:
             estimator = json.loads(estimator_stats.read_text())

@@ -667,18 +667,37 @@ def iter_messages(path: str | os.PathLike[str],
     yield from heapq.merge(*(one(f) for f in bag_files(path)), key=lambda m: m.log_time_ns)
 
 
-def decoded(path: str | os.PathLike[str],
-            names: Iterable[str]) -> dict[str, list[tuple[int, Any]]]:
-    """(log time [ns], message) per topic, decoded with the bag's own schemas (no ROS)."""
+def decoded(path: str | os.PathLike[str], names: Iterable[str],
+            undecodable: dict[str, int] | None = None) -> dict[str, list[tuple[int, Any]]]:
+    """(log time [ns], message) per topic, decoded with the bag's own schemas (no ROS).
+
+    A sample whose bytes are not its type (another node published garbage on the
+    topic, and a lossless recorder kept it) is left out and counted per topic in
+    ``undecodable``; a bag whose records cannot be read is an InputError."""
     from mcap_ros2.decoder import DecoderFactory
 
+    factory = DecoderFactory()
     out: dict[str, list[tuple[int, Any]]] = defaultdict(list)
     for file in bag_files(path):
         try:
             with open(file, "rb") as fh:
-                reader = make_reader(fh, validate_crcs=True, decoder_factories=[DecoderFactory()])
-                for _, channel, message, ros_msg in reader.iter_decoded_messages(
+                reader = make_reader(fh, validate_crcs=True)
+                decoders: dict[int, Any] = {}
+                for schema, channel, message in reader.iter_messages(
                         topics=list(names), log_time_order=True):
+                    if channel.id not in decoders:
+                        decoders[channel.id] = factory.decoder_for(channel.message_encoding,
+                                                                   schema)
+                    decode = decoders[channel.id]
+                    if decode is None:
+                        raise InputError(f"{channel.topic}: no decoder for its encoding "
+                                         f"{channel.message_encoding!r}", source=file)
+                    try:
+                        ros_msg = decode(message.data)
+                    except PARSE_ERRORS:
+                        if undecodable is not None:
+                            undecodable[channel.topic] = undecodable.get(channel.topic, 0) + 1
+                        continue
                     out[channel.topic].append((message.log_time, ros_msg))
         except PARSE_ERRORS as exc:
             raise InputError(f"cannot decode the bag ({exc})", source=file) from None
@@ -909,10 +928,12 @@ class Completeness:
                           *several, *rejected])
 
 
-def completeness(path: str | os.PathLike[str],
-                 published: dict[str, int] | None = None) -> Completeness:
+def completeness(path: str | os.PathLike[str], published: dict[str, int] | None = None,
+                 publisher: str | None = None) -> Completeness:
     """Check a bag's own completeness statement, and ``published`` counts per topic
-    (e.g. the plant's statistics) against what the bag holds."""
+    (e.g. the plant's statistics) against what the bag holds: with ``publisher`` (the
+    node those counts are of), against what the bag holds of that node's samples, so
+    that another node's on the same topic (an injected sample) is listed, not owed."""
     statement = bag_completeness(path)
     if statement is None:
         raise InputError("the bag states no completeness (not recorded by recorder_node "
@@ -936,6 +957,9 @@ def completeness(path: str | os.PathLike[str],
         expected = None if lost is None or before is None else recorded + lost + before
         if published and topic in published:
             expected = published[topic]
+            own = (s.get("by_publisher") or {}).get(publisher or "")
+            if own is not None:
+                recorded = own.get("recorded") or 0
         rows[topic] = (int(recorded or 0), expected)
         if expected is not None and recorded != expected:
             why = []

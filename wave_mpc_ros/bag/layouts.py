@@ -60,6 +60,7 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.sea.limits import check_components, check_depth
 from ..core.sea.waves import SeaState
 from ..core.sensing.sensors import KINDS as SENSOR_KINDS
 from ..core.vehicle.frames import euler_from_quaternion, quaternion_from_euler
@@ -111,6 +112,12 @@ def spectrum_from(msg: Any, name: str = "wave/spectrum") -> SeaState:
         raise MessageError(f"spectrum data has {data.size} values, expected {off} + 4 x {n}")
     table = data[off:].reshape(n, 4)
     try:
+        # The bounds every sea file is held to (a second publisher sent a sea of
+        # million-metre waves, which the MPC took).
+        check_components(table[:, 0], table[:, 1])
+        check_depth(float(data[0]))
+        if not np.all(np.isfinite(table[:, 2:])):
+            raise MessageError("phases and directions must be finite")
         return SeaState(period_s=table[:, 0], height_m=table[:, 1], phase_rad=table[:, 2],
                         direction_rad=table[:, 3], depth_m=float(data[0]),
                         reference_time_s=float(data[1]), name=name)

@@ -268,7 +268,7 @@ class ControllerNode(StackNode):
         try:
             sea = itf.msg_to_spectrum(msg)
         except itf.MessageError as exc:
-            self.get_logger().error(f"rejected wave spectrum: {exc}", throttle_duration_sec=5.0)
+            self.refuse(itf.TOPIC_SPECTRUM, exc)  # the last good sea is kept
             return
         first = self.sup.sea_stamp_s == -math.inf
         self.sup.set_sea(sea, self._now())

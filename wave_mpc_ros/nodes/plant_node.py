@@ -667,6 +667,7 @@ class PlantNode(StackNode):
             "commands_taken": self.applied_commands,
             "rejected_publishers": dict(self.rejected_from), "armed": self.armed,
             "published": dict(self.published), "dropped": self.dropped,
+            "node": self.get_fully_qualified_name(),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         }  # type: ignore[return-value]
 

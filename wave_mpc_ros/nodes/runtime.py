@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import faulthandler
+import functools
 import inspect
 import math
 import os
@@ -16,6 +17,8 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import (
     InvalidHandle,
@@ -37,6 +40,13 @@ from rclpy.waitable import NumberOfEntities, Waitable
 from ..core.errors import InputError
 from ..core.paths import config_path
 from ..core.sea.waves import SeaState
+from .interfaces import (
+    QOS_STREAM,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_SPECTRUM_TRUTH,
+    MessageError,
+    msg_to_spectrum,
+)
 from .params import ParameterError
 from .registry import STACKS_SIGNAL, TEARDOWN_S
 
@@ -53,6 +63,9 @@ BLOCKED_S = 1e-3
 #: Most samples one wake-up of a draining subscription handles (then the executor
 #: serves the node's other entities before the rest).
 DRAIN_LIMIT = 256
+
+#: Refusals are reported on ``/diagnostics`` at most this often [s, wall time].
+REFUSALS_PERIOD_S = 1.0
 
 STARTUP_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
                   ParameterException, ParameterError, InputError)
@@ -219,7 +232,16 @@ class InfoSubscription(Waitable[list[tuple[Any, Any]]]):
         try:
             with self.handle:
                 for _ in range(self.limit):
-                    sample = self.handle.take_message(self.msg_type, self.raw)
+                    try:
+                        sample = self.handle.take_message(self.msg_type, self.raw)
+                    except (InvalidHandle, KeyboardInterrupt):
+                        raise
+                    except Exception as exc:  # bytes that are not this type
+                        refuse = getattr(self.node, "refuse", None)
+                        if refuse is None:
+                            raise
+                        refuse(self.topic_name, exc)
+                        continue
                     if sample is None:
                         break
                     taken.append(sample)
@@ -257,9 +279,73 @@ class StackNode(Node):
     batch_s = 0.0
 
     def __init__(self, name: str, **kwargs: object) -> None:
+        #: Samples refused by topic (:meth:`refuse`); set before rclpy's own subscriptions.
+        self.refused: dict[str, int] = {}
+        self._refusals_pub: Publisher | None = None
+        self._refusals_sent: dict[str, int] = {}
         super().__init__(name, **kwargs)  # type: ignore[arg-type]
         self.done: Future[int] = Future()
         self.exit_code = 0
+
+    def create_subscription(self, msg_type: Any, topic: str, callback: Callable[..., Any],
+                            qos_profile: QoSProfile | int, **kwargs: Any) -> Subscription:
+        """rclpy's, with the callback guarded: whatever one sample makes it raise is
+        refused (:meth:`refuse`), never the node's end. rclpy's own ``/clock``
+        subscription comes through here too (its time source raised on a negative
+        time and ended every node of the stack)."""
+        return super().create_subscription(msg_type, topic, self.guarded(topic, callback),
+                                           qos_profile, **kwargs)
+
+    def guarded(self, topic: str, callback: Callable[..., Any]) -> Callable[..., Any]:
+        """``callback`` that refuses (:meth:`refuse`) a sample it raises on."""
+        if getattr(callback, "_refuses_for", None) is self:
+            return callback
+
+        @functools.wraps(callback)  # the signature rclpy inspects is the callback's
+        def guarded(*args: Any) -> Any:
+            try:
+                return callback(*args)
+            except (KeyboardInterrupt, InvalidHandle):
+                raise
+            except Exception as exc:
+                self.refuse(topic, exc)
+                return None
+
+        guarded._refuses_for = self  # type: ignore[attr-defined]
+        return guarded
+
+    def refuse(self, topic: str, reason: object) -> None:
+        """Refuse one input sample of ``topic``: the node keeps its last good input,
+        logs the first refusal of each topic (then every 10th, 100th, ...), and counts
+        it on ``/diagnostics`` (a WARN status "refused input", a count per topic, at
+        most every :data:`REFUSALS_PERIOD_S`)."""
+        n = self.refused[topic] = self.refused.get(topic, 0) + 1
+        if n == 1 or math.log10(n).is_integer():
+            self.get_logger().warning(f"refused sample {n} on {topic}: "
+                                      f"{' '.join(str(reason).split())[:300]} (the last good "
+                                      "input is kept; counted on /diagnostics)")
+        if self._refusals_pub is None:
+            try:
+                self._refusals_pub = self.create_publisher(DiagnosticArray,
+                                                           TOPIC_DIAGNOSTICS, QOS_STREAM)
+                self.create_timer(REFUSALS_PERIOD_S, self._report_refusals,
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+            except Exception:  # pragma: no cover - a node closing: the log line stands
+                return
+            self._report_refusals()
+
+    def _report_refusals(self) -> None:
+        if self._refusals_pub is None or self.refused == self._refusals_sent:
+            return
+        self._refusals_sent = dict(self.refused)
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [DiagnosticStatus(
+            level=DiagnosticStatus.WARN, name=self.status_name("refused input"),
+            message=f"{sum(self.refused.values())} input samples refused",
+            hardware_id=self.hardware_id(),
+            values=[KeyValue(key=t, value=str(n)) for t, n in sorted(self.refused.items())])]
+        self._refusals_pub.publish(msg)
 
     def finish(self, code: int = 0) -> None:
         """Stop spinning and exit the process with ``code``."""
@@ -284,6 +370,7 @@ class StackNode(Node):
         20 of those. Arrival order within the topic is kept; a topic's burst is handled
         before the next topic's (what a node must not depend on anyway).
         """
+        callback = self.guarded(topic, callback)  # one bad sample does not end the burst
         if with_info:
             return InfoSubscription(self, msg_type, topic, callback, qos, raw=raw, limit=limit)
         sub: Subscription | None = None
@@ -325,13 +412,11 @@ class StackNode(Node):
                                  "`wave-mpc describe NODE` lists them")
 
     def true_sea(self, msg: object) -> SeaState | None:
-        """The true sea of a ``wave/spectrum/truth`` message, or None (logged) if bad."""
-        from . import interfaces as itf
-
+        """The true sea of a ``wave/spectrum/truth`` message, or None (refused) if bad."""
         try:
-            return itf.msg_to_spectrum(msg, "truth")
-        except itf.MessageError as exc:
-            self.get_logger().error(f"rejected true spectrum: {exc}")
+            return msg_to_spectrum(msg, "truth")
+        except MessageError as exc:
+            self.refuse(TOPIC_SPECTRUM_TRUTH, exc)
             return None
 
     def activity(self) -> int:

@@ -237,7 +237,7 @@ class StateEstimatorNode(StackNode):
         try:
             sea = itf.msg_to_spectrum(msg)
         except itf.MessageError as exc:
-            self.get_logger().error(f"rejected wave spectrum: {exc}", throttle_duration_sec=5.0)
+            self.refuse(itf.TOPIC_SPECTRUM, exc)  # the last good sea is kept
             return
         self.sea_data = tuple(msg.data)
         self.ekf.set_sea(sea)

@@ -12,6 +12,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+from numpy.typing import ArrayLike
+
 from ..errors import InputError
 
 MAX_HS_M = 30.0
@@ -59,3 +62,24 @@ def check_period(period_s: float, *, source: str | Path | None = None, field: st
         raise InputError(f"wave period {period_s:.4g} s is outside {lo:g}-{hi:g} s",
                          source=source, line=line, field=field)
     return period_s
+
+
+def check_components(period_s: ArrayLike, height_m: ArrayLike, *,
+                     source: str | Path | None = None) -> None:
+    """Components a real sea could have: at most :data:`MAX_COMPONENTS`, Hs (of the
+    heights) above 0 and at most 30 m, every period within 0.5-40 s."""
+    period, height = np.asarray(period_s, dtype=float), np.asarray(height_m, dtype=float)
+    if period.size > MAX_COMPONENTS:
+        raise InputError(f"{period.size} components are more than a run takes "
+                         f"({MAX_COMPONENTS})", source=source, field="components")
+    with np.errstate(over="ignore"):
+        hs = 4.0 * math.sqrt(float(np.sum(height**2)) / 8.0)
+    check_hs(hs, source=source, field="Hs of the components")
+    if not hs > 0:
+        raise InputError("the sea holds no waves (every height 0)", source=source)
+    lo, hi = PERIOD_RANGE_S
+    bad = np.nonzero(~((period >= lo) & (period <= hi)))[0]
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"component {i}: period {period[i]:.4g} s is outside "
+                         f"{lo:g}-{hi:g} s", source=source, field="period_s")

@@ -39,7 +39,14 @@ from .buoy import (
     stdmet_sea,
 )
 from .decompose import DEFAULT_COMPONENTS, DEFAULT_WINDOW_S, Decomposition, decompose
-from .limits import MAX_ELEVATION_M, PERIOD_RANGE_S, check_depth, check_hs, check_period
+from .limits import (
+    MAX_ELEVATION_M,
+    PERIOD_RANGE_S,
+    check_components,
+    check_depth,
+    check_hs,
+    check_period,
+)
 from .seastate_io import load_sea_yaml
 from .spectra import jonswap, pierson_moskowitz, random_phase_sea, short_crested
 from .waves import SeaState
@@ -259,21 +266,11 @@ def load_sea(src: SeaSource) -> tuple[SeaState, SeaReport]:
 
 
 def check_sea(sea: SeaState, *, source: str | Path | None = None) -> None:
-    """A sea a real ocean could have, whatever it was made from: Hs (of the components)
-    at most 30 m and above 0, every period within 0.5-40 s, and a surface that stays
+    """A sea a real ocean could have, whatever it was made from: its components within
+    :func:`~.limits.check_components` (count, Hs, periods), and a surface that stays
     within any real sea's |eta| (30 m) over the first 10 minutes at the station
     (components in phase add up: 20 000 of them in phase made a wall of water)."""
-    with np.errstate(over="ignore"):
-        hs = 4.0 * math.sqrt(float(np.sum(sea.height_m**2)) / 8.0)
-    check_hs(hs, source=source, field="Hs of the components")
-    if not hs > 0:
-        raise InputError("the sea holds no waves (every height 0)", source=source)
-    lo, hi = PERIOD_RANGE_S
-    bad = np.nonzero(~((sea.period_s >= lo) & (sea.period_s <= hi)))[0]
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(f"component {i}: period {sea.period_s[i]:.4g} s is outside "
-                         f"{lo:g}-{hi:g} s", source=source, field="period_s")
+    check_components(sea.period_s, sea.height_m, source=source)
     t = np.arange(0.0, CREST_CHECK_S, CREST_CHECK_DT_S)
     w = 2.0 * math.pi / sea.period_s
     crest, when = 0.0, 0.0
