@@ -34,7 +34,7 @@ from ..core.constants import TARGET_XZ
 from ..core.errors import InputError
 from ..core.inputs import MAX_CONFIG_BYTES, read_text
 from ..core.paths import config_path
-from ..core.sea.seastate_io import plain_yaml_events
+from ..core.yamlio import load_yaml
 from ..nodes.registry import CONTROLLER_NODES, NODES
 
 #: Scenario -> the controller node its params file configures.
@@ -79,25 +79,6 @@ def scenario_params(scenario: str) -> Path:
     return config_path(f"{scenario}.yaml")
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """YAML with a repeated key refused (PyYAML keeps the last one, silently)."""
-
-
-def _unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
-    seen: dict[object, int] = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node)
-        if key in seen:
-            raise InputError(f"duplicate key {key!r} (first on line {seen[key] + 1})",
-                             line=key_node.start_mark.line + 1, field=str(key))
-        seen[key] = key_node.start_mark.line
-    return loader.construct_mapping(node)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
-                                 _unique_mapping)
-
-
 def _node_key(key: str, namespace: str, source: Path) -> str:
     """A params file's entry name as the bare node name it configures (``/**`` as is):
     ``plant_node``, ``/plant_node``, ``/**/plant_node`` and ``<namespace>/plant_node``
@@ -124,17 +105,7 @@ def read_params(params_file: Path, namespace: str = "") -> dict[str, Any]:
     """A ROS 2 params file as a dict (node -> {'ros__parameters': {...}}), keyed by the
     bare node name whatever the file's form (see :func:`_node_key`)."""
     text = read_text(params_file, limit_bytes=MAX_CONFIG_BYTES, what="params file")
-    plain_yaml_events(text, params_file)  # rcl reads no anchors, aliases or tags either
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader) or {}  # a SafeLoader
-    except InputError as exc:
-        raise InputError(exc.reason, source=params_file, line=exc.line,
-                         field=exc.field) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"not a readable ROS 2 params file "
-                         f"({getattr(exc, 'problem', None) or type(exc).__name__})",
-                         source=params_file, line=mark.line + 1 if mark else None) from None
+    data = load_yaml(text, params_file) or {}  # rcl reads no anchors, aliases or tags either
     if not isinstance(data, dict) or not all(
             isinstance(v, dict) and isinstance(v.get("ros__parameters", {}), dict)
             for v in data.values()):
@@ -145,6 +116,8 @@ def read_params(params_file: Path, namespace: str = "") -> dict[str, Any]:
         name = _node_key(str(key), namespace, params_file)
         if name in out:
             raise InputError(f"two entries for {name}", source=params_file, field=str(key))
+        for param, given in (value.get("ros__parameters") or {}).items():
+            check_value(str(param), given, params_file, f"{key}: {param}")
         for param in NODE_LISTS:
             given = (value.get("ros__parameters") or {}).get(param)
             if given is not None and not (isinstance(given, list) and all(
@@ -169,12 +142,48 @@ def controller_of(params_file: Path, default: str, namespace: str = "") -> str:
     return named[0] if named else default
 
 
-def assignment(text: str) -> tuple[str, object]:
-    """'name:=value' -> (name, YAML-typed value), as ROS parses -p."""
+def assignment(text: str, node: str = "") -> tuple[str, object]:
+    """'name:=value' -> (name, YAML-typed value), as ROS parses -p (``node``: whose,
+    for the error's field)."""
     name, sep, value = text.partition(":=")
     if not sep or not name:
         raise InputError(f"expected name:=value, got {text!r}", field="--set")
-    return name, yaml.safe_load(value) if value else ""
+    field = f"--set {node}:{name}" if node else f"--set {name}"
+    try:
+        parsed = load_yaml(value, None) if value else ""
+        check_value(name, parsed, None, field)
+    except InputError as exc:
+        raise InputError(exc.reason, field=field) from None
+    return name, parsed
+
+
+#: Parameters the bringup sets itself (a params file's value, there for ``ros2 launch``,
+#: is replaced; one given with ``--set`` is refused).
+OWNED = {"recorder_node": {"output_dir": "--bag-dir", "bag_name": "--bag-name"}}
+_SCALARS = (bool, int, float, str)
+
+
+def check_value(name: str, value: object, source: str | Path | None, field: str) -> None:
+    """A parameter value as rcl's parser takes it (one line naming the user's file or
+    flag, not the generated params file a node reads): a scalar, or a non-empty list
+    of one scalar type; a mapping is a namespace of parameters."""
+    if isinstance(value, dict):
+        for key, sub in value.items():
+            check_value(f"{name}.{key}", sub, source, f"{field}.{key}")
+        return
+    if isinstance(value, list):
+        kinds = {type(v) for v in value}
+        if not value:
+            raise InputError("an empty list has no type ROS can give it; leave the "
+                             "parameter out for its default", source=source, field=field)
+        if len(kinds) > 1 or not kinds <= set(_SCALARS):
+            hint = " (write 1.0, not 1, in a list of numbers)" if kinds == {int, float} else ""
+            raise InputError(f"a list must hold values of one type (bool, integer, float "
+                             f"or string){hint}, got {value!r}", source=source, field=field)
+        return
+    if value is None or not isinstance(value, _SCALARS):
+        raise InputError(f"expected a value (a number, true/false, a string or a list), "
+                         f"got {value!r}", source=source, field=field)
 
 
 @dataclass
@@ -260,7 +269,16 @@ def plan(scenario: str = "mpc", params_file: Path | None = None, *, mode: str = 
         return data.setdefault(node, {}).setdefault("ros__parameters", {})
 
     for node, items in (overrides or {}).items():
-        entry(node).update(dict(assignment(a) for a in items))
+        if node not in NODES:
+            close = difflib.get_close_matches(node, list(NODES), n=1)
+            raise InputError(f"no node {node!r} in the stack"
+                             + (f"; did you mean {close[0]}?" if close else
+                                f"; its nodes are {', '.join(NODES)}"), field="--set")
+        for name, value in (assignment(a, node) for a in items):
+            if name in OWNED.get(node, {}):
+                raise InputError(f"the bringup sets it (give {OWNED[node][name]})",
+                                 field=f"--set {node}:{name}")
+            entry(node)[name] = value
     if mode:
         entry("plant_node")["mode"] = mode
     # With sensors on, the controllers read the estimator's odometry (same mode as the

@@ -42,6 +42,7 @@ from ..core.inputs import MAX_CONFIG_BYTES, read_text, regular_file
 from ..core.runs.sim3d import SimResult3D
 from ..core.runs.simulation import SimResult
 from ..core.vehicle.vehicle import TABLE_I, thrusters_to_axis_efforts
+from ..core.yamlio import load_yaml
 from . import layouts, topics
 from .layouts import WAVE_STATE_3D_LABEL, MessageError, odometry_6dof_from
 
@@ -466,8 +467,8 @@ def _bag_info(meta: Path) -> dict[str, Any]:
     file is not one)."""
     text = read_text(meta, limit_bytes=MAX_CONFIG_BYTES, what="metadata file")
     try:
-        info = yaml.safe_load(text)["rosbag2_bagfile_information"]
-    except (yaml.YAMLError, KeyError, TypeError) as exc:
+        info = load_yaml(text, meta)["rosbag2_bagfile_information"]
+    except (KeyError, TypeError) as exc:
         raise InputError(f"not a rosbag2 metadata file ({' '.join(str(exc).split())})",
                          source=meta) from None
     if not isinstance(info, dict):

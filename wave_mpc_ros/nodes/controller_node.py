@@ -271,6 +271,12 @@ class ControllerNode(StackNode):
             self.refuse(itf.TOPIC_SPECTRUM, exc)  # the last good sea is kept
             return
         first = self.sup.sea_stamp_s == -math.inf
+        z = float(self.target_pose[2])
+        if not -sea.depth_m < z <= 0.0:  # a station the sea's water column does not hold
+            self.get_logger().error(f"target_z_m = {z:g} m is outside the water column of "
+                                    f"this sea ({sea.depth_m:g} m deep)")
+            self.finish(2)
+            return
         self.sup.set_sea(sea, self._now())
         if first and self.sup.odom is None and self.needs_sea:
             self._prime(sea)

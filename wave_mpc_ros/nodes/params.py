@@ -30,25 +30,35 @@ class ParameterError(ValueError):
     """A parameter value the node cannot run with."""
 
 
+def _declared(node: Node, name: str, default: Any, desc: ParameterDescriptor) -> Any:
+    """The declared value; a value without a type (``[]`` in a params file or ``-p``
+    reaches rclpy as NOT_SET) is a :class:`ParameterError`, not a None."""
+    value = node.declare_parameter(name, default, desc).value
+    if value is None:
+        raise ParameterError(f"parameter {name}: no value of its type (an empty list?); "
+                             "leave it out for its default")
+    return value
+
+
 def declare_float(node: Node, name: str, default: float, lo: float, hi: float,
                   description: str, *, read_only: bool = True) -> float:
     desc = ParameterDescriptor(
         description=f"{description} [{lo:g}, {hi:g}]", read_only=read_only,
         floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi))])
-    return float(node.declare_parameter(name, float(default), desc).value)
+    return float(_declared(node, name, float(default), desc))
 
 
 def declare_int(node: Node, name: str, default: int, lo: int, hi: int, description: str,
                 *, read_only: bool = True) -> int:
     desc = ParameterDescriptor(description=f"{description} [{lo}, {hi}]", read_only=read_only,
                                integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
-    return int(node.declare_parameter(name, int(default), desc).value)
+    return int(_declared(node, name, int(default), desc))
 
 
 def declare_bool(node: Node, name: str, default: bool, description: str,
                  *, read_only: bool = True) -> bool:
     desc = ParameterDescriptor(description=description, read_only=read_only)
-    return bool(node.declare_parameter(name, bool(default), desc).value)
+    return bool(_declared(node, name, bool(default), desc))
 
 
 def declare_choice(node: Node, name: str, default: str, choices: Sequence[str],
@@ -56,7 +66,7 @@ def declare_choice(node: Node, name: str, default: str, choices: Sequence[str],
     desc = ParameterDescriptor(description=f"{description} (one of: {', '.join(choices)})",
                                read_only=read_only,
                                additional_constraints=f"one of: {', '.join(choices)}")
-    value = str(node.declare_parameter(name, default, desc).value)
+    value = str(_declared(node, name, default, desc))
     if value not in choices:
         raise ParameterError(f"parameter {name}: {value!r} is not one of {', '.join(choices)}")
     return value
@@ -65,7 +75,7 @@ def declare_choice(node: Node, name: str, default: str, choices: Sequence[str],
 def declare_string(node: Node, name: str, default: str, description: str,
                    *, read_only: bool = True) -> str:
     desc = ParameterDescriptor(description=description, read_only=read_only)
-    return str(node.declare_parameter(name, default, desc).value)
+    return str(_declared(node, name, default, desc))
 
 
 def declare_strings(node: Node, name: str, default: Sequence[str], description: str,

@@ -89,6 +89,7 @@ def _target(args: argparse.Namespace, sea: SeaState) -> np.ndarray:
     from ...core.constants import TARGET_POSE
     from ...core.control.controllers3d import check_target
     from ...core.control.heading import station_heading_rad
+    from ...core.sea.limits import check_station
 
     t = getattr(args, "target", None)
     mode = getattr(args, "heading_mode", None) or "fixed"
@@ -101,6 +102,7 @@ def _target(args: argparse.Namespace, sea: SeaState) -> np.ndarray:
             raise InputError(f"{mode} sets the heading: give the target's yaw as 0",
                              field="target.yaw")
         pose = check_target([t[0], t[1], t[2], math.radians(t[3])])
+        check_station(sea.depth_m, float(pose[2]), field="--target")
     pose[3] = station_heading_rad(mode, sea, pose[3])
     return pose
 

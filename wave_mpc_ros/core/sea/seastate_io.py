@@ -27,6 +27,7 @@ import yaml
 from ..atomic import write_text_atomic
 from ..errors import InputError
 from ..inputs import MAX_CONFIG_BYTES, read_text
+from ..yamlio import compose_yaml, construct
 from .limits import check_depth, check_period
 from .waves import SeaState
 
@@ -68,47 +69,8 @@ def _number(value: Any, *, source: str, line: int, field: str) -> float:
     return out
 
 
-def plain_yaml_events(text: str, source: str | Path) -> None:
-    """Refuse what a data file of ours never needs and a hostile one uses: aliases (an
-    alias bomb of 10^7 leaves took minutes), anchors, merge keys and tags."""
-    try:
-        for event in yaml.parse(text, Loader=yaml.SafeLoader):
-            line = event.start_mark.line + 1 if event.start_mark else None
-            if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
-                raise InputError("YAML anchors and aliases (&name, *name) are not taken here",
-                                 source=source, line=line)
-            tag = getattr(event, "tag", None)
-            if tag not in (None, "!") and not (isinstance(event, yaml.ScalarEvent)
-                                               and tag in PLAIN_TAGS):
-                raise InputError(f"YAML tag {tag!r} is not taken here", source=source,
-                                 line=line)
-            if isinstance(event, yaml.ScalarEvent) and event.value == "<<" and event.style is None:
-                raise InputError("YAML merge keys (<<) are not taken here", source=source,
-                                 line=line)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        raise InputError(f"invalid YAML: {exc.problem or exc.context}", source=source,
-                         line=mark.line + 1 if mark is not None else None) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"invalid YAML: {exc}", source=source) from None
-
-
-#: Explicit scalar tags a sea file may use (``!!float 50``); anything else is refused.
-PLAIN_TAGS = {f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null")}
-
-
 def _compose(path: Path) -> yaml.Node | None:
-    text = read_text(path, limit_bytes=MAX_CONFIG_BYTES, what="YAML file")
-    plain_yaml_events(text, path)
-    try:
-        return yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
-        raise InputError(f"invalid YAML: {exc.problem or exc.context}", source=path,
-                         line=line) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"invalid YAML: {exc}", source=path) from None
+    return compose_yaml(read_text(path, limit_bytes=MAX_CONFIG_BYTES, what="YAML file"), path)
 
 
 def _mapping(node: yaml.Node, source: str, what: str) -> dict[str, tuple[Any, int]]:
@@ -116,14 +78,13 @@ def _mapping(node: yaml.Node, source: str, what: str) -> dict[str, tuple[Any, in
     line = node.start_mark.line + 1
     if not isinstance(node, yaml.MappingNode):
         raise InputError(f"{what} must be a mapping (key: value)", source=source, line=line)
-    loader = yaml.SafeLoader("")
     out: dict[str, tuple[Any, int]] = {}
     for key_node, value_node in node.value:
         vline = value_node.start_mark.line + 1
         try:
-            key = loader.construct_object(key_node, deep=True)
+            key = construct(key_node)
             value = value_node if isinstance(value_node, yaml.SequenceNode | yaml.MappingNode) \
-                else loader.construct_object(value_node, deep=True)
+                else construct(value_node)
         except (yaml.YAMLError, ValueError, TypeError) as exc:  # e.g. !!float fifty
             raise InputError(f"cannot read this value ({' '.join(str(exc).split())})",
                              source=source, line=vline) from None

@@ -40,6 +40,7 @@ from .buoy import (
 )
 from .decompose import DEFAULT_COMPONENTS, DEFAULT_WINDOW_S, Decomposition, decompose
 from .limits import (
+    MAX_COMPONENTS,
     MAX_ELEVATION_M,
     PERIOD_RANGE_S,
     check_components,
@@ -177,10 +178,16 @@ def parse_parametric(spec: str) -> SeaState:
         if key.strip().lower() not in allowed:
             raise InputError(f"unknown key {key.strip()!r} (one of {', '.join(sorted(allowed))})",
                              field="sea")
+        name = key.strip().lower()
+        if name in values:
+            raise InputError(f"{name} is given twice", field="sea")
         try:
-            values[key.strip().lower()] = float(val)
+            values[name] = float(val)
         except ValueError:
             raise InputError(f"{key}: not a number: {val!r}", field="sea") from None
+        if not math.isfinite(values[name]):
+            raise InputError(f"{name} must be a finite number, got {val.strip()!r}",
+                             field="sea")
     for key in ("hs", "tp", "depth"):
         if key not in values:
             raise InputError(f"{kind} needs {key}=", field="sea")
@@ -193,9 +200,11 @@ def parse_parametric(spec: str) -> SeaState:
     gamma = values.get("gamma", 3.3)
     if not (math.isfinite(gamma) and 1.0 <= gamma <= 20.0):
         raise InputError(f"gamma {gamma:g} is outside 1-20", field="sea")
-    n = int(values["n"]) if "n" in values and math.isfinite(values["n"]) else 48
-    if not 2 <= n <= 100_000:
-        raise InputError("n must be 2-100000", field="sea")
+    n_given = values.get("n", 48.0)
+    if n_given != int(n_given) or not 2 <= n_given <= MAX_COMPONENTS:
+        raise InputError(f"n (components) must be a whole number 2 to {MAX_COMPONENTS}, got "
+                         f"{n_given:g}", field="sea")
+    n = int(n_given)
     fp = 1.0 / tp
     lo, hi = PERIOD_RANGE_S  # the default band, kept within a real sea's periods
     f = np.linspace(values.get("fmin", max(0.5 * fp, 1.0 / hi)),

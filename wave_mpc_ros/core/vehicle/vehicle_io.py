@@ -25,6 +25,7 @@ import yaml
 
 from ..errors import InputError
 from ..sea.seastate_io import _compose, _mapping
+from ..yamlio import construct
 from .six_dof import VLBV300, SixDofParams, ThrusterLayout
 
 _SCALARS = ("area_y_m2", "drag_coeff_y", "added_mass_y_kg", "inertia_yy_kg_m2",
@@ -35,7 +36,7 @@ _KEYS = (*_SCALARS, *_TRIPLES, "munk_moments", "thrusters")
 
 def _value(node: Any) -> Any:
     if isinstance(node, yaml.Node):
-        return yaml.SafeLoader("").construct_object(node, deep=True)
+        return construct(node)
     return node
 
 
