@@ -315,6 +315,10 @@ class Bringup:
                                  "(nothing was recorded; the bag folder is removed)")
             raise InputError(f"{name} exited with code {failed[name]}: {line} "
                              f"(log: {child.log})")
+        if self.interrupted and not self._recorded_any():  # no step: no bag left behind
+            shutil.rmtree(self.bag, ignore_errors=True)
+            raise KeyboardInterrupt("before the first step: nothing was recorded, the bag "
+                                    "folder is removed")
         metrics = None
         record = None
         first_solve_ms = float("nan")

@@ -442,8 +442,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         print(f"wave-mpc: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("wave-mpc: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # its text, if any, says what was kept
+        print(f"wave-mpc: interrupted{' ' + str(exc) if str(exc) else ''}", file=sys.stderr)
         return 130
     except SystemError as exc:
         if not _interrupted(exc):

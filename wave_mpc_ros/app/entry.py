@@ -15,8 +15,22 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
+import sys
 
-from ..nodes.registry import NODES, TOOLS
+
+def _interrupted_while_loading(_signum: int, _frame: object) -> None:
+    # Ctrl-C while the modules load (numpy, numba, rclpy: most of a second) ends as
+    # every interrupt does: one line and 130, not a traceback of an import.
+    os.write(2, f"{os.path.basename(sys.argv[0])}: interrupted\n".encode())
+    os._exit(130)
+
+
+_LOADING = signal.getsignal(signal.SIGINT) is not signal.SIG_IGN  # an ignored one stays so
+if _LOADING:
+    signal.signal(signal.SIGINT, _interrupted_while_loading)
+
+from ..nodes.registry import NODES, TOOLS  # noqa: E402 - after the handler
 
 BLAS_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -33,7 +47,10 @@ def blas_environment(env: dict[str, str] | None = None) -> dict[str, str]:
 def _run(module: str) -> int | None:
     """Import ``module`` with the BLAS default set, run its ``main``, pass on its exit code."""
     blas_environment()
-    return importlib.import_module(module).main()
+    main = importlib.import_module(module).main
+    if _LOADING:  # loaded: Ctrl-C is a KeyboardInterrupt again, which main handles
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    return main()
 
 
 def _entry(module: str):

@@ -169,6 +169,18 @@ IDEAL_THRUSTERS = ThrusterModel()
 REALISTIC_THRUSTERS = ThrusterModel(time_constant_s=0.15, reverse_ratio=0.78, deadband=0.0625)
 
 
+#: Bounds no vehicle of this class reaches (generous: ten times the vLBV300's or more).
+VALUE_BOUNDS = {"area_y_m2": 10.0, "drag_coeff_y": 10.0, "added_mass_y_kg": 1e4,
+                "inertia_yy_kg_m2": 1e3, "added_inertia_kg_m2": 1e3,
+                "rot_drag_quadratic": 1e4, "rot_drag_linear": 1e4}
+#: Each rotational inertia with its added inertia, at least [kg m^2].
+MIN_INERTIA_KG_M2 = 1e-3
+#: The centre of buoyancy above the CG, at most [m] (the hull is about 0.25 m tall).
+MAX_CB_ABOVE_CG_M = 0.5
+#: The thrust matrix's rows x, y, z, yaw: largest over smallest singular value.
+MAX_ALLOCATION_CONDITION = 1e3
+
+
 @dataclass(frozen=True, eq=False)
 class SixDofParams:
     """The vehicle in 6 DOF: Table I (``base``) and the values it lacks. SI units."""
@@ -200,6 +212,36 @@ class SixDofParams:
             if len(vals) != 3 or not all(math.isfinite(v) and v >= 0 for v in vals):
                 raise InputError("expected three finite numbers >= 0", field=name)
         self.thrusters.resolved(self.base)
+        self._check_physics()
+
+    def _check_physics(self) -> None:
+        """A vehicle the model can integrate and the controllers steer: each value
+        below a bound no ROV of this class reaches (1e300 passed as finite, then the
+        state was not), a positive-definite mass matrix (a zero inertia with a zero
+        added inertia made it singular), the centre of buoyancy within the hull, and
+        thrusters that push every controlled axis (x, y, z, yaw) with a condition a
+        solver can use (all at the centre, or all one way, cannot)."""
+        for name, bound in VALUE_BOUNDS.items():
+            for v in np.atleast_1d(getattr(self, name)):
+                if v > bound:
+                    raise InputError(f"{v:g} is beyond any vehicle of this class (at most "
+                                     f"{bound:g})", field=name)
+        rot = self.inertia + np.asarray(self.added_inertia_kg_m2)
+        if np.any(rot < MIN_INERTIA_KG_M2):
+            axis = ("roll", "pitch", "yaw")[int(np.argmin(rot))]
+            raise InputError(f"the {axis} inertia with its added inertia is {rot.min():g} "
+                             f"kg m^2: the mass matrix is singular (at least "
+                             f"{MIN_INERTIA_KG_M2:g})", field="added_inertia_kg_m2")
+        if self.cb_above_cg_m > MAX_CB_ABOVE_CG_M:
+            raise InputError(f"{self.cb_above_cg_m:g} m puts the centre of buoyancy outside "
+                             f"the hull (at most {MAX_CB_ABOVE_CG_M:g} m above the CG)",
+                             field="cb_above_cg_m")
+        sv = np.linalg.svd(self.thrust_matrix()[[0, 1, 2, 5]], compute_uv=False)
+        if not sv[-1] > sv[0] / MAX_ALLOCATION_CONDITION:
+            cond = sv[0] / sv[-1] if sv[-1] > 1e-12 * sv[0] else math.inf
+            raise InputError(f"the thrusters cannot push every controlled axis (x, y, z, "
+                             f"yaw): the allocation's condition is {cond:.3g} (at most "
+                             f"{MAX_ALLOCATION_CONDITION:g})", field="thrusters")
 
     def with_(self, **changes: object) -> SixDofParams:
         return replace(self, **changes)
