@@ -21,7 +21,7 @@ import shutil
 import struct
 import sys
 from collections import defaultdict
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from functools import cache
@@ -410,6 +410,10 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
                 if Path(n).is_absolute() or ".." in Path(n).parts or not n.strip():
                     raise InputError(f"names a file outside the bag's folder: {n!r}", source=meta,
                                      field="relative_file_paths")
+            twice = sorted({n for n in names if names.count(n) > 1})
+            if twice:
+                raise InputError(f"lists {twice[0]} more than once", source=meta,
+                                 field="relative_file_paths")
             files = [p / n for n in names]
             missing = [f for f in files if not f.exists()]
             if not files or missing:
@@ -561,7 +565,7 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
             with open(file, "rb") as fh:
                 summary = make_reader(fh, validate_crcs=True).get_summary()
         except PARSE_ERRORS as exc:
-            raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}",
+            raise InputError(f"not a readable MCAP file ({_why(exc)}){REPAIR_HINT}",
                              source=file) from None
         if summary is None:
             raise InputError(f"MCAP file has no summary{REPAIR_HINT}", source=file)
@@ -588,6 +592,17 @@ class RepairReport:
     topics: dict[str, int]
     truncated: bool
     detail: str
+    #: messages the file's own summary lists (None: no readable summary, as a crashed
+    #: recorder leaves it)
+    expected: int | None = None
+    #: topic -> messages left out because their channel could not be written
+    skipped: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def short(self) -> bool:
+        """Fewer messages recovered than the file's summary lists: damage mid-file,
+        not the open chunk of a crash."""
+        return self.expected is not None and self.messages < self.expected
 
 
 def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> RepairReport:
@@ -613,7 +628,10 @@ def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Rep
     channels: dict[int, Channel] = {}
     writer = BagWriter(partial, name=out.name)
     counts: dict[str, int] = defaultdict(int)
+    skipped: dict[str, int] = defaultdict(int)
+    unusable: set[int] = set()
     truncated, detail = False, "complete"
+    expected = _summary_count(file)
     try:
         with open(file, "rb") as fh:
             try:
@@ -626,16 +644,24 @@ def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Rep
                         ch = channels.get(record.channel_id)
                         if ch is None:
                             continue
+                        if ch.id in unusable:
+                            skipped[ch.topic] += 1
+                            continue
                         sc = schemas.get(ch.schema_id)
                         if ch.topic not in writer.topics:
-                            writer.add_topic(ch.topic, sc.name if sc else "",
-                                             ch.metadata.get("offered_qos_profiles", ""),
-                                             schema_text=sc.data.decode() if sc else "")
+                            try:  # a channel a bag cannot hold is left out, not the rest
+                                writer.add_topic(ch.topic, sc.name if sc else "",
+                                                 ch.metadata.get("offered_qos_profiles", ""),
+                                                 schema_text=sc.data.decode() if sc else "")
+                            except (InputError, ValueError) as exc:
+                                unusable.add(ch.id)
+                                skipped[ch.topic] += 1
+                                detail = f"left out {ch.topic}: {_why(exc)}"
+                                continue
                         writer.write(ch.topic, record.data, record.log_time, record.publish_time)
                         counts[ch.topic] += 1
             except PARSE_ERRORS as exc:
-                why = str(exc).strip() or type(exc).__name__
-                truncated, detail = True, f"stopped at a damaged or missing record: {why}"
+                truncated, detail = True, f"stopped at a damaged or missing record: {_why(exc)}"
         writer.close()
         if not counts:
             raise InputError(f"no complete message could be recovered ({detail})", source=file)
@@ -645,7 +671,24 @@ def repair_bag(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Rep
     finally:
         writer.close()
         shutil.rmtree(partial, ignore_errors=True)  # gone once renamed; else what failed
-    return RepairReport(out, sum(counts.values()), dict(counts), truncated, detail)
+    return RepairReport(out, sum(counts.values()), dict(counts), truncated, detail,
+                        expected, dict(skipped))
+
+
+def _why(exc: BaseException) -> str:
+    """An exception's reason for an error line, never empty."""
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _summary_count(file: Path) -> int | None:
+    """The message count a finalised MCAP's summary states (None if it has none)."""
+    try:
+        with open(file, "rb") as fh:
+            summary = make_reader(fh, validate_crcs=True).get_summary()
+    except PARSE_ERRORS:
+        return None
+    stats = summary.statistics if summary is not None else None
+    return int(stats.message_count) if stats is not None else None
 
 
 def iter_messages(path: str | os.PathLike[str],
@@ -662,7 +705,7 @@ def iter_messages(path: str | os.PathLike[str],
                     yield BagMessage(channel.topic, schema.name if schema else "",
                                      message.log_time, message.data)
         except PARSE_ERRORS as exc:
-            raise InputError(f"not a readable MCAP file ({exc}){REPAIR_HINT}",
+            raise InputError(f"not a readable MCAP file ({_why(exc)}){REPAIR_HINT}",
                              source=file) from None
 
     yield from heapq.merge(*(one(f) for f in bag_files(path)), key=lambda m: m.log_time_ns)
@@ -687,15 +730,11 @@ def decoded(path: str | os.PathLike[str], names: Iterable[str],
                 for schema, channel, message in reader.iter_messages(
                         topics=list(names), log_time_order=True):
                     if channel.id not in decoders:
-                        decoders[channel.id] = factory.decoder_for(channel.message_encoding,
-                                                                   schema)
+                        decoders[channel.id] = _decoder(factory, channel, schema)
                     decode = decoders[channel.id]
-                    if decode is None:
-                        raise InputError(f"{channel.topic}: no decoder for its encoding "
-                                         f"{channel.message_encoding!r}", source=file)
                     try:
                         ros_msg = decode(message.data)
-                    except PARSE_ERRORS:
+                    except Exception:
                         if undecodable is not None:
                             undecodable[channel.topic] = undecodable.get(channel.topic, 0) + 1
                         continue
@@ -705,6 +744,21 @@ def decoded(path: str | os.PathLike[str], names: Iterable[str],
     for rows in out.values():
         rows.sort(key=lambda r: r[0])  # stable: files in order, then log time
     return out
+
+
+def _decoder(factory: Any, channel: Any, schema: Any) -> Callable[[bytes], Any]:
+    """The channel's decoder; one that refuses every sample (counted undecodable) for a
+    channel whose schema is missing, empty or not a definition (a hostile bag's)."""
+    def refuse(_data: bytes) -> Any:
+        raise ValueError("no usable schema")
+
+    if schema is None or not schema.data.strip():
+        return refuse
+    try:
+        decode = factory.decoder_for(channel.message_encoding, schema)
+    except Exception:
+        return refuse
+    return decode if decode is not None else refuse
 
 
 def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = TARGET_XZ,

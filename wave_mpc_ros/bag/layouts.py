@@ -114,7 +114,7 @@ def spectrum_from(msg: Any, name: str = "wave/spectrum") -> SeaState:
     try:
         # The bounds every sea file is held to (a second publisher sent a sea of
         # million-metre waves, which the MPC took).
-        check_components(table[:, 0], table[:, 1])
+        check_components(table[:, 0], table[:, 1], calm=True)  # a forecast of no waves
         check_depth(float(data[0]))
         if not np.all(np.isfinite(table[:, 2:])):
             raise MessageError("phases and directions must be finite")

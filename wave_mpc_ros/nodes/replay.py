@@ -31,17 +31,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import rclpy
-import yaml
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..bag.bags import bag_topics, definition_difference, iter_messages
 from ..core.errors import InputError
+from ..core.yamlio import load_yaml
 from .interfaces import QOS_RELIABLE
 from .recorder_node import message_class
 from .runtime import node_fqn
+
+#: The deepest publisher queue a recorded QoS profile may ask for.
+MAX_QOS_DEPTH = 10_000
 
 #: A publish refused for this long in a row (no subscriber taking anything) gives up
 #: on that message, which is then reported as not sent [s, wall].
@@ -54,8 +58,8 @@ def qos_from_offered(offered: str) -> QoSProfile:
     the recorded depth (at least 10)."""
     reliability, durability, depth = ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE, 10
     try:
-        profiles = yaml.safe_load(offered) or []
-    except yaml.YAMLError:
+        profiles = load_yaml(offered, None) or []
+    except InputError:
         profiles = []
     if isinstance(profiles, list) and profiles and isinstance(profiles[0], dict):
         p = profiles[0]
@@ -67,6 +71,7 @@ def qos_from_offered(offered: str) -> QoSProfile:
             depth = max(10, int(p.get("depth") or 0))
         except (TypeError, ValueError):
             depth = 10
+        depth = min(depth, MAX_QOS_DEPTH)  # a recorded 2^70 is no queue any DDS keeps
     if reliability == ReliabilityPolicy.RELIABLE:
         return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=depth,
                           reliability=reliability, durability=durability)
@@ -124,7 +129,10 @@ def replay(bag: str | Path, *, rate: float = 1.0, loop: bool = False,
                                         f"{info[name].type_name} ({differs}): its messages "
                                         "would not decode")
                 continue
-            pubs[name] = node.create_publisher(cls, name, qos_from_offered(info[name].qos))
+            try:
+                pubs[name] = node.create_publisher(cls, name, qos_from_offered(info[name].qos))
+            except (InvalidTopicNameException, ValueError, TypeError) as exc:  # a hostile bag
+                report.skipped[name] = f"cannot be published ({' '.join(str(exc).split())})"
         clock_pub = node.create_publisher(ClockMsg, "/clock", QOS_RELIABLE) if clock_hz else None
         if wait_for_subscribers_s > 0:
             deadline = time.monotonic() + wait_for_subscribers_s

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 from ...core.errors import InputError
@@ -106,10 +107,16 @@ def cmd_bag(args: argparse.Namespace) -> int:
         bag = args.bag.resolve()  # `bag repair .` from inside the bag names it
         out = args.out or bag.with_name(bag.name.removesuffix(".mcap") + "_repaired")
         report = repair_bag(bag, out)
-        state = report.detail if report.truncated else "the file was complete"
+        state = report.detail if report.truncated or report.skipped else "the file was complete"
         print(f"repaired {report.messages} messages into {report.folder} ({state})")
         for topic, n in sorted(report.topics.items()):
             print(f"  {topic}: {n}")
+        for topic, n in sorted(report.skipped.items()):
+            print(f"  {topic}: {n} left out (its channel cannot be written)")
+        if report.short:  # damage mid-file, not a crash's open chunk: say it, and fail
+            print(f"wave-mpc: error: {bag}: recovered {report.messages} of the "
+                  f"{report.expected} messages its summary lists", file=sys.stderr)
+            return 1
         return 0
     from ...bag.bags import bag_completeness, bag_files, completeness, iter_messages
 

@@ -65,9 +65,10 @@ def check_period(period_s: float, *, source: str | Path | None = None, field: st
 
 
 def check_components(period_s: ArrayLike, height_m: ArrayLike, *,
-                     source: str | Path | None = None) -> None:
+                     source: str | Path | None = None, calm: bool = False) -> None:
     """Components a real sea could have: at most :data:`MAX_COMPONENTS`, Hs (of the
-    heights) above 0 and at most 30 m, every period within 0.5-40 s."""
+    heights) at most 30 m and above 0 (``calm``: or 0, a forecast that sees no waves
+    yet), every period within 0.5-40 s."""
     period, height = np.asarray(period_s, dtype=float), np.asarray(height_m, dtype=float)
     if period.size > MAX_COMPONENTS:
         raise InputError(f"{period.size} components are more than a run takes "
@@ -75,7 +76,7 @@ def check_components(period_s: ArrayLike, height_m: ArrayLike, *,
     with np.errstate(over="ignore"):
         hs = 4.0 * math.sqrt(float(np.sum(height**2)) / 8.0)
     check_hs(hs, source=source, field="Hs of the components")
-    if not hs > 0:
+    if not (hs > 0 or calm):
         raise InputError("the sea holds no waves (every height 0)", source=source)
     lo, hi = PERIOD_RANGE_S
     bad = np.nonzero(~((period >= lo) & (period <= hi)))[0]
