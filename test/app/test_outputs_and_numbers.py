@@ -12,6 +12,7 @@ import argparse
 import os
 import sqlite3
 import stat
+import sys
 import time
 from pathlib import Path
 
@@ -240,3 +241,204 @@ def test_a_garbage_sample_in_a_bag_is_skipped_and_counted(tmp_path):
     bad: dict[str, int] = {}
     rows = decoded(tmp_path / "b", ["/odom"], bad)
     assert [t for t, _ in rows["/odom"]] == [0, 2] and bad == {"/odom": 1}
+
+
+# ------------------------------------------------------------------ values in files
+
+
+@pytest.mark.parametrize(("text", "says"), [
+    ("a: " + "[" * 40 + "]" * 40 + "\n", "nested deeper than 32 levels"),
+    ("a: " + "9" * 400 + "\n", "an integer of 400 digits"),
+    ('a: "\\ud800"\n', "a lone surrogate"),
+    ('a: "\\e[2Jforged"\n', "a control character"),
+    ("a: 1\na: 2\n", "duplicate key 'a'"),
+    ("a: &x 1\nb: *x\n", "anchors and aliases"),
+    ("a: !!python/object:os.system x\n", "YAML tag"),
+    ("a: [1, 2\n", "invalid YAML"),
+])
+def test_yaml_that_no_data_file_needs_is_refused_with_its_line(text, says):
+    from wave_mpc_ros.core.yamlio import load_yaml
+
+    with pytest.raises(InputError, match=says) as err:
+        load_yaml(text, "f.yaml")
+    assert str(err.value).startswith("f.yaml:") and str(err.value).isprintable()
+
+
+def test_yaml_numbers_resolve_as_ros_reads_them():
+    from wave_mpc_ros.core.yamlio import load_yaml
+
+    assert load_yaml("a: 5e-1\nb: 1E3\nc: 12\nd: '5e-1'\n", None) == \
+        {"a": 0.5, "b": 1000.0, "c": 12, "d": "5e-1"}
+
+
+@FUZZ
+@given(st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(),
+                    lambda kids: st.lists(kids, max_size=4)
+                    | st.dictionaries(st.text(max_size=5), kids, max_size=4), max_leaves=30))
+def test_any_yaml_document_is_data_or_one_line(value):
+    import yaml
+
+    from wave_mpc_ros.core.yamlio import load_yaml
+
+    text = yaml.safe_dump({"v": value}, allow_unicode=True)
+    try:
+        out = load_yaml(text, "f.yaml")
+    except InputError as exc:
+        assert "\n" not in str(exc) and str(exc).isprintable()
+    else:
+        assert isinstance(out, dict)
+
+
+def test_sea_and_jonswap_values_are_refused_before_any_work(tmp_path, capsys):
+    sea = (tmp_path / "esc.yaml")
+    sea.write_text('name: "\\e[2Jx"\ndepth_m: 50\ncomponents:\n  - {period_s: 8, height_m: 1}\n')
+    for spec, says in ((str(sea), "a control character"),
+                       ("jonswap:hs=1,hs=2,tp=8,depth=50", "hs is given twice"),
+                       ("jonswap:hs=1,tp=8,depth=50,n=12.7", "n (components) must be a whole"),
+                       ("jonswap:hs=1,tp=8,depth=50,seed=nan", "seed must be a finite number")):
+        assert main(["sea", "--from", spec]) == 2
+        assert says in _one_line(capsys)
+
+
+# ------------------------------------------------------------------ --set and params
+
+
+@pytest.mark.parametrize(("item", "says"), [
+    ("plant_node:duration_s:=[", "--set plant_node:duration_s: invalid YAML"),
+    ("plant_node:duration_s:=*a", "anchors and aliases"),
+    ("plant_node:duration_s:=!!python/object:os.system x", "YAML tag"),
+    ("nonode:x:=1", "--set: no node 'nonode' in the stack"),
+    ("recorder_node:output_dir:=/elsewhere", "the bringup sets it (give --bag-dir)"),
+    ('plant_node:duration_s:=[1, "a"]', "a list must hold values of one type"),
+    ("plant_node:duration_s:=[1, 2.5]", "write 1.0, not 1"),
+    ("plant_node:duration_s:=[]", "an empty list has no type"),
+    ("plant_node:duration_s:=" + "9" * 30, "an integer of 30 digits"),
+])
+def test_a_bad_set_is_one_line_before_any_node_starts(tmp_path, capsys, item, says):
+    assert main(["bringup", "--set", item, "--bag-dir", str(tmp_path)]) == 2
+    assert says in _one_line(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_params_value_rcl_cannot_parse_names_the_users_file(tmp_path, capsys):
+    params = tmp_path / "my.yaml"
+    params.write_text((Path(__file__).parents[2] / "config" / "pd.yaml").read_text()
+                      .replace("ros__parameters:", "ros__parameters:\n    bad: [1, x]", 1))
+    assert main(["bringup", "--params", str(params), "--bag-dir", str(tmp_path / "b")]) == 2
+    line = _one_line(capsys)
+    assert str(params) in line and "a list must hold values of one type" in line
+
+
+# ------------------------------------------------------------------ vehicles and stations
+
+
+@pytest.mark.parametrize(("text", "says"), [
+    ("inertia_yy_kg_m2: 0\nadded_inertia_kg_m2: [0.84, 0, 1.5]\n", "the mass matrix is singular"),
+    ("area_y_m2: 1e300\n", "beyond any vehicle of this class"),
+    ("cb_above_cg_m: 3.0\n", "outside the hull"),
+    ("thrusters:\n  positions_m:\n" + "    - [0.0, 0.0, 0.0]\n" * 6, "condition is inf"),
+    ("thrusters:\n  directions:\n" + "    - [1.0, 0.0, 0.0]\n" * 6, "cannot push every controlled"),
+])
+def test_a_degenerate_vehicle_is_refused_as_physics(tmp_path, capsys, text, says):
+    f = tmp_path / "rov.yaml"
+    f.write_text(text)
+    assert main(["simulate", "--vehicle", str(f), "--duration", "1", "--quiet"]) == 2
+    line = _one_line(capsys)
+    assert says in line and line.startswith(f"wave-mpc: error: {f}:"), line
+
+
+def test_a_station_below_the_seabed_is_refused(capsys):
+    assert main(["simulate", "--target", "0", "0", "-100", "0", "--sea",
+                 "jonswap:hs=1,tp=8,depth=50", "--duration", "1"]) == 2
+    assert "not inside the water column of 50 m" in _one_line(capsys)
+
+
+# ------------------------------------------------------------------ interrupts
+
+
+def test_ctrl_c_while_the_modules_load_is_one_line_and_130(tmp_path):
+    import shutil
+    import signal
+    import subprocess
+
+    exe = shutil.which("wave-mpc") or str(Path(sys.executable).with_name("wave-mpc"))
+    if not Path(exe).is_file():
+        pytest.skip("the wave-mpc console script is not installed")
+    proc = subprocess.Popen([exe, "simulate", "--quiet"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(0.15)  # numpy, numba and friends still loading
+    os.killpg(proc.pid, signal.SIGINT)
+    _out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["wave-mpc: interrupted"], err
+
+
+# ------------------------------------------------------------------ hostile bags
+
+
+def _hostile_bag(folder: Path, *, schema: tuple[str, bytes] | None, topic: str = "/odom",
+                 files: int = 1) -> Path:
+    """A one-file bag: a good /clock channel and an /odom channel with ``schema``
+    (name, text; None: schemaless), its metadata listing the file ``files`` times."""
+    from mcap.writer import Writer
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    from wave_mpc_ros.bag.bags import BagWriter
+
+    BagWriter(folder).close()  # a metadata.yaml of ours to edit
+    clock_def = b"builtin_interfaces/Time clock\n" + b"=" * 80 + \
+        b"\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+    with open(folder / f"{folder.name}_0.mcap", "wb") as fh:
+        w = Writer(fh)
+        w.start("ros2", "test")
+        good = w.register_channel("/clock", "cdr", w.register_schema(
+            "rosgraph_msgs/msg/Clock", "ros2msg", clock_def))
+        bad = w.register_channel(topic, "cdr", 0 if schema is None else
+                                 w.register_schema(schema[0], "ros2msg", schema[1]))
+        for k in range(5):
+            w.add_message(good, k, serialize_message(Clock()), k)
+            w.add_message(bad, k, b"\x00\x01\x00\x00" + b"\x00" * 60, k)
+        w.finish()
+    meta = folder / "metadata.yaml"
+    name = f"{folder.name}_0.mcap"
+    text = meta.read_text().replace(f"relative_file_paths:\n  - {name}\n",
+                                    "relative_file_paths:\n" + f"  - {name}\n" * files)
+    meta.write_text(text)
+    return folder
+
+
+@pytest.mark.parametrize("schema", [None, ("nav_msgs/msg/Odometry", b""),
+                                    ("../../etc/passwd", b"int32 x\n"),
+                                    ("nav_msgs/msg/Odometry", b"int32 x\n\xff\xfe ][")])
+def test_a_channel_without_a_usable_schema_is_undecodable_not_a_traceback(tmp_path, schema):
+    pytest.importorskip("rclpy")
+    from wave_mpc_ros.bag.bags import decoded, repair_bag
+
+    bag = _hostile_bag(tmp_path / "b", schema=schema)
+    bad: dict[str, int] = {}
+    rows = decoded(bag, ["/clock", "/odom"], bad)
+    assert len(rows["/clock"]) == 5 and "/odom" not in rows and bad == {"/odom": 5}
+    report = repair_bag(bag, tmp_path / "r")
+    assert report.topics["/clock"] == 5  # the good channel is kept whatever /odom is
+    if report.skipped:  # a channel a bag cannot hold: left out, and the repair says so
+        assert report.skipped == {"/odom": 5} and report.short
+
+
+def test_a_file_listed_twice_is_refused(tmp_path):
+    pytest.importorskip("rclpy")
+    from wave_mpc_ros.bag.bags import bag_files
+
+    bag = _hostile_bag(tmp_path / "b", schema=None, files=2)
+    with pytest.raises(InputError, match=r"lists b_0\.mcap more than once"):
+        bag_files(bag)
+
+
+def test_a_recorded_qos_depth_is_capped():
+    pytest.importorskip("rclpy")
+    from wave_mpc_ros.nodes.replay import MAX_QOS_DEPTH, qos_from_offered
+
+    deep = "- history: 1\n  depth: {}\n  reliability: 2\n  durability: 2\n"
+    assert qos_from_offered(deep.format(2**40)).depth == MAX_QOS_DEPTH
+    assert qos_from_offered(deep.format(2**70)).depth == 10  # no int64: the default
+    assert qos_from_offered("depth: [not, a, profile").depth == 10

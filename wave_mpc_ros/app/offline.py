@@ -62,11 +62,27 @@ def rerun(path: str, controller: Controller | Controller3D,
     if three_d:
         seen: dict[int, np.ndarray] = {}
         for _, m in found.get(odom_name, []):
-            seen.setdefault(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
-                            odometry_6dof_from(m))
+            stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+            try:
+                seen.setdefault(stamp, odometry_6dof_from(m))
+            except layouts.MessageError as exc:
+                raise InputError(f"{odom_name} at t = {stamp / 1e9:g} s is no state to "
+                                 f"re-run from ({exc})", source=bag_file(path)) from None
     else:
+        for _, m in found.get(odom_name, []):  # the 2-D state has no orientation; the pose must
+            o = m.pose.pose.orientation
+            if not abs(o.x * o.x + o.y * o.y + o.z * o.z + o.w * o.w - 1.0) < 0.01:
+                stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+                raise InputError(f"{odom_name} at t = {stamp:g} s has an orientation that is "
+                                 "no rotation (a quaternion of norm "
+                                 f"{(o.x**2 + o.y**2 + o.z**2 + o.w**2) ** 0.5:.3g})",
+                                 source=bag_file(path))
         seen = odometry_by_stamp(m for _, m in found.get(odom_name, []))
     states = [seen[s] for s in sorted(seen)]
+    for stamp, state in zip(sorted(seen), states, strict=True):
+        if not np.all(np.isfinite(state)):  # a live controller answers it with zero thrust
+            raise InputError(f"{odom_name} at t = {stamp / 1e9:g} s is not finite: no state "
+                             "to re-run from", source=bag_file(path))
     if len(states) < ticks:
         raise InputError(f"the bag holds {len(states)} odometry samples for {ticks} commands",
                          source=bag_file(path))

@@ -6,7 +6,8 @@ of 10^7 leaves took minutes), tags other than the plain scalar ones, nesting
 deeper than :data:`MAX_DEPTH` (thousands of levels ended PyYAML in a
 RecursionError), integers of more than :data:`MAX_INT_DIGITS` digits (a 400-digit
 one overflowed the float it became), lone surrogates (a name that cannot be
-printed), repeated keys (PyYAML keeps the last silently). Numbers resolve as in
+printed) and control characters (an escape sequence that clears the terminal or
+forges a line of output), repeated keys (PyYAML keeps the last silently). Numbers resolve as in
 YAML 1.2 and as ROS's own parameter parser reads them: ``5e-1`` is a float, not
 the string PyYAML 1.1 makes of it.
 """
@@ -30,6 +31,8 @@ MAX_INT_DIGITS = 19
 PLAIN_TAGS = {f"tag:yaml.org,2002:{t}" for t in ("str", "int", "float", "bool", "null")}
 _INT = "tag:yaml.org,2002:int"
 _SURROGATE = re.compile("[\ud800-\udfff]")
+#: C0 and C1 control characters but tab and line ends: a terminal acts on them.
+_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f]")
 
 
 class Loader(yaml.SafeLoader):
@@ -98,6 +101,9 @@ def _check_scalar(event: yaml.ScalarEvent, source: str | Path | None, line: int 
     if _SURROGATE.search(value):
         raise InputError("a lone surrogate (\\ud800-\\udfff) is not text", source=source,
                          line=line)
+    if (bad := _CONTROL.search(value)) is not None:
+        raise InputError(f"a control character ({bad.group()!r}) in text: a terminal would "
+                         "act on it", source=source, line=line)
     if event.style is None and value == "<<":
         raise InputError("YAML merge keys (<<) are not taken here", source=source, line=line)
     plain = event.style is None and event.tag in (None, "!")

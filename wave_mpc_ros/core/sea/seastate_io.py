@@ -163,6 +163,9 @@ def load_sea_yaml(path: str | os.PathLike[str]) -> SeaState:
     name, name_line = top.get("name", (p.stem, 0))
     if not isinstance(name, str | int | float) or isinstance(name, bool):
         raise InputError("must be text", source=src, line=name_line, field="name")
+    if not str(name).isprintable() or len(str(name)) > 200:
+        raise InputError("a name is one printable line of at most 200 characters",
+                         source=src, line=name_line, field="name")
     return SeaState(
         period_s=np.array(cols["period_s"]), height_m=np.array(cols["height_m"]),
         phase_rad=np.array(cols["phase_rad"]), direction_rad=np.array(cols["direction_rad"]),
