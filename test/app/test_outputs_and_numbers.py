@@ -442,3 +442,23 @@ def test_a_recorded_qos_depth_is_capped():
     assert qos_from_offered(deep.format(2**40)).depth == MAX_QOS_DEPTH
     assert qos_from_offered(deep.format(2**70)).depth == 10  # no int64: the default
     assert qos_from_offered("depth: [not, a, profile").depth == 10
+
+
+def test_a_decompression_bomb_and_a_sparse_bag_are_refused_unread(tmp_path):
+    pytest.importorskip("rclpy")
+    from mcap import stream_reader
+    from mcap.exceptions import McapError
+    from mcap.records import Chunk
+
+    from wave_mpc_ros.bag.bags import MAX_CHUNK_BYTES, bag_files
+
+    bomb = Chunk(message_start_time=0, message_end_time=0, uncompressed_size=1 << 34,
+                 uncompressed_crc=0, compression="zstd", data=b"\x28\xb5\x2f\xfd")
+    with pytest.raises(McapError, match="more than any bag holds"):
+        stream_reader.breakup_chunk(bomb)  # every reader decompresses through it
+    assert MAX_CHUNK_BYTES < 1 << 34
+    bag = _hostile_bag(tmp_path / "b", schema=None)
+    with open(bag / "b_0.mcap", "r+b") as fh:
+        fh.truncate(1 << 31)  # 2 GB of holes after the bag's bytes
+    with pytest.raises(InputError, match="a sparse file"):
+        bag_files(bag)

@@ -549,9 +549,23 @@ def test_what_another_node_publishes_is_refused_counted_and_survived(procs, harn
                 pub.publish(msg)
                 assert wait_until(lambda t=topic: refused().get(t) == str(sent[t]), 20), \
                     (refused(), log_text(proc))
+        # A second publisher of valid times: the first one heard owns the clock.
+        intruder = rclpy.create_node("clock_intruder")
+        pub_other = intruder.create_publisher(Clock, "/clock", 10)
+        try:
+            assert wait_until(lambda: pub_other.get_subscription_count() > 0, 20)
+            later = Clock()
+            later.clock.sec = 100_000
+            pub_other.publish(later)
+            assert wait_until(lambda: refused().get("/clock") == str(sent["/clock"] + 1), 20), \
+                (refused(), log_text(proc))
+        finally:
+            intruder.destroy_publisher(pub_other)
+            intruder.destroy_node()
         assert proc.poll() is None, log_text(proc)
         text = log_text(proc)
         assert "refused sample 1 on /clock" in text and "Traceback" not in text
+        assert "a sample from a second publisher of the clock" in text
         assert "beyond any real sea" in text  # the sea's refusal says why
         harness.pub_sea.publish(itf.spectrum_to_msg(sea))  # a good sea is still taken
         assert wait_until(lambda: "solver primed on the sea" in log_text(proc), 20), \

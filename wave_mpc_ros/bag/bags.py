@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from mcap import stream_reader as mcap_stream_reader
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
@@ -55,6 +56,33 @@ PARSE_ERRORS = (McapError, OSError, ValueError, EOFError, struct.error, KeyError
                 UnicodeDecodeError, RuntimeError)  # RuntimeError: a damaged LZ4 chunk
 #: A bag file is read as a stream of records, never whole: no bound but a sanity one.
 MAX_BAG_BYTES = 1 << 40
+#: The largest chunk a bag may hold once uncompressed [bytes]: the recorder's are about
+#: 1 MB; a decompression bomb declares gigabytes, which the reader would allocate.
+MAX_CHUNK_BYTES = 1 << 28
+_chunk_data = mcap_stream_reader.get_chunk_data_stream
+
+
+def _bounded_chunk_data(chunk: Any, validate_crc: bool = False) -> Any:
+    if chunk.uncompressed_size > MAX_CHUNK_BYTES:
+        raise McapError(f"a chunk of {chunk.uncompressed_size / 1e6:.0f} MB uncompressed "
+                        f"(more than any bag holds: {MAX_CHUNK_BYTES / 1e6:.0f} MB)")
+    return _chunk_data(chunk, validate_crc=validate_crc)
+
+
+# Every MCAP reader here (the seeking one, the stream one of a repair) decompresses
+# through this one function of the library: bounded there, each is.
+mcap_stream_reader.get_chunk_data_stream = _bounded_chunk_data
+
+
+def _not_sparse(file: Path) -> Path:
+    """``file`` unless it is mostly holes (a sparse file: a reader would stream zeros
+    for as long as it claims to be)."""
+    st = file.stat()
+    if st.st_size > (1 << 20) and st.st_blocks * 512 < st.st_size // 4:
+        raise InputError(f"a sparse file: {st.st_size / 1e9:.3g} GB of which "
+                         f"{st.st_blocks * 512 / 1e6:.3g} MB hold data; not a recorded bag",
+                         source=file)
+    return file
 REPAIR_HINT = "; if its recording was cut short, `wave-mpc bag repair` recovers what it holds"
 
 
@@ -420,15 +448,16 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
                 raise InputError("metadata.yaml lists no file" if not files else
                                  f"metadata.yaml lists {missing[0].name}, which is missing",
                                  source=meta)
-            return [regular_file(f, what="bag file", limit_bytes=MAX_BAG_BYTES) for f in files]
+            return [_not_sparse(regular_file(f, what="bag file", limit_bytes=MAX_BAG_BYTES))
+                    for f in files]
         found = sorted(p.glob("*.mcap"))
         if len(found) != 1:
             raise InputError(f"expected one .mcap file in the folder (or a metadata.yaml), "
                              f"found {len(found)}", source=p)
-        return found
+        return [_not_sparse(regular_file(found[0], what="bag file", limit_bytes=MAX_BAG_BYTES))]
     if not p.exists():
         raise InputError("no such bag file or folder", source=p)
-    return [regular_file(p, what="bag file", limit_bytes=MAX_BAG_BYTES)]
+    return [_not_sparse(regular_file(p, what="bag file", limit_bytes=MAX_BAG_BYTES))]
 
 
 def bag_file(path: str | os.PathLike[str]) -> Path:

@@ -34,6 +34,7 @@ from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.task import Future
+from rclpy.time_source import TimeSource
 from rclpy.type_support import check_is_valid_msg_type
 from rclpy.waitable import NumberOfEntities, Waitable
 
@@ -283,6 +284,7 @@ class StackNode(Node):
         self.refused: dict[str, int] = {}
         self._refusals_pub: Publisher | None = None
         self._refusals_sent: dict[str, int] = {}
+        self._refusal_kinds: set[tuple[str, str]] = set()
         super().__init__(name, **kwargs)  # type: ignore[arg-type]
         self.done: Future[int] = Future()
         self.exit_code = 0
@@ -292,9 +294,48 @@ class StackNode(Node):
         """rclpy's, with the callback guarded: whatever one sample makes it raise is
         refused (:meth:`refuse`), never the node's end. rclpy's own ``/clock``
         subscription comes through here too (its time source raised on a negative
-        time and ended every node of the stack)."""
+        time and ended every node of the stack), and takes the clock of one
+        publisher only (:meth:`_clock_of_its_owner`)."""
+        if isinstance(getattr(callback, "__self__", None), TimeSource):
+            qos = qos_profile if isinstance(qos_profile, QoSProfile) else \
+                QoSProfile(depth=qos_profile)
+            return InfoSubscription(self, msg_type, topic,  # type: ignore[return-value]
+                                    self._clock_of_its_owner(topic, callback), qos)
         return super().create_subscription(msg_type, topic, self.guarded(topic, callback),
                                            qos_profile, **kwargs)
+
+    def destroy_subscription(self, subscription: Any) -> bool:
+        if isinstance(subscription, InfoSubscription):  # the clock's (use_sim_time off)
+            subscription.destroy()
+            return True
+        return super().destroy_subscription(subscription)
+
+    def _clock_of_its_owner(self, topic: str, set_time: Callable[[Any], None]
+                            ) -> Callable[[Any, Any], None]:
+        """The time source's callback, for one publisher's samples: the first heard
+        owns the clock (a lockstep plant, a replay); another's are refused and
+        counted (a second publisher's times moved every node's time, the run's
+        result with it), until the owner has left the graph (a restarted plant:
+        the next publisher heard owns it then)."""
+        owner: list[bytes | None] = [None]
+        set_time = self.guarded(topic, set_time)
+
+        def on_clock(msg: Any, info: Any) -> None:
+            gid = publisher_gid(info)
+            if owner[0] is None or gid == owner[0]:
+                owner[0] = gid
+                set_time(msg)
+                return
+            alive = {bytes(i.endpoint_gid) for i in self.get_publishers_info_by_topic(topic)}
+            if owner[0] not in alive:
+                self.get_logger().info(f"{topic}: its publisher changed (the last one left)")
+                owner[0] = gid
+                set_time(msg)
+                return
+            self.refuse(topic, "a sample from a second publisher of the clock (the first "
+                        "one heard owns it)")
+
+        return self.guarded(topic, on_clock)
 
     def guarded(self, topic: str, callback: Callable[..., Any]) -> Callable[..., Any]:
         """``callback`` that refuses (:meth:`refuse`) a sample it raises on."""
@@ -316,11 +357,15 @@ class StackNode(Node):
 
     def refuse(self, topic: str, reason: object) -> None:
         """Refuse one input sample of ``topic``: the node keeps its last good input,
-        logs the first refusal of each topic (then every 10th, 100th, ...), and counts
+        logs the first refusal of each kind per topic (and the 10th, 100th, ...), counts
         it on ``/diagnostics`` (a WARN status "refused input", a count per topic, at
         most every :data:`REFUSALS_PERIOD_S`)."""
         n = self.refused[topic] = self.refused.get(topic, 0) + 1
-        if n == 1 or math.log10(n).is_integer():
+        kind = (topic, type(reason).__name__ if isinstance(reason, BaseException)
+                else str(reason))
+        first = kind not in self._refusal_kinds
+        self._refusal_kinds.add(kind)
+        if first or math.log10(n).is_integer():
             self.get_logger().warning(f"refused sample {n} on {topic}: "
                                       f"{' '.join(str(reason).split())[:300]} (the last good "
                                       "input is kept; counted on /diagnostics)")
