@@ -462,3 +462,62 @@ def test_a_decompression_bomb_and_a_sparse_bag_are_refused_unread(tmp_path):
         fh.truncate(1 << 31)  # 2 GB of holes after the bag's bytes
     with pytest.raises(InputError, match="a sparse file"):
         bag_files(bag)
+
+
+# ------------------------------------------------------------------ properties per class
+
+
+_VEHICLE_KEYS = ("area_y_m2", "drag_coeff_y", "added_mass_y_kg", "inertia_yy_kg_m2",
+                 "cb_above_cg_m")
+
+
+@FUZZ
+@given(st.dictionaries(st.sampled_from(_VEHICLE_KEYS),
+                       st.floats(allow_nan=True, allow_infinity=True) | st.integers(),
+                       min_size=1, max_size=3))
+def test_any_vehicle_file_is_a_vehicle_or_one_line(tmp_path, values):
+    import yaml
+
+    from wave_mpc_ros.core.vehicle.vehicle_io import load_vehicle_yaml
+
+    f = tmp_path / "rov.yaml"
+    f.write_text(yaml.safe_dump(values))
+    try:
+        v = load_vehicle_yaml(f)
+    except InputError as exc:
+        assert str(exc).startswith(str(f)) and "\n" not in str(exc)
+        return
+    # what is taken is a vehicle the model can integrate: a positive-definite mass
+    # matrix and an allocation that reaches every controlled axis
+    import numpy as np
+
+    assert np.all(v.inertia + np.asarray(v.added_inertia_kg_m2) > 0)
+    assert np.linalg.matrix_rank(v.thrust_matrix()[[0, 1, 2, 5]]) == 4
+
+
+@FUZZ
+@given(st.sampled_from(["plant_node", "mpc_node", "recorder_node", "nonode", ""]),
+       st.sampled_from(["duration_s", "output_dir", "x", ""]),
+       st.text(max_size=30))
+def test_any_set_is_taken_or_one_line(node, name, value):
+    from wave_mpc_ros.app.stack import plan
+
+    try:
+        p = plan("pd", overrides={node: [f"{name}:={value}"]}, record=False)
+    except InputError as exc:
+        assert "\n" not in str(exc) and str(exc).isprintable()
+    else:
+        assert node in p.params and name in p.params[node]["ros__parameters"]
+
+
+@FUZZ
+@given(st.floats(-20_000, 10), st.floats(1.0, 11_000.0))
+def test_a_station_is_inside_the_water_column_or_refused(z, depth):
+    from wave_mpc_ros.core.sea.limits import check_station
+
+    try:
+        check_station(depth, z)
+    except InputError as exc:
+        assert "water column" in str(exc) and not -depth < z <= 0
+    else:
+        assert -depth < z <= 0

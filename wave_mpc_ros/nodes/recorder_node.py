@@ -53,6 +53,8 @@ from .runtime import PublisherNames, StackNode, main_for, publisher_gid
 #: Longest wait for the graph to name a sample's publisher on a topic outside the
 #: recorder's namespace before it is recorded all the same [s, wall].
 UNNAMED_WAIT_S = 5.0
+#: At the close, how long the graph may take to name what is still held [s, wall].
+FINAL_NAME_WAIT_S = 2.0
 #: How often a topic with only other vehicles' publishers is looked at again [s, wall].
 FOREIGN_RECHECK_S = 2.0
 
@@ -139,10 +141,13 @@ class RecorderNode(StackNode):
         """Whether every sample of ``topic`` is this vehicle's (it is in our namespace)."""
         return bool(self.own_prefix) and topic.startswith(self.own_prefix)
 
-    def _ours(self, topic: str, gid: bytes | None) -> bool | None:
+    def _ours(self, topic: str, gid: bytes | None, fresh: bool = False) -> bool | None:
         """Whether a sample outside our namespace is from one of our nodes (None: its
-        publisher is not named yet)."""
-        name = self.names.name(topic, gid)
+        publisher is not named yet; ``fresh``: ask the graph now)."""
+        try:
+            name = self.names.name(topic, gid, fresh=fresh)
+        except Exception:  # closing: the context may be gone
+            name = None
         if name is None:
             return None if gid is not None else True
         return name.rsplit("/", 1)[0] + "/" == (self.own_prefix or "/")
@@ -151,9 +156,16 @@ class RecorderNode(StackNode):
         """Decide the held samples of each publisher once the graph names it (or it has
         waited ``UNNAMED_WAIT_S``, or ``final``), in their order of arrival."""
         now = time.monotonic()
+        deadline = now + FINAL_NAME_WAIT_S
         for gid, items in list(self.unnamed.items()):
             since, topic = items[0][0], items[0][1]
-            ours = self._ours(topic, gid)
+            ours = self._ours(topic, gid, fresh=final)
+            # The last decision waits a moment for the graph (the middleware's threads
+            # fill it, no spin needed): another vehicle's node that started in the run's
+            # last second was kept as ours, unnamed, in 2 of 5 two-vehicle runs.
+            while final and ours is None and time.monotonic() < deadline:
+                time.sleep(0.05)
+                ours = self._ours(topic, gid, fresh=True)
             if ours is None and now - since < UNNAMED_WAIT_S and not final:
                 continue
             del self.unnamed[gid]

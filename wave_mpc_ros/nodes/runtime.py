@@ -299,8 +299,9 @@ class StackNode(Node):
         if isinstance(getattr(callback, "__self__", None), TimeSource):
             qos = qos_profile if isinstance(qos_profile, QoSProfile) else \
                 QoSProfile(depth=qos_profile)
-            return InfoSubscription(self, msg_type, topic,  # type: ignore[return-value]
-                                    self._clock_of_its_owner(topic, callback), qos)
+            sub = InfoSubscription(self, msg_type, topic, callback, qos)
+            sub.callback = self._clock_of_its_owner(sub, callback)
+            return sub  # type: ignore[return-value]
         return super().create_subscription(msg_type, topic, self.guarded(topic, callback),
                                            qos_profile, **kwargs)
 
@@ -310,7 +311,7 @@ class StackNode(Node):
             return True
         return super().destroy_subscription(subscription)
 
-    def _clock_of_its_owner(self, topic: str, set_time: Callable[[Any], None]
+    def _clock_of_its_owner(self, sub: InfoSubscription, set_time: Callable[[Any], None]
                             ) -> Callable[[Any, Any], None]:
         """The time source's callback, for one publisher's samples: the first heard
         owns the clock (a lockstep plant, a replay); another's are refused and
@@ -318,6 +319,7 @@ class StackNode(Node):
         result with it), until the owner has left the graph (a restarted plant:
         the next publisher heard owns it then)."""
         owner: list[bytes | None] = [None]
+        topic = sub.topic_name  # remapped (a vehicle's own clock in a namespace)
         set_time = self.guarded(topic, set_time)
 
         def on_clock(msg: Any, info: Any) -> None:
