@@ -23,7 +23,8 @@ from .errors import InputError
 #: A path's longest name part and whole length that every Linux file system takes [bytes].
 NAME_MAX = 255
 PATH_MAX = 4096
-#: What a temporary name adds to the final one: "." + name + "." + 8 random + suffix.
+#: What a temporary name adds to the part of the final one it keeps: "." + "." + 8
+#: random characters + a suffix.
 _TMP_EXTRA = 24
 
 
@@ -53,15 +54,15 @@ def _check_name(path: Path, field: str | None) -> None:
                          source=repr(str(path)), field=field) from None
     if b"\0" in raw:
         raise InputError("holds a NUL byte", source=repr(str(path)), field=field)
-    if len(raw) > PATH_MAX - _TMP_EXTRA:
+    if len(raw) >= PATH_MAX:
         raise InputError(f"the path is {len(raw)} bytes long, more than a file system "
-                         f"takes ({PATH_MAX - _TMP_EXTRA})", source=str(path)[:60] + "...",
+                         f"takes ({PATH_MAX - 1})", source=str(path)[:60] + "...",
                          field=field)
-    for part in path.parts:
-        if len(os.fsencode(part)) > NAME_MAX - _TMP_EXTRA:
+    for part in path.parts:  # the temporary name beside it is cut to fit (atomic_output)
+        if len(os.fsencode(part)) > NAME_MAX:
             raise InputError(f"a name of {len(os.fsencode(part))} bytes is longer than a "
-                             f"file system takes ({NAME_MAX - _TMP_EXTRA})",
-                             source=part[:40] + "...", field=field)
+                             f"file system takes ({NAME_MAX})", source=part[:40] + "...",
+                             field=field)
 
 
 def _writable_ancestor(path: Path, field: str | None) -> Path:
