@@ -7,9 +7,10 @@ multiple of the step) ends with one line on stderr and exit code 2.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 # One BLAS thread before numpy loads, as the console script sets it: `python -m
@@ -19,9 +20,10 @@ from .entry import blas_environment
 
 blas_environment()
 
+from ..core.constants import CONTROLLERS  # noqa: E402
 from ..core.control.heading import HEADING_MODES  # noqa: E402 - after the BLAS environment
 from ..core.errors import InputError  # noqa: E402
-from ..core.runs.scenario import CONTROLLERS  # noqa: E402
+from ..core.paths import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR  # noqa: E402
 from ..core.sea.buoy import MWD_WINDOW_S  # noqa: E402
 from ..core.sea.decompose import DEFAULT_COMPONENTS  # noqa: E402
 from ..core.sea.limits import (  # noqa: E402
@@ -35,6 +37,7 @@ from ..core.vehicle.frames import MODELS  # noqa: E402
 from ..nodes.registry import NODES  # noqa: E402
 from .arguments import (  # noqa: E402
     Parser,
+    add_model_arguments,
     annotate,
     folder_name,
     number,
@@ -43,20 +46,6 @@ from .arguments import (  # noqa: E402
     whole,
     workers,
 )
-from .commands.common import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR  # noqa: E402
-from .commands.model3d import add_model_arguments, cmd_sensitivity3d  # noqa: E402
-from .commands.paper import (  # noqa: E402
-    cmd_bound,
-    cmd_compare,
-    cmd_noise_study,
-    cmd_reproduce,
-    cmd_simulate,
-    cmd_sweep,
-    cmd_tune_pd,
-)
-from .commands.sea import cmd_sea  # noqa: E402
-from .commands.stack import cmd_bag, cmd_bringup, cmd_describe, cmd_replay  # noqa: E402
-from .commands.studies import cmd_campaign, cmd_off_oracle, cmd_realism  # noqa: E402
 from .stack import MODES, SCENARIOS  # noqa: E402
 
 #: The ranges every run can honour (what a type says, ``--help`` says).
@@ -83,6 +72,17 @@ def _engine_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", help="address of a running Dask scheduler instead")
 
 
+def _command(module: str, name: str) -> Callable[[argparse.Namespace], int]:
+    """The command ``name`` of ``app.commands.<module>``, loaded when it runs: a
+    refusal of the arguments need not load the models (numba, scipy) first."""
+
+    def run(args: argparse.Namespace) -> int:
+        return getattr(importlib.import_module(f"{__package__}.commands.{module}"), name)(args)
+
+    run.__name__ = name
+    return run
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="wave-mpc", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="time series to .npz or .csv")
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(sim)
-    sim.set_defaults(func=cmd_simulate)
+    sim.set_defaults(func=_command("paper", "cmd_simulate"))
 
     cmp_ = sub.add_parser("compare", help="every controller and the bound on one sea")
     cmp_.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
@@ -114,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--plots", type=output_dir, metavar="DIR")
     cmp_.add_argument("--quiet", action="store_true")
     add_model_arguments(cmp_)
-    cmp_.set_defaults(func=cmd_compare)
+    cmp_.set_defaults(func=_command("paper", "cmd_compare"))
 
     rep = sub.add_parser("reproduce", help="paper mode against the saved MATLAB runs")
     rep.add_argument("--data", type=Path, default=DEFAULT_DATA_DIR,
@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--seeds", type=RUNS, default=4, help="with --roundoff: how many runs")
     _engine_args(rep)
     rep.add_argument("--quiet", action="store_true")
-    rep.set_defaults(func=cmd_reproduce)
+    rep.set_defaults(func=_command("paper", "cmd_reproduce"))
 
     bnd = sub.add_parser("bound", help="the clairvoyant optimum of a 240 s run")
     bnd.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
@@ -141,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also solve with half and double windows (the windowing error)")
     bnd.add_argument("--quiet", action="store_true")
     add_model_arguments(bnd, bound=True)
-    bnd.set_defaults(func=cmd_bound)
+    bnd.set_defaults(func=_command("paper", "cmd_bound"))
 
     sens = sub.add_parser("sensitivity-3d", help="the 6-DOF model's assumed values at +-30 %%: "
                           "what they do to our MPC and the tuned PD")
@@ -150,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     sens.add_argument("--duration", type=DURATION, default=240.0, help="simulated time [s]")
     sens.add_argument("--quiet", action="store_true")
     add_model_arguments(sens, bound=True, heading=False)
-    sens.set_defaults(func=cmd_sensitivity3d)
+    sens.set_defaults(func=_command("model3d", "cmd_sensitivity3d"))
 
     sea_p = sub.add_parser("sea", help="a sea from buoy data or a parametric spectrum")
     sea_p.add_argument("--from", "--sea", dest="source", required=True,
@@ -160,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     sea_p.add_argument("--out", type=output_file(".yaml", ".yml"), metavar="SEA.yaml",
                        help="write the sea as YAML")
     sea_p.add_argument("--plots", type=output_dir, metavar="DIR")
-    sea_p.set_defaults(func=cmd_sea)
+    sea_p.set_defaults(func=_command("sea", "cmd_sea"))
 
     ns = sub.add_parser("noise-study", help="Table IV: MPC with noisy wave observations")
     ns.add_argument("--runs", type=RUNS, default=50)
@@ -182,7 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
     ns.add_argument("--json", type=output_file(), help="write every run's metrics and seed here")
     ns.add_argument("--plots", type=output_dir, metavar="DIR")
     ns.add_argument("--quiet", action="store_true")
-    ns.set_defaults(func=cmd_noise_study)
+    ns.set_defaults(func=_command("paper", "cmd_noise_study"))
 
     swp = sub.add_parser("sweep", help="Table III: the paper's MPC and ours over horizons")
     swp.add_argument("--horizons", type=HORIZON, nargs="+",
@@ -196,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--plots", type=output_dir, metavar="DIR")
     swp.add_argument("--quiet", action="store_true")
     add_model_arguments(swp, bound=True, heading=False)
-    swp.set_defaults(func=cmd_sweep)
+    swp.set_defaults(func=_command("paper", "cmd_sweep"))
 
     tune = sub.add_parser("tune-pd", help="search PD gains on a JONSWAP sea")
     tune.add_argument("--seed", type=SEED, default=2026, help="seed of the JONSWAP phases")
@@ -208,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="2d: the PD's four gains, written as a params file (default); 3d: "
                            "the 3-D PD's sway and yaw gains, printed (core/control/tuning.py)")
     tune.add_argument("--quiet", action="store_true")
-    tune.set_defaults(func=cmd_tune_pd)
+    tune.set_defaults(func=_command("paper", "cmd_tune_pd"))
 
     off = sub.add_parser("off-oracle", help="controllers on estimated state: sensors, EKF, "
                                            "model error (Table II)")
@@ -224,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     _engine_args(off)
     off.add_argument("--json", type=output_file(), metavar="FILE", help="write every run's numbers")
     off.add_argument("--quiet", action="store_true")
-    off.set_defaults(func=cmd_off_oracle)
+    off.set_defaults(func=_command("studies", "cmd_off_oracle"))
 
     real = sub.add_parser("realism", help="our MPC and the tuned PD over wave information "
                                           "(oracle, a buoy at 50/100/200 m, own sensing, "
@@ -289,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--plots", type=output_dir, default="out",
                       help="folder for the figure of error against buoy distance")
     real.add_argument("--quiet", action="store_true")
-    real.set_defaults(func=cmd_realism)
+    real.set_defaults(func=_command("studies", "cmd_realism"))
 
     camp = sub.add_parser("campaign", help="operability over a buoy archive or an Hs x Tp "
                                            "grid: one run per record/cell x controller, on "
@@ -339,7 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="with --mwd: the vehicle's compass heading, held (default: into "
                            "the records' mean MWD)")
     camp.add_argument("--quiet", action="store_true")
-    camp.set_defaults(func=cmd_campaign)
+    camp.set_defaults(func=_command("studies", "cmd_campaign"))
 
     bring = sub.add_parser("bringup", help="run the whole ROS 2 node stack, recorded to a bag")
     bring.add_argument("--scenario", default="mpc", choices=tuple(SCENARIOS))
@@ -356,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     bring.add_argument("--bag-name", type=folder_name,
                        help="bag folder name (default <scenario>_<UTC time>)")
     bring.add_argument("--quiet", action="store_true")
-    bring.set_defaults(func=cmd_bringup)
+    bring.set_defaults(func=_command("stack", "cmd_bringup"))
 
     play = sub.add_parser("replay", help="play a rosbag2 MCAP bag back onto topics")
     play.add_argument("bag", type=Path, help="bag folder or .mcap file")
@@ -376,18 +376,18 @@ def build_parser() -> argparse.ArgumentParser:
                       help="re-run this controller against the recorded run instead")
     play.add_argument("--horizon", type=HORIZON, help="with --offline mpc / mpc-paper")
     play.add_argument("--quiet", action="store_true", help="no progress")
-    play.set_defaults(func=cmd_replay)
+    play.set_defaults(func=_command("stack", "cmd_replay"))
 
     bagp = sub.add_parser("bag", help="inspect a bag, or repair an unfinished one")
     bagp.add_argument("action", choices=("info", "repair"))
     bagp.add_argument("bag", type=Path, help="bag folder or .mcap file")
     bagp.add_argument("--out", type=output_dir, help="repair: the new bag folder")
-    bagp.set_defaults(func=cmd_bag)
+    bagp.set_defaults(func=_command("stack", "cmd_bag"))
 
     desc = sub.add_parser("describe", help="list a node's parameters with ranges")
     desc.add_argument("node", choices=tuple(NODES))
     desc.add_argument("--markdown", action="store_true")
-    desc.set_defaults(func=cmd_describe)
+    desc.set_defaults(func=_command("stack", "cmd_describe"))
     annotate(parser)
     return parser
 

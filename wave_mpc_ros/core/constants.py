@@ -57,3 +57,8 @@ def whole_steps(duration_s: float, step_s: float) -> int:
     if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
         raise ValueError(f"{duration_s:g} s is not a whole multiple of the {step_s:g} s step")
     return n
+
+
+#: The controllers by name: every one of the surge-heave model, and the 6-DOF model's.
+CONTROLLERS = ("drift", "pd", "pd-tuned", "mpc-paper", "mpc")
+CONTROLLERS_3D = ("drift", "pd", "pd-tuned", "mpc")

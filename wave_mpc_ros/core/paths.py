@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
 PACKAGE = "wave_mpc_ros"
+#: Where ``reproduce`` looks for the original simulator's saved runs, and ``realism``
+#: for the shared buoy files, by default (``WAVE_MPC_SHARED_DATA`` moves both).
+SHARED_DATA = Path(os.environ.get("WAVE_MPC_SHARED_DATA", "../shared/data"))
+DEFAULT_DATA_DIR = SHARED_DATA / "wavesmpc-results"
+DEFAULT_BUOY_DIR = SHARED_DATA / "buoy"
 
 
 def share_dirs() -> list[Path]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,15 +17,6 @@ from ...core.sea.seastate_io import load_sea_yaml
 from ...core.sea.sources import SeaSource
 from ...core.sea.waves import SeaState
 from ..progress import ProgressBar
-
-#: Where `reproduce` looks for the original simulator's saved runs by default.
-DEFAULT_DATA_DIR = Path(os.environ.get("WAVE_MPC_SHARED_DATA", "../shared/data")) / \
-    "wavesmpc-results"
-
-
-#: Where `realism` looks for the shared buoy files (the CDIP and NDBC 41010 records).
-DEFAULT_BUOY_DIR = Path(os.environ.get("WAVE_MPC_SHARED_DATA", "../shared/data")) / "buoy"
-
 
 SAVED_RUNS_HINT = ("the saved runs are support/workspaces/ of https://github.com/dan-fern/"
                    "WavesMPC (commit e5581de; not shipped here: that repository has no "

@@ -12,50 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ...core.control.heading import HEADING_MODES
+from ...core.constants import CONTROLLERS_3D
 from ...core.errors import InputError
-from ...core.runs.scenario3d import CONTROLLERS_3D, make_controller3d
-from ...core.sea.current import MAX_CURRENT_MPS
-from ...core.sea.limits import MAX_DEPTH_M
+from ...core.runs.scenario3d import make_controller3d
 from ...core.sea.waves import SeaState
-from ...core.vehicle.frames import MODELS
-from ..arguments import number
 from ..progress import ProgressBar
 from .common import _load_sea, _out_path
-
-
-def add_model_arguments(p: argparse.ArgumentParser, *, bound: bool = False,
-                        heading: bool = True) -> None:
-    """``--model`` and the 3-D model's options; ``heading``: with ``--heading-mode``
-    (commands whose runs keep a station)."""
-    angle = number(-360.0, 360.0, unit="deg")
-    p.add_argument("--model", choices=MODELS,
-                   help="3d: the vehicle in 6 DOF (default); 2d: the paper's surge-heave model "
-                        "(the paper mode is always 2d)")
-    p.add_argument("--wave-direction", type=angle, metavar="DEG",
-                   help="3d: turn every wave component by DEG (90: Table II from the beam)")
-    if heading:
-        p.add_argument("--heading-mode", choices=HEADING_MODES,
-                       help="3d: fixed (the target's heading, default) or into_waves (the "
-                            "bow into the sea's mean wave direction; doc/vehicle-3d.md)")
-    p.add_argument("--vehicle", type=Path, metavar="FILE",
-                   help="3d: a vehicle file (YAML: values beyond Table I, thruster layout; "
-                        "doc/vehicle-3d.md) for the plant and the controllers' model")
-    if bound:
-        return
-    p.add_argument("--current", type=number(-360.0, 360.0), nargs=2,
-                   metavar=("SPEED", "DEG"),
-                   help=f"3d: a steady current [m/s, 0 to {MAX_CURRENT_MPS:g}] towards DEG, "
-                        "which the controllers are not told")
-    p.add_argument("--realistic-thrusters", action="store_true",
-                   help="3d: the plant's thrusters lag, are weaker in reverse and have a "
-                        "deadband (doc/vehicle-3d.md); the controllers invert the deadband and "
-                        "the reverse ratio (not the lag)")
-    p.add_argument("--thrusters-unknown", action="store_true",
-                   help="3d, with --realistic-thrusters: the controllers assume ideal ones")
-    p.add_argument("--target", type=number(-MAX_DEPTH_M, MAX_DEPTH_M), nargs=4,
-                   metavar=("X", "Y", "Z", "YAW_DEG"),
-                   help="3d: the station pose (default 0 0 -15 0)")
 
 
 def use_3d(args: argparse.Namespace) -> bool:

@@ -9,10 +9,11 @@ import math
 import sys
 
 from ...core.atomic import write_text_atomic
+from ...core.constants import CONTROLLERS
 from ...core.errors import InputError
 from ...core.runs.metrics import format_table
 from ...core.runs.paper import PAPER_TABLE_IV
-from ...core.runs.scenario import CONTROLLERS, DEFAULT_HORIZON_S, Run
+from ...core.runs.scenario import DEFAULT_HORIZON_S, Run
 from ...core.sea.waves import SeaState
 from ...studies.results import (
     SAVED_RUN_FILES,

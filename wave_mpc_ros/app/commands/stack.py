@@ -51,8 +51,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     bag_file(args.bag)  # one-line error for a missing or odd bag before anything starts
     if args.offline:
         from ...bag.bags import recorded_model
+        from ...core.constants import CONTROLLERS_3D
         from ...core.runs.scenario import make_controller
-        from ...core.runs.scenario3d import CONTROLLERS_3D, make_controller3d
+        from ...core.runs.scenario3d import make_controller3d
         from ..offline import rerun
 
         if args.horizon is not None:

@@ -223,7 +223,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
                  for d in args.depth for t in args.tp for h in args.hs]
         what = f"{len(args.hs)} Hs x {len(args.tp)} Tp grid"
     if model == "3d":
-        from ...core.runs.scenario3d import CONTROLLERS_3D
+        from ...core.constants import CONTROLLERS_3D
 
         for c in args.controllers:
             if c not in CONTROLLERS_3D:

@@ -21,6 +21,7 @@ import yaml
 
 from ..constants import (
     CONTROL_DT_S,
+    CONTROLLERS,
     DURATION_S,
     FAST_MPC_HORIZON_S,
     PAPER_MPC_HORIZON_S,
@@ -44,7 +45,6 @@ from .metrics import Metrics, compute_metrics
 from .paper import PAPER_SAMPLES, PAPER_T0_S
 from .simulation import Progress, SimResult, simulate
 
-CONTROLLERS = ("drift", "pd", "pd-tuned", "mpc-paper", "mpc")
 #: Default MPC horizons [s]: the paper's choice for its MPC; for ours the shortest
 #: horizon whose closed loop on Table II is at the clairvoyant bound (doc/studies/our-mpc.md).
 DEFAULT_HORIZON_S = {"mpc-paper": PAPER_MPC_HORIZON_S, "mpc": FAST_MPC_HORIZON_S}

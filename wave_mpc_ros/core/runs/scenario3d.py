@@ -11,8 +11,6 @@ from ..control.tuning import TUNED_PD3D_KD, TUNED_PD3D_KP
 from ..errors import InputError
 from ..vehicle.six_dof import VLBV300, SixDofParams
 
-CONTROLLERS_3D = ("drift", "pd", "pd-tuned", "mpc")
-
 
 def make_controller3d(name: str, target: ArrayLike = TARGET_POSE, *,
                       horizon_s: float | None = None, dt_s: float = CONTROL_DT_S,

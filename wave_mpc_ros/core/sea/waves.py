@@ -35,7 +35,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from ..constants import RHO_SEA, G
 from ..errors import InputError
@@ -230,6 +229,8 @@ def eckart_dispersion(
             return w - math.sqrt(g * k * math.tanh(k * depth_m))
 
         w0 = 2 * math.pi / period
+        from scipy.optimize import brentq  # here: scipy.optimize takes ~1 s to load
+
         w = brentq(residual, 0.2 * w0, 5.0 * w0, xtol=1e-15, rtol=4 * np.finfo(float).eps)
         length = wavelength(w)
         out_w.append(w)

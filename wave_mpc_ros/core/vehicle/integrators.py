@@ -15,7 +15,6 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
 
 FloatArray = NDArray[np.float64]
 RHS = Callable[[float, FloatArray], FloatArray]
@@ -41,6 +40,8 @@ def rk4(f: RHS, t0: float, y0: FloatArray, dt: float, substeps: int = 1) -> Floa
 def rk45(f: RHS, t0: float, y0: FloatArray, dt: float, rtol: float = 1e-3,
          atol: float = 1e-6) -> FloatArray:
     """Adaptive Dormand-Prince (scipy ``solve_ivp`` RK45), MATLAB ode45's default tolerances."""
+    from scipy.integrate import solve_ivp  # here: scipy.integrate is slow to load
+
     sol = solve_ivp(f, (t0, t0 + dt), np.asarray(y0, dtype=float), method="RK45",
                     rtol=rtol, atol=atol)
     if not sol.success:  # pragma: no cover - smooth bounded dynamics
