@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -40,8 +40,6 @@ from ..core.atomic import write_text_atomic
 from ..core.constants import TARGET_POSE, TARGET_XZ, ns_from_seconds
 from ..core.errors import InputError
 from ..core.inputs import MAX_CONFIG_BYTES, read_text, regular_file
-from ..core.runs.sim3d import SimResult3D
-from ..core.runs.simulation import SimResult
 from ..core.vehicle.vehicle import TABLE_I, thrusters_to_axis_efforts
 from ..core.yamlio import load_yaml
 from . import layouts, topics
@@ -51,6 +49,10 @@ SEPARATOR = "=" * 80
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
               "int32", "uint32", "int64", "uint64", "string", "wstring"}
 DEFAULT_CHUNK_BYTES = 256 * 1024
+if TYPE_CHECKING:  # the runs (their plants load numba) only where a run is built
+    from ..core.runs.sim3d import SimResult3D
+    from ..core.runs.simulation import SimResult
+
 #: What the mcap parser raises on damaged or foreign bytes (it is not only McapError).
 PARSE_ERRORS = (McapError, OSError, ValueError, EOFError, struct.error, KeyError, IndexError,
                 UnicodeDecodeError, RuntimeError)  # RuntimeError: a damaged LZ4 chunk
@@ -844,6 +846,8 @@ def run_from_bag(path: str | os.PathLike[str], target_xz: tuple[float, float] = 
     if state_topic == topics.GROUND_TRUTH:
         est = odometry_by_stamp(msgs[topics.ODOM])
         meta["estimate"] = np.array([est.get(s, np.full(4, np.nan)) for s in stamps])
+    from ..core.runs.simulation import SimResult
+
     return SimResult(
         controller=controller, t_s=np.array(stamps) / 1e9, state=state,
         efforts=efforts, command=commands,
@@ -911,6 +915,8 @@ def run3d_from_bag(path: str | os.PathLike[str], target_pose: Iterable[float] = 
         target = np.tile(target, (n + 1, 1))
         target[:n, 3] = headings
         target[n, 3] = headings[-1]
+    from ..core.runs.sim3d import SimResult3D
+
     return SimResult3D(
         controller, np.array(stamps) / 1e9, np.array([samples[s] for s in stamps]),
         np.array([applied.get(s, np.full(6, np.nan)) for s in stamps[:n]]).reshape(n, 6),

@@ -6,17 +6,19 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ...core.constants import TARGET_XZ, whole_steps
 from ...core.errors import InputError
 from ...core.paths import config_path
-from ...core.runs.metrics import format_table
-from ...core.runs.scenario import Run, run_controller
 from ...core.sea.limits import MAX_COMPONENTS
 from ...core.sea.seastate_io import load_sea_yaml
 from ...core.sea.sources import SeaSource
 from ...core.sea.waves import SeaState
 from ..progress import ProgressBar
+
+if TYPE_CHECKING:  # the runs load the plants (numba): only where a command runs them
+    from ...core.runs.scenario import Run
 
 SAVED_RUNS_HINT = ("the saved runs are support/workspaces/ of https://github.com/dan-fern/"
                    "WavesMPC (commit e5581de; not shipped here: that repository has no "
@@ -48,6 +50,8 @@ def _load_sea(args: argparse.Namespace) -> SeaState:
 
 def _run_all(names: Sequence[str], sea: SeaState, *, paper_mode: bool, horizon_s: float | None,
              duration_s: float, dt_s: float, quiet: bool, options: dict[str, dict]) -> list[Run]:
+    from ...core.runs.scenario import run_controller
+
     runs = []
     mode = "paper mode" if paper_mode else "default"
     for name in names:
@@ -64,6 +68,8 @@ def _run_all(names: Sequence[str], sea: SeaState, *, paper_mode: bool, horizon_s
 
 
 def _table(runs: Sequence[Run], title: str, paper: dict[str, float] | None) -> str:
+    from ...core.runs.metrics import format_table
+
     return format_table([(r.name, r.metrics) for r in runs], paper=paper, title=title)
 
 

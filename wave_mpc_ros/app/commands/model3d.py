@@ -14,7 +14,6 @@ import numpy as np
 
 from ...core.constants import CONTROLLERS_3D
 from ...core.errors import InputError
-from ...core.runs.scenario3d import make_controller3d
 from ...core.sea.waves import SeaState
 from ..progress import ProgressBar
 from .common import _load_sea, _out_path
@@ -97,6 +96,8 @@ def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # 
 
     target = _target(args, sea)
     vehicle = vehicle_of(args)
+    from ...core.runs.scenario3d import make_controller3d
+
     controllers = [make_controller3d(n, target, horizon_s=horizon_s, dt_s=dt_s, vehicle=vehicle,
                                      kp_xz=getattr(args, "kp", None),
                                      kd_xz=getattr(args, "kd", None)) for n in names]

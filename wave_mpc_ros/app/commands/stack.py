@@ -17,7 +17,6 @@ from .common import (
 def cmd_bringup(args: argparse.Namespace) -> int:
     """The whole node stack, one process per node, recorded; then its metrics."""
     from .. import stack
-    from ..bringup import Bringup, format_result
 
     overrides: dict[str, list[str]] = {}
     for item in args.set or []:
@@ -32,6 +31,8 @@ def cmd_bringup(args: argparse.Namespace) -> int:
     assert plan.bag is not None
     if plan.bag.exists():
         raise InputError("bag folder exists already", source=plan.bag, field="--bag-name")
+    from ..bringup import Bringup, format_result  # once the plan holds: a refusal is quick
+
     controller = plan.controller
     print(f"bringup: scenario {args.scenario} ({plan.source}), controller "
           f"{plan.namespace}/{controller}, ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}",

@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..runs.metrics import standard_rms
 from ..runs.simulation import Progress, simulate
@@ -44,6 +43,8 @@ def pd_rms(sea: SeaState, kp: tuple[float, float], kd: tuple[float, float],
 
 def _refine(objective, starts, budget: int):  # type: ignore[no-untyped-def]
     """Nelder-Mead from each start (log-gains), ``budget`` evaluations each; the best."""
+    from scipy.optimize import minimize  # here: scipy.optimize is slow to load
+
     best = None
     for x0 in starts:
         res = minimize(objective, x0, method="Nelder-Mead",
