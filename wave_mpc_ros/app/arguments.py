@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from ..core.atomic import NAME_MAX, check_output
+from ..core.constants import TARGET_LIMITS_M
 from ..core.control.heading import HEADING_MODES
 from ..core.errors import InputError, printable
 from ..core.sea.current import MAX_CURRENT_MPS
@@ -152,8 +153,8 @@ def add_model_arguments(p: argparse.ArgumentParser, *, bound: bool = False,
         return
     p.add_argument("--current", type=number(-360.0, 360.0), nargs=2,
                    metavar=("SPEED", "DEG"),
-                   help=f"3d: a steady current [m/s, 0 to {MAX_CURRENT_MPS:g}] towards DEG, "
-                        "which the controllers are not told")
+                   help=f"3d: a steady current of SPEED m/s (range 0 to {MAX_CURRENT_MPS:g}) "
+                        "towards DEG (-360 to 360), which the controllers are not told")
     p.add_argument("--realistic-thrusters", action="store_true",
                    help="3d: the plant's thrusters lag, are weaker in reverse and have a "
                         "deadband (doc/vehicle-3d.md); the controllers invert the deadband and "
@@ -162,4 +163,6 @@ def add_model_arguments(p: argparse.ArgumentParser, *, bound: bool = False,
                    help="3d, with --realistic-thrusters: the controllers assume ideal ones")
     p.add_argument("--target", type=number(-MAX_DEPTH_M, MAX_DEPTH_M), nargs=4,
                    metavar=("X", "Y", "Z", "YAW_DEG"),
-                   help="3d: the station pose (default 0 0 -15 0)")
+                   help=f"3d: the station pose (default 0 0 -15 0; range X and Y within "
+                        f"+-{TARGET_LIMITS_M:g} m, Z below the surface and above the seabed, "
+                        "YAW_DEG -360 to 360)")

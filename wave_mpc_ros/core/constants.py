@@ -62,3 +62,5 @@ def whole_steps(duration_s: float, step_s: float) -> int:
 #: The controllers by name: every one of the surge-heave model, and the 6-DOF model's.
 CONTROLLERS = ("drift", "pd", "pd-tuned", "mpc-paper", "mpc")
 CONTROLLERS_3D = ("drift", "pd", "pd-tuned", "mpc")
+#: Largest |x|, |y| of a station accepted [m] (z is bounded by the water column).
+TARGET_LIMITS_M = 1000.0

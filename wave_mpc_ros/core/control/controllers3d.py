@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..constants import CONTROL_DT_S, TARGET_POSE
+from ..constants import CONTROL_DT_S, TARGET_LIMITS_M, TARGET_POSE
 from ..errors import InputError
 from ..sea.current import NO_CURRENT, Current
 from ..sea.waves import SeaState
@@ -33,8 +33,6 @@ from ..vehicle.six_dof import (
 from .controllers import PAPER_PD_KD, PAPER_PD_KP
 
 FloatArray = NDArray[np.float64]
-#: Largest |target| components accepted: x, y within 1 km, z within 11 km down.
-TARGET_LIMITS_M = 1000.0
 
 
 def check_target(target: ArrayLike) -> FloatArray:
