@@ -7,21 +7,12 @@ import argparse
 import json
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from ...core.atomic import write_text_atomic
 from ...core.constants import CONTROLLERS
 from ...core.errors import InputError
-from ...core.runs.metrics import format_table
-from ...core.runs.paper import PAPER_TABLE_IV
-from ...core.runs.scenario import DEFAULT_HORIZON_S, Run
 from ...core.sea.waves import SeaState
-from ...studies.results import (
-    SAVED_RUN_FILES,
-    bound_run,
-    reproduce_saved,
-    tuned_pd_scenario,
-    write_time_series,
-)
 from ..progress import ProgressBar
 from .common import (
     SAVED_RUNS_HINT,
@@ -32,6 +23,9 @@ from .common import (
     _table,
 )
 from .model3d import cmd_bound3d, cmd_compare3d, cmd_simulate3d, use_3d
+
+if TYPE_CHECKING:  # the runs (numba, scipy) load where a command runs them
+    from ...core.runs.scenario import Run
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -50,6 +44,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise InputError("output file must end in .npz or .csv", field="--out")
     if three:
         return cmd_simulate3d(args)
+    from ...core.runs.paper import PAPER_TABLE_IV  # the 2-D runs' machinery, from here on
+    from ...core.runs.scenario import DEFAULT_HORIZON_S
+    from ...studies.results import write_time_series
+
     sea = _load_sea(args)
     options: dict[str, dict] = {}
     if args.kp is not None or args.kd is not None:
@@ -80,6 +78,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def _bound_run(sea: SeaState, quiet: bool, window_s: float = 40.0,
                commit_s: float = 20.0) -> Run:
     from ...core.control.fast_mpc import COMPILE_NOTICE, kernels_cached
+    from ...studies.results import bound_run
 
     if not quiet and not kernels_cached():
         print(COMPILE_NOTICE, file=sys.stderr, flush=True)
@@ -102,6 +101,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """Table II: every controller and the bound (default mode), and the paper mode."""
     if use_3d(args):
         return cmd_compare3d(args)
+    from ...core.runs.metrics import format_table
+    from ...core.runs.paper import PAPER_TABLE_IV
+
     sea = _load_sea(args)
     default = _run_all(CONTROLLERS, sea, paper_mode=False, horizon_s=None, duration_s=240.0,
                        dt_s=0.2, quiet=args.quiet, options={})
@@ -213,6 +215,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_bound(args: argparse.Namespace) -> int:
     """The clairvoyant optimum of a run, and what the windowing costs."""
     from ...core.control.bound import window_error
+    from ...core.runs.metrics import format_table
 
     three = use_3d(args)
     if args.window is None:
@@ -239,6 +242,7 @@ def cmd_tune_pd(args: argparse.Namespace) -> int:
     """Search PD gains on a JONSWAP sea (not the test sea) and write them as a params file."""
     from ...core.control.tuning import TUNING_SEA, tune_pd
     from ...core.sea.spectra import jonswap_sea
+    from ...studies.results import tuned_pd_scenario
 
     spec = dict(TUNING_SEA, seed=args.seed)
     sea = jonswap_sea(**spec)  # type: ignore[arg-type]
@@ -266,6 +270,8 @@ def cmd_tune_pd(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Paper mode against the original simulator's saved runs."""
+    from ...studies.results import SAVED_RUN_FILES, reproduce_saved
+
     if args.roundoff is not None:
         return _reproduce_perturbed(args)
     names = [n for n in SAVED_RUN_FILES if not (args.skip_mpc and n == "mpc-paper")]
@@ -306,7 +312,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _reproduce_perturbed(args: argparse.Namespace) -> int:
     """The paper MPC run with every integrator step perturbed by --roundoff, per seed."""
-    from ...studies.results import perturbed_paper_mpc
+    from ...studies.results import SAVED_RUN_FILES, perturbed_paper_mpc
 
     if not 0.0 < args.roundoff < 1.0:
         raise InputError(f"must be in (0, 1), got {args.roundoff}", field="--roundoff")
