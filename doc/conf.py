@@ -41,3 +41,5 @@ def _plain_bars(app, what, name, obj, options, lines) -> None:  # type: ignore[n
 
 def setup(app) -> None:  # type: ignore[no-untyped-def]
     app.connect("autodoc-process-docstring", _plain_bars)
+html_static_path = ["_static"]
+html_css_files = ["tables.css"]
