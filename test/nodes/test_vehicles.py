@@ -79,9 +79,13 @@ def test_two_vehicles_in_one_domain_each_run_as_alone(tmp_path, table2):
     simulation's to the bit (no shared /clock), each bag holds its vehicle only and is
     complete, and every status names its vehicle."""
     duration = 20.0
-    # No wall-time budget: a solve cut short under load would differ from the core.
+    # No wall-time budget: a solve cut short under load would differ from the core. Nor
+    # a spectrum judged stale by wall-time lag: the wave spectrum node is outside the
+    # lockstep, and on a loaded machine its clock once fell 10 s of sim time behind (the
+    # MPC then fell back to PD), which is no matter of the namespaces this test is about.
     runs = {"/rov1": ("mpc", "mpc", _bringup(tmp_path, "mpc", duration, "a", "--namespace",
-                                              "rov1", "--set", "mpc_node:time_budget_s:=0.0")),
+                                              "rov1", "--set", "mpc_node:time_budget_s:=0.0",
+                                              "--set", "mpc_node:max_spectrum_age_s:=1e6")),
             "/rov2": ("pd", "pd", _bringup(tmp_path, "pd", duration, "b", "--namespace",
                                             "/rov2/"))}
     outs = {ns: _finish(proc) for ns, (_, _, proc) in runs.items()}
