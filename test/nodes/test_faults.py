@@ -538,17 +538,23 @@ def test_what_another_node_publishes_is_refused_counted_and_survived(procs, harn
             found = [v for msg, v in harness.diags if msg.endswith("input samples refused")]
             return found[-1] if found else {}
 
-        # One sample at a time: /clock is best-effort of depth 1 (rclpy's) and the
-        # spectrum latched of depth 1, so a burst may reach the node as its last sample.
-        sent = {"/clock": 0, itf.TOPIC_SPECTRUM: 0}
-        for _ in range(2):
-            for topic, pub, msg in (("/clock", pub_clock, bad_clock),
-                                    (itf.TOPIC_SPECTRUM, harness.pub_sea, absurd),
-                                    (itf.TOPIC_SPECTRUM, harness.pub_sea, broken)):
-                sent[topic] += 1
+        def lands(topic: str, pub, msg) -> None:
+            # One sample at a time (/clock is best-effort of depth 1, rclpy's, and the
+            # spectrum latched of depth 1: a burst may reach the node as its last sample),
+            # sent again until counted: a writer may match before the node's reader has
+            # matched it back, and best-effort drops what is sent meanwhile.
+            before = int(refused().get(topic, "0"))
+
+            def counted() -> bool:
                 pub.publish(msg)
-                assert wait_until(lambda t=topic: refused().get(t) == str(sent[t]), 20), \
-                    (refused(), log_text(proc))
+                return int(refused().get(topic, "0")) > before
+
+            assert wait_until(counted, 20, step=0.5), (topic, refused(), log_text(proc))
+
+        for _ in range(2):
+            lands("/clock", pub_clock, bad_clock)
+            lands(itf.TOPIC_SPECTRUM, harness.pub_sea, absurd)
+            lands(itf.TOPIC_SPECTRUM, harness.pub_sea, broken)
         # A second publisher of valid times: the first one heard owns the clock.
         intruder = rclpy.create_node("clock_intruder")
         pub_other = intruder.create_publisher(Clock, "/clock", 10)
@@ -556,9 +562,7 @@ def test_what_another_node_publishes_is_refused_counted_and_survived(procs, harn
             assert wait_until(lambda: pub_other.get_subscription_count() > 0, 20)
             later = Clock()
             later.clock.sec = 100_000
-            pub_other.publish(later)
-            assert wait_until(lambda: refused().get("/clock") == str(sent["/clock"] + 1), 20), \
-                (refused(), log_text(proc))
+            lands("/clock", pub_other, later)
         finally:
             intruder.destroy_publisher(pub_other)
             intruder.destroy_node()
