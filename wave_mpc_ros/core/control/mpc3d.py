@@ -54,14 +54,17 @@ from ..vehicle.kernels3d import (
     rollout3,
 )
 from ..vehicle.six_dof import (
+    IDEAL_THRUSTERS,
     MODEL_4DOF,
     VLBV300,
     SixDofParams,
+    ThrusterModel,
     input_weights,
     pack_field3d,
     state_at,
 )
 from .controllers3d import Controller3D, ControlResult3D, check_target
+from .disturbance import DisturbanceObserver
 from .fast_mpc import SolveInfo, box_qp, qp_iteration_cap
 
 FloatArray = NDArray[np.float64]
@@ -109,6 +112,9 @@ class OCP3:
         self.q = heading_weight
         self.sq = math.sqrt(heading_weight)
         self.cur = np.array(current_xy, dtype=float)
+        #: A generalised acceleration (u, v, w, r) added at every step (the offset-free
+        #: MPC's estimated bias; zeros: none).
+        self.bias = np.zeros(NP)
         self.offsets: FloatArray | None = None
         #: Weight on command changes |u_k - u_{k-1}|^2 (m^2 per unit^2; 0: none) and
         #: the command before the horizon, u_{-1}.
@@ -116,15 +122,70 @@ class OCP3:
         self.u_prev = np.zeros(NU)
         self._input_hessian: dict[int, FloatArray] = {}
         self._chain = new_chain3(W, dt_s / substeps, exact_kinematics)
+        #: The thrusters' first-order lag (0: none) and their thrust fractions (6,) at
+        #: the horizon's start (see :meth:`set_lag`).
+        self.lag_s = 0.0
+        self.thrust0 = np.zeros(NU)
+        self._lag_maps: dict[int, FloatArray] = {}
+
+    def set_lag(self, time_constant_s: float) -> None:
+        """Thrusters whose thrust follows its set point (the planned fraction) as a
+        first-order lag of ``time_constant_s``: the prediction is then driven by each
+        step's mean thrust, ``(1 - g) u_k + g T_k`` with ``T_{k+1} = a T_k + (1 - a)
+        u_k``, ``a = exp(-dt / tau)``, ``g = (tau / dt)(1 - a)`` (exact for the lag under
+        a held set point, and linear in the plan)."""
+        self.lag_s = float(time_constant_s)
+        self._lag_maps = {}
+
+    @property
+    def lag_coefficients(self) -> tuple[float, float]:
+        """(a, g) of :meth:`set_lag`."""
+        if self.lag_s <= 0:
+            return 0.0, 0.0
+        a = math.exp(-self.dt / self.lag_s)
+        return a, (self.lag_s / self.dt) * (1.0 - a)
+
+    def _lag_map(self, n: int) -> tuple[FloatArray, FloatArray]:
+        """L (n, n) and the start's weights c (n,): mean thrusts = L U + c T_0."""
+        cached = self._lag_maps.get(n)
+        if cached is None:
+            a, g = self.lag_coefficients
+            k = np.arange(n)
+            diff = k[:, None] - k[None, :]
+            L = np.where(diff > 0, g * (1.0 - a) * a ** np.maximum(diff - 1, 0), 0.0)
+            L[k, k] = 1.0 - g
+            cached = (L, g * a ** k)
+            self._lag_maps[n] = cached
+        return cached
+
+    def mean_thrust(self, U: FloatArray) -> FloatArray:
+        """Each step's mean thrust (N, 6) under the plan U (N, 6) (U itself without lag)."""
+        if self.lag_s <= 0:
+            return U
+        L, c = self._lag_map(U.shape[0])
+        return L @ U + c[:, None] * self.thrust0[None, :]
+
+    def thrust_after(self, U: FloatArray, steps: int) -> FloatArray:
+        """The thrust fractions (6,) after ``steps`` of the plan U from ``thrust0``."""
+        a, _ = self.lag_coefficients
+        T = self.thrust0.copy() if self.lag_s > 0 else np.zeros(NU)
+        for k in range(steps):
+            T = a * T + (1.0 - a) * U[k]
+        return T
 
     def rollout(self, t0: float, s0: FloatArray, U: FloatArray,
                 jac: bool = False) -> tuple[FloatArray, FloatArray]:
         n = U.shape[0]
         ko = self.offsets if self.offsets is not None and self.offsets.shape[0] == n \
             else np.zeros((n, 6))
-        S, dP = rollout3(t0, s0, U, self.dt, self.substeps, self.W, self.V, self.cur, jac, ko,
-                         *self._chain)
-        return S, (command_sensitivities(dP, self.V) if jac else dP)
+        S, dP = rollout3(t0, s0, self.mean_thrust(U), self.dt, self.substeps, self.W, self.V,
+                         self.cur, self.bias, jac, ko, *self._chain)
+        if not jac:
+            return S, dP
+        dU = command_sensitivities(dP, self.V)
+        if self.lag_s > 0:  # the chain rule through the mean thrusts
+            dU = np.einsum("kaib,ij->kajb", dU, self._lag_map(n)[0], optimize=True)
+        return S, dU
 
     def residual(self, S: FloatArray) -> FloatArray:
         """Per-step errors (N, 4): x, y, z, sqrt(q) wrap(yaw - yaw_t)."""
@@ -149,6 +210,19 @@ class OCP3:
         g = d.copy()
         g[:-1] -= d[1:]
         return self.rate_weight * g
+
+    def step_under(self, t0: float, s0: FloatArray, u: FloatArray,
+                   d: FloatArray) -> FloatArray:
+        """The model state (8,) one step after ``s0`` under the thrust fractions ``u``
+        (6,), the step's mean thrust, and the disturbance ``d`` = [cx, cy, bu, bv, bw,
+        br] (the observer's :data:`disturbance.Predict`)."""
+        cur, bias, lag = self.cur, self.bias, self.lag_s
+        self.cur, self.bias = np.asarray(d[:2], dtype=float), np.asarray(d[2:], dtype=float)
+        self.lag_s = 0.0  # ``u`` is the step's mean thrust already
+        try:
+            return self.rollout(t0, s0, np.asarray(u, dtype=float)[None, :])[0][1]
+        finally:
+            self.cur, self.bias, self.lag_s = cur, bias, lag
 
     def cost(self, t0: float, s0: FloatArray, U: FloatArray) -> float:
         return self.cost_of(self.rollout(t0, s0, U)[0], U)
@@ -248,8 +322,8 @@ class OCP3:
         return U, SolveInfo(cost, it, qp_total, optimality <= gtol, S, optimality, qp_capped)
 
 
-#: The weight on command changes [m^2 per unit^2] when the thrusters lag: the
-#: prediction has no thruster dynamics, and without it the plan's quick reversals,
+#: The weight on command changes [m^2 per unit^2] when the thrusters lag and the
+#: prediction has no thruster dynamics (``lag_model=False``): without it the plan's quick reversals,
 #: filtered by the 0.15 s lag, drove a yaw limit cycle (Table II from 45 deg, 60 s:
 #: 15 deg RMS heading error; with 0.1: 0.4 deg and 3-D RMS 0.045 instead of 0.123 m;
 #: 0.01 and 1.0 were worse, measured).
@@ -276,7 +350,8 @@ class FastMPC3D(Controller3D):
                  gtol: float = 1e-6,
                  time_budget_s: float | None = None, rti: bool = False,
                  rate_weight: float | None = None,
-                 froude_krylov: bool = False, exact_kinematics: bool = False) -> None:
+                 froude_krylov: bool = False, exact_kinematics: bool = False,
+                 offset_free: bool = True, lag_model: bool = True) -> None:
         super().__init__(target, dt_s)
         if rate_weight is not None and not (math.isfinite(rate_weight) and rate_weight >= 0):
             raise ValueError("rate_weight must be >= 0")
@@ -299,11 +374,38 @@ class FastMPC3D(Controller3D):
         self.exact_kinematics = exact_kinematics
         self.ocp: OCP3 | None = None
         self._warm: FloatArray | None = None
+        #: Thrusters the controller knows to lag are modelled in the prediction
+        #: (False: the former command-change weight instead, for comparison).
+        self.lag_model = lag_model
+        #: The thrust fractions (6,) the controller believes its thrusters deliver.
+        self._thrust = np.zeros(NU)
+        #: Offset-free: the disturbance observer (None: the prediction uses the told
+        #: current only).
+        self.observer: DisturbanceObserver | None = \
+            DisturbanceObserver(self._predict, self.dt) if offset_free else None
+
+    @property
+    def offset_free(self) -> bool:
+        return self.observer is not None
+
+    def _predict(self, t0: float, s0: FloatArray, u: FloatArray, d: FloatArray) -> FloatArray:
+        assert self.ocp is not None
+        return self.ocp.step_under(t0, s0, u, d)
 
     def reset(self) -> None:
         self._warm = None
+        self._thrust = np.zeros(NU)
         if self.ocp is not None:
             self.ocp.u_prev = np.zeros(NU)
+        if self.observer is not None:
+            self.observer.reset(self.current.velocity(0.0)[:2])
+            self._use_estimate()
+
+    def _use_estimate(self) -> None:
+        if self.ocp is not None and self.observer is not None:
+            est = self.observer.estimate
+            self.ocp.cur = est.current_xy.copy()
+            self.ocp.bias = est.bias.copy()
 
     def _build(self) -> None:
         if self.sea is None:
@@ -317,6 +419,8 @@ class FastMPC3D(Controller3D):
                         current_xy=(vx, vy), exact_kinematics=self.exact_kinematics)
         self.ocp.lower = -self.thrusters.reverse_ratio
         self.ocp.rate_weight = self.rate_weight
+        self.ocp.set_lag(self.thrusters.time_constant_s if self.lag_model else 0.0)
+        self._use_estimate()
 
     def set_sea(self, sea: SeaState | None) -> None:
         # The same sea again (a node's spectrum is republished every second) keeps the
@@ -329,15 +433,26 @@ class FastMPC3D(Controller3D):
 
     def set_current(self, current) -> None:  # type: ignore[no-untyped-def]
         super().set_current(current)
+        if self.observer is not None:
+            self.observer.reset(current.velocity(0.0)[:2])
         self._build()
 
     @property
     def rate_weight(self) -> float:
-        """The weight on command changes: as given, else 0 for instant thrusters and
-        :data:`LAG_RATE_WEIGHT` for thrusters the controller knows to lag."""
+        """The weight on command changes: as given, else 0, or :data:`LAG_RATE_WEIGHT`
+        for thrusters the controller knows to lag but does not model (``lag_model``
+        False)."""
         if self._rate_weight is not None:
             return self._rate_weight
-        return LAG_RATE_WEIGHT if self.thrusters.time_constant_s > 0 else 0.0
+        lags = self.thrusters.time_constant_s > 0 and not self.lag_model
+        return LAG_RATE_WEIGHT if lags else 0.0
+
+    def set_rate_weight(self, weight: float | None) -> None:
+        """The weight on command changes (None: :attr:`rate_weight`'s default)."""
+        if weight is not None and not (math.isfinite(weight) and weight >= 0):
+            raise ValueError("rate_weight must be >= 0")
+        self._rate_weight = weight
+        self._build()
 
     def set_thrusters(self, thrusters) -> None:  # type: ignore[no-untyped-def]
         super().set_thrusters(thrusters)
@@ -353,16 +468,26 @@ class FastMPC3D(Controller3D):
             raise RuntimeError("FastMPC3D needs a sea: call set_sea() first")
         start = time.perf_counter()
         deadline = math.inf if self.time_budget_s is None else start + self.time_budget_s
-        U, info = self.ocp.solve(t, model_state(state), self.warm_start(),
+        s8 = model_state(state)
+        extra: dict[str, float] = {}
+        if self.observer is not None:
+            self.observer.update(t, s8)
+            self._use_estimate()
+            extra = self.observer.estimate.as_dict()
+        self.ocp.thrust0 = self._thrust
+        U, info = self.ocp.solve(t, s8, self.warm_start(),
                                  max_iterations=self.max_iterations, deadline=deadline,
                                  rtol=self.rtol, gtol=self.gtol, final_optimality=False)
         self._warm = U
         self.ocp.u_prev = U[0].copy()
+        if self.observer is not None:
+            self.observer.applied(t, s8, self.ocp.mean_thrust(U[:1])[0])
+        self._thrust = self.ocp.thrust_after(U, 1)
         return ControlResult3D(self.commands(U[0]), predicted=info.states[:, :NP],
                                planned=U, cost=info.cost, iterations=info.iterations,
                                solve_time_s=time.perf_counter() - start,
                                converged=info.converged,
-                               info={"qp_iterations": float(info.qp_iterations)})
+                               info={"qp_iterations": float(info.qp_iterations), **extra})
 
 
 @dataclass
@@ -390,13 +515,18 @@ def clairvoyant_bound3d(
     window_s: float = 20.0, commit_s: float = 10.0, max_iterations: int = 200,
     initial_guess: FloatArray | None = None,
     progress=None,  # type: ignore[no-untyped-def]
+    current_xy: tuple[float, float] = (0.0, 0.0),
+    thrusters: ThrusterModel = IDEAL_THRUSTERS,
 ) -> Bound3D:
     """:func:`bound.clairvoyant_bound` in 3-D: the whole run's problem on the prediction
     model (roll and pitch level), solved in overlapping windows from rest at the
     target.
 
-    ``initial_guess`` (K, 6): commands every window starts from (e.g. a closed
-    loop's; default zeros, as the 2-D bound). Windows of 20/10 s by default:
+    ``current_xy``: the steady current (world vx, vy) [m/s] and ``thrusters`` the
+    thrusters' lag and reverse ratio the bound is told (the reference of a run in that
+    current, on those thrusters; the thrust starts at zero). ``initial_guess`` (K, 6):
+    thrust fractions every window starts from (e.g. a closed loop's; default zeros, as
+    the 2-D bound). Windows of 20/10 s by default:
     1200 variables in a 40 s window make every QP solve of the active set about
     eight times dearer (O(n^3)).
     """
@@ -408,7 +538,9 @@ def clairvoyant_bound3d(
     ocp = OCP3(pack_field3d(WaveField(sea)), pack_model4(vehicle), input_cost_matrix(vehicle),
                input_weights(vehicle),
                dt_s=dt_s, substeps=substeps, target=tgt, input_weight=input_weight,
-               heading_weight=heading_weight)
+               heading_weight=heading_weight, current_xy=current_xy)
+    ocp.lower = -thrusters.reverse_ratio
+    ocp.set_lag(thrusters.time_constant_s)
     start = np.zeros(NX)
     start[:NP] = tgt
     state = start.copy()
@@ -433,10 +565,12 @@ def clairvoyant_bound3d(
         keep = n if k + n >= n_total else c
         commands[k:k + keep] = U[:keep]
         state = info.states[keep]
+        ocp.thrust0 = ocp.thrust_after(U, keep)
         guess = U[keep:]
         k += keep
         if progress is not None:
             progress(k, n_total)
+    ocp.thrust0 = np.zeros(NU)
     states = ocp.rollout(t0_s, start, commands)[0]
     return Bound3D(commands, states, ocp.cost_of(states, commands), windows, converged, worst)
 

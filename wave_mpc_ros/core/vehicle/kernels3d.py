@@ -362,8 +362,10 @@ def _rk4_step(t, y, tau, h, W, V, cur, ko, jac, y_out, A, Bo, P, C, ws):
 
 
 @njit(cache=True)
-def rollout3(t0, s0, U, dt, substeps, W, V, cur, jac, KO, P, C):
-    """States S (N+1, 8) under commands U (N, 6); with ``jac`` also the output
+def rollout3(t0, s0, U, dt, substeps, W, V, cur, bias, jac, KO, P, C):
+    """States S (N+1, 8) under commands U (N, 6); ``bias`` (4,) a constant generalised
+    acceleration (u, v, w, r) [m/s^2, rad/s^2] added to the commands' (the offset-free
+    MPC's disturbance estimate; zeros: none); with ``jac`` also the output
     sensitivities dP (N, 4, N, 4) to the generalised forces: dP[k, a, j, c] =
     d out_{k+1}[a] / d tau_j[c] with out = (x, y, z, yaw) and tau = (B / M) u
     (:func:`command_sensitivities` gives them per command). ``KO`` (N, 6): offsets
@@ -394,7 +396,7 @@ def rollout3(t0, s0, U, dt, substeps, W, V, cur, jac, KO, P, C):
             acc = 0.0
             for j in range(NU):
                 acc += Bm[i, j] * u[j]
-            tau[i] = acc
+            tau[i] = acc + bias[i]
         if jac:
             A_step[:] = 0.0
             for i in range(NX):

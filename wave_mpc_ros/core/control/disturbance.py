@@ -1,0 +1,166 @@
+"""What the prediction model does not know, estimated online: the disturbance of the
+offset-free MPC (Pannocchia & Rawlings 2003; Maeder, Borrelli & Morari 2009).
+
+The disturbance ``d = [cx, cy, bu, bv, bw, br]`` is what physically happens to the
+vehicle and the model leaves out:
+
+* a horizontal water current (cx, cy) [m/s], world frame, entering the drag
+  through the velocity relative to the water exactly as the plant has it;
+* a generalised acceleration bias (bu, bv, bw, br) [m/s^2, rad/s^2] on the body
+  axes (surge, sway, heave, yaw) for what no model explains: a tether's pull,
+  mis-trimmed buoyancy, a wrong drag coefficient, a thruster's lag.
+
+Both are random walks (integrators), so a constant disturbance the augmented model
+can represent is removed without offset: at the estimator's fixed point the
+one-step prediction error is zero, which is the offset-free condition of the
+papers above (the estimated disturbance enters the prediction; the number of
+disturbances, 6, does not exceed the measured outputs, the 8 model states).
+
+The estimator is an extended Kalman filter on ``d`` alone, fed by the model's own
+one-step prediction error of the body velocities (u, v, w, r): given the state
+and the command of the last step, the model predicts this step's velocities
+under the current estimate; the difference from the measured ones is the
+innovation, and its sensitivity to ``d`` comes from the same model by finite
+differences. In still water the current and the bias of one axis push alike and
+only their sum is observable; the random walks' priors split it, and the sum is
+what the prediction needs. In waves the drag's dependence on the relative
+velocity separates them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: (t [s], model state (8,), thrust fractions (6,), disturbance (6,)) -> model state
+#: one control step later (8,).
+Predict = Callable[[float, FloatArray, FloatArray, FloatArray], FloatArray]
+
+ND = 6  # cx, cy, bu, bv, bw, br
+#: The model state's body velocities (u, v, w, r): the innovation.
+VELOCITIES = slice(4, 8)
+FIELDS = ("current_x_mps", "current_y_mps", "bias_u_mps2", "bias_v_mps2", "bias_w_mps2",
+          "bias_r_radps2")
+
+#: Random-walk rates: the current's [m/s per sqrt(s)] and the bias's [m/s^2 per
+#: sqrt(s)]. A tidal current changes by about 0.1 m/s over an hour and a shifting one
+#: by 0.2 m/s over minutes; the bias stands for what varies slowly (a tether's pull,
+#: trim). Measured on Table II from 45 deg, 240 s: in a 0.2 m/s current, with ideal or
+#: known-lag thrusters, 0.002-0.01 for either rate changes the RMS by under 0.3 %;
+#: with a lag the controller is not told, a bias rate of 0.01 chases the lag's
+#: effect and drives a yaw limit cycle (0.002 does not, with a command-change weight).
+CURRENT_RATE = 0.01
+BIAS_RATE = 0.002
+#: The velocities' one-step prediction noise [m/s, m/s, m/s, rad/s]: what remains of
+#: the model's error once the disturbance is known (roll and pitch, which the
+#: prediction keeps level, and measurement noise off the oracle).
+VELOCITY_NOISE = (2e-3, 2e-3, 2e-3, 2e-3)
+#: The prior's standard deviations: the current [m/s] and the bias.
+CURRENT_PRIOR = 0.5
+BIAS_PRIOR = 0.05
+#: The finite-difference steps of the sensitivity to d.
+_STEP = np.array([1e-4, 1e-4, 1e-5, 1e-5, 1e-5, 1e-5])
+
+
+@dataclass
+class DisturbanceEstimate:
+    """``value`` (6,) [cx, cy, bu, bv, bw, br] and its ``covariance`` (6, 6)."""
+
+    value: FloatArray
+    covariance: FloatArray
+
+    @property
+    def current_xy(self) -> FloatArray:
+        return self.value[:2]
+
+    @property
+    def bias(self) -> FloatArray:
+        return self.value[2:]
+
+    def as_dict(self) -> dict[str, float]:
+        return {name: float(v) for name, v in zip(FIELDS, self.value, strict=True)}
+
+
+class DisturbanceObserver:
+    """The EKF of the module docstring. ``predict`` is the prediction model's one step
+    under a disturbance; ``dt_s`` the control step."""
+
+    def __init__(self, predict: Predict, dt_s: float, *,
+                 current_rate: float = CURRENT_RATE, bias_rate: float = BIAS_RATE,
+                 velocity_noise: ArrayLike = VELOCITY_NOISE,
+                 current_xy: ArrayLike = (0.0, 0.0)) -> None:
+        if not (dt_s > 0 and current_rate >= 0 and bias_rate >= 0):
+            raise ValueError("dt_s > 0 and rates >= 0")
+        self.predict = predict
+        self.dt = float(dt_s)
+        self.Q = np.diag([current_rate ** 2] * 2 + [bias_rate ** 2] * 4) * self.dt
+        noise = np.asarray(velocity_noise, dtype=float)
+        if noise.shape != (4,) or not np.all(noise > 0):
+            raise ValueError("velocity_noise takes four positive values")
+        self.R = np.diag(noise ** 2)
+        self.prior = np.asarray(current_xy, dtype=float)
+        self.estimate = self._initial()
+        self._last: tuple[float, FloatArray, FloatArray] | None = None
+        self.updates = 0
+        self.skipped = 0
+
+    def _initial(self) -> DisturbanceEstimate:
+        value = np.zeros(ND)
+        value[:2] = self.prior
+        return DisturbanceEstimate(value, np.diag([CURRENT_PRIOR ** 2] * 2
+                                                  + [BIAS_PRIOR ** 2] * 4))
+
+    def reset(self, current_xy: ArrayLike | None = None) -> None:
+        """Back to the prior (a told current, else the last one given)."""
+        if current_xy is not None:
+            self.prior = np.asarray(current_xy, dtype=float)
+        self.estimate = self._initial()
+        self._last = None
+
+    def applied(self, t_s: float, state: FloatArray, thrust: FloatArray) -> None:
+        """Record the model state (8,) at ``t_s`` and the thrust fractions (6,) held
+        from it, for the next :meth:`update`."""
+        self._last = (float(t_s), np.array(state, dtype=float), np.array(thrust, dtype=float))
+
+    def update(self, t_s: float, state: FloatArray) -> DisturbanceEstimate:
+        """Take the model state (8,) measured at ``t_s``: a Kalman step on the last
+        step's prediction error. A gap other than one control step (a missed tick)
+        skips the update: the one-step prediction would not apply."""
+        last, self._last = self._last, None
+        if last is None:
+            return self.estimate
+        t0, s0, u0 = last
+        if abs(t_s - t0 - self.dt) > 1e-3 * self.dt or not np.all(np.isfinite(state)):
+            self.skipped += 1
+            return self.estimate
+        d = self.estimate.value
+        P = self.estimate.covariance + self.Q
+        base = self.predict(t0, s0, u0, d)[VELOCITIES]
+        H = np.empty((4, ND))
+        for j in range(ND):
+            dj = d.copy()
+            dj[j] += _STEP[j]
+            H[:, j] = (self.predict(t0, s0, u0, dj)[VELOCITIES] - base) / _STEP[j]
+        y = np.asarray(state, dtype=float)[VELOCITIES] - base
+        S = H @ P @ H.T + self.R
+        K = np.linalg.solve(S, H @ P).T
+        value = d + K @ y
+        IKH = np.eye(ND) - K @ H
+        P = IKH @ P @ IKH.T + K @ self.R @ K.T  # Joseph form: stays symmetric PSD
+        if not (np.all(np.isfinite(value)) and np.all(np.isfinite(P))):
+            self.skipped += 1
+            return self.estimate
+        self.estimate = DisturbanceEstimate(value, 0.5 * (P + P.T))
+        self.updates += 1
+        return self.estimate
+
+
+def nan_estimate() -> dict[str, float]:
+    """The estimate's fields, all NaN (a controller that estimates none)."""
+    return dict.fromkeys(FIELDS, math.nan)
