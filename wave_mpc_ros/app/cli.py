@@ -20,7 +20,7 @@ from .entry import blas_environment
 
 blas_environment()
 
-from ..core.constants import CONTROLLERS  # noqa: E402
+from ..core.constants import CONTROLLER_NAMES  # noqa: E402
 from ..core.control.heading import HEADING_MODES  # noqa: E402 - after the BLAS environment
 from ..core.errors import InputError  # noqa: E402
 from ..core.paths import DEFAULT_BUOY_DIR, DEFAULT_DATA_DIR  # noqa: E402
@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="run controllers on a sea and print the results table")
     sim.add_argument("--sea", metavar="FILE|jonswap:...", help=SEA_HELP)
     _sea_options(sim)
-    sim.add_argument("--controller", nargs="+", choices=CONTROLLERS,
+    sim.add_argument("--controller", nargs="+", choices=CONTROLLER_NAMES,
                      help="default: all (paper mode: drift pd mpc-paper)")
     sim.add_argument("--horizon", type=HORIZON,
                      help="MPC horizon [s] (default: 0.8 for mpc-paper, 6 for mpc)")
@@ -372,7 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
                       metavar="S",
                       help="before playing, wait up to S seconds for a subscriber on every "
                            "topic (0: start at once) (default: %(default)s)")
-    play.add_argument("--offline", choices=CONTROLLERS, metavar="CONTROLLER",
+    play.add_argument("--offline", choices=CONTROLLER_NAMES, metavar="CONTROLLER",
                       help="re-run this controller against the recorded run instead")
     play.add_argument("--horizon", type=HORIZON, help="with --offline mpc / mpc-paper")
     play.add_argument("--quiet", action="store_true", help="no progress")

@@ -61,6 +61,8 @@ def whole_steps(duration_s: float, step_s: float) -> int:
 
 #: The controllers by name: every one of the surge-heave model, and the 6-DOF model's.
 CONTROLLERS = ("drift", "pd", "pd-tuned", "mpc-paper", "mpc")
-CONTROLLERS_3D = ("drift", "pd", "pd-tuned", "mpc")
+CONTROLLERS_3D = ("drift", "pd", "pd-tuned", "pid", "mpc")
+#: Every controller a command may name (the 2-D runs refuse the 3-D-only ones).
+CONTROLLER_NAMES = CONTROLLERS + tuple(c for c in CONTROLLERS_3D if c not in CONTROLLERS)
 #: Largest |x|, |y| of a station accepted [m] (z is bounded by the water column).
 TARGET_LIMITS_M = 1000.0

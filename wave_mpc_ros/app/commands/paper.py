@@ -34,6 +34,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     three = use_3d(args)
     if args.controller is None and not three:
         args.controller = ["drift", "pd", "mpc-paper"] if args.paper_mode else list(CONTROLLERS)
+    only3d = [c for c in (args.controller or ()) if c not in CONTROLLERS]
+    if only3d and not three:
+        raise InputError(f"{only3d[0]!r} runs on the 6-DOF model only: use --model 3d",
+                         field="--controller")
     if args.paper_mode and "mpc" in (args.controller or ()):
         raise InputError("the fast MPC has no paper mode (it models the corrected physics)",
                          field="--controller")
@@ -257,6 +261,13 @@ def cmd_tune_pd(args: argparse.Namespace) -> int:
               f"runs, objective (3-D RMS + 1 cm per deg of heading RMS) {t3.rms_m:.4f}:")
         print("TUNED_PD3D_KP = (" + ", ".join(f"{g:.6g}" for g in t3.kp) + ")")
         print("TUNED_PD3D_KD = (" + ", ".join(f"{g:.6g}" for g in t3.kd) + ")")
+        from ...core.control.tuning import TUNING_CURRENT, tune_pid3d
+
+        ti = tune_pid3d(sea, t3.kp, t3.kd, progress=ProgressBar(
+            "tuning 3-D PID (integral gains)", enabled=not args.quiet))
+        print(f"3-D PID, the PD's gains above, in a current of {TUNING_CURRENT[0]:g} m/s; "
+              f"{ti.evaluations} runs, objective {ti.rms_m:.4f}:")
+        print("TUNED_PID3D_KI = (" + ", ".join(f"{g:.6g}" for g in ti.ki) + ")")
         return 0
     tuned = tune_pd(sea, max_evaluations=args.evaluations,
                     progress=ProgressBar("tuning PD", enabled=not args.quiet))

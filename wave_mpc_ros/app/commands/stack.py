@@ -52,7 +52,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     bag_file(args.bag)  # one-line error for a missing or odd bag before anything starts
     if args.offline:
         from ...bag.bags import recorded_model
-        from ...core.constants import CONTROLLERS_3D
+        from ...core.constants import CONTROLLERS, CONTROLLERS_3D
         from ...core.runs.scenario import make_controller
         from ...core.runs.scenario3d import make_controller3d
         from ..offline import rerun
@@ -63,6 +63,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
         if model == "3d" and args.offline not in CONTROLLERS_3D:
             raise InputError(f"{args.offline!r} is 2-D only and {args.bag} is a 3-D run "
                              f"(choose from {', '.join(CONTROLLERS_3D)})", field="--offline")
+        if model != "3d" and args.offline in CONTROLLERS_3D and args.offline not in CONTROLLERS:
+            raise InputError(f"{args.offline!r} is 6-DOF only and {args.bag} is a 2-D run",
+                             field="--offline")
         controller = (make_controller3d(args.offline, horizon_s=args.horizon) if model == "3d"
                       else make_controller(args.offline, horizon_s=args.horizon))
         report = rerun(str(args.bag), controller)

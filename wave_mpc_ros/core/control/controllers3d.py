@@ -187,3 +187,48 @@ class PD3D(Controller3D):
         efforts = np.clip(self.kp * e + self.kd * de, -1.0, 1.0)
         return ControlResult3D(self.commands(self.allocate(efforts)),
                                solve_time_s=time.perf_counter() - start)
+
+
+class PID3D(PD3D):
+    """:class:`PD3D` plus integral action per axis: ``efforts = clip(Kp e + Kd de + Ki
+    I)`` with ``I`` the error's integral [m s, rad s]. Anti-windup by conditional
+    integration: an axis whose effort is saturated integrates only an error that
+    drives it back out, and ``|Ki I|`` never exceeds a full effort. ``ki`` (4,) per
+    axis (x, y, z, yaw) [1/(m s), 1/(rad s)]."""
+
+    name = "pid"
+
+    def __init__(self, kp: ArrayLike, kd: ArrayLike, ki: ArrayLike, *,
+                 vehicle: SixDofParams = VLBV300, target: ArrayLike = TARGET_POSE,
+                 dt_s: float = CONTROL_DT_S) -> None:
+        super().__init__(kp, kd, vehicle=vehicle, target=target, dt_s=dt_s)
+        self.ki = np.asarray(ki, dtype=float)
+        if self.ki.shape != (4,) or not np.all(self.ki >= 0):
+            raise ValueError("ki takes four gains >= 0 (x, y, z, yaw)")
+        self.integral = np.zeros(4)
+
+    def reset(self) -> None:
+        super().reset()
+        self.integral = np.zeros(4)
+
+    def compute(self, t: float, state: FloatArray) -> ControlResult3D:
+        start = time.perf_counter()
+        e = self.error(np.asarray(state, dtype=float))
+        de = e if self._prev is None else e - self._prev
+        self._prev = e
+        pd = self.kp * e + self.kd * de
+        trial = self.integral + e * self.dt
+        raw = pd + self.ki * trial
+        # integrate unless saturated with the error pushing further into the limit
+        grow = (np.abs(raw) <= 1.0) | (np.sign(raw) != np.sign(e))
+        self.integral = np.where(grow, trial, self.integral)
+        with np.errstate(divide="ignore"):
+            cap = np.where(self.ki > 0, 1.0 / self.ki, 0.0)
+        self.integral = np.clip(self.integral, -cap, cap)
+        efforts = np.clip(pd + self.ki * self.integral, -1.0, 1.0)
+        return ControlResult3D(self.commands(self.allocate(efforts)),
+                               solve_time_s=time.perf_counter() - start,
+                               info={"integral_x": float(self.integral[0]),
+                                     "integral_y": float(self.integral[1]),
+                                     "integral_z": float(self.integral[2]),
+                                     "integral_yaw": float(self.integral[3])})

@@ -134,3 +134,69 @@ def tune_pd3d(sea: SeaState, kp_xz: tuple[float, float], kd_xz: tuple[float, flo
     best = _refine(objective, starts, max(10, (max_evaluations - count) // len(starts)))
     kp, kd = gains(np.exp(best.x))
     return TunedPD3D(tuple(kp), tuple(kd), float(best.fun), count)  # type: ignore[arg-type]
+
+
+#: The current the PID's integral gains are tuned in [m/s, rad]: towards 0 deg in the
+#: tuning sea turned 45 deg (a sea other than the test sea, and a current direction
+#: across the waves').
+TUNING_CURRENT = (0.2, 0.0)
+
+
+#: The tuned 3-D PID's integral gains (x, y, z, yaw) [1/(m s), 1/(rad s)], the tuned
+#: PD's kept: :func:`tune_pid3d` on the tuning sea turned 45 deg in the
+#: :data:`TUNING_CURRENT` (`wave-mpc tune-pd --model 3d`: 116 closed-loop runs of 240 s;
+#: objective 0.0620 there; x, y and z at the 10 s integral-time limit, yaw 9.4 s).
+TUNED_PID3D_KI = (0.607222, 1.37971, 2.35304, 0.0138506)
+
+
+#: The PID's slowest integral time Ti = Kp / Ki [s]: a station keeper must have removed
+#: a current's offset within a minute; left free, the search on a rough sea takes
+#: integral times of 70-600 s (integral action matters little beside the waves there),
+#: which leave millimetres of offset in still water after a minute (measured).
+MAX_INTEGRAL_TIME_S = 10.0
+MIN_INTEGRAL_TIME_S = 0.2
+
+
+@dataclass(frozen=True)
+class TunedPID3D:
+    ki: tuple[float, float, float, float]
+    rms_m: float
+    evaluations: int
+
+
+def tune_pid3d(sea: SeaState, kp: tuple[float, ...] = TUNED_PD3D_KP,
+               kd: tuple[float, ...] = TUNED_PD3D_KD, *, duration_s: float = 240.0,
+               max_evaluations: int = 120, progress: Progress | None = None) -> TunedPID3D:
+    """The 3-D PID's integral gains (x, y, z, yaw), the tuned PD's kept, minimising the
+    objective of :func:`tune_pd3d` on ``sea`` turned 45 deg with the
+    :data:`TUNING_CURRENT`: the same search (Nelder-Mead, here on the log integral
+    times ``Ti = Kp / Ki``, from the best of a coarse grid), each Ti within
+    [:data:`MIN_INTEGRAL_TIME_S`, :data:`MAX_INTEGRAL_TIME_S`]."""
+    from ..runs.sim3d import metrics3d, simulate3d
+    from ..sea.current import Current
+    from ..vehicle.plants3d import SixDofPlant
+    from .controllers3d import PID3D
+
+    count = 0
+    turned = sea.with_(direction_rad=sea.direction_rad + TUNING_DIRECTION_RAD)
+    plant = SixDofPlant(turned, current=Current(*TUNING_CURRENT))
+    kp_a = np.asarray(kp, dtype=float)
+    lo, hi = math.log(MIN_INTEGRAL_TIME_S), math.log(MAX_INTEGRAL_TIME_S)
+
+    def gains(log_ti: np.ndarray) -> np.ndarray:
+        return kp_a / np.exp(np.clip(log_ti, lo, hi))
+
+    def objective(log_ti: np.ndarray) -> float:
+        nonlocal count
+        count += 1
+        if progress is not None:
+            progress(min(count, max_evaluations), max_evaluations)
+        m = metrics3d(simulate3d(PID3D(kp, kd, gains(log_ti)), plant, duration_s=duration_s))
+        value = m.rms_m + 0.01 * m.rms_heading_deg
+        return value if math.isfinite(value) else 1e9
+
+    grid = [np.full(4, math.log(ti)) for ti in (1.0, 3.0, 10.0)]
+    starts = sorted(grid, key=objective)[:2]
+    best = _refine(objective, starts, max(10, (max_evaluations - count) // len(starts)))
+    return TunedPID3D(tuple(float(v) for v in gains(best.x)), float(best.fun),  # type: ignore[arg-type]
+                      count)

@@ -5,9 +5,9 @@ from __future__ import annotations
 from numpy.typing import ArrayLike
 
 from ..constants import CONTROL_DT_S, FAST_MPC_HORIZON_S, TARGET_POSE
-from ..control.controllers3d import PD3D, Controller3D, Drift3D
+from ..control.controllers3d import PD3D, PID3D, Controller3D, Drift3D
 from ..control.mpc3d import FastMPC3D
-from ..control.tuning import TUNED_PD3D_KD, TUNED_PD3D_KP
+from ..control.tuning import TUNED_PD3D_KD, TUNED_PD3D_KP, TUNED_PID3D_KI
 from ..errors import InputError
 from ..vehicle.six_dof import VLBV300, SixDofParams
 
@@ -30,6 +30,9 @@ def make_controller3d(name: str, target: ArrayLike = TARGET_POSE, *,
             ctl.kd[[0, 2]] = kd_xz
         ctl.name = name
         return ctl
+    if name == "pid":
+        return PID3D(TUNED_PD3D_KP, TUNED_PD3D_KD, TUNED_PID3D_KI, vehicle=vehicle,
+                     target=target, dt_s=dt_s)
     if name == "mpc":
         return FastMPC3D(vehicle, target=target, dt_s=dt_s,
                          horizon_s=FAST_MPC_HORIZON_S if horizon_s is None else horizon_s)
