@@ -158,7 +158,8 @@ def test_the_3d_stack_equals_simulate3d_exactly(tmp_path, table2, scenario, cont
     assert "RMS 3-D" in out and "(6 DOF)" in out
     run = run3d_from_bag(bag)
     sea = table2.with_(direction_rad=table2.direction_rad + math.radians(45.0))
-    ref = simulate3d(_ThroughOdometry(make_controller3d(controller)), SixDofPlant(sea),
+    ctl = make_controller3d(controller)
+    ref = simulate3d(_ThroughOdometry(ctl), SixDofPlant(sea),
                      duration_s=3.0,
                      heading=HeadingSchedule("into_waves", 0.0, 0.2) if turn else None)
     assert run.state.shape == ref.state.shape == (16, 12)
@@ -180,6 +181,16 @@ def test_the_3d_stack_equals_simulate3d_exactly(tmp_path, table2, scenario, cont
     np.testing.assert_allclose(status[:15, 10], run.target[:15, 3] - run.state[:15, 5]
                                if turn else -run.state[:15, 5], rtol=0, atol=1e-15)
     assert np.all(np.isnan(status[:, 5:7]))  # no 2-D efforts in 3-D
+    # what the controller believed it did not know, each tick: the offset-free MPC's
+    # disturbance estimate (the last tick's is the core loop's), none from the PD
+    from wave_mpc_ros.bag import layouts
+
+    estimate = status[:15, layouts.STATUS_FIELDS.index("current_x_mps"):]
+    assert estimate.shape[1] == 6
+    if controller == "mpc":
+        np.testing.assert_array_equal(estimate[14], ctl.observer.estimate.value)
+    else:
+        assert np.all(np.isnan(estimate))
     from wave_mpc_ros.app.offline import rerun
     from wave_mpc_ros.bag.bags import recorded_model
 

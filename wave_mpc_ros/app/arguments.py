@@ -158,9 +158,12 @@ def add_model_arguments(p: argparse.ArgumentParser, *, bound: bool = False,
     p.add_argument("--realistic-thrusters", action="store_true",
                    help="3d: the plant's thrusters lag, are weaker in reverse and have a "
                         "deadband (doc/vehicle-3d.md); the controllers invert the deadband and "
-                        "the reverse ratio (not the lag)")
+                        "the reverse ratio, and our MPC predicts the lag")
     p.add_argument("--thrusters-unknown", action="store_true",
                    help="3d, with --realistic-thrusters: the controllers assume ideal ones")
+    p.add_argument("--no-offset-free", action="store_true",
+                   help="3d: our MPC without its disturbance estimate (the current and a "
+                        "force bias it learns from its own prediction error), for comparison")
     p.add_argument("--target", type=number(-MAX_DEPTH_M, MAX_DEPTH_M), nargs=4,
                    metavar=("X", "Y", "Z", "YAW_DEG"),
                    help=f"3d: the station pose (default 0 0 -15 0; range X and Y within "

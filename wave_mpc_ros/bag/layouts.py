@@ -59,6 +59,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.control.disturbance import FIELDS as DISTURBANCE_FIELDS
 from ..core.errors import InputError
 from ..core.sea.limits import check_components, check_depth
 from ..core.sea.waves import SeaState
@@ -76,9 +77,12 @@ APPLIED_LABEL = "applied_command:" + ",".join(APPLIED_FIELDS)
 WAVE_STATE_3D_FIELDS = ("stamp_s", "eta_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2",
                         "az_m_s2")
 WAVE_STATE_3D_LABEL = "wave_state_3d:" + ",".join(WAVE_STATE_3D_FIELDS)
+#: then what the controller estimates it does not know (the offset-free MPC's
+#: disturbance, NaN from a controller that estimates none): the current (world, towards)
+#: and the generalised acceleration bias on the body axes
 STATUS_FIELDS = ("stamp_s", "solve_time_s", "cost", "iterations", "converged", "effort_x",
                  "effort_z", "error_x_m", "error_z_m", "error_y_m", "error_yaw_rad",
-                 "target_yaw_rad")
+                 "target_yaw_rad", *DISTURBANCE_FIELDS)
 STATUS_LABEL = "status:" + ",".join(STATUS_FIELDS)
 #: then one message count per sensor kind, in core.sensors.KINDS' order
 STEP_FIELDS = ("stamp_s", "zero_thrust_timeout", *SENSOR_KINDS)
@@ -187,13 +191,17 @@ def odometry_6dof_from(msg: Any) -> np.ndarray:
 def status_values(stamp_s: float, solve_time_s: float, cost: float, iterations: int,
                   converged: bool, efforts: np.ndarray | None,
                   error_m: np.ndarray | tuple[float, ...] = (math.nan, math.nan),
-                  heading_error_rad: float = 0.0, target_yaw_rad: float = 0.0) -> list[float]:
+                  heading_error_rad: float = 0.0, target_yaw_rad: float = 0.0,
+                  disturbance: dict[str, float] | None = None) -> list[float]:
     """The status layout's values; ``efforts`` (2,) or None (3-D), ``error_m`` (x, z) in
     2-D or (x, y, z) in 3-D [m]; ``target_yaw_rad`` the station heading the tick kept
-    (it turns under ``heading_mode: into_waves``)."""
+    (it turns under ``heading_mode: into_waves``); ``disturbance`` the estimate by
+    :data:`DISTURBANCE_FIELDS` (missing: NaN)."""
+    known = disturbance or {}
+    estimate = [float(known.get(name, math.nan)) for name in DISTURBANCE_FIELDS]
     e = [float(v) for v in error_m]
     ex, ey, ez = (e[0], 0.0, e[1]) if len(e) == 2 else e
     fx, fz = (math.nan, math.nan) if efforts is None else (float(efforts[0]), float(efforts[1]))
     return [stamp_s, solve_time_s, cost if math.isfinite(cost) else math.nan,
             float(iterations), 1.0 if converged else 0.0, fx, fz, ex, ez, ey,
-            float(heading_error_rad), float(target_yaw_rad)]
+            float(heading_error_rad), float(target_yaw_rad), *estimate]

@@ -383,7 +383,8 @@ class ControllerNode(StackNode):
             efforts = getattr(res, "efforts", None)  # the 2-D model's surge and heave
             self.pub_status.publish(itf.status_to_msg(stamp, res.solve_time_s, res.cost,
                                                       res.iterations, res.converged,
-                                                      efforts, *errors))
+                                                      efforts, *errors,
+                                                      getattr(res, "info", None)))
         predicted = None
         if res is not None and self.pub_path is not None:
             if self.three_d:
@@ -506,6 +507,10 @@ class MPCNode(ControllerNode):
             self, "heading_weight", FAST_MPC_HEADING_WEIGHT, 0.0, 1e6,
             "model 3d: weight of the heading error [1/rad^2] against the position's [1/m^2]",
             read_only=True)
+        self.offset_free = declare_bool(
+            self, "offset_free", True,
+            "model 3d: estimate the current and a force bias from the model's one-step "
+            "prediction error and predict with them (offset-free MPC)")
         self.model_errors = declare_model_errors(self)
         self.model = TABLE_I.with_model_error(**self.model_errors)
         if self.physics == "paper" and self.model != TABLE_I:
@@ -543,7 +548,8 @@ class MPCNode(ControllerNode):
                              input_weight=self.input_weight,
                              heading_weight=self.heading_weight,
                              max_iterations=int(self.max_iterations),
-                             time_budget_s=self.time_budget_s or None, rti=self.rti)
+                             time_budget_s=self.time_budget_s or None, rti=self.rti,
+                             offset_free=self.offset_free)
         if self.algorithm == "fast":
             return FastMPC(self.model, horizon_s=self.horizon_s, dt_s=self.period,
                            target_xz=self.target, substeps=int(self.substeps),

@@ -398,12 +398,13 @@ def status_to_msg(stamp_s: float, solve_time_s: float, cost: float, iterations: 
                   converged: bool, efforts: np.ndarray | None,
                   error_m: np.ndarray | tuple[float, ...] = (np.nan, np.nan),
                   heading_error_rad: float = 0.0,
-                  target_yaw_rad: float = 0.0) -> Float64MultiArray:
+                  target_yaw_rad: float = 0.0,
+                  disturbance: dict[str, float] | None = None) -> Float64MultiArray:
     """The status layout (:mod:`layouts`): ``efforts`` (2,) or None in 3-D, ``error_m``
-    (x, z) or (x, y, z) [m], the station heading [rad]."""
+    (x, z) or (x, y, z) [m], the station heading [rad], the disturbance estimate."""
     return _labelled(layouts.status_values(stamp_s, solve_time_s, cost, iterations, converged,
                                            efforts, error_m, heading_error_rad,
-                                           target_yaw_rad),
+                                           target_yaw_rad, disturbance),
                      layouts.STATUS_LABEL)
 
 

@@ -29,7 +29,7 @@ def use_3d(args: argparse.Namespace) -> bool:
         for flag in ("wave_direction", "current", "target", "vehicle", "heading_mode"):
             if getattr(args, flag, None) is not None:
                 raise InputError("only with --model 3d", field="--" + flag.replace("_", "-"))
-        for flag in ("realistic_thrusters", "thrusters_unknown"):
+        for flag in ("realistic_thrusters", "thrusters_unknown", "no_offset_free"):
             if getattr(args, flag, False):
                 raise InputError("only with --model 3d", field="--" + flag.replace("_", "-"))
     if getattr(args, "thrusters_unknown", False) and not args.realistic_thrusters:
@@ -101,11 +101,26 @@ def _runs(names, sea, args, duration_s: float, dt_s: float, horizon_s=None):  # 
     controllers = [make_controller3d(n, target, horizon_s=horizon_s, dt_s=dt_s, vehicle=vehicle,
                                      kp_xz=getattr(args, "kp", None),
                                      kd_xz=getattr(args, "kd", None)) for n in names]
+    if getattr(args, "no_offset_free", False):
+        from ...core.control.mpc3d import FastMPC3D
+
+        controllers = [FastMPC3D(vehicle, target=target, dt_s=dt_s, offset_free=False,
+                                 horizon_s=ctl.horizon_s) if isinstance(ctl, FastMPC3D)
+                       else ctl for ctl in controllers]
     if getattr(args, "realistic_thrusters", False) and not args.thrusters_unknown:
         from ...core.vehicle.six_dof import REALISTIC_THRUSTERS
 
         for ctl in controllers:
             ctl.set_thrusters(REALISTIC_THRUSTERS)
+    if getattr(args, "thrusters_unknown", False):
+        from ...core.control.mpc3d import LAG_RATE_WEIGHT, FastMPC3D
+
+        for ctl in controllers:
+            if isinstance(ctl, FastMPC3D):
+                # a margin for a lag it does not model: without it, its disturbance
+                # estimate takes the lag's effect for a disturbance and drives a yaw
+                # limit cycle (doc/vehicle-3d.md)
+                ctl.set_rate_weight(LAG_RATE_WEIGHT)
     if "mpc" in names and not args.quiet and not kernels_cached():
         print(COMPILE_NOTICE, file=sys.stderr, flush=True)
     out = []
@@ -126,10 +141,13 @@ def _title(sea: SeaState, args: argparse.Namespace, what: str) -> str:
     if getattr(args, "current", None) is not None:
         parts.append(f"current {args.current[0]:g} m/s towards {args.current[1]:g} deg "
                      "(not told to the controllers)")
+    if getattr(args, "no_offset_free", False):
+        parts.append("our MPC without its disturbance estimate")
     if getattr(args, "realistic_thrusters", False):
         parts.append("realistic thrusters" + (" (controllers assume ideal ones)"
                                               if args.thrusters_unknown else
-                                              " (controllers invert deadband and reverse)"))
+                                              " (controllers invert deadband and reverse; our MPC "
+                                              "predicts the lag)"))
     return ", ".join(parts)
 
 
@@ -195,10 +213,19 @@ def cmd_simulate3d(args: argparse.Namespace) -> int:
 def _bound3d(sea: SeaState, args: argparse.Namespace, guess, window_s: float = 20.0,
              commit_s: float = 10.0):  # type: ignore[no-untyped-def]
     from ...core.control.mpc3d import clairvoyant_bound3d
+    from ...core.vehicle.six_dof import IDEAL_THRUSTERS, REALISTIC_THRUSTERS
 
+    # told what the run's plant has: its steady current and its thrusters
+    speed, towards = getattr(args, "current", None) or (0.0, 0.0)
+    current_xy = (speed * math.cos(math.radians(towards)), speed * math.sin(math.radians(towards)))
+    thrusters = REALISTIC_THRUSTERS if getattr(args, "realistic_thrusters", False) \
+        else IDEAL_THRUSTERS
+    if guess is not None:
+        guess = thrusters.set_point(guess)  # the commands' thrust fractions
     bar = ProgressBar("bound (clairvoyant, 3-D)", enabled=not args.quiet)
     return clairvoyant_bound3d(sea, window_s=window_s, commit_s=commit_s, vehicle=vehicle_of(args),
-                               target=_target(args, sea), initial_guess=guess, progress=bar)
+                               target=_target(args, sea), initial_guess=guess, progress=bar,
+                               current_xy=current_xy, thrusters=thrusters)
 
 
 def _bound_metrics(b, target: np.ndarray):  # type: ignore[no-untyped-def]
@@ -229,7 +256,7 @@ def cmd_compare3d(args: argparse.Namespace) -> int:
     print(format_table3d(rows, title=_title(sea, args, "Compare (240 s)"), bound=bm))
     print(_bound_text(b))
     by = {n: m for n, _, m in runs}
-    for pd in ("pd", "pd-tuned"):
+    for pd in ("pd", "pd-tuned", "pid"):
         print(f"  mpc vs {pd:<9} {100 * (1 - by['mpc'].rms_m / by[pd].rms_m):4.0f}% lower "
               "3-D RMS")
     if args.plots is not None:
