@@ -135,6 +135,15 @@ def test_every_command_reads_every_sea(command, source, components):
      "target.yaw: into_waves sets the heading"),
     (["simulate", "--current", "9", "0"], "current.speed_mps: must be in [0, 3]"),
     (["simulate", "--thrusters-unknown"], "--thrusters-unknown: only with --realistic"),
+    (["simulate", "--current-change", "0.4", "90", "600"], "--current-change: needs --current"),
+    (["simulate", "--current", "0.2", "0", "--current-change", "9", "90", "600"],
+     "--current-change: SPEED must be in [0, 3] m/s"),
+    (["simulate", "--current", "0.2", "0", "--current-change", "0.4", "400", "600"],
+     "--current-change: DEG must be in [0, 360]"),
+    (["simulate", "--current-change", "0.4", "nan", "600"], "--current-change:"),
+    (["simulate", "--model", "2d", "--no-offset-free"], "--no-offset-free: only with"),
+    (["simulate", "--model", "2d", "--controller", "pid"],
+     "--controller: 'pid' runs on the 6-DOF model only"),
     (["bound", "--model", "2d", "--wave-direction", "10"], "--wave-direction: only with"),
 ])
 def test_user_mistakes_give_one_line_and_exit_2(args, message):

@@ -155,6 +155,11 @@ def add_model_arguments(p: argparse.ArgumentParser, *, bound: bool = False,
                    metavar=("SPEED", "DEG"),
                    help=f"3d: a steady current of SPEED m/s (range 0 to {MAX_CURRENT_MPS:g}) "
                         "towards DEG (-360 to 360), which the controllers are not told")
+    p.add_argument("--current-change", type=number(0.0, 1e7), nargs=3,
+                   metavar=("SPEED", "DEG", "SECONDS"),
+                   help=f"3d, with --current: the current changes linearly, speed and "
+                        f"direction, to SPEED m/s (0 to {MAX_CURRENT_MPS:g}) towards DEG (0 to "
+                        "360) over SECONDS from the start, then holds")
     p.add_argument("--realistic-thrusters", action="store_true",
                    help="3d: the plant's thrusters lag, are weaker in reverse and have a "
                         "deadband (doc/vehicle-3d.md); the controllers invert the deadband and "

@@ -98,3 +98,19 @@ def test_the_pid_winds_up_no_further_than_a_full_effort():
     assert np.all(np.abs(ctl.ki * ctl.integral) <= 1.0 + 1e-12)
     with pytest.raises(ValueError, match="ki"):
         PID3D(TUNED_PD3D_KP, TUNED_PD3D_KD, (1.0, -1.0, 1.0, 1.0))
+
+
+def test_a_changing_current_moves_linearly_then_holds():
+    cur = Current(0.2, 0.0, change_s=600.0, end_speed_mps=0.4,
+                  end_direction_rad=math.pi / 2)
+    assert cur.velocity(0.0)[:2] == pytest.approx((0.2, 0.0))
+    mid = cur.velocity(300.0)[:2]
+    assert math.hypot(*mid) == pytest.approx(0.3) and math.atan2(mid[1], mid[0]) == \
+        pytest.approx(math.pi / 4)
+    assert cur.velocity(900.0)[:2] == pytest.approx((0.0, 0.4), abs=1e-12)
+    plant = SixDofPlant(STILL, current=cur)
+    state = np.zeros(12)
+    state[2] = -15.0
+    np.testing.assert_allclose(plant.water(600.0, state)[:2], [0.0, 0.4], atol=1e-12)
+    with pytest.raises(Exception, match="end_speed_mps"):
+        Current(0.2, 0.0, change_s=10.0, end_speed_mps=9.0)

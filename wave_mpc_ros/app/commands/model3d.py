@@ -26,7 +26,8 @@ def use_3d(args: argparse.Namespace) -> bool:
         raise InputError("the paper-faithful mode is the paper's 2-D model", field="--model")
     three = (args.model or ("2d" if paper else "3d")) == "3d"
     if not three:
-        for flag in ("wave_direction", "current", "target", "vehicle", "heading_mode"):
+        for flag in ("wave_direction", "current", "current_change", "target", "vehicle",
+                     "heading_mode"):
             if getattr(args, flag, None) is not None:
                 raise InputError("only with --model 3d", field="--" + flag.replace("_", "-"))
         for flag in ("realistic_thrusters", "thrusters_unknown", "no_offset_free"):
@@ -78,13 +79,24 @@ def vehicle_of(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 
 def _plant(sea: SeaState, args: argparse.Namespace, vehicle):  # type: ignore[no-untyped-def]
-    from ...core.sea.current import NO_CURRENT, Current
+    from ...core.sea.current import MAX_CURRENT_MPS, NO_CURRENT, Current
     from ...core.vehicle.plants3d import SixDofPlant
     from ...core.vehicle.six_dof import IDEAL_THRUSTERS, REALISTIC_THRUSTERS
 
     cur = NO_CURRENT
+    change = getattr(args, "current_change", None)
+    if change is not None and getattr(args, "current", None) is None:
+        raise InputError("needs --current (where the current starts)", field="--current-change")
+    if change is not None and not 0.0 <= change[1] <= 360.0:
+        raise InputError(f"DEG must be in [0, 360], got {change[1]:g}", field="--current-change")
+    if change is not None and change[0] > MAX_CURRENT_MPS:
+        raise InputError(f"SPEED must be in [0, {MAX_CURRENT_MPS:g}] m/s, got {change[0]:g}",
+                         field="--current-change")
     if getattr(args, "current", None) is not None:
-        cur = Current(args.current[0], math.radians(args.current[1]))
+        end = {} if change is None else {"end_speed_mps": change[0],
+                                         "end_direction_rad": math.radians(change[1]),
+                                         "change_s": change[2]}
+        cur = Current(args.current[0], math.radians(args.current[1]), **end)
     thrusters = REALISTIC_THRUSTERS if getattr(args, "realistic_thrusters", False) \
         else IDEAL_THRUSTERS
     return SixDofPlant(sea, vehicle, current=cur, thrusters=thrusters)
@@ -139,8 +151,11 @@ def _title(sea: SeaState, args: argparse.Namespace, what: str) -> str:
     if getattr(args, "heading_mode", None) == "into_waves":
         parts.append(f"heading into the waves ({math.degrees(_target(args, sea)[3]):.1f} deg)")
     if getattr(args, "current", None) is not None:
+        change = getattr(args, "current_change", None)
         parts.append(f"current {args.current[0]:g} m/s towards {args.current[1]:g} deg "
-                     "(not told to the controllers)")
+                     + ("" if change is None else f"changing to {change[0]:g} m/s towards "
+                        f"{change[1]:g} deg over {change[2]:g} s ")
+                     + "(not told to the controllers)")
     if getattr(args, "no_offset_free", False):
         parts.append("our MPC without its disturbance estimate")
     if getattr(args, "realistic_thrusters", False):

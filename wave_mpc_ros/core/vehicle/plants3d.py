@@ -51,6 +51,8 @@ class SixDofPlant:
         self.thrust = np.zeros(6)
 
     def step(self, t: float, state: FloatArray, command: FloatArray, dt: float) -> FloatArray:
+        if self.current.changes:
+            self._cur = self.current.packed(float(t))
         setpoint = self.thrusters.set_point(command)
         state1, self.thrust = step6(float(t), np.asarray(state, dtype=float), self.thrust,
                                     setpoint, self.thrusters.time_constant_s, float(dt),
@@ -61,14 +63,16 @@ class SixDofPlant:
         """The model's xdot (12,) at ``state`` under the thrust fractions (6,) ``thrust``
         (the truth the sensors sample between steps)."""
         out = np.empty(12)
+        cur = self.current.packed(float(t)) if self.current.changes else self._cur
         rhs6(float(t), np.asarray(state, dtype=float), np.asarray(thrust, dtype=float),
-             self._W, self._V, self._cur, out, np.empty(12))
+             self._W, self._V, cur, out, np.empty(12))
         return out
 
     def water(self, t: float, state: FloatArray) -> FloatArray:
         """The water's (vx, vy, vz, ax, ay, az) at the vehicle (world frame), waves and
         current."""
         out = np.empty(6)
+        cur = self.current.packed(float(t)) if self.current.changes else self._cur
         water3d(float(state[0]), float(state[1]), float(state[2]), float(t), self._W,
-                self._cur, out)
+                cur, out)
         return out
