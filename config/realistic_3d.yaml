@@ -3,7 +3,9 @@
 # Spotter buoy 100 m up-wave (along the waves' 45 deg); wave_predictor_node fits the
 # buoy's record with its directional fit, the sway included, and publishes the sea at
 # the vehicle; the plant publishes the 6-DOF instruments, state_estimator_node makes
-# odom, our 6-DOF MPC holds station from both. The run starts at t = 400 s, so the
+# odom, our 6-DOF MPC holds station from both. A real sea has a current and real
+# thrusters lag: the plant has 0.2 m/s towards 45 deg (along the waves), which no node
+# is told, and realistic thrusters, which the MPC knows. The run starts at t = 400 s, so the
 # buoy's record before it fills the first window. ROS 2 params file, like
 # config/mpc.yaml; metrics come from sim/ground_truth.
 /**:
@@ -54,6 +56,9 @@
     command_timeout_s: 30.0
     sensors: realistic
     sensor_seed: 1
+    current_speed_mps: 0.2
+    current_towards_rad: 0.785398
+    thrusters: realistic
 
 /**/state_estimator_node:
   ros__parameters:
@@ -86,6 +91,7 @@
     rti: false
     substeps: 4
     spectrum_wait_s: 120.0
+    thrusters: realistic
 
 /**/recorder_node:
   ros__parameters:

@@ -81,7 +81,7 @@ from ..core.control.mpc3d import warm_up as warm_up3d
 from ..core.control.supervisor import Decision, Limits, Supervisor, for_3d
 from ..core.sea.waves import SeaState
 from ..core.vehicle.frames import MODELS
-from ..core.vehicle.six_dof import VLBV300, state_at
+from ..core.vehicle.six_dof import REALISTIC_THRUSTERS, VLBV300, state_at
 from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
@@ -167,11 +167,18 @@ class ControllerNode(StackNode):
                                     "publish controller/markers (station, predicted path) "
                                     "for Foxglove", read_only=True)
         self.outputs_ok = False
+        self.thruster_model = declare_choice(
+            self, "thrusters", "ideal", ("ideal", "realistic"),
+            "model 3d: the thrusters the controller believes in (realistic: it inverts their "
+            "deadband and reverse ratio, and the MPC predicts their lag)")
+        if self.thruster_model != "ideal" and not self.three_d:
+            raise ParameterError("parameter thrusters: the 2-D model's thrusters are ideal "
+                                 "(thrusters:=ideal, or model:=3d)")
         self.declare_own()
         # The fault logic is the core's (core.supervisor); this node feeds it and
         # publishes what it decides.
         limits = Limits(max_odom_age, max_offset, max_sea_age)
-        self.sup = (for_3d(self.make_controller(), self.period, self.target,  # type: ignore[arg-type]
+        self.sup = (for_3d(self._controller(), self.period, self.target,  # type: ignore[arg-type]
                            needs_sea=self.needs_sea, limits=limits,
                            heading=self.heading) if self.three_d else
                     Supervisor(self.make_controller(), self.period, self.target,  # type: ignore[arg-type]
@@ -218,12 +225,18 @@ class ControllerNode(StackNode):
         """Reason to reject a runtime change, or None."""
         return None
 
+    def _controller(self) -> Controller | Controller3D:
+        ctl = self.make_controller()
+        if self.thruster_model == "realistic" and isinstance(ctl, Controller3D):
+            ctl.set_thrusters(REALISTIC_THRUSTERS)
+        return ctl
+
     def apply(self, changes: dict[str, Any]) -> None:
         """Apply accepted runtime changes (between ticks)."""
         for name, value in changes.items():
             setattr(self, name, value)
         sea = self.controller.sea
-        self.sup.controller = self.make_controller()
+        self.sup.controller = self._controller()
         self.controller.set_sea(sea)
 
     # -- callbacks -----------------------------------------------------------

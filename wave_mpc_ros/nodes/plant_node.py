@@ -56,6 +56,7 @@ statistics (``stats_file``) and exits with code 0.
 from __future__ import annotations
 
 import json
+import math
 import resource
 import time
 from pathlib import Path
@@ -83,12 +84,18 @@ from ..core.constants import (
     seconds_from_ns,
 )
 from ..core.runs.closed_loop import arrivals, step_truth
+from ..core.sea.current import MAX_CURRENT_MPS, NO_CURRENT, Current
 from ..core.sensing.sensors import SUITES, Measurement, SensorSimulator, SensorSuite
 from ..core.sensing.sensors3d import SensorSimulator3D, SensorSuite3D, step_truth6
 from ..core.vehicle.frames import MODELS, YAW, Z, plane_to_6dof
 from ..core.vehicle.plants import LwtPlant, PaperPlant, Plant
 from ..core.vehicle.plants3d import SixDofPlant
-from ..core.vehicle.six_dof import VLBV300, state_at
+from ..core.vehicle.six_dof import (
+    IDEAL_THRUSTERS,
+    REALISTIC_THRUSTERS,
+    VLBV300,
+    state_at,
+)
 from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
@@ -145,6 +152,11 @@ class PlantNode(StackNode):
                           read_only=True)
         conv = declare_bool(self, "convective_acceleration", False,
                             "use the material particle acceleration", read_only=True)
+        self.current = self._declare_current()
+        self.thruster_model = declare_choice(
+            self, "thrusters", "ideal", ("ideal", "realistic"),
+            "model 3d: ideal (thrust = command) or realistic thrusters (0.15 s lag, reverse "
+            "78 %, deadband 6.25 %; doc/reference/vehicle)")
         self.stats_file = declare_string(self, "stats_file", "",
                                          "write run statistics (JSON) here at exit")
         self.progress_file = declare_string(self, "progress_file", "",
@@ -282,6 +294,28 @@ class PlantNode(StackNode):
 
     # -------------------------------------------------------------- inputs
 
+
+    def _declare_current(self) -> Current:
+        """The plant's current (model 3d), which no controller is told."""
+        speed = declare_float(self, "current_speed_mps", 0.0, 0.0, MAX_CURRENT_MPS,
+                              "model 3d: the current's speed [m/s] (0: none)")
+        towards = declare_float(self, "current_towards_rad", 0.0, -2 * math.pi, 2 * math.pi,
+                                "model 3d: the direction the current flows towards, from x "
+                                "towards y [rad]")
+        change = declare_float(self, "current_change_s", 0.0, 0.0, 1e7,
+                               "model 3d: the current changes linearly over this time [s] "
+                               "(0: steady) to current_end_*")
+        start = declare_float(self, "current_change_start_s", 0.0, 0.0, 1e9,
+                              "model 3d: when the change starts (simulated time) [s]")
+        end_speed = declare_float(self, "current_end_speed_mps", 0.0, 0.0, MAX_CURRENT_MPS,
+                                  "model 3d: the current's speed after the change [m/s]")
+        end_towards = declare_float(self, "current_end_towards_rad", 0.0, -2 * math.pi,
+                                    2 * math.pi, "model 3d: its direction after the change "
+                                    "[rad]")
+        if speed == 0.0 and change == 0.0:
+            return NO_CURRENT
+        return Current(speed, towards, change_s=change, change_start_s=start,
+                       end_speed_mps=end_speed, end_direction_rad=end_towards)
     def _on_sea(self, msg: Float64MultiArray) -> None:
         if self.plant is not None:
             return  # the truth is fixed for a run
@@ -296,7 +330,10 @@ class PlantNode(StackNode):
             return
         if self.three_d:
             self.plant = SixDofPlant(sea, VLBV300, substeps=self.substeps,
-                                     froude_krylov=self.fk)
+                                     froude_krylov=self.fk, current=self.current,
+                                     thrusters=REALISTIC_THRUSTERS
+                                     if self.thruster_model == "realistic"
+                                     else IDEAL_THRUSTERS)
         elif self.physics == "paper":
             self.plant = PaperPlant(sea, kinematics="robot")
         else:
