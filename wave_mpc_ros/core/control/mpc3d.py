@@ -18,8 +18,11 @@ first-order optimality measure is taken in the same metric (the gradient
 divided by ``w``), so the solver takes the 2-D solver's iterations too.
 
 The prediction keeps roll and pitch level (they are passive and small:
-``doc/vehicle-3d.md`` measures them) and uses the current the controller is
-told (:meth:`Controller3D.set_current`; none by default).
+``doc/vehicle-3d.md`` measures them). It is offset-free by default: the current
+and a force bias it was not told are estimated from its own one-step prediction
+error (:mod:`.disturbance`) and enter the prediction; a current it is told
+(:meth:`Controller3D.set_current`) is the estimate's prior. Thrusters it knows
+to lag are predicted with their lag (:meth:`OCP3.set_lag`).
 """
 
 from __future__ import annotations
