@@ -137,6 +137,39 @@ def _through_odometry(state):
     return itf.odom_to_state6(itf.state6_to_odom(0.0, state))[1]
 
 
+def test_a_current_and_realistic_thrusters_in_the_stack_are_the_core_loops(tmp_path, table2):
+    """The plant node's current and thrusters, the MPC node told the thrusters: the
+    recorded run and the estimate the MPC publishes are the core loop's, to the bit,
+    and the estimate has found the current it was not told."""
+    import math
+
+    from wave_mpc_ros.bag import layouts
+    from wave_mpc_ros.bag.bags import run3d_from_bag
+    from wave_mpc_ros.core.control.mpc3d import FastMPC3D
+    from wave_mpc_ros.core.runs.sim3d import simulate3d
+    from wave_mpc_ros.core.sea.current import Current
+    from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+    from wave_mpc_ros.core.vehicle.six_dof import REALISTIC_THRUSTERS
+
+    bag, _ = bringup(tmp_path, "mpc_3d", 4.0, "--set", "mpc_node:time_budget_s:=0.0",
+                     "--set", "plant_node:current_speed_mps:=0.2",
+                     "--set", "plant_node:current_towards_rad:=1.5707963267948966",
+                     "--set", "plant_node:thrusters:=realistic",
+                     "--set", "mpc_node:thrusters:=realistic")
+    run = run3d_from_bag(bag)
+    sea = table2.with_(direction_rad=table2.direction_rad + math.radians(45.0))
+    ctl = FastMPC3D()
+    ctl.set_thrusters(REALISTIC_THRUSTERS)
+    plant = SixDofPlant(sea, current=Current(0.2, math.pi / 2), thrusters=REALISTIC_THRUSTERS)
+    ref = simulate3d(_ThroughOdometry(ctl), plant, duration_s=4.0)
+    np.testing.assert_array_equal(run.command, ref.command)
+    status = np.array([m.data for _, m in decoded(bag, ["/controller/status"])
+                       ["/controller/status"]])
+    first = layouts.STATUS_FIELDS.index("current_x_mps")
+    np.testing.assert_array_equal(status[19, first:], ctl.observer.estimate.value)
+    np.testing.assert_allclose(status[19, first:first + 2], [0.0, 0.2], atol=0.01)
+
+
 @pytest.mark.parametrize(("scenario", "controller"), [("mpc_3d", "mpc"),
                                                       ("pd_tuned_3d", "pd-tuned")])
 def test_the_3d_stack_equals_simulate3d_exactly(tmp_path, table2, scenario, controller):
