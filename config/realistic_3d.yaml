@@ -63,6 +63,7 @@
 /**/state_estimator_node:
   ros__parameters:
     model: 3d
+    thrusters: realistic
     sensors: realistic
     initial_x_m: 0.0
     initial_y_m: 0.0
@@ -92,6 +93,10 @@
     substeps: 4
     spectrum_wait_s: 120.0
     thrusters: realistic
+    # the odometry is the estimator's: its velocity error is the disturbance estimate's
+    # noise, and a weight on command changes keeps that noise out of the thrusters
+    disturbance_velocity_std_mps: 0.05
+    command_change_weight: 0.1
 
 /**/recorder_node:
   ros__parameters:

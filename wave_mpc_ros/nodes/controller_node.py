@@ -74,6 +74,7 @@ from ..core.control.controllers import (
     PDController,
 )
 from ..core.control.controllers3d import PD3D, Controller3D, Drift3D
+from ..core.control.disturbance import ESTIMATED_VELOCITY_NOISE, VELOCITY_NOISE
 from ..core.control.fast_mpc import FastMPC, warm_up
 from ..core.control.heading import HEADING_MODES, HeadingSchedule
 from ..core.control.mpc3d import MPC3D_MAX_ITERATIONS, FastMPC3D
@@ -524,6 +525,15 @@ class MPCNode(ControllerNode):
             self, "offset_free", True,
             "model 3d: estimate the current and a force bias from the model's one-step "
             "prediction error and predict with them (offset-free MPC)")
+        self.velocity_noise = declare_float(
+            self, "disturbance_velocity_std_mps", VELOCITY_NOISE[0], 1e-6, 10.0,
+            "model 3d, offset_free: the odometry velocity's one-step noise the disturbance "
+            f"estimate allows for [m/s] (true state: {VELOCITY_NOISE[0]:g}; from a state "
+            f"estimator: its velocity error, e.g. {ESTIMATED_VELOCITY_NOISE:g})")
+        self.rate_weight = declare_float(
+            self, "command_change_weight", 0.0, 0.0, 1e3,
+            "model 3d: weight on command changes [m^2 per unit^2] (0: none; smooths the "
+            "commands on a noisy state estimate or an unmodelled lag)")
         self.model_errors = declare_model_errors(self)
         self.model = TABLE_I.with_model_error(**self.model_errors)
         if self.physics == "paper" and self.model != TABLE_I:
@@ -562,7 +572,8 @@ class MPCNode(ControllerNode):
                              heading_weight=self.heading_weight,
                              max_iterations=int(self.max_iterations),
                              time_budget_s=self.time_budget_s or None, rti=self.rti,
-                             offset_free=self.offset_free)
+                             offset_free=self.offset_free, velocity_noise=self.velocity_noise,
+                             rate_weight=self.rate_weight or None)
         if self.algorithm == "fast":
             return FastMPC(self.model, horizon_s=self.horizon_s, dt_s=self.period,
                            target_xz=self.target, substeps=int(self.substeps),

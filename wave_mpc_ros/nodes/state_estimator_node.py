@@ -55,7 +55,7 @@ from ..core.sensing.estimator3d import warm_up as warm_up3d
 from ..core.sensing.sensors import KINDS, SUITES, Measurement, SensorSuite
 from ..core.sensing.sensors3d import SensorSuite3D
 from ..core.vehicle.frames import MODELS
-from ..core.vehicle.six_dof import VLBV300, state_at
+from ..core.vehicle.six_dof import IDEAL_THRUSTERS, REALISTIC_THRUSTERS, VLBV300, state_at
 from ..core.vehicle.vehicle import TABLE_I
 from . import interfaces as itf
 from .params import (
@@ -126,6 +126,13 @@ class StateEstimatorNode(StackNode):
             "publish the first odometry only once these nodes listen to it")
         errors = declare_model_errors(self)
         offsets = declare_offsets(self)
+        thrusters = declare_choice(
+            self, "thrusters", "ideal", ("ideal", "realistic"),
+            "model 3d: the thrusters the filter believes in (realistic: each command's "
+            "thrust through their deadband and reverse ratio)")
+        if thrusters != "ideal" and not self.three_d:
+            raise ParameterError("parameter thrusters: the 2-D model's thrusters are ideal "
+                                 "(thrusters:=ideal, or model:=3d)")
         if not self.three_d and any(any(v) for v in offsets.values()):
             raise ParameterError("parameters *_offset_m need model:=3d (the 2-D instruments "
                                  "are at base_link)")
@@ -133,6 +140,7 @@ class StateEstimatorNode(StackNode):
             self.ekf: StationEKF = StationEKF3D(
                 SensorSuite3D.named(suite).mounted(**offsets),  # type: ignore[union-attr]
                 vehicle6=VLBV300.with_model_error(**errors),
+                thrusters=REALISTIC_THRUSTERS if thrusters == "realistic" else IDEAL_THRUSTERS,
                 config=EstimatorConfig3D(accel_noise_psd=(accel,) * 3,
                                          disturbance_walk_psd=(walk,) * 3, history_s=history,
                                          unmodelled_pressure_std_pa=unmodelled,

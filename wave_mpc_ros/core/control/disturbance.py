@@ -57,10 +57,15 @@ FIELDS = ("current_x_mps", "current_y_mps", "bias_u_mps2", "bias_v_mps2", "bias_
 #: effect and drives a yaw limit cycle (0.002 does not, with a command-change weight).
 CURRENT_RATE = 0.01
 BIAS_RATE = 0.002
-#: The velocities' one-step prediction noise [m/s, m/s, m/s, rad/s]: what remains of
-#: the model's error once the disturbance is known (roll and pitch, which the
-#: prediction keeps level, and measurement noise off the oracle).
+#: The velocities' one-step prediction noise [m/s, m/s, m/s, rad/s] on the true state:
+#: what remains of the model's error once the disturbance is known (roll and pitch,
+#: which the prediction keeps level). Off the oracle the state estimator's velocity
+#: error (about 0.2 m/s RMS with the realistic instruments) belongs here: with 2e-3
+#: the estimate follows the estimator's noise and drifts along the direction still
+#: water cannot observe (0.5 m/s of current against a 0.14 true, measured); with
+#: :data:`ESTIMATED_VELOCITY_NOISE` it finds the current to 0.01 m/s.
 VELOCITY_NOISE = (2e-3, 2e-3, 2e-3, 2e-3)
+ESTIMATED_VELOCITY_NOISE = 0.05
 #: The prior's standard deviations: the current [m/s] and the bias.
 CURRENT_PRIOR = 0.5
 BIAS_PRIOR = 0.05

@@ -67,7 +67,7 @@ from ..vehicle.six_dof import (
     state_at,
 )
 from .controllers3d import Controller3D, ControlResult3D, check_target
-from .disturbance import DisturbanceObserver
+from .disturbance import VELOCITY_NOISE, DisturbanceObserver
 from .fast_mpc import SolveInfo, box_qp, qp_iteration_cap
 
 FloatArray = NDArray[np.float64]
@@ -354,7 +354,8 @@ class FastMPC3D(Controller3D):
                  time_budget_s: float | None = None, rti: bool = False,
                  rate_weight: float | None = None,
                  froude_krylov: bool = False, exact_kinematics: bool = False,
-                 offset_free: bool = True, lag_model: bool = True) -> None:
+                 offset_free: bool = True, lag_model: bool = True,
+                 velocity_noise: float = VELOCITY_NOISE[0]) -> None:
         super().__init__(target, dt_s)
         if rate_weight is not None and not (math.isfinite(rate_weight) and rate_weight >= 0):
             raise ValueError("rate_weight must be >= 0")
@@ -385,7 +386,8 @@ class FastMPC3D(Controller3D):
         #: Offset-free: the disturbance observer (None: the prediction uses the told
         #: current only).
         self.observer: DisturbanceObserver | None = \
-            DisturbanceObserver(self._predict, self.dt) if offset_free else None
+            DisturbanceObserver(self._predict, self.dt, velocity_noise=(velocity_noise,) * 4) \
+            if offset_free else None
 
     @property
     def offset_free(self) -> bool:

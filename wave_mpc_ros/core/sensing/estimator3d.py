@@ -40,7 +40,15 @@ from ..constants import G
 from ..sea.current import NO_CURRENT
 from ..sea.waves import SeaState, WaveField
 from ..vehicle.frames import cross3, rotation_matrix
-from ..vehicle.six_dof import VLBV300, SixDofParams, pack_field3d, pack_vehicle6, rhs6
+from ..vehicle.six_dof import (
+    IDEAL_THRUSTERS,
+    VLBV300,
+    SixDofParams,
+    ThrusterModel,
+    pack_field3d,
+    pack_vehicle6,
+    rhs6,
+)
 from .estimator import R_FLOOR, StationEKF, _Checkpoint
 from .sensors import KINDS, Measurement
 from .sensors3d import SensorSuite3D
@@ -213,6 +221,9 @@ class StationEKF3D(StationEKF):
     config: EstimatorConfig3D = field(default_factory=EstimatorConfig3D)  # type: ignore[assignment]
     s: FloatArray = field(default_factory=lambda: np.zeros(N_STATE_3D))
     P: FloatArray = field(default_factory=lambda: np.eye(N_STATE_3D))
+    #: The thrusters the filter believes in: it turns each command into the thrust its
+    #: static map gives (the deadband and the reverse ratio; the lag aside).
+    thrusters: ThrusterModel = IDEAL_THRUSTERS
 
     def __post_init__(self) -> None:
         self._V = pack_vehicle6(self.vehicle6)
@@ -276,8 +287,9 @@ class StationEKF3D(StationEKF):
     # -- model -----------------------------------------------------------------
 
     def command(self, t_s: float, u: FloatArray) -> None:
-        """The thruster command (6,) applied from ``t_s`` on (ideal thrusters: clamped)."""
-        super().command(t_s, np.clip(np.asarray(u, dtype=float), -1.0, 1.0))
+        """The thruster command (6,) applied from ``t_s`` on, as the thrust fractions the
+        :attr:`thrusters` give for it (ideal: the command, clamped)."""
+        super().command(t_s, self.thrusters.set_point(u))
 
     def _acc_world(self, s: FloatArray, u: FloatArray, t: float, att: _Attitude) -> FloatArray:
         """Model acceleration over ground (3,) in ``world`` [m/s^2] (no disturbance)."""
