@@ -137,6 +137,28 @@ def _through_odometry(state):
     return itf.odom_to_state6(itf.state6_to_odom(0.0, state))[1]
 
 
+def test_the_pd_node_with_integral_gains_is_the_core_pid(tmp_path, table2):
+    """ki_* on the 3-D PD node make it the tuned PID, in a current it removes."""
+    import math
+
+    from wave_mpc_ros.bag.bags import run3d_from_bag
+    from wave_mpc_ros.core.control.controllers3d import PID3D
+    from wave_mpc_ros.core.control.tuning import TUNED_PD3D_KD, TUNED_PD3D_KP, TUNED_PID3D_KI
+    from wave_mpc_ros.core.runs.sim3d import simulate3d
+    from wave_mpc_ros.core.sea.current import Current
+    from wave_mpc_ros.core.vehicle.plants3d import SixDofPlant
+
+    sets = [a for axis, ki in zip(("x", "y", "z", "yaw"), TUNED_PID3D_KI, strict=True)
+            for a in ("--set", f"pd_node:ki_{axis}:={ki!r}")]
+    bag, _ = bringup(tmp_path, "pd_tuned_3d", 4.0, *sets,
+                     "--set", "plant_node:current_speed_mps:=0.3")
+    run = run3d_from_bag(bag)
+    sea = table2.with_(direction_rad=table2.direction_rad + math.radians(45.0))
+    ref = simulate3d(_ThroughOdometry(PID3D(TUNED_PD3D_KP, TUNED_PD3D_KD, TUNED_PID3D_KI)),
+                     SixDofPlant(sea, current=Current(0.3, 0.0)), duration_s=4.0)
+    np.testing.assert_array_equal(run.command, ref.command)
+
+
 def test_a_current_and_realistic_thrusters_in_the_stack_are_the_core_loops(tmp_path, table2):
     """The plant node's current and thrusters, the MPC node told the thrusters: the
     recorded run and the estimate the MPC publishes are the core loop's, to the bit,

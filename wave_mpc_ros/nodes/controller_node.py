@@ -73,7 +73,7 @@ from ..core.control.controllers import (
     PaperStepModel,
     PDController,
 )
-from ..core.control.controllers3d import PD3D, Controller3D, Drift3D
+from ..core.control.controllers3d import PD3D, PID3D, Controller3D, Drift3D
 from ..core.control.disturbance import ESTIMATED_VELOCITY_NOISE, VELOCITY_NOISE
 from ..core.control.fast_mpc import FastMPC, warm_up
 from ..core.control.heading import HEADING_MODES, HeadingSchedule
@@ -452,6 +452,15 @@ class PDNode(ControllerNode):
                                     "proportional gain yaw (model 3d) [1/rad]", read_only=False)
         self.kd_yaw = declare_float(self, "kd_yaw", kd3[3], 0.0, 1000.0,
                                     "derivative gain yaw (model 3d)", read_only=False)
+        # model 3d: integral action (a PID) when any integral gain is above zero
+        self.ki = np.array([declare_float(self, f"ki_{axis}", 0.0, 0.0, 100.0,
+                                          f"integral gain {axis} (model 3d; 0 on every axis: "
+                                          f"a PD) [1/({unit} s)]")
+                            for axis, unit in (("x", "m"), ("y", "m"), ("z", "m"),
+                                               ("yaw", "rad"))])
+        if not self.three_d and self.ki.any():
+            raise ParameterError("parameters ki_*: the 2-D PD has no integral action "
+                                 "(model:=3d)")
         self.derivative = declare_choice(
             self, "derivative", "difference", ("difference", "velocity"),
             "de = change of the error per step (paper), or -velocity (Kd in s; model 2d)")
@@ -468,6 +477,8 @@ class PDNode(ControllerNode):
 
     def make_controller(self) -> Controller | Controller3D:
         kp, kd = self.gains()
+        if self.three_d and self.ki.any():
+            return PID3D(kp, kd, self.ki, target=self.target_pose, dt_s=self.period)
         if self.three_d:
             return PD3D(kp, kd, target=self.target_pose, dt_s=self.period)
         return PDController(kp, kd, derivative=self.derivative,  # type: ignore[arg-type]
